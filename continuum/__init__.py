@@ -1,0 +1,13 @@
+"""gnrvdw.continuum: the periodic interlayer potential, closed forms, ribbon models and solvers.
+
+Imports no sibling package.  Internal units: nm and eV (see :mod:`continuum.units`).
+"""
+
+from .errors import ParameterError, SolverError
+from .parameters import InterfaceParams, MaterialParams, load_parameter_file, write_parameter_file
+from .potential import InterfacePotential
+
+__all__ = [
+    "InterfaceParams", "MaterialParams", "InterfacePotential", "ParameterError", "SolverError",
+    "load_parameter_file", "write_parameter_file",
+]

@@ -1,0 +1,46 @@
+"""The one internal unit system of gnrvdw and the conversions at its edges.
+
+Internally every length is in nm and every energy in eV, so that
+
+* force            eV/nm      (``1 eV/nm = 0.1602 nN``)
+* energy per area  eV/nm^2    (``1 eV/nm^2 = 0.1602 J/m^2 = 0.1602 N/m``)
+* traction         eV/nm^3    (``1 eV/nm^3 = 0.1602 GPa``)
+* interface stiffness eV/nm^4 (``1 eV/nm^4 = 0.1602 N/m per nm^2 = 1.602e17 N/m^3``)
+
+Public names carry their unit (``force_nN``, ``youngs_2d_N_per_m``); the
+functions below are the only places where the factor appears.
+"""
+
+from __future__ import annotations
+
+EV_J = 1.602176634e-19
+#: 1 eV/nm in nN (also 1 eV/nm^2 in N/m, and 1 eV/nm^3 in GPa).
+EV_PER_NM_IN_NN = EV_J / 1e-9 * 1e9  # = 0.1602176634
+
+NM_PER_ANGSTROM = 0.1
+MEV_IN_EV = 1e-3
+
+
+def nN_from_eV_per_nm(x):
+    return x * EV_PER_NM_IN_NN
+
+
+def eV_per_nm_from_nN(x):
+    return x / EV_PER_NM_IN_NN
+
+
+def N_per_m_from_eV_per_nm2(x):
+    return x * EV_PER_NM_IN_NN
+
+
+def eV_per_nm2_from_N_per_m(x):
+    return x / EV_PER_NM_IN_NN
+
+
+def GPa_from_eV_per_nm3(x):
+    return x * EV_PER_NM_IN_NN
+
+
+def N_per_m3_from_eV_per_nm4(x):
+    """eV/nm^4 -> N/m^3 (1 eV/nm^4 = 1.602e-19 J / 1e-36 m^4)."""
+    return x * EV_J * 1e36
