@@ -1,0 +1,258 @@
+"""Closed-form results of Sections 3 and 5, in internal units (nm, eV).
+
+Every function takes the parameter objects explicitly (defaults: the paper's)
+and returns plain floats or arrays; forces are in eV/nm (multiply by
+``units.EV_PER_NM_IN_NN`` for nN), stiffnesses per area in eV/nm^4, tractions in
+eV/nm^3.  ``b`` is the ribbon width and ``L`` its length, both in nm.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from .errors import ParameterError
+from .parameters import InterfaceParams, MaterialParams
+
+_I = InterfaceParams()
+_M = MaterialParams()
+
+SQRT3 = math.sqrt(3.0)
+
+
+def _positive(name, value):
+    if not (value > 0 and math.isfinite(value)):
+        raise ParameterError(f"{name} = {value!r}: must be a positive number")
+    return float(value)
+
+
+# --- 3.1 peeling ---------------------------------------------------------------
+
+def k_z(ip: InterfaceParams = _I) -> float:
+    """Eq (12): initial normal interface stiffness k_z = 40 Gamma0 / z0^2 (eV/nm^4)."""
+    return 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2
+
+
+def lambda_z(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (13): lambda_z = (4 D / k_z)^(1/4) (nm); the paper quotes ~0.32 nm."""
+    return (4.0 * mp.bending_eV / k_z(ip)) ** 0.25
+
+
+def K_z(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (14): linear peeling stiffness K_z(L) (eV/nm^2); L = None gives K_z^inf = k_z lambda_z b / 2."""
+    b = _positive("width_nm", b)
+    lz = lambda_z(ip, mp)
+    kinf = 0.5 * k_z(ip) * lz * b
+    if L is None:
+        return kinf
+    x = 2.0 * _positive("length_nm", L) / lz
+    if x > 60.0:  # cosh/sinh ratio is 1 to machine precision; avoids overflow
+        return kinf
+    return kinf * (math.cosh(x) + math.cos(x) - 2.0) / (math.sinh(x) - math.sin(x))
+
+
+def F_z_steady(b: float, ip: InterfaceParams = _I) -> float:
+    """Eq (15): steady-state (Rivlin) peeling force Gamma0 b (eV/nm)."""
+    return ip.gamma0_eV_per_nm2 * _positive("width_nm", b)
+
+
+def gamma0_from_steady_force(F_ss: float, b: float) -> float:
+    """Inversion of Eq (15): Gamma0 = F_z^SS / b (eV/nm^2 for F in eV/nm)."""
+    return _positive("steady force", F_ss) / _positive("width_nm", b)
+
+
+def k_z_from_peel_stiffness(K_z_inf: float, b: float, mp: MaterialParams = _M) -> float:
+    """Inversion of K_z^inf (Sec. 5.1): k_z = (4 K_z^4 / (D b^4))^(1/3) (eV/nm^4)."""
+    K = _positive("peel stiffness", K_z_inf)
+    return (4.0 * K**4 / (mp.bending_eV * _positive("width_nm", b) ** 4)) ** (1.0 / 3.0)
+
+
+def z0_from_stiffness(gamma0: float, kz: float) -> float:
+    """Inversion of Eq (12): z0 = sqrt(40 Gamma0 / k_z) (nm).
+
+    The paper (Sec. 5.1) prints z0 = sqrt(4 Gamma0 / k_z); that drops the factor 10
+    of Eq (12), k_z = 40 Gamma0 / z0^2, and would give z0 three times too small.
+    We invert Eq (12) as written.
+    """
+    return math.sqrt(40.0 * _positive("Gamma0", gamma0) / _positive("k_z", kz))
+
+
+# --- 3.2 one-dimensional sliding -------------------------------------------------
+
+def tau_xm(ip: InterfaceParams = _I) -> float:
+    """Eq (16): interface shear strength along zigzag, sqrt(3)/2 U1e G1 (eV/nm^3)."""
+    return 0.5 * SQRT3 * ip.u1e_eV_per_nm2 * ip.G1_per_nm
+
+
+def k_x(ip: InterfaceParams = _I) -> float:
+    """Eq (23): initial shear stiffness sqrt(3)/2 tau_xm G1 (eV/nm^4); Eq (33) k_y is identical."""
+    return 0.5 * SQRT3 * tau_xm(ip) * ip.G1_per_nm
+
+
+def k_y(ip: InterfaceParams = _I) -> float:
+    """Eq (33): k_y = 3/4 U1e G1^2 (eV/nm^4), equal to k_x by hexagonal symmetry."""
+    return 0.75 * ip.u1e_eV_per_nm2 * ip.G1_per_nm**2
+
+
+def lambda_x(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (24): lambda_x = sqrt(Et / k_x) (nm); the paper quotes ~4.85 nm."""
+    return math.sqrt(mp.youngs_2d_eV_per_nm2 / k_x(ip))
+
+
+def K_x(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (27): linear sliding stiffness (Et b / lambda_x) tanh(L / lambda_x) (eV/nm^2)."""
+    b = _positive("width_nm", b)
+    lx = lambda_x(ip, mp)
+    kinf = mp.youngs_2d_eV_per_nm2 * b / lx
+    return kinf if L is None else kinf * math.tanh(_positive("length_nm", L) / lx)
+
+
+def eps_xm(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (20): peak soliton strain sqrt(8 tau_xm / (sqrt(3) G1 Et)); paper: 0.0162."""
+    return math.sqrt(8.0 * tau_xm(ip) / (SQRT3 * ip.G1_per_nm * mp.youngs_2d_eV_per_nm2))
+
+
+def F_x(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+    """Eq (21): pulling force of constrained zigzag sliding vs end displacement (eV/nm)."""
+    G, Et = ip.G1_per_nm, mp.youngs_2d_eV_per_nm2
+    arg = 4.0 * tau_xm(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(0.5 * SQRT3 * G * np.asarray(delta, float)))
+    return b * np.sqrt(np.maximum(arg, 0.0))
+
+
+def F_x_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (22): 4 b / (3^(3/4) a) sqrt((beta - 1) Et eps1) (eV/nm); paper: ~5.6 N/m x b."""
+    eps1 = ip.epsilon1_meV * 1e-3
+    return 4.0 * _positive("width_nm", b) / (3.0**0.75 * ip.bond_nm) * math.sqrt(
+        (ip.beta - 1.0) * mp.youngs_2d_eV_per_nm2 * eps1)
+
+
+def tau_y_1d(uy, ip: InterfaceParams = _I):
+    """Eq (28): primary shear traction of 1D armchair sliding (eV/nm^3)."""
+    G = ip.G1_per_nm
+    t = G * (np.asarray(uy, float) - ip.bond_nm)
+    return -ip.u1e_eV_per_nm2 * G * (np.sin(t) + np.sin(0.5 * t))
+
+
+def tau_ym(ip: InterfaceParams = _I) -> float:
+    """Maximum of Eq (28), 1.76 U1e G1 in the paper (computed here to full precision)."""
+    res = minimize_scalar(lambda t: -(math.sin(t) + math.sin(0.5 * t)), bounds=(0.0, math.pi), method="bounded",
+                          options={"xatol": 1e-12})
+    return -res.fun * ip.u1e_eV_per_nm2 * ip.G1_per_nm
+
+
+def eps_y(uy, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+    """Eq (30): strain of 1D armchair sliding vs local displacement."""
+    G = ip.G1_per_nm
+    t = G * (np.asarray(uy, float) - ip.bond_nm)
+    return np.sqrt(2.0 * ip.u1e_eV_per_nm2 / mp.youngs_2d_eV_per_nm2
+                   * np.maximum(np.cos(t) + 2.0 * np.cos(0.5 * t) + 1.5, 0.0))
+
+
+def eps_ym(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (30): sqrt(9 U1e / Et); paper: 0.024 (secondary maximum eps_ym / 3 = 0.008)."""
+    return math.sqrt(9.0 * ip.u1e_eV_per_nm2 / mp.youngs_2d_eV_per_nm2)
+
+
+def F_y(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+    """Eq (31): pulling force of constrained armchair sliding vs end displacement (eV/nm)."""
+    return mp.youngs_2d_eV_per_nm2 * b * eps_y(delta, ip, mp)
+
+
+def F_y_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (32): 6 b / (3^(3/4) a) sqrt((beta - 1) Et eps1), exactly 1.5 F_x_max."""
+    return 1.5 * F_x_max(b, ip, mp)
+
+
+# --- 5.2.2 unconstrained sliding of a narrow ribbon -------------------------------
+
+def lateral_for_zigzag_slide(ux, ip: InterfaceParams = _I):
+    """Eq (34): the lateral displacement u_y in [0, a/2] that makes tau_y = 0 for a given u_x."""
+    G = ip.G1_per_nm
+    c = np.clip(-0.5 * np.cos(0.5 * SQRT3 * G * np.asarray(ux, float)), -1.0, 1.0)
+    # cos(G (uy - a)/2) = c, with G (uy - a) / 2 in [-2 pi/3, -pi/2] for uy in [0, a/4]...[a/2]
+    return ip.bond_nm - 2.0 / G * np.arccos(c)
+
+
+def tau_x_unconstrained(ux, ip: InterfaceParams = _I):
+    """Eq (35): tau_x = tau_xm / 2 sin(sqrt(3) G1 u_x) on the zigzag path."""
+    return 0.5 * tau_xm(ip) * np.sin(SQRT3 * ip.G1_per_nm * np.asarray(ux, float))
+
+
+def F_x_unconstrained(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+    """Eq (36): unconstrained zigzag pulling force; its maximum is F_x_max / 2, period sqrt(3) a / 2."""
+    G, Et = ip.G1_per_nm, mp.youngs_2d_eV_per_nm2
+    arg = tau_xm(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(SQRT3 * G * np.asarray(delta, float)))
+    return b * np.sqrt(np.maximum(arg, 0.0))
+
+
+def tau_y_unconstrained(uy, ip: InterfaceParams = _I):
+    """Eq (38): the lower-energy of the two branches (+/-) of the armchair shear traction.
+
+    The branch is the one the stair-like path of Fig. 9b takes: the lateral
+    displacement jumps at uy = (3n - 2) a / 4, n odd, where the branches cross.
+    We select, at each uy, the branch whose force (Eq 41) is lower, as the paper
+    does in Fig. 10a.
+    """
+    G = ip.G1_per_nm
+    t = G * (np.asarray(uy, float) - ip.bond_nm)
+    plus = -ip.u1e_eV_per_nm2 * G * (np.sin(t) + np.sin(0.5 * t))
+    minus = -ip.u1e_eV_per_nm2 * G * (np.sin(t) - np.sin(0.5 * t))
+    lower_plus = (np.cos(0.5 * t) <= 0.0)  # Eq (40): the "+" branch has the lower strain when cos(t/2) <= 0
+    return np.where(lower_plus, plus, minus)
+
+
+def F_y_unconstrained(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+    """Eq (41): the lower of the two branches; primary peak b sqrt(Et U1e) = F_y_max / 3, period 1.5 a."""
+    G = ip.G1_per_nm
+    t = G * (np.asarray(delta, float) - ip.bond_nm)
+    c = np.cos(t) + 1.5
+    branch = np.minimum(c + 2.0 * np.cos(0.5 * t), c - 2.0 * np.cos(0.5 * t))
+    return b * np.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * ip.u1e_eV_per_nm2 * np.maximum(branch, 0.0))
+
+
+def rigid_flake_peak(b: float, L: float, mode: str = "constrained-zigzag", ip: InterfaceParams = _I) -> float:
+    """Peak force of a rigid flake sliding uniformly (Sec. 5.2): tau * b * L (eV/nm).
+
+    mode: "constrained-zigzag" (tau_xm), "constrained-armchair" (tau_ym),
+    "unconstrained-zigzag" (tau_xm / 2, Eq 35), "unconstrained-armchair" (G1 U1e = 0.568 tau_ym, Eq 38).
+    """
+    tau = {"constrained-zigzag": tau_xm(ip), "constrained-armchair": tau_ym(ip),
+           "unconstrained-zigzag": 0.5 * tau_xm(ip),
+           "unconstrained-armchair": ip.G1_per_nm * ip.u1e_eV_per_nm2}
+    if mode not in tau:
+        raise ParameterError(f"mode = {mode!r}: allowed {', '.join(tau)}")
+    return tau[mode] * _positive("width_nm", b) * _positive("length_nm", L)
+
+
+# --- 5.3.1 peeling with sliding -------------------------------------------------------
+
+def resultant_peel_force(theta_rad, b: float, ip: InterfaceParams = _I):
+    """Eq (42): F = Gamma0 b / (1 - cos theta) along the detached ribbon (eV/nm)."""
+    return ip.gamma0_eV_per_nm2 * b / (1.0 - np.cos(theta_rad))
+
+
+def critical_angle_deg(F_x_peak: float, b: float, ip: InterfaceParams = _I) -> float:
+    """Eq (44): cos theta_c = (1 + Gamma0 b / F_x^peak)^-1; paper: 24 deg for F_x^peak = 2.7 N/m x b."""
+    F = _positive("F_x_peak", F_x_peak)
+    return math.degrees(math.acos(1.0 / (1.0 + ip.gamma0_eV_per_nm2 * b / F)))
+
+
+def F_z_peak(F_x_peak: float, b: float, ip: InterfaceParams = _I) -> float:
+    """Eq (45): Gamma0 b sqrt(1 + 2 F_x^peak / (Gamma0 b)) (eV/nm); paper: 1.2 nN for b = 1 nm."""
+    G = ip.gamma0_eV_per_nm2 * _positive("width_nm", b)
+    return G * math.sqrt(1.0 + 2.0 * _positive("F_x_peak", F_x_peak) / G)
+
+
+def friction_from_peel(F_z_pk: float, theta_c_deg: float, b: float) -> tuple[float, float]:
+    """Invert Eqs (44)-(45): (Gamma0, F_x^peak) from a measured peak peel force and critical angle.
+
+    F_x^peak = F_z^peak / tan(theta_c) (Eq 45, first form) and, from Eq (43),
+    Gamma0 b = F_x^peak (1 - cos theta_c) / cos theta_c.
+    """
+    th = math.radians(theta_c_deg)
+    if not 0.0 < th < 0.5 * math.pi:
+        raise ParameterError(f"theta_c_deg = {theta_c_deg!r}: must be between 0 and 90")
+    fx = _positive("F_z_peak", F_z_pk) / math.tan(th)
+    return fx * (1.0 - math.cos(th)) / math.cos(th) / _positive("width_nm", b), fx

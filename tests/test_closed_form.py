@@ -1,0 +1,124 @@
+"""Closed forms of Sections 3 and 5 against every number the paper states (tolerances = the paper's rounding)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from continuum import InterfaceParams, MaterialParams
+from continuum import closed_form as cf
+from continuum import potential as P
+from continuum.units import GPa_from_eV_per_nm3, N_per_m_from_eV_per_nm2, eV_per_nm_from_nN, nN_from_eV_per_nm
+
+IP, MP = InterfaceParams(), MaterialParams()
+A = IP.bond_nm
+
+
+def test_length_scales():
+    assert cf.lambda_z() == pytest.approx(0.32, abs=0.005)   # "~0.32 nm"
+    assert cf.lambda_x() == pytest.approx(4.85, abs=0.01)    # "~4.85 nm"
+    assert N_per_m_from_eV_per_nm2(IP.gamma0_eV_per_nm2) == pytest.approx(0.25, abs=0.005)
+
+
+def test_peel_stiffness_eq14():
+    assert N_per_m_from_eV_per_nm2(cf.K_z(1.0)) == pytest.approx(14.4, abs=0.1)  # K_z^inf, b = 1 nm
+    # the L -> infinity limit of Eq (14) is K_z^inf and short ribbons are softer (Fig 3b)
+    assert cf.K_z(1.0, 50.0) == pytest.approx(cf.K_z(1.0), rel=1e-12)
+    assert cf.K_z(1.0, 5.0) == pytest.approx(cf.K_z(1.0), rel=1e-6)
+    assert cf.K_z(1.0, 0.5) < 0.8 * cf.K_z(1.0)
+    # small-L limit: a rigid plate on springs lifted at one end pivots about L/3 from the tail:
+    # force and moment balance give K = k_z b L / 4 (Eq 14 expanded to leading order in L / lambda_z)
+    assert cf.K_z(1.0, 0.02) == pytest.approx(cf.k_z() * 0.02 / 4, rel=1e-3)
+
+
+def test_peel_inversions_round_trip():
+    b = 1.3
+    G = cf.gamma0_from_steady_force(cf.F_z_steady(b), b)
+    assert G == pytest.approx(IP.gamma0_eV_per_nm2)
+    kz = cf.k_z_from_peel_stiffness(cf.K_z(b), b)
+    assert kz == pytest.approx(cf.k_z(), rel=1e-12)
+    assert cf.z0_from_stiffness(G, kz) == pytest.approx(IP.z0_nm, rel=1e-12)
+
+
+def test_zigzag_sliding_eqs_16_to_27():
+    assert cf.eps_xm() == pytest.approx(0.0162, abs=0.00005)
+    fx = nN_from_eV_per_nm(cf.F_x_max(1.0))
+    assert fx == pytest.approx(5.6, abs=0.05)                       # "~5.6 N/m x b"
+    assert nN_from_eV_per_nm(cf.F_x_max(2.0)) == pytest.approx(2 * fx)
+    # Eq (21) peaks at delta = sqrt(3) a / 2 with the value of Eq (22), and Et b eps_xm = F_x_max
+    assert cf.F_x(math.sqrt(3) * A / 2, 1.0) == pytest.approx(cf.F_x_max(1.0), rel=1e-12)
+    assert MP.youngs_2d_eV_per_nm2 * cf.eps_xm() == pytest.approx(cf.F_x_max(1.0), rel=1e-12)
+    # tau_xm = (beta - 1) 8 pi eps1 / (9 a^3), the second form in Sec 3.2
+    assert cf.tau_xm() == pytest.approx((IP.beta - 1) * 8 * math.pi * IP.epsilon1_meV * 1e-3 / (9 * A**3))
+    # the linearised traction of Eq (23) is the Hessian of U at AB
+    H = P.hessian(np.zeros(3))
+    assert H[0, 0] == pytest.approx(cf.k_x(), rel=1e-12)
+    assert H[1, 1] == pytest.approx(cf.k_y(), rel=1e-12)
+    assert H[2, 2] == pytest.approx(cf.k_z(), rel=1e-12)
+    assert cf.k_x() == pytest.approx(cf.k_y(), rel=1e-14)           # "k_y = k_x"
+    # Eq (27): K_x^inf = b sqrt(Et k_x)
+    assert cf.K_x(1.0) == pytest.approx(math.sqrt(MP.youngs_2d_eV_per_nm2 * cf.k_x()))
+    assert cf.K_x(1.0, 2.0) == pytest.approx(cf.K_x(1.0) * math.tanh(2.0 / cf.lambda_x()))
+
+
+def test_armchair_sliding_eqs_28_to_33():
+    u1eG = IP.u1e_eV_per_nm2 * IP.G1_per_nm
+    assert cf.tau_ym() / u1eG == pytest.approx(1.76, abs=0.005)    # "tau_ym = 1.76 U1e G1"
+    assert cf.tau_ym() / cf.tau_xm() == pytest.approx(2.0, abs=0.05)  # "about twice"
+    uy = np.linspace(0, 3 * A, 30001)
+    assert np.max(cf.tau_y_1d(uy)) == pytest.approx(cf.tau_ym(), rel=1e-6)
+    assert cf.eps_ym() == pytest.approx(0.024, abs=0.0005)
+    e = cf.eps_y(uy)
+    assert e.max() == pytest.approx(cf.eps_ym(), rel=1e-9)
+    assert uy[np.argmax(e)] == pytest.approx(A, abs=1e-3 * A)       # maximum at u_y = a (AA)
+    # secondary maximum eps_ym / 3 = 0.008 at u_y = (3n - 1/2) a, i.e. 2.5 a
+    sec = (uy > 2 * A) & (uy < 3 * A)
+    assert e[sec].max() == pytest.approx(cf.eps_ym() / 3, rel=1e-6)
+    assert cf.eps_ym() / 3 == pytest.approx(0.008, abs=0.0002)
+    assert uy[sec][np.argmax(e[sec])] == pytest.approx(2.5 * A, abs=1e-3 * A)
+    assert cf.F_y_max(1.0) == 1.5 * cf.F_x_max(1.0)                  # "exactly 50 % higher"
+    assert np.max(cf.F_y(uy, 1.0)) == pytest.approx(cf.F_y_max(1.0), rel=1e-9)
+    # the tractions of Eq (28) and Eq (7) agree on the 1D path
+    assert np.allclose(cf.tau_y_1d(uy), P.tractions(np.stack([0 * uy, uy, 0 * uy], -1))[2])
+
+
+def test_unconstrained_narrow_ribbon_eqs_34_to_41():
+    ux = np.linspace(0, math.sqrt(3) * A, 2001)
+    uy = cf.lateral_for_zigzag_slide(ux)
+    assert uy.min() >= -1e-12 and uy.max() == pytest.approx(A / 2)    # between 0 and a/2 (Fig 8b)
+    u = np.stack([ux, uy, 0 * ux], -1)
+    _, tx, ty = P.tractions(u)
+    assert np.max(np.abs(ty)) < 1e-9 * cf.tau_xm()                    # Eq (34) makes tau_y = 0
+    np.testing.assert_allclose(tx, cf.tau_x_unconstrained(ux), atol=1e-9 * cf.tau_xm())  # Eq (35)
+    d = np.linspace(0, 2 * A, 20001)
+    assert np.max(cf.F_x_unconstrained(d, 1.0)) == pytest.approx(0.5 * cf.F_x_max(1.0), rel=1e-6)
+    # armchair, Eq (41): primary peak F_y_max / 3 and period 1.5 a; branches cross at (3n - 2) a / 4
+    d = np.linspace(0, 6 * A, 60001)
+    F = cf.F_y_unconstrained(d, 1.0)
+    assert F.max() == pytest.approx(cf.F_y_max(1.0) / 3, rel=1e-6)
+    np.testing.assert_allclose(cf.F_y_unconstrained(d + 1.5 * A, 1.0), F, atol=1e-9 * F.max())
+    assert cf.rigid_flake_peak(1, 1, "unconstrained-armchair") / cf.rigid_flake_peak(1, 1, "constrained-armchair") \
+        == pytest.approx(0.568, abs=0.001)                              # "0.568 tau_ym"
+
+
+def test_peeling_with_sliding_eqs_42_to_45():
+    fx = eV_per_nm_from_nN(2.7)                                        # F_x^peak = 2.7 N/m x b, b = 1 nm
+    assert cf.critical_angle_deg(fx, 1.0) == pytest.approx(24.0, abs=0.5)
+    assert nN_from_eV_per_nm(cf.F_z_peak(fx, 1.0)) == pytest.approx(1.2, abs=0.05)
+    # both forms of Eq (45) agree, and Eq (43) holds at theta_c
+    th = math.radians(cf.critical_angle_deg(fx, 1.0))
+    assert cf.F_z_peak(fx, 1.0) == pytest.approx(fx * math.tan(th), rel=1e-12)
+    assert fx == pytest.approx(IP.gamma0_eV_per_nm2 * math.cos(th) / (1 - math.cos(th)), rel=1e-12)
+    assert cf.resultant_peel_force(th, 1.0) * math.cos(th) == pytest.approx(fx, rel=1e-12)
+    G, f = cf.friction_from_peel(cf.F_z_peak(fx, 1.0), math.degrees(th), 1.0)
+    assert (G, f) == pytest.approx((IP.gamma0_eV_per_nm2, fx), rel=1e-12)
+    # armchair (Sec 5.3.1): 0.458 and 0.333 F_y_max give 20 and 23 deg, 1.4 and 1.2 nN
+    for frac, angle, force in ((0.458, 20.0, 1.4), (1 / 3, 23.0, 1.2)):
+        f = frac * cf.F_y_max(1.0)
+        assert cf.critical_angle_deg(f, 1.0) == pytest.approx(angle, abs=0.6)
+        assert nN_from_eV_per_nm(cf.F_z_peak(f, 1.0)) == pytest.approx(force, abs=0.05)
+
+
+def test_shear_strength_in_GPa_is_consistent_with_units():
+    # tau_xm = sqrt(3)/2 U1e G1 with U1e = 0.0225 J/m^2 and G1 = 29.5 /nm: 0.576 GPa
+    assert GPa_from_eV_per_nm3(cf.tau_xm()) == pytest.approx(0.866 * 0.022534 * 29.50, rel=2e-3)

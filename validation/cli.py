@@ -1,0 +1,205 @@
+"""The ``gnrvdw`` console script.
+
+Subcommands: ``analytic``, ``plot``, ``run``, ``build``, ``fit interface``,
+``fit elastic``.  Bad input exits with status 2 and one line on stderr; a run
+that fails part-way exits with status 1 and keeps every finished step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+
+EXIT_USAGE = 2
+EXIT_RUN = 1
+
+
+class UsageError(ValueError):
+    """Bad command-line input."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit status 2."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _positive_float(name):
+    def conv(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a number") from None
+        if not value > 0 or value == float("inf"):
+            raise argparse.ArgumentTypeError(f"{name} = {text!r}: must be a positive number")
+        return value
+    return conv
+
+
+def _params(path: str | None) -> tuple[InterfaceParams, MaterialParams, bool]:
+    """Parameters from --params (missing tables keep the defaults); the flag says 'all defaults'."""
+    if path is None:
+        return InterfaceParams(), MaterialParams(), True
+    ip, mp = load_parameter_file(path)
+    ip, mp = ip or InterfaceParams(), mp or MaterialParams()
+    return ip, mp, ip == InterfaceParams() and mp == MaterialParams()
+
+
+def cmd_analytic(args) -> int:
+    from .analytic import as_json, as_table, quantities  # noqa: PLC0415
+    ip, mp, defaults = _params(args.params)
+    qs = quantities(args.width_nm, args.length_nm, ip, mp)
+    if args.json:
+        print(json.dumps(as_json(qs, args.width_nm, args.length_nm), indent=1))
+    else:
+        print(as_table(qs, args.width_nm, args.length_nm, defaults))
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from . import plots  # noqa: PLC0415
+    ip, _, _ = _params(args.params)
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise UsageError(f"--out {args.out!r}: directory {str(out.parent)!r} does not exist")
+    {"tractions": plots.plot_tractions, "landscape": plots.plot_landscape}[args.what](out, ip)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from .engines import adapter  # noqa: PLC0415
+    from .recorder import RunRecorder  # noqa: PLC0415
+    from .scene import load_scene  # noqa: PLC0415
+    scene = load_scene(args.scene)
+    engine = adapter(args.engine)
+    writer = _mpi_rank() == 0
+    recorder = RunRecorder(args.out, scene, args.engine, resume=args.resume, writer=writer)
+    t0 = time.perf_counter()
+    model = engine.run(scene, recorder, progress=not args.no_progress and writer)
+    wall = time.perf_counter() - t0
+    result = recorder.finish(model=model, wall_s=wall)
+    if writer:
+        m = result["metrics"]
+        print(f"{scene.name}: {args.engine} ({model.get('fidelity', '')}), {recorder.n_steps} steps in {wall:.2f} s; "
+              f"peak {m['peak_force_nN']:.4g} nN, initial stiffness {m['initial_stiffness_N_per_m']} N/m "
+              f"-> {Path(args.out) / 'result.json'}")
+    return 0
+
+
+def _mpi_rank() -> int:
+    """Rank under mpirun (the MPI launchers set one of these), 0 otherwise."""
+    import os  # noqa: PLC0415
+    for var in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):
+        if var in os.environ:
+            return int(os.environ[var])
+    return 0
+
+
+def cmd_build(args) -> int:
+    from .engines import adapter  # noqa: PLC0415
+    from .scene import load_scene  # noqa: PLC0415
+    scene = load_scene(args.scene)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    info = adapter("lammps").build(scene, out)
+    print(f"{scene.name}: wrote {out / 'structure.extxyz'} and {out / 'structure.data'}"
+          + (f" ({info})" if isinstance(info, str) else ""))
+    return 0
+
+
+def cmd_fit(args) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.what == "interface":
+        from fitting.interface_fit import fit_interface  # noqa: PLC0415
+        summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress)
+        toml_name = "interface.toml"
+    else:
+        from fitting.elastic import fit_elastic  # noqa: PLC0415
+        summary = fit_elastic(intralayer=args.intralayer, out_dir=out, progress=not args.no_progress)
+        toml_name = "material.toml"
+    print(f"wrote {out / toml_name} and {out / 'fit.json'}")
+    if isinstance(summary, dict) and "summary" in summary and isinstance(summary["summary"], str):
+        print(summary["summary"])
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="gnrvdw", description="Peeling and sliding of graphene nanoribbons on graphene: "
+                "periodic-vdW continuum model, LAMMPS/KC reference, refits and validation.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    a = sub.add_parser("analytic", help="closed-form quantities of Secs 3 and 5, beside the paper's values")
+    a.add_argument("--width-nm", type=_positive_float("--width-nm"), default=1.0, help="ribbon width b (default 1)")
+    a.add_argument("--length-nm", type=_positive_float("--length-nm"), default=150.0, help="ribbon length L (default 150)")
+    a.add_argument("--params", metavar="FILE", help="TOML with [interface] and/or [material] tables")
+    a.add_argument("--json", action="store_true", help="print one JSON object")
+    a.set_defaults(func=cmd_analytic)
+
+    pl = sub.add_parser("plot", help="figures of the interlayer potential (Figs 2 and 9)")
+    pl.add_argument("what", choices=("tractions", "landscape"))
+    pl.add_argument("--out", required=True, metavar="FILE.png")
+    pl.add_argument("--params", metavar="FILE")
+    pl.set_defaults(func=cmd_plot)
+
+    r = sub.add_parser("run", help="run a scene file with an engine and write DIR/result.json")
+    r.add_argument("scene", metavar="SCENE.toml")
+    r.add_argument("--engine", choices=("continuum", "lammps"), default="continuum")
+    r.add_argument("--out", required=True, metavar="DIR")
+    r.add_argument("--resume", action="store_true", help="continue an interrupted run in DIR")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=cmd_run)
+
+    b = sub.add_parser("build", help="build the atomistic structure of a scene (extxyz + LAMMPS data)")
+    b.add_argument("scene", metavar="SCENE.toml")
+    b.add_argument("--out", required=True, metavar="DIR")
+    b.set_defaults(func=cmd_build)
+
+    f = sub.add_parser("fit", help="refit continuum parameters from the atomistic potentials")
+    fsub = f.add_subparsers(dest="what", required=True, parser_class=_Parser)
+    fi = fsub.add_parser("interface", help="eps0, eps1, beta from Kolmogorov-Crespi (Appendix)")
+    fi.add_argument("--kc", default="CC.KC-full", metavar="FILE", help="KC parameter file (default CC.KC-full)")
+    fi.add_argument("--variant", choices=("paper", "lammps"), default="paper")
+    fi.add_argument("--out", required=True, metavar="DIR")
+    fi.add_argument("--no-progress", action="store_true")
+    fi.set_defaults(func=cmd_fit)
+    fe = fsub.add_parser("elastic", help="Et, nu, D of the MD ribbon potential")
+    fe.add_argument("--intralayer", choices=("rebo", "airebo", "tersoff"), default="rebo")
+    fe.add_argument("--out", required=True, metavar="DIR")
+    fe.add_argument("--no-progress", action="store_true")
+    fe.set_defaults(func=cmd_fit)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except (UsageError, ParameterError, FileNotFoundError) as exc:
+        print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except ValueError as exc:  # SceneError, AtomisticSetupError, FitError: set-up failures
+        print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("gnrvdw: interrupted; finished steps are kept (use --resume)", file=sys.stderr)
+        return 130
+    except RuntimeError as exc:  # SolverError, LammpsRunError, FitConvergenceError: run failures
+        print(f"gnrvdw: run failed: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_RUN
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc) or exc.__class__.__name__
+    return " ".join(text.split())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

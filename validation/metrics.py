@@ -1,0 +1,160 @@
+"""Metrics of a load-displacement curve that mean the same for every engine.
+
+All functions take plain arrays (nm, nN) so that the continuum solver and the
+LAMMPS runs are measured by one piece of code.  Definitions (docs/result.md):
+
+* ``peak_force_nN``: the largest force along the controlled direction;
+* ``initial_stiffness_N_per_m``: slope of the controlled force at the start,
+  a least-squares line through the points with displacement below 15 % of that
+  of the first peak (at least two loaded points);
+* ``steady_force_nN``: plateau of a peel - the median of the longest run after
+  the peak where the force stays within +-3 % of its running median and which
+  spans at least 20 % of the post-peak travel; None when there is none;
+* ``period_nm``: median spacing of the primary force peaks (prominent peaks at
+  least 80 % as high as the highest); None with fewer than two periods covered;
+* ``max_strain`` / ``soliton_fwhm_nm``: from the axial-strain profile at the
+  first slip (the last equilibrium before it when the engine gives it);
+* ``critical_angle_deg``: angle of the detached part from the substrate at the
+  first slip, from a line fitted to its middle (peel-fixed, slide-lifted).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import find_peaks
+
+
+def first_peak_index(d: np.ndarray, f: np.ndarray) -> int:
+    """Index of the first prominent local maximum of f (the global maximum if none)."""
+    if len(f) < 3:
+        return int(np.argmax(f))
+    span = float(np.ptp(f)) or 1.0
+    peaks, _ = find_peaks(np.concatenate([f, [-np.inf]]), prominence=0.05 * span)
+    return int(peaks[0]) if len(peaks) else int(np.argmax(f))
+
+
+def initial_stiffness(d: np.ndarray, f: np.ndarray) -> float:
+    """Slope (nN/nm = N/m) of the force at the start of the curve."""
+    d, f = np.asarray(d, float), np.asarray(f, float)
+    if len(d) < 2:
+        return float("nan")
+    i_peak = first_peak_index(d, f)
+    d_lin = 0.15 * (d[i_peak] - d[0])
+    sel = np.flatnonzero(d - d[0] <= d_lin)
+    if len(sel) < 3:
+        sel = np.arange(min(3, len(d)))
+    slope = np.polyfit(d[sel], f[sel], 1)[0] if len(sel) >= 2 else float("nan")
+    return float(slope)
+
+
+def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: float = 0.2) -> float | None:
+    """Plateau after the peak (nN), or None (see module docstring)."""
+    d, f = np.asarray(d, float), np.asarray(f, float)
+    i0 = first_peak_index(d, f)
+    post_d, post_f = d[i0:], f[i0:]
+    if len(post_d) < 5 or post_d[-1] - post_d[0] <= 0:
+        return None
+    travel = post_d[-1] - post_d[0]
+    best = None
+    start = 0
+    n = len(post_f)
+    # two-pointer sweep: the longest window whose values stay within tol of its median
+    for end in range(n):
+        while start < end:
+            window = post_f[start:end + 1]
+            med = np.median(window)
+            if med > 0 and np.all(np.abs(window - med) <= tol * med):
+                break
+            start += 1
+        length = post_d[end] - post_d[start]
+        if length >= min_fraction * travel and (best is None or length > best[0]):
+            best = (length, start, end)
+    if best is None:
+        return None
+    window = post_f[best[1]:best[2] + 1]
+    if np.median(window) <= 0.02 * np.max(f):
+        return None  # a long run of ~0 after complete peel-off is not a plateau
+    return float(np.median(window))
+
+
+def period(d: np.ndarray, f: np.ndarray) -> float | None:
+    """Period (nm) of the controlled force in the controlled displacement, or None."""
+    d, f = np.asarray(d, float), np.asarray(f, float)
+    if len(f) < 5:
+        return None
+    span = float(np.ptp(f))
+    if span <= 0:
+        return None
+    peaks, props = find_peaks(np.concatenate([f, [-np.inf]]), prominence=0.2 * span)
+    peaks = peaks[peaks < len(f)]
+    if len(peaks) < 2:
+        return None
+    primary = peaks[f[peaks] >= 0.8 * f[peaks].max()]
+    if len(primary) < 2:
+        return None
+    T = float(np.median(np.diff(d[primary])))
+    if T <= 0 or (d[-1] - d[0]) < 2.0 * T * 0.95:
+        return None
+    return T
+
+
+def fwhm(s: np.ndarray, strain: np.ndarray) -> float | None:
+    """Full width at half maximum (nm) of a strain profile about its maximum; None if a side never halves."""
+    s, e = np.asarray(s, float), np.asarray(strain, float)
+    i = int(np.argmax(e))
+    half = 0.5 * e[i]
+    if half <= 0:
+        return None
+    left = np.flatnonzero(e[:i] < half)
+    right = np.flatnonzero(e[i:] < half)
+    if not len(left) or not len(right):
+        return None
+    j, k = left[-1], i + right[0]
+    x_left = np.interp(half, [e[j], e[j + 1]], [s[j], s[j + 1]])
+    x_right = np.interp(half, [e[k], e[k - 1]], [s[k], s[k - 1]])
+    return float(x_right - x_left)
+
+
+def detached_angle_deg(s: np.ndarray, u: np.ndarray) -> float | None:
+    """Angle (deg) from the substrate of the detached part: a line through its middle (w in 30-80 % of the max).
+
+    s: (m,) reference positions; u: (m, 3) displacements (axial, lateral, normal).
+    """
+    s, u = np.asarray(s, float), np.asarray(u, float)
+    x = s + u[:, 0]
+    w = u[:, 2]
+    w_max = float(np.max(w))
+    if w_max <= 0.05:
+        return None
+    sel = (w >= 0.3 * w_max) & (w <= 0.8 * w_max)
+    if sel.sum() < 2:
+        return None
+    slope = np.polyfit(x[sel], w[sel], 1)[0]
+    return float(abs(math.degrees(math.atan(slope))))
+
+
+def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> dict:
+    """All metrics of result.json from the curve dict and the fields at the first slip (or None)."""
+    d = np.asarray(curve["end_displacement_nm"], float)
+    forces = {k: np.asarray(v, float) for k, v in curve["force_nN"].items()}
+    f = forces[controlled]
+    out = {
+        "peak_force_nN": float(np.max(f)) if len(f) else None,
+        "peak_nN": {k: (float(v[np.argmax(np.abs(v))]) if len(v) else None) for k, v in forces.items()},
+        "initial_stiffness_N_per_m": initial_stiffness(d, f),
+        "steady_force_nN": steady_force(d, f) if mode == "peel" else None,
+        "period_nm": period(d, f),
+        "max_strain": None, "soliton_fwhm_nm": None, "critical_angle_deg": None,
+    }
+    if slip_fields is not None:
+        s, u, eps = slip_fields.s_nm, slip_fields.u_nm, slip_fields.axial_strain
+        out["max_strain"] = float(np.max(eps))
+        out["soliton_fwhm_nm"] = fwhm(s, eps)
+        if mode in ("peel-fixed", "slide-lifted"):
+            out["critical_angle_deg"] = detached_angle_deg(s, u)
+    for k, v in list(out.items()):
+        if isinstance(v, float) and not math.isfinite(v):
+            out[k] = None
+    return out

@@ -1,0 +1,251 @@
+"""The scene file (TOML, version 1): the contract between engines, the CLI and the reports.
+
+``load_scene(path)`` reads and validates a scene and returns a :class:`Scene`
+with every default filled in.  Unknown tables or keys, wrong types, missing
+required keys and out-of-range values raise :class:`SceneError` with a one-line
+message naming the key and what is allowed.  The format is documented in
+``docs/scene.md``.
+
+Engine tables (``[continuum]``, ``[atomistic]``) are validated by the engine
+adapters' ``parse_options`` so that each engine owns its own keys.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+
+ORIENTATIONS = ("zigzag", "armchair", "chiral")
+MODES = ("peel", "peel-fixed", "slide", "slide-lifted")
+CONSTRAINT_VALUES = ("free", "fixed")
+PEEL_MODES = ("peel", "peel-fixed")
+
+
+class SceneError(ValueError):
+    """A scene file is malformed or asks for something outside what is allowed."""
+
+
+def _number(table: str, key: str, value: Any, *, positive=True, allow_zero=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"[{table}] {key} = {value!r}: must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise SceneError(f"[{table}] {key} = {value!r}: must be finite")
+    if positive and (value < 0 or (value == 0 and not allow_zero)):
+        raise SceneError(f"[{table}] {key} = {value!r}: must be {'>= 0' if allow_zero else '> 0'}")
+    return value
+
+
+def _choice(table: str, key: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if value not in allowed:
+        raise SceneError(f"[{table}] {key} = {value!r}: allowed {', '.join(map(repr, allowed))}")
+    return value
+
+
+def _keys(table: str, data: Mapping[str, Any], allowed: tuple[str, ...], required: tuple[str, ...] = ()):
+    where = f"[{table}]" if table else "top level"
+    for key in data:
+        if key not in allowed:
+            raise SceneError(f"{where}: unknown key {key!r}; allowed: {', '.join(allowed)}")
+    for key in required:
+        if key not in data:
+            raise SceneError(f"{where}: missing required key {key!r}")
+
+
+@dataclass(frozen=True)
+class Ribbon:
+    length_nm: float
+    width_nm: float
+    orientation: str
+    chiral_angle_deg: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "length_nm", _number("ribbon", "length_nm", self.length_nm))
+        object.__setattr__(self, "width_nm", _number("ribbon", "width_nm", self.width_nm))
+        _choice("ribbon", "orientation", self.orientation, ORIENTATIONS)
+        if self.orientation == "chiral":
+            if self.chiral_angle_deg is None:
+                raise SceneError("[ribbon] chiral_angle_deg is required when orientation = 'chiral'")
+            angle = _number("ribbon", "chiral_angle_deg", self.chiral_angle_deg, positive=False)
+            if not 0.0 <= angle <= 180.0:
+                raise SceneError(f"[ribbon] chiral_angle_deg = {angle!r}: must be in [0, 180]")
+            object.__setattr__(self, "chiral_angle_deg", angle)
+        elif self.chiral_angle_deg is not None:
+            raise SceneError(f"[ribbon] chiral_angle_deg is only allowed with orientation = 'chiral' "
+                             f"(orientation is {self.orientation!r})")
+
+    @property
+    def angle_deg(self) -> float:
+        """Angle of the ribbon axis from the zigzag (x) axis: 0 zigzag, 90 armchair."""
+        return {"zigzag": 0.0, "armchair": 90.0}.get(self.orientation, self.chiral_angle_deg)
+
+
+@dataclass(frozen=True)
+class Loading:
+    mode: str
+    end_displacement_nm: float | None = None
+    step_nm: float | None = None
+    lift_nm: float | None = None
+
+    def __post_init__(self):
+        _choice("loading", "mode", self.mode, MODES)
+        peel = self.mode in PEEL_MODES
+        end = self.end_displacement_nm if self.end_displacement_nm is not None else (3.0 if peel else 1.0)
+        step = self.step_nm if self.step_nm is not None else (0.01 if peel else 0.0025)
+        object.__setattr__(self, "end_displacement_nm", _number("loading", "end_displacement_nm", end))
+        object.__setattr__(self, "step_nm", _number("loading", "step_nm", step))
+        if self.step_nm > self.end_displacement_nm:
+            raise SceneError(f"[loading] step_nm = {self.step_nm!r}: must be <= end_displacement_nm "
+                             f"({self.end_displacement_nm!r})")
+        if self.mode == "slide-lifted":
+            lift = self.lift_nm if self.lift_nm is not None else 2.0
+            object.__setattr__(self, "lift_nm", _number("loading", "lift_nm", lift))
+        elif self.lift_nm is not None:
+            raise SceneError(f"[loading] lift_nm is only allowed with mode = 'slide-lifted' (mode is {self.mode!r})")
+        else:
+            object.__setattr__(self, "lift_nm", 0.0)
+
+    @property
+    def controlled(self) -> str:
+        """The force component under displacement control: 'normal' for peel modes, 'axial' for slides."""
+        return "normal" if self.mode in PEEL_MODES else "axial"
+
+    @property
+    def n_steps(self) -> int:
+        return int(math.ceil(self.end_displacement_nm / self.step_nm - 1e-9))
+
+
+@dataclass(frozen=True)
+class Constraints:
+    lateral: str = "free"
+    normal: str = "free"
+
+    def __post_init__(self):
+        _choice("constraints", "lateral", self.lateral, CONSTRAINT_VALUES)
+        _choice("constraints", "normal", self.normal, CONSTRAINT_VALUES)
+
+
+@dataclass(frozen=True)
+class Output:
+    fields_every: int = 10
+
+    def __post_init__(self):
+        v = self.fields_every
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise SceneError(f"[output] fields_every = {v!r}: must be an integer >= 1")
+
+
+@dataclass(frozen=True)
+class Scene:
+    ribbon: Ribbon
+    loading: Loading
+    constraints: Constraints = field(default_factory=Constraints)
+    material: MaterialParams = field(default_factory=MaterialParams)
+    interface: InterfaceParams = field(default_factory=InterfaceParams)
+    continuum: dict = field(default_factory=dict)
+    atomistic: dict = field(default_factory=dict)
+    output: Output = field(default_factory=Output)
+    name: str = ""
+    source_path: Path | None = None
+
+    def __post_init__(self):
+        if self.loading.mode in PEEL_MODES and self.constraints.normal == "fixed":
+            raise SceneError(f"[constraints] normal = 'fixed' cannot be combined with mode = {self.loading.mode!r} "
+                             "(a peel moves the ribbon normal to the substrate)")
+        if self.loading.mode == "slide-lifted" and self.constraints.normal == "fixed":
+            raise SceneError("[constraints] normal = 'fixed' cannot be combined with mode = 'slide-lifted'")
+
+    def to_dict(self) -> dict:
+        """The scene with every default filled in (what result.json stores under "scene")."""
+        ribbon = asdict(self.ribbon)
+        if ribbon["chiral_angle_deg"] is None:
+            del ribbon["chiral_angle_deg"]
+        loading = asdict(self.loading)
+        if self.loading.mode != "slide-lifted":
+            del loading["lift_nm"]
+        return {
+            "version": 1, "name": self.name, "ribbon": ribbon, "loading": loading,
+            "constraints": asdict(self.constraints), "material": self.material.to_mapping(),
+            "interface": self.interface.to_mapping(), "continuum": dict(self.continuum),
+            "atomistic": dict(self.atomistic), "output": asdict(self.output),
+        }
+
+
+_TOP_KEYS = ("version", "name", "ribbon", "loading", "constraints", "material", "interface",
+             "continuum", "atomistic", "output")
+
+
+def _table(data: Mapping[str, Any], key: str) -> dict:
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise SceneError(f"{key!r} must be a table [{key}], got {value!r}")
+    return dict(value)
+
+
+def _param_table(table: dict, cls, name: str, base: Path):
+    """A [material]/[interface] table: inline keys, or ``file = "x.toml"`` (overridable inline)."""
+    try:
+        if "file" in table:
+            ref = table.pop("file")
+            if not isinstance(ref, str):
+                raise SceneError(f"[{name}] file = {ref!r}: must be a path string")
+            path = (base / ref) if not Path(ref).is_absolute() else Path(ref)
+            loaded = load_parameter_file(path)[0 if name == "interface" else 1]
+            if loaded is None:
+                raise SceneError(f"[{name}] file = {ref!r}: that file has no [{name}] table")
+            merged = {**loaded.to_mapping(), **table}
+            _keys(name, table, tuple(loaded.to_mapping()))
+            return cls.from_mapping(merged)
+        return cls.from_mapping(table)
+    except ParameterError as exc:
+        raise SceneError(str(exc)) from None
+
+
+def scene_from_mapping(data: Mapping[str, Any], source_path: Path | None = None) -> Scene:
+    """Validate a parsed scene mapping; engine tables go through the adapters' parse_options."""
+    from .engines import ENGINES, adapter  # noqa: PLC0415 - the adapters import this module
+
+    _keys("", data, _TOP_KEYS, required=("ribbon", "loading"))
+    if data.get("version", 1) != 1:
+        raise SceneError(f"version = {data['version']!r}: only version 1 is supported")
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        raise SceneError(f"name = {name!r}: must be a string")
+    base = source_path.parent if source_path else Path.cwd()
+
+    ribbon = _table(data, "ribbon")
+    _keys("ribbon", ribbon, ("length_nm", "width_nm", "orientation", "chiral_angle_deg"),
+          required=("length_nm", "width_nm", "orientation"))
+    loading = _table(data, "loading")
+    _keys("loading", loading, ("mode", "end_displacement_nm", "step_nm", "lift_nm"), required=("mode",))
+    constraints = _table(data, "constraints")
+    _keys("constraints", constraints, ("lateral", "normal"))
+    output = _table(data, "output")
+    _keys("output", output, ("fields_every",))
+
+    scene = Scene(
+        ribbon=Ribbon(**ribbon), loading=Loading(**loading), constraints=Constraints(**constraints),
+        material=_param_table(_table(data, "material"), MaterialParams, "material", base),
+        interface=_param_table(_table(data, "interface"), InterfaceParams, "interface", base),
+        **{table: adapter(engine).parse_options(_table(data, table)) for engine, (_, table) in ENGINES.items()},
+        output=Output(**output), name=name or (source_path.stem if source_path else "scene"),
+        source_path=source_path,
+    )
+    return scene
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a scene file (see docs/scene.md)."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"scene file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SceneError(f"scene file {str(path)!r} is not valid TOML: {exc}") from None
+    return scene_from_mapping(data, source_path=path.resolve())
