@@ -10,8 +10,9 @@ LAMMPS runs are measured by one piece of code.  Definitions (docs/result.md):
 * ``steady_force_nN``: plateau of a peel - the median of the longest run after
   the peak where the force stays within +-3 % of its running median and which
   spans at least 20 % of the post-peak travel; None when there is none;
-* ``period_nm``: median spacing of the primary force peaks (prominent peaks at
-  least 80 % as high as the highest); None with fewer than two periods covered;
+* ``period_nm``: the smallest distance between primary force peaks (prominent,
+  at least 80 % as high as the highest) by which the curve repeats itself;
+  None with fewer than two periods covered;
 * ``max_strain`` / ``soliton_fwhm_nm``: from the axial-strain profile at the
   first slip (the last equilibrium before it when the engine gives it);
 * ``critical_angle_deg``: angle of the detached part from the substrate at the
@@ -79,25 +80,39 @@ def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: 
     return float(np.median(window))
 
 
-def period(d: np.ndarray, f: np.ndarray) -> float | None:
-    """Period (nm) of the controlled force in the controlled displacement, or None."""
+def period(d: np.ndarray, f: np.ndarray, tol: float = 0.15) -> float | None:
+    """Period (nm) of the controlled force in the controlled displacement, or None.
+
+    Candidates are the distances from the first primary peak to the later ones
+    (prominent peaks at least 80 % as high as the highest); the period is the
+    smallest candidate T for which the curve repeats, f(d + T) ~ f(d) within
+    ``tol`` of its range (RMS over the overlap).  The translation test matters:
+    the two-branch armchair curve of Eq (41) has equal peaks every 0.75 a that
+    are mirror images of each other, and its period is 1.5 a.  None when fewer
+    than two periods are covered.
+    """
     d, f = np.asarray(d, float), np.asarray(f, float)
     if len(f) < 5:
         return None
     span = float(np.ptp(f))
     if span <= 0:
         return None
-    peaks, props = find_peaks(np.concatenate([f, [-np.inf]]), prominence=0.2 * span)
+    peaks, _ = find_peaks(np.concatenate([f, [-np.inf]]), prominence=0.2 * span)
     peaks = peaks[peaks < len(f)]
-    if len(peaks) < 2:
-        return None
-    primary = peaks[f[peaks] >= 0.8 * f[peaks].max()]
+    primary = peaks[f[peaks] >= 0.8 * f[peaks].max()] if len(peaks) else peaks
     if len(primary) < 2:
         return None
-    T = float(np.median(np.diff(d[primary])))
-    if T <= 0 or (d[-1] - d[0]) < 2.0 * T * 0.95:
-        return None
-    return T
+    d0 = d[primary[0]]
+    for T in d[primary[1:]] - d0:
+        if (d[-1] - d[0]) < 2.0 * T * 0.95:
+            return None
+        x = d[(d >= d0) & (d + T <= d[-1])]
+        if len(x) < 3:
+            return None
+        rms = float(np.sqrt(np.mean((np.interp(x + T, d, f) - np.interp(x, d, f)) ** 2)))
+        if rms <= tol * span:
+            return float(T)
+    return None
 
 
 def fwhm(s: np.ndarray, strain: np.ndarray) -> float | None:

@@ -1,0 +1,56 @@
+"""Metrics of result.json, measured on closed-form curves and profiles whose answers are known."""
+
+import math
+
+import numpy as np
+import pytest
+
+from continuum import InterfaceParams, MaterialParams
+from continuum import closed_form as cf
+from continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
+from validation import metrics
+
+IP, MP = InterfaceParams(), MaterialParams()
+A = IP.bond_nm
+
+
+def test_period_and_stiffness_of_eq21():
+    d = np.arange(0, 1.0, 0.0025)
+    f = nN_from_eV_per_nm(cf.F_x(d, 1.0))
+    assert metrics.period(d, f) == pytest.approx(math.sqrt(3) * A, rel=0.01)
+    # the small-displacement slope of Eq (21) is K_x^inf = b sqrt(Et k_x) (Eq 27): the metric must find it
+    assert metrics.initial_stiffness(d, f) == pytest.approx(N_per_m_from_eV_per_nm2(cf.K_x(1.0)), rel=0.01)
+    assert metrics.steady_force(d, f) is None
+
+
+def test_period_of_the_two_branch_armchair_curve():
+    d = np.arange(0, 8 * A, 0.002)
+    assert metrics.period(d, nN_from_eV_per_nm(cf.F_y_unconstrained(d, 1.0))) == pytest.approx(1.5 * A, rel=0.01)
+    # constrained armchair (Eq 31): primary and secondary peaks, the period is 3a, not the peak spacing
+    assert metrics.period(d, nN_from_eV_per_nm(cf.F_y(d, 1.0))) == pytest.approx(3 * A, rel=0.01)
+
+
+def test_period_needs_two_periods():
+    d = np.arange(0, 1.5 * math.sqrt(3) * A, 0.002)
+    assert metrics.period(d, nN_from_eV_per_nm(cf.F_x(d, 1.0))) is None
+
+
+def test_fwhm_of_the_sine_gordon_soliton():
+    """Eq (17) on an infinite ribbon: eps = eps_xm sech(x / lambda_x), whose FWHM is 2 arccosh(2) lambda_x."""
+    lx = cf.lambda_x(IP, MP)
+    x = np.linspace(0, 150, 3001)
+    eps = cf.eps_xm() / np.cosh((x - 80.0) / lx)
+    assert metrics.fwhm(x, eps) == pytest.approx(2 * math.acosh(2) * lx, rel=1e-3)
+    assert metrics.fwhm(x, np.exp(-x)) is None  # the maximum sits on the boundary: no full width
+
+
+def test_detached_angle():
+    s = np.linspace(0, 10, 201)
+    theta = math.radians(24.0)
+    # flat for s < 8, then a straight detached part at 24 deg (inextensible: x = 8 + (s - 8) cos, w = (s - 8) sin)
+    u = np.zeros((len(s), 3))
+    det = s > 8
+    u[det, 0] = (s[det] - 8) * (math.cos(theta) - 1)
+    u[det, 2] = (s[det] - 8) * math.sin(theta)
+    assert metrics.detached_angle_deg(s, u) == pytest.approx(24.0, abs=1e-6)
+    assert metrics.detached_angle_deg(s, np.zeros_like(u)) is None
