@@ -119,7 +119,9 @@ def cmd_fit(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "interface":
         from fitting.interface_fit import fit_interface  # noqa: PLC0415
-        summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress)
+        summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress,
+                                lammps_rcut_A=None if args.cutoff_nm is None else 10.0 * args.cutoff_nm,
+                                lammps_taper=None if args.taper is None else bool(args.taper))
         toml_name = "interface.toml"
     else:
         from fitting.elastic import fit_elastic  # noqa: PLC0415
@@ -167,6 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
     fi = fsub.add_parser("interface", help="eps0, eps1, beta from Kolmogorov-Crespi (Appendix)")
     fi.add_argument("--kc", default="CC.KC-full", metavar="FILE", help="KC parameter file (default CC.KC-full)")
     fi.add_argument("--variant", choices=("paper", "lammps"), default="paper")
+    fi.add_argument("--cutoff-nm", type=_positive_float("--cutoff-nm"), default=None,
+                    help="kolmogorov/crespi/full cutoff for the lammps variant and the LAMMPS references (default 1.6)")
+    fi.add_argument("--taper", type=int, choices=(0, 1), default=None,
+                    help="its taper flag (default 0; CH_taper.KC was parametrised with 1)")
     fi.add_argument("--out", required=True, metavar="DIR")
     fi.add_argument("--no-progress", action="store_true")
     fi.set_defaults(func=cmd_fit)

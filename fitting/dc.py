@@ -1,0 +1,263 @@
+"""Discrete-continuum (DC) atom-monolayer energy W_DC(x, y, z) (Eqs A3-A4) and the rigid-bilayer energy.
+
+A carbon atom at (x, y, z) above a rigid, flat, infinite graphene sheet (z = 0)
+interacts with every sheet atom through the KC pair energy (Eq A1) with both
+normals along z (flat layers).  Two variants of the same sum:
+
+``paper``  (the Appendix): the discrete sum over sheet atoms with in-plane
+           distance rho <= r_cut = 20 A, multiplied by the smoothing function
+           phi of Eq A4 (d = 2 A), plus the continuum tail of Eq A3,
+           -5 gamma/3 (z0^2 / (z^2 + r_cut^2))^2 with gamma = 3/10 pi A rho_s z0^2,
+           which is exactly the integral of -A (z0/r)^6 over rho > r_cut.
+``lammps`` pair kolmogorov/crespi/full as LAMMPS computes it: every pair with
+           3D distance r < r_cut (the pair_style cutoff), with the taper
+           Tap(r/r_cut) = 20 x^7 - 70 x^6 + 84 x^5 - 35 x^4 + 1 (interlayer_taper.h)
+           on both the repulsive and the -A (z0/r)^6 part when its taper flag is 1;
+           with the flag 0 LAMMPS adds ``-offset`` = A (z0/r_cut)^6 to the repulsive
+           energy of each *ordered* pair (calc_FRep loops over the full list),
+           i.e. +2 A (z0/r_cut)^6 per pair, and leaves the vdW part unshifted
+           (calc_FvdW).  We reproduce that bookkeeping so the energies agree to
+           round-off; it is LAMMPS's convention, not physics.
+
+Where the paper is silent: Eq A4 writes phi(r) without saying which r.  The
+region P of Eq A3 and the continuum tail are both defined by the in-plane
+distance rho = sqrt(r_ij^2 - z_i^2), so we apply phi to rho (the only choice for
+which the tail starts where the discrete sum stops).  Using the 3D r instead
+changes W0(3.34 A) by ~0.01 meV (0.03 %) and W1 not at all.  rho_s in gamma is
+the lattice's own density 4 / (3 sqrt3 a^2) = 0.3818 A^-2 (the paper rounds to
+0.382).
+
+Geometry (the paper's Fig A1a): x along zigzag, y along armchair, the origin at
+the centre of a hexagon of the sheet; carbon atoms at (0, +-a), (+-sqrt3 a/2,
++-a/2); lattice vectors (sqrt3 a, 0) and (sqrt3 a/2, 3a/2).
+
+Units: Angstrom and meV (the KC files' and the Appendix's units), named.
+Shapes: points broadcast; ``energy_meV(x, y, z)`` returns the broadcast shape.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import FitError
+from .kc import KCParams, kc_repulsive_meV
+
+BOND_A = 1.42
+VARIANTS = ("paper", "lammps")
+
+
+@dataclass(frozen=True)
+class DCVariant:
+    """How the infinite sum is cut off.
+
+    name        : 'paper' or 'lammps'
+    rcut_A      : r_cut (paper: in-plane, 20 A; lammps: 3D pair cutoff, 16 A by default)
+    smoothing_A : d of Eq A4 (paper only)
+    taper       : LAMMPS taper flag (lammps only; default 0 as in our MD runs)
+    """
+
+    name: str = "paper"
+    rcut_A: float = 20.0
+    smoothing_A: float = 2.0
+    taper: bool = True
+
+    def __post_init__(self):
+        if self.name not in VARIANTS:
+            raise FitError(f"variant = {self.name!r}: allowed: {', '.join(VARIANTS)}")
+        if not (math.isfinite(self.rcut_A) and self.rcut_A > 4.0):
+            raise FitError(f"rcut_A = {self.rcut_A!r}: must be > 4 Angstrom")
+        if self.name == "paper" and not (0.0 < self.smoothing_A < self.rcut_A):
+            raise FitError(f"smoothing_A = {self.smoothing_A!r}: must be in (0, rcut_A)")
+
+
+def make_variant(name: str, rcut_A: float | None = None, taper: bool | None = None) -> DCVariant:
+    """The paper's (r_cut 20 A, d 2 A, tail) or the LAMMPS-equivalent variant.
+
+    The LAMMPS defaults (16 A, taper flag 0) are those of our MD reference
+    (:mod:`atomistic.lammps_run`'s ``cutoff_nm = 1.6``, ``taper = False``).
+    """
+    if name == "paper":
+        return DCVariant("paper", 20.0 if rcut_A is None else float(rcut_A), 2.0, False)
+    if name == "lammps":
+        return DCVariant("lammps", 16.0 if rcut_A is None else float(rcut_A), 0.0,
+                         False if taper is None else bool(taper))
+    raise FitError(f"variant = {name!r}: allowed: {', '.join(VARIANTS)}")
+
+
+def lammps_taper(x):
+    """Tap(x) of LAMMPS's interlayer_taper.h, x = r / r_cut; 0 for x >= 1."""
+    x = np.asarray(x, dtype=float)
+    t = ((((((20.0 * x - 70.0) * x + 84.0) * x - 35.0) * x + 0.0) * x + 0.0) * x + 0.0) * x + 1.0
+    return np.where(x < 1.0, t, 0.0)
+
+
+def smoothing_phi(rho_A, rcut_A: float, d_A: float):
+    """Eq A4: 1 below r_cut - d, 1/2 [1 - cos(pi (rho - r_cut)/d)] up to r_cut, 0 beyond."""
+    rho = np.asarray(rho_A, dtype=float)
+    mid = 0.5 * (1.0 - np.cos(np.pi * (rho - rcut_A) / d_A))
+    return np.where(rho <= rcut_A - d_A, 1.0, np.where(rho < rcut_A, mid, 0.0))
+
+
+# --- graphene geometry ----------------------------------------------------------
+
+def lattice_vectors_A(bond_A: float = BOND_A) -> np.ndarray:
+    """(2, 2): rows a1 = (sqrt3 a, 0), a2 = (sqrt3 a/2, 3a/2)."""
+    s3 = math.sqrt(3.0)
+    return np.array([[s3 * bond_A, 0.0], [0.5 * s3 * bond_A, 1.5 * bond_A]])
+
+
+def basis_A(bond_A: float = BOND_A) -> np.ndarray:
+    """(2, 2): the two atoms of the cell, (0, a) and (sqrt3 a/2, a/2); the origin is a hexagon centre."""
+    return np.array([[0.0, bond_A], [0.5 * math.sqrt(3.0) * bond_A, 0.5 * bond_A]])
+
+
+def areal_density_per_A2(bond_A: float = BOND_A) -> float:
+    """rho_s = 1/A0 = 4 / (3 sqrt3 a^2) atoms per A^2."""
+    return 4.0 / (3.0 * math.sqrt(3.0) * bond_A**2)
+
+
+def stacking_shift_A(name: str, bond_A: float = BOND_A) -> tuple[float, float]:
+    """In-plane shift of the upper layer from AA (the (x, y) of Eq A8): AA (0,0), AB (0,-a), SP (sqrt3 a/2, 0)."""
+    shifts = {"AA": (0.0, 0.0), "AB": (0.0, -bond_A), "SP": (0.5 * math.sqrt(3.0) * bond_A, 0.0)}
+    if name not in shifts:
+        raise FitError(f"stacking = {name!r}: allowed: AA, AB, SP")
+    return shifts[name]
+
+
+def sheet_atoms_A(radius_A: float, bond_A: float = BOND_A) -> np.ndarray:
+    """(M, 2) sheet-atom positions within ``radius_A`` of the origin."""
+    L = lattice_vectors_A(bond_A)
+    n = int(math.ceil(radius_A / (1.5 * bond_A))) + 2
+    i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij")
+    cells = i.reshape(-1, 1) * L[0] + j.reshape(-1, 1) * L[1]
+    pts = (cells[:, None, :] + basis_A(bond_A)[None, :, :]).reshape(-1, 2)
+    return pts[np.einsum("ij,ij->i", pts, pts) <= radius_A**2]
+
+
+def fold_in_plane_A(x, y, bond_A: float = BOND_A):
+    """Translate (x, y) by sheet lattice vectors into the cell centred on the origin (W is periodic)."""
+    L = lattice_vectors_A(bond_A)
+    inv = np.linalg.inv(L.T)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    f1 = inv[0, 0] * x + inv[0, 1] * y
+    f2 = inv[1, 0] * x + inv[1, 1] * y
+    f1 -= np.round(f1)
+    f2 -= np.round(f2)
+    return f1 * L[0, 0] + f2 * L[1, 0], f1 * L[0, 1] + f2 * L[1, 1]
+
+
+# --- the atom-monolayer energy -------------------------------------------------
+
+class AtomMonolayer:
+    """W_DC(x, y, z): energy (meV) of one carbon atom at (x, y, z) over the rigid flat sheet.
+
+    Vectorised: the point is folded into the central cell (|x|,|y| <~ 1.3 a) and
+    summed against a fixed list of sheet atoms covering r_cut plus that cell, in
+    chunks of ``chunk`` points.  Beyond r_cut the weight is exactly 0, so the
+    fixed list gives the exact sum.
+    """
+
+    def __init__(self, kc: KCParams, variant: DCVariant | str = "paper", bond_A: float = BOND_A,
+                 chunk: int = 512):
+        self.kc = kc
+        self.variant = make_variant(variant) if isinstance(variant, str) else variant
+        self.bond_A = float(bond_A)
+        self.rho_s = areal_density_per_A2(self.bond_A)
+        self.atoms = sheet_atoms_A(self.variant.rcut_A + 2.0 * self.bond_A, self.bond_A)
+        self.chunk = int(chunk)
+        v, p = self.variant, kc
+        # The exponential (repulsive) part is below 1e-15 of its contact value once
+        # lambda (r - z0) > 36, so it is summed only over the atoms nearer than that
+        # (plus the folded cell's reach): round-off-level, ~2x faster.
+        r_rep = min(v.rcut_A, p.z0_A + 36.0 / p.lambda_per_A) + 2.0 * self.bond_A
+        d2 = np.einsum("ij,ij->i", self.atoms, self.atoms)
+        order = np.argsort(d2, kind="stable")
+        self.atoms = self.atoms[order]
+        self._n_near = int(np.searchsorted(d2[order], r_rep**2, side="right"))
+        # atoms that are inside r_cut - d for every folded point: weight exactly 1
+        r_in = max(v.rcut_A - v.smoothing_A - 2.0 * self.bond_A, 0.0) if v.name == "paper" else 0.0
+        self._n_inner = int(np.searchsorted(d2[order], r_in**2, side="left"))
+        # gamma = 3/10 pi A rho_s z0^2 (Eq A3's text): continuum -A (z0/r)^6 beyond rho = r_cut
+        self.gamma_meV = 0.3 * math.pi * p.A_meV * self.rho_s * p.z0_A**2
+        self._shift_meV = 2.0 * p.A_meV * (p.z0_A / v.rcut_A) ** 6 if (v.name == "lammps" and not v.taper) else 0.0
+
+    def tail_meV(self, z_A):
+        """Continuum part of Eq A3 (paper variant; 0 for lammps)."""
+        if self.variant.name != "paper":
+            return np.zeros_like(np.asarray(z_A, dtype=float))
+        z = np.asarray(z_A, dtype=float)
+        return -5.0 * self.gamma_meV / 3.0 * (self.kc.z0_A**2 / (z**2 + self.variant.rcut_A**2)) ** 2
+
+    def _pairs_meV(self, dx, dy, z):
+        """Sum over the sheet atoms (last axis) of the weighted KC pair energy, meV."""
+        p, v = self.kc, self.variant
+        n = self._n_near
+        rho2 = dx * dx + dy * dy
+        r2 = rho2 + z * z
+        att = -p.A_meV * (p.z0_A**2 / r2) ** 3
+        r_near = np.sqrt(r2[:, :n])
+        rep = kc_repulsive_meV(r_near, rho2[:, :n], rho2[:, :n], p)
+        if v.name == "paper":
+            k = self._n_inner
+            w = np.ones_like(rho2)
+            w[:, k:] = smoothing_phi(np.sqrt(rho2[:, k:]), v.rcut_A, v.smoothing_A)
+            return (att * w).sum(axis=-1) + (rep * w[:, :n]).sum(axis=-1)
+        if v.taper:
+            w = lammps_taper(np.sqrt(r2) / v.rcut_A)
+            return (att * w).sum(axis=-1) + (rep * w[:, :n]).sum(axis=-1)
+        inside = r2 < v.rcut_A**2
+        return (np.where(inside, att + self._shift_meV, 0.0).sum(axis=-1)
+                + np.where(inside[:, :n], rep, 0.0).sum(axis=-1))
+
+    def energy_meV(self, x_A, y_A, z_A):
+        """W_DC at the broadcast points (meV); z must be > 0."""
+        x, y, z = np.broadcast_arrays(np.asarray(x_A, float), np.asarray(y_A, float), np.asarray(z_A, float))
+        shape = x.shape
+        x, y, z = x.ravel(), y.ravel(), z.ravel()
+        if z.size and not np.all(z > 0):
+            raise FitError("z_A must be > 0 (the atom above the sheet)")
+        xf, yf = fold_in_plane_A(x, y, self.bond_A)
+        out = np.empty(x.size)
+        ax, ay = self.atoms[:, 0], self.atoms[:, 1]
+        for s in range(0, x.size, self.chunk):
+            sl = slice(s, s + self.chunk)
+            dx = xf[sl, None] - ax[None, :]
+            dy = yf[sl, None] - ay[None, :]
+            out[sl] = self._pairs_meV(dx, dy, z[sl, None])
+        out += self.tail_meV(z)
+        return out.reshape(shape)
+
+    __call__ = energy_meV
+
+    # --- Eq A5 two-point fit ---
+    def two_point_W0_W1_meV(self, z_A):
+        """(W0, W1) at each z from Eq A5 at (0, 0) [= W0 + 6 W1] and (a/sqrt3, 0) [= W0]."""
+        z = np.asarray(z_A, dtype=float)
+        w_centre = self.energy_meV(0.0, 0.0, z)
+        w0 = self.energy_meV(self.bond_A / math.sqrt(3.0), 0.0, z)
+        return w0, (w_centre - w0) / 6.0
+
+    # --- rigid bilayer ---
+    def bilayer_meV_per_atom(self, shift_x_A, shift_y_A, z_A):
+        """Interlayer energy per atom of one layer of a rigid periodic bilayer (meV).
+
+        The upper layer is the lower one translated by (shift_x, shift_y, z)
+        (shift from AA, as x, y of Eq A8).  Each interlayer pair is counted once
+        by summing W_DC over the upper layer's atoms; per atom = mean over its
+        two-atom basis.
+        """
+        sx, sy, z = np.broadcast_arrays(np.asarray(shift_x_A, float), np.asarray(shift_y_A, float),
+                                        np.asarray(z_A, float))
+        b = basis_A(self.bond_A)
+        tot = 0.0
+        for bx, by in b:
+            tot = tot + self.energy_meV(sx + bx, sy + by, z)
+        return tot / len(b)
+
+    def stacking_meV_per_atom(self, stacking: str, z_A):
+        sx, sy = stacking_shift_A(stacking, self.bond_A)
+        return self.bilayer_meV_per_atom(sx, sy, z_A)
