@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .errors import ParameterError
 from .parameters import InterfaceParams, MaterialParams
@@ -136,10 +135,13 @@ def tau_y_1d(uy, ip: InterfaceParams = _I):
 
 
 def tau_ym(ip: InterfaceParams = _I) -> float:
-    """Maximum of Eq (28), 1.76 U1e G1 in the paper (computed here to full precision)."""
-    res = minimize_scalar(lambda t: -(math.sin(t) + math.sin(0.5 * t)), bounds=(0.0, math.pi), method="bounded",
-                          options={"xatol": 1e-12})
-    return -res.fun * ip.u1e_eV_per_nm2 * ip.G1_per_nm
+    """Maximum of Eq (28), 1.76 U1e G1 in the paper (here in closed form).
+
+    d/dt [sin t + sin(t/2)] = 0 gives 2c^2 + c/2 - 1 = 0 with c = cos(t/2), so
+    c = (sqrt(33) - 1) / 8 and the maximum is 1.7602 U1e G1.
+    """
+    t = 2.0 * math.acos((math.sqrt(33.0) - 1.0) / 8.0)
+    return (math.sin(t) + math.sin(0.5 * t)) * ip.u1e_eV_per_nm2 * ip.G1_per_nm
 
 
 def eps_y(uy, ip: InterfaceParams = _I, mp: MaterialParams = _M):
