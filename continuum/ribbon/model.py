@@ -1,0 +1,507 @@
+"""The discrete energy of a narrow ribbon on the periodic interface (Secs. 2, 4), its gradient and banded Hessian.
+
+The ribbon (length L, width b << L) is a 1D structure along its axis s in [0, L]
+(s = 0 the tail, s = L the pulled end) with up to three nodal displacement
+fields in the ribbon frame: axial u, lateral v, normal w.
+
+Energy, all in eV (lengths nm), ``E(q) = E_stretch + E_bend + E_inplane + E_interface``:
+
+* **Axial-normal plane, exact for large rotations** (a discrete elastica): node i
+  sits at ``X_i = (s_i + u_i, w_i)``; segment e (nodes i, i+1) has length ``r_e``
+  and stretch ``r_e / h_e - 1``; ``E_stretch = sum 1/2 Et b h_e (r_e/h_e - 1)^2``.
+  The turning angle between consecutive segments ``theta_i = atan2(d1 x d2, d1 . d2)``
+  is the discrete curvature times the dual length ``hbar_i``:
+  ``E_bend = sum 1/2 D b theta_i^2 / hbar_i``.  A 90-degree peel (detached part
+  vertical) is just a chain whose segments turned by 90 degrees.
+* **In-plane bending** of the lateral deflection (Sec. 5.2.2, snake-like sliding),
+  small rotations: ``phi_e = (v_{i+1} - v_i) / h_e``,
+  ``E_inplane = sum 1/2 (Et b^3 / 12) (phi_e - phi_{e-1})^2 / hbar_i``.  The lateral
+  deflection does not enter the stretch (``v'^2 / 2 ~ 1e-4`` is far below the
+  soliton strains of ~1e-2, an approximation the paper's shells do not make).
+* **Interface**: ``b * int U(u - eta phi, v, w) ds d(eta)`` with U of Eqs (1)-(4)
+  (``InterfacePotential``, ribbon frame) at Gauss points along each element
+  (linear interpolation of u, v, w) and across the width: a point at lateral
+  offset eta of a ribbon rotated in plane by phi = v' has the extra axial
+  displacement -eta phi, so the registry changes across the width.  One point
+  across the width when there is no lateral field (phi = 0).  U is evaluated
+  at the material point's displacement relative to the substrate; in the
+  detached part U -> 0, so how U is sampled there is immaterial.
+
+Unknowns.  Full nodal vector ``Q`` of shape (n, 3); a field that is not in
+``fields`` is zero (a ``fixed`` constraint), and the pulled end's ``prescribed``
+components take the grip's values.  The reduced vector ``q`` holds the rest,
+node-major (node 0 fields, node 1 fields, ...) so that the Hessian is banded with
+half-bandwidth <= 3 * n_fields - 1.
+
+Energies are relative to the flat AB start (Q = 0).  The reaction (force the grip
+applies to the ribbon, eV/nm) is dE/dQ at the prescribed end components.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..parameters import InterfaceParams, MaterialParams
+from .. import potential as _pot
+from ..potential import InterfacePotential
+
+FIELDS = ("axial", "lateral", "normal")
+_COMP = {"axial": 0, "lateral": 1, "normal": 2}
+
+
+@dataclass(frozen=True)
+class RibbonSpec:
+    """What a ribbon model is: geometry, materials, fields, mesh, which end components the grip holds.
+
+    nodes_nm   : (n,) increasing node positions from 0 to length_nm
+    fields     : subset of ("axial", "lateral", "normal") that are unknowns (others fixed at 0)
+    prescribed : end components held by the grip (their values are given per evaluation)
+    grip_clamps_rotation : the grip holds the in-plane rotation of the pulled end (v' = 0 over the last
+                 element: the lateral displacements of the last two nodes are one unknown, or both take the
+                 grip's value when the grip holds the lateral motion).  This is the boundary condition of the
+                 paper's shells, whose end edge is displaced as a whole (every edge node gets the same axial
+                 displacement, so the edge cannot rotate in plane), and of the MD grip, a rigid group of atoms.
+                 A free end rotation lets the armchair ribbon leave the straight path earlier: its
+                 unconstrained peak drops from 0.457 to 0.411 F_y^max (paper: 0.458).  See
+                 ``plan.grip_clamps_rotation_for`` for which loading modes use it.
+    """
+
+    length_nm: float
+    width_nm: float
+    nodes_nm: np.ndarray
+    angle_deg: float = 0.0
+    fields: tuple[str, ...] = FIELDS
+    prescribed: tuple[str, ...] = ("axial",)
+    material: MaterialParams = field(default_factory=MaterialParams)
+    interface: InterfaceParams = field(default_factory=InterfaceParams)
+    gauss_axis: int = 2
+    gauss_width: int | None = None  # None: 3 with a lateral field, else 1
+    grip_clamps_rotation: bool = True
+
+    def __post_init__(self):
+        nodes = np.asarray(self.nodes_nm, dtype=float)
+        object.__setattr__(self, "nodes_nm", nodes)
+        if not (self.length_nm > 0):
+            raise ParameterError(f"length_nm = {self.length_nm!r}: must be > 0")
+        if not (self.width_nm > 0):
+            raise ParameterError(f"width_nm = {self.width_nm!r}: must be > 0")
+        if nodes.ndim != 1 or nodes.size < 3 or np.any(np.diff(nodes) <= 0):
+            raise ParameterError("nodes_nm: must be an increasing array of >= 3 positions")
+        if abs(nodes[0]) > 1e-12 or abs(nodes[-1] - self.length_nm) > 1e-9 * self.length_nm:
+            raise ParameterError("nodes_nm: must run from 0 to length_nm")
+        for name, group in (("fields", self.fields), ("prescribed", self.prescribed)):
+            bad = [f for f in group if f not in FIELDS]
+            if bad:
+                raise ParameterError(f"{name} = {group!r}: allowed {', '.join(FIELDS)}")
+        if not self.fields:
+            raise ParameterError("fields: at least one field is needed")
+        if self.gauss_axis not in (1, 2, 3, 4):
+            raise ParameterError(f"gauss_axis = {self.gauss_axis!r}: allowed 1..4")
+        gw = self.gauss_width if self.gauss_width is not None else (3 if "lateral" in self.fields else 1)
+        if gw not in (1, 2, 3, 4):
+            raise ParameterError(f"gauss_width = {gw!r}: allowed 1..4")
+        object.__setattr__(self, "gauss_width", gw)
+
+    @property
+    def n_nodes(self) -> int:
+        return self.nodes_nm.size
+
+
+def _band_pairs(r: np.ndarray, bw: int, nred: int):
+    """Flat indices into the (bw+1, nred) upper band storage for local pairs (a, b) with r_a <= r_b.
+
+    r : (m, k) reduced indices (-1 = not an unknown).  Returns (mask (m,k,k), flat)."""
+    ri, rj = r[:, :, None], r[:, None, :]
+    ok = (ri >= 0) & (rj >= 0) & (ri <= rj)
+    flat = ((bw + ri - rj) * nred + rj)[ok]
+    return ok, flat
+
+
+class RibbonModel:
+    """The discrete energy ``E(q; end)`` with analytic gradient and banded Hessian.
+
+    ``end`` is a length-3 array (axial, lateral, normal) of the grip's values for
+    the prescribed end components (the other entries are ignored).
+    """
+
+    def __init__(self, spec: RibbonSpec):
+        self.spec = spec
+        s = spec.nodes_nm
+        n = s.size
+        self.n_nodes = n
+        self.h = np.diff(s)  # (n-1,)
+        self.hbar = 0.5 * (self.h[:-1] + self.h[1:])  # (n-2,) dual lengths at interior nodes
+        mp, ip, b = spec.material, spec.interface, spec.width_nm
+        self.EA = mp.youngs_2d_eV_per_nm2 * b
+        self.EI_in = mp.youngs_2d_eV_per_nm2 * b**3 / 12.0
+        self.DB = mp.bending_eV * b
+        self.pot = InterfacePotential(ip, spec.angle_deg)
+        R = _pot.rotation(spec.angle_deg)
+        self._R = None if np.allclose(R, np.eye(3), atol=1e-15) else R
+        self._c1 = ip.epsilon1_meV * 1e-3 / ip.cell_area_nm2  # eps1 / A0, Eq (4)
+        self.has = {f: (f in spec.fields) for f in FIELDS}
+
+        # full -> reduced index map.  ``owner`` maps every full dof to the dof whose value it takes: itself,
+        # except the lateral of node n-2 when the grip clamps the end rotation (it follows the end node's).
+        free = np.zeros((n, 3), dtype=bool)
+        for f in spec.fields:
+            free[:, _COMP[f]] = True
+        self.pres_comp = np.array(sorted(_COMP[f] for f in spec.prescribed), dtype=int)
+        free[n - 1, self.pres_comp] = False
+        owner = np.arange(3 * n)
+        self._tied = bool(spec.grip_clamps_rotation and self.has["lateral"])
+        self._lat_prev, self._lat_end = 3 * (n - 2) + 1, 3 * (n - 1) + 1
+        if self._tied:
+            owner[self._lat_prev] = self._lat_end
+            free[n - 2, 1] = False
+        self.free_full = free  # the independent unknowns
+        indep = -np.ones(3 * n, dtype=int)
+        indep[free.ravel()] = np.arange(int(free.sum()))
+        red = indep[owner]
+        self.red = red
+        self.n_dofs = int(free.sum())
+        if self.n_dofs == 0:
+            raise ParameterError("the ribbon has no unknowns (every field fixed)")
+
+        # --- local dof index tables (full indices 3*node + comp) ---
+        i = np.arange(n - 1)
+        self._seg_idx = np.stack([3 * i, 3 * i + 2, 3 * i + 3, 3 * i + 5], axis=1)  # (u_i, w_i, u_j, w_j)
+        c = np.arange(1, n - 1)
+        self._turn_idx = np.stack([3 * (c - 1), 3 * (c - 1) + 2, 3 * c, 3 * c + 2, 3 * (c + 1), 3 * (c + 1) + 2], axis=1)
+        self._inpl_idx = np.stack([3 * (c - 1) + 1, 3 * c + 1, 3 * (c + 1) + 1], axis=1)
+        self._el_idx = np.stack([3 * i, 3 * i + 1, 3 * i + 2, 3 * i + 3, 3 * i + 4, 3 * i + 5], axis=1)
+
+        self.use_elastica = True  # axial stretch always; bending only matters with a normal field
+        self.use_bend = self.has["normal"] or "normal" in spec.prescribed
+        self.use_inplane = self.has["lateral"]
+
+        # Gauss points: along each element (xg in [0,1], weights wg sum 1) and across the width (eta, we sum 1)
+        xg, wg = np.polynomial.legendre.leggauss(spec.gauss_axis)
+        self.N2 = 0.5 * (xg + 1.0)  # (g,)
+        self.N1 = 1.0 - self.N2
+        self.wg = 0.5 * wg
+        xk, wk = np.polynomial.legendre.leggauss(spec.gauss_width) if spec.gauss_width > 1 else (np.zeros(1), np.full(1, 2.0))
+        self.eta = 0.5 * b * xk  # (k,)
+        self.wk = 0.5 * wk
+        # quadrature weights (e, g, k) in nm^2 (integrate over ds * d eta)
+        self.W = self.h[:, None, None] * self.wg[None, :, None] * self.wk[None, None, :] * b
+
+        # --- scatter tables into the reduced gradient and band ---
+        terms = [("seg", self._seg_idx)]
+        if self.use_bend:
+            terms.append(("turn", self._turn_idx))
+        if self.use_inplane:
+            terms.append(("inpl", self._inpl_idx))
+        terms.append(("el", self._el_idx))
+        self._terms = terms
+        bw = 0
+        for _, idx in terms:
+            r = red[idx]
+            rr = np.where(r >= 0, r, np.nan)
+            with np.errstate(invalid="ignore"):
+                span = np.nanmax(rr, axis=1) - np.nanmin(rr, axis=1)
+            if np.any(np.isfinite(span)):
+                bw = max(bw, int(np.nanmax(span)))
+        self.bw = bw
+        gsel, gidx, hsel, hflat = {}, [], {}, []
+        for name, idx in terms:
+            r = red[idx]
+            gsel[name] = r >= 0
+            gidx.append(r[r >= 0])
+            ok, flat = _band_pairs(r, bw, self.n_dofs)
+            hsel[name] = ok
+            hflat.append(flat)
+        self._gsel, self._hsel = gsel, hsel
+        self._gidx = np.concatenate(gidx)
+        self._hflat = np.concatenate(hflat)
+        # end-node full indices for reactions
+        self._end_full = 3 * (n - 1) + np.arange(3)
+
+        # constant in-plane bending matrices (m, 3, 3)
+        if self.use_inplane:
+            h1, h2 = self.h[:-1], self.h[1:]
+            J = np.stack([1.0 / h1, -1.0 / h1 - 1.0 / h2, 1.0 / h2], axis=1)
+            self._inpl_K = (self.EI_in / self.hbar)[:, None, None] * J[:, :, None] * J[:, None, :]
+
+        self.E_ref = 0.0
+        self.E_ref = self._energy_full(np.zeros((n, 3)))
+
+    # ------------------------------------------------------------------ vectors
+    def full(self, q: np.ndarray, end) -> np.ndarray:
+        """Q (n, 3) from the reduced q (n_dofs,) and the grip values ``end`` (3,)."""
+        Q = np.zeros(3 * self.n_nodes)
+        known = self.red >= 0
+        Q[known] = np.asarray(q, dtype=float)[self.red[known]]
+        Qn = Q.reshape(self.n_nodes, 3)
+        Qn[-1, self.pres_comp] = np.asarray(end, dtype=float)[self.pres_comp]
+        if self._tied:
+            Qn[-2, 1] = Qn[-1, 1]  # the clamped end rotation: both nodes move together laterally
+        return Qn
+
+    def reduce(self, Q: np.ndarray) -> np.ndarray:
+        return np.asarray(Q, dtype=float).reshape(-1)[self.free_full.ravel()]
+
+    # ------------------------------------------------------------------ pieces
+    def _seg(self, Q, order):
+        d = np.stack([self.h + Q[1:, 0] - Q[:-1, 0], Q[1:, 2] - Q[:-1, 2]], axis=1)  # (e, 2)
+        r = np.sqrt(np.einsum("ei,ei->e", d, d))
+        strain = r / self.h - 1.0
+        E = 0.5 * self.EA * np.sum(self.h * strain**2)
+        if order == 0:
+            return E, None, None
+        t = self.EA * strain  # axial force
+        gd = (t / r)[:, None] * d  # dE/dd (e, 2)
+        g = np.concatenate([-gd, gd], axis=1)  # (u_i, w_i, u_j, w_j)
+        if order == 1:
+            return E, g, None
+        nn = d[:, :, None] * d[:, None, :] / (r**2)[:, None, None]
+        I2 = np.eye(2)[None]
+        Hd = (self.EA / self.h)[:, None, None] * nn + (t / r)[:, None, None] * (I2 - nn)
+        H = np.empty((d.shape[0], 4, 4))
+        H[:, :2, :2] = Hd; H[:, 2:, 2:] = Hd; H[:, :2, 2:] = -Hd; H[:, 2:, :2] = -Hd
+        return E, g, H
+
+    @staticmethod
+    def _angle_derivs(d):
+        """Gradient (m,2) and Hessian (m,2,2) of alpha = atan2(dz, dx) w.r.t. d = (dx, dz)."""
+        dx, dz = d[:, 0], d[:, 1]
+        r2 = dx * dx + dz * dz
+        ga = np.stack([-dz / r2, dx / r2], axis=1)
+        r4 = r2 * r2
+        Ha = np.empty((d.shape[0], 2, 2))
+        Ha[:, 0, 0] = 2 * dx * dz / r4
+        Ha[:, 1, 1] = -2 * dx * dz / r4
+        Ha[:, 0, 1] = Ha[:, 1, 0] = (dz * dz - dx * dx) / r4
+        return ga, Ha
+
+    def _turn(self, Q, order):
+        X = np.stack([self.spec.nodes_nm + Q[:, 0], Q[:, 2]], axis=1)  # (n, 2)
+        d = np.diff(X, axis=0)  # (e, 2)
+        d1, d2 = d[:-1], d[1:]
+        cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+        dot = np.einsum("mi,mi->m", d1, d2)
+        theta = np.arctan2(cross, dot)
+        c = self.DB / self.hbar
+        E = 0.5 * np.sum(c * theta**2)
+        if order == 0:
+            return E, None, None
+        g1, H1 = self._angle_derivs(d1)
+        g2, H2 = self._angle_derivs(d2)
+        J = np.concatenate([g1, -g1 - g2, g2], axis=1)  # dtheta / d(u,w of 3 nodes), (m, 6)
+        g = (c * theta)[:, None] * J
+        if order == 1:
+            return E, g, None
+        H = c[:, None, None] * J[:, :, None] * J[:, None, :]
+        # d2theta: -H1 on d1 = X_i - X_{i-1}, +H2 on d2 = X_{i+1} - X_i
+        ct = (c * theta)[:, None, None]
+        A = -H1 * ct
+        Bm = H2 * ct
+        # P1 = [-I, I, 0], P2 = [0, -I, I]
+        H[:, 0:2, 0:2] += A; H[:, 0:2, 2:4] -= A; H[:, 2:4, 0:2] -= A; H[:, 2:4, 2:4] += A
+        H[:, 2:4, 2:4] += Bm; H[:, 2:4, 4:6] -= Bm; H[:, 4:6, 2:4] -= Bm; H[:, 4:6, 4:6] += Bm
+        return E, g, H
+
+    def _inpl(self, Q, order):
+        vloc = Q[self._inpl_idx // 3, 1]  # (m, 3)
+        gv = np.einsum("mab,mb->ma", self._inpl_K, vloc)
+        E = 0.5 * np.sum(gv * vloc)
+        return E, (gv if order >= 1 else None), (self._inpl_K if order >= 2 else None)
+
+    def interface_points(self, Q):
+        """Displacements at the interface quadrature points, (e, g, k, 3)."""
+        Qi, Qj = Q[:-1], Q[1:]
+        P = self.N1[None, :, None, None] * Qi[:, None, None, :] + self.N2[None, :, None, None] * Qj[:, None, None, :]
+        P = np.broadcast_to(P, (Q.shape[0] - 1, self.N1.size, self.eta.size, 3)).copy()
+        if self.eta.size > 1:
+            phi = (Qj[:, 1] - Qi[:, 1]) / self.h  # in-plane rotation v'
+            P[..., 0] -= self.eta[None, None, :] * phi[:, None, None]
+        return P
+
+    def _potential(self, P, order):
+        """U, gradient, Hessian in the ribbon frame at points P (..., 3).
+
+        The same Eqs (1)-(9) as :func:`continuum.potential.evaluate` (the tests compare the two), fused
+        for speed: one power chain in s = z0/(z0 + uz), three trigonometric calls, batched matmul for
+        the rotation instead of einsum.
+        """
+        R = self._R
+        u = P if R is None else P @ R.T
+        ip = self.spec.interface
+        ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
+        gap = ip.z0_nm + uz
+        if np.any(gap <= 0):
+            U = np.full(ux.shape, np.nan)
+            return U, (np.full(u.shape, np.nan) if order >= 1 else None), (np.full(u.shape + (3,), np.nan) if order >= 2 else None)
+        s1 = ip.z0_nm / gap
+        s2 = s1 * s1
+        s4 = s2 * s2
+        s5 = s4 * s1
+        s10 = s5 * s5
+        G, G0, c1, beta, z0 = ip.G1_per_nm, ip.gamma0_eV_per_nm2, self._c1, ip.beta, ip.z0_nm
+        ph = (0.5 * G) * (uy - ip.bond_nm)
+        qx = (0.5 * np.sqrt(3.0) * G) * ux
+        cp, sp = np.cos(ph), np.sin(ph)
+        cq = np.cos(qx)
+        c2p = 2.0 * cp * cp - 1.0
+        f = 1.5 + c2p + 2.0 * cp * cq
+        U1 = c1 * (beta * s10 - s4)
+        U = G0 * (2.0 / 3.0 * s10 - 5.0 / 3.0 * s4) + U1 * f
+        if order < 1:
+            return U, None, None
+        sq = np.sin(qx)
+        s2p = 2.0 * sp * cp
+        s11 = s10 * s1
+        fx = -np.sqrt(3.0) * G * cp * sq
+        fy = -G * (s2p + sp * cq)
+        sig1 = (c1 / z0) * (4.0 * s5 - 10.0 * beta * s11)
+        g = np.empty(u.shape)
+        g[..., 0] = U1 * fx
+        g[..., 1] = U1 * fy
+        g[..., 2] = (20.0 * G0 / (3.0 * z0)) * (s5 - s11) + sig1 * f
+        H = None
+        if order >= 2:
+            s6 = s5 * s1
+            s12 = s11 * s1
+            H = np.empty(u.shape + (3,))
+            H[..., 0, 0] = U1 * (-1.5 * G * G) * cp * cq
+            H[..., 1, 1] = U1 * (-0.5 * G * G) * (2.0 * c2p + cp * cq)
+            H[..., 0, 1] = H[..., 1, 0] = U1 * (0.5 * np.sqrt(3.0) * G * G) * sp * sq
+            H[..., 0, 2] = H[..., 2, 0] = sig1 * fx
+            H[..., 1, 2] = H[..., 2, 1] = sig1 * fy
+            H[..., 2, 2] = (-20.0 * G0 / (3.0 * z0 * z0)) * (5.0 * s6 - 11.0 * s12) \
+                - (c1 / (z0 * z0)) * (20.0 * s6 - 110.0 * beta * s12) * f
+        if R is not None:
+            g = g @ R
+            if H is not None:
+                H = np.matmul(np.matmul(R.T, H), R)
+        return U, g, H
+
+    def _iface(self, Q, order):
+        P = self.interface_points(Q)
+        U, gU, HU = self._potential(P, order)
+        W = self.W
+        E = float(np.sum(W * U))
+        if order == 0:
+            return E, None, None
+        N1, N2 = self.N1, self.N2
+        wide = self.eta.size > 1
+        Wg = (W[..., None] * gU).sum(axis=2)  # (e, g, 3)
+        g = np.empty((W.shape[0], 6))
+        g[:, :3] = np.tensordot(N1, Wg, axes=([0], [1]))
+        g[:, 3:] = np.tensordot(N2, Wg, axes=([0], [1]))
+        if wide:
+            c = self.eta[None, None, :] / self.h[:, None, None]  # (e, 1, k)
+            t = (W * c * gU[..., 0]).sum(axis=(1, 2))
+            g[:, 1] += t
+            g[:, 4] -= t
+        if order == 1:
+            return E, g, None
+        WH = (W[..., None, None] * HU).sum(axis=2)  # (e, g, 3, 3)
+        Sii = np.tensordot(N1 * N1, WH, axes=([0], [1]))
+        Sij = np.tensordot(N1 * N2, WH, axes=([0], [1]))
+        Sjj = np.tensordot(N2 * N2, WH, axes=([0], [1]))
+        H = np.empty((W.shape[0], 6, 6))
+        H[:, :3, :3] = Sii
+        H[:, :3, 3:] = Sij
+        H[:, 3:, :3] = np.swapaxes(Sij, 1, 2)
+        H[:, 3:, 3:] = Sjj
+        if wide:
+            c = self.eta[None, None, :] / self.h[:, None, None]
+            WcH0 = (W * c)[..., None] * HU[..., :, 0]  # (e, g, k, 3)
+            WcH0 = WcH0.sum(axis=2)
+            S1 = [np.tensordot(N1, WcH0, axes=([0], [1])), np.tensordot(N2, WcH0, axes=([0], [1]))]  # node i, j
+            S2 = (W * c * c * HU[..., 0, 0]).sum(axis=(1, 2))
+            sgn = (1.0, -1.0)
+            for a in range(2):
+                for bb in range(2):
+                    blk = H[:, 3 * a:3 * a + 3, 3 * bb:3 * bb + 3]
+                    blk[:, :, 1] += sgn[bb] * S1[a]
+                    blk[:, 1, :] += sgn[a] * S1[bb]
+                    blk[:, 1, 1] += sgn[a] * sgn[bb] * S2
+        return E, g, H
+
+    def _pieces(self, Q, order):
+        out = {"seg": self._seg(Q, order), "el": self._iface(Q, order)}
+        if self.use_bend:
+            out["turn"] = self._turn(Q, order)
+        if self.use_inplane:
+            out["inpl"] = self._inpl(Q, order)
+        return out
+
+    def _energy_full(self, Q):
+        return sum(p[0] for p in self._pieces(Q, 0).values()) - self.E_ref
+
+    # ------------------------------------------------------------------ public
+    def energy(self, q, end) -> float:
+        """E (eV) relative to the flat AB start."""
+        return self._energy_full(self.full(q, end))
+
+    def energy_parts(self, q, end) -> dict:
+        """The energy split by term (eV): stretch, bending, inplane, interface (interface relative to -Gamma0 b L)."""
+        Q = self.full(q, end)
+        P = self._pieces(Q, 0)
+        ref = self._iface(np.zeros_like(Q), 0)[0]
+        return {"stretch": P["seg"][0], "bending": P.get("turn", (0.0,))[0],
+                "inplane": P.get("inpl", (0.0,))[0], "interface": P["el"][0] - ref}
+
+    def evaluate(self, q, end, order: int = 2):
+        """(E, g, H_band, reaction) at q.
+
+        E : float (eV); g : (n_dofs,) dE/dq (eV/nm);
+        H_band : (bw+1, n_dofs) upper band storage of d2E/dq2 (scipy ``solveh_banded`` form, lower=False)
+        reaction : (3,) dE/dQ at the pulled end (axial, lateral, normal), eV/nm; the force the grip applies
+        on its prescribed components (and ~0 on free ones at equilibrium).
+        """
+        Q = self.full(q, end)
+        P = self._pieces(Q, order)
+        E = sum(p[0] for p in P.values()) - self.E_ref
+        if order == 0:
+            return E, None, None, None
+        names = [nm for nm, _ in self._terms]
+        gw = np.concatenate([P[nm][1][self._gsel[nm]] for nm in names])
+        g = np.bincount(self._gidx, weights=gw, minlength=self.n_dofs)
+        # reaction: full gradient at the end node's three components
+        reaction = np.zeros(3)
+        for nm, idx in self._terms:
+            loc = P[nm][1]
+            m = idx[-1]  # the last stencil touches the end node
+            for a, fi in enumerate(m):
+                if fi >= self._end_full[0]:
+                    reaction[fi - self._end_full[0]] += loc[-1, a]
+            if self._tied:  # the grip holds node n-2 laterally too
+                reaction[1] += loc[idx == self._lat_prev].sum()
+        if order == 1:
+            return E, g, None, reaction
+        hw = np.concatenate([P[nm][2][self._hsel[nm]] for nm in names])
+        H = np.bincount(self._hflat, weights=hw, minlength=(self.bw + 1) * self.n_dofs)
+        return E, g, H.reshape(self.bw + 1, self.n_dofs), reaction
+
+    def hessian_dense(self, q, end) -> np.ndarray:
+        """Full symmetric Hessian (n_dofs, n_dofs), for tests."""
+        Hb = self.evaluate(q, end)[2]
+        n, bw = self.n_dofs, self.bw
+        H = np.zeros((n, n))
+        for k in range(bw + 1):
+            off = bw - k  # row k holds diagonal offset off (j - i = off)
+            j = np.arange(off, n)
+            H[j - off, j] = Hb[k, off:]
+            H[j, j - off] = Hb[k, off:]
+        return H
+
+    def axial_strain(self, q, end) -> np.ndarray:
+        """Nodal axial (engineering) strain (n,), averaged from the adjacent segments' stretch r_e/h_e - 1."""
+        Q = self.full(q, end)
+        d = np.stack([self.h + np.diff(Q[:, 0]), np.diff(Q[:, 2])], axis=1)
+        e = np.sqrt(np.einsum("ei,ei->e", d, d)) / self.h - 1.0
+        out = np.empty(self.n_nodes)
+        out[0], out[-1] = e[0], e[-1]
+        out[1:-1] = (e[:-1] * self.h[:-1] + e[1:] * self.h[1:]) / (self.h[:-1] + self.h[1:])
+        return out
+
+    def segment_angles_deg(self, q, end) -> np.ndarray:
+        """Angle of each segment from the substrate in the axial-normal plane (e,), degrees."""
+        Q = self.full(q, end)
+        return np.degrees(np.arctan2(np.diff(Q[:, 2]), self.h + np.diff(Q[:, 0])))

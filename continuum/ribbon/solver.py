@@ -1,0 +1,424 @@
+"""Quasi-static displacement control of a :class:`RibbonModel`: init/step over an immutable path state.
+
+Each load step minimises the energy from the last state with a globalised
+Newton method on the banded Hessian:
+
+* Cholesky (``scipy.linalg.cholesky_banded``) succeeds -> Newton step; a failed
+  Cholesky means the Hessian is indefinite -> the lowest eigenpair (shifted
+  inverse iteration on banded Cholesky factors, :func:`lowest_eigenpair`; it
+  agrees with ``eig_banded(select='i')``, which builds an n x n matrix and is
+  too slow for every iterate of a long ribbon) gives the shift for a
+  Levenberg-Marquardt step ``(H + sigma I) p = -g`` with ``sigma > -lambda_min``;
+  backtracking (Armijo) line search on the energy, with a cap on the largest
+  nodal move.
+* Convergence: max |g| < gtol, or (Hessian positive definite, max |g| < gtol_loose
+  and the Newton decrement -g.p/2 < etol): a strain soliton gliding through a
+  long ribbon sees an almost flat landscape (forces ~1e-5 eV/nm, energy
+  differences ~1e-9 eV, and discretisation ripples); without the decrement test
+  Newton creeps along it for hundreds of iterations.  Such a soliton then stops
+  where the remaining driving energy is below etol; it leaves through the tail
+  when further loading pushes it (the paper's dynamic runs let it glide out at
+  once; the force at the grip is the same either way).
+* Never stop on a saddle: a point with a small gradient whose Hessian is not
+  positive definite is left along the eigenvector of the negative eigenvalue and
+  minimisation continues, so every accepted step is a *stable* equilibrium
+  (unless the iteration limit is hit, which raises ``SolverError``).
+* **Side of the symmetric saddle** (documented choice).  When the gradient has
+  no component along the negative-curvature eigenvector d (the unconstrained
+  armchair slide, whose straight path is a symmetric saddle), the sign of d is
+  chosen so that the pulled end's lateral displacement increases (d_lateral(end) > 0);
+  if that component vanishes, the sum of the lateral components, then the
+  pulled end's axial, then the first non-zero component decide.  Like Fig. 10b,
+  all jumps of such a run then go the same way, and the run is deterministic.
+  Otherwise the sign is the descent one (g . d < 0).
+* **Slips and adaptive steps.**  A trial step that needs many iterations, meets a
+  saddle, or releases energy ``W - dE`` (grip work by the trapezoid rule minus
+  the change of stored energy) beyond a tolerance is retried with half the step
+  until the step is ``dt_min``; that last step is the slip: the branch ended,
+  the solver descends to the next stable equilibrium and records the energy
+  released.  After a good step the trial step doubles again (never beyond the
+  requested one).
+
+A path maps the load parameter t (nm) to the grip's values on the prescribed
+end components, see :class:`LoadPath`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded, solve_banded
+
+from ..errors import SolverError
+from .model import RibbonModel
+
+_DEBUG = False  # set True to print every Newton iterate
+
+
+@dataclass(frozen=True)
+class LoadPath:
+    """End values (axial, lateral, normal) as a function of the path parameter t (nm).
+
+    kind "axial" / "normal": that component = t.  "lift-then-axial": normal = min(t, lift_nm),
+    axial = max(t - lift_nm, 0) (slide-lifted: lift with the end in-plane fixed, then slide).
+    ``t_end`` is where the path ends; ``t0`` where the recorded part starts.
+    """
+
+    kind: str
+    t_end: float
+    lift_nm: float = 0.0
+
+    def __post_init__(self):
+        if self.kind not in ("axial", "normal", "lift-then-axial"):
+            raise ValueError(f"LoadPath.kind = {self.kind!r}")
+
+    def end(self, t: float) -> np.ndarray:
+        if self.kind == "axial":
+            return np.array([t, 0.0, 0.0])
+        if self.kind == "normal":
+            return np.array([0.0, 0.0, t])
+        return np.array([max(t - self.lift_nm, 0.0), 0.0, min(t, self.lift_nm)])
+
+    def controlled(self, t: float) -> float:
+        """The recorded end displacement along the controlled direction."""
+        return max(t - self.lift_nm, 0.0) if self.kind == "lift-then-axial" else t
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    step_nm: float = 0.0025          # requested load increment (never coarsened)
+    min_step_fraction: float = 1.0 / 8.0
+    first_step_fraction: float = 1.0 / 16.0
+    gtol: float = 1e-6               # max |dE/dq| at equilibrium, eV/nm
+    etol_eV: float = 1e-6            # Newton-decrement tolerance (see minimize)
+    gtol_loose: float = 1e-3         # ... applied only below this gradient, eV/nm
+    max_move_nm: float = 0.1         # cap on the largest nodal move per Newton iteration
+    trial_iterations: int = 6        # a trial step needing more is treated as a possible slip
+    max_iterations: int = 4000       # per accepted step (slips may need many)
+    release_tol_eV: float = 2e-5
+    release_rel: float = 2e-3        # relative to |W| of the step
+    predictor: bool = True
+    #: False gives a plain globalised Newton that never follows negative curvature and may stop on saddles
+    #: (the symmetric saddle of the unconstrained armchair slide); for comparison in tests only
+    negative_curvature: bool = True
+
+    def __post_init__(self):
+        if not (self.step_nm > 0 and math.isfinite(self.step_nm)):
+            raise ValueError(f"step_nm = {self.step_nm!r}: must be > 0")
+
+
+@dataclass(frozen=True)
+class MinResult:
+    q: np.ndarray
+    energy: float
+    reaction: np.ndarray
+    stable: bool
+    iterations: int
+    left_saddle: int       # how many times a saddle was left along negative curvature
+    converged: bool
+    aborted: bool = False
+
+
+@dataclass(frozen=True)
+class PathState:
+    """One accepted equilibrium on the path.  Arrays are not mutated after creation."""
+
+    step: int
+    t: float
+    q: np.ndarray
+    energy: float
+    reaction: np.ndarray        # (3,) grip force on the prescribed components (eV/nm), 0 elsewhere
+    stable: bool
+    iterations: int = 0
+    slip: bool = False
+    released_eV: float = 0.0
+    work_eV: float = 0.0        # grip work over this step (trapezoid)
+    dt_try: float = 0.0
+    q_prev: np.ndarray | None = None
+    dt_prev: float = 0.0
+    left_saddle: int = 0
+
+
+# ----------------------------------------------------------------------------- minimiser
+
+def _side_sign(model: RibbonModel, d: np.ndarray) -> float:
+    """Deterministic side for a symmetric saddle: the pulled end's lateral motion positive (see module doc)."""
+    red = model.red.reshape(-1, 3)
+    n = model.n_nodes
+    cands = []
+    if model.has["lateral"]:
+        r_end = red[n - 1, 1]
+        if r_end >= 0:
+            cands.append(d[r_end])
+        lat = red[:, 1][red[:, 1] >= 0]
+        cands.append(d[lat].sum())
+    r_ax = red[n - 1, 0]
+    if r_ax >= 0:
+        cands.append(d[r_ax])
+    scale = np.abs(d).max()
+    for c in cands:
+        if abs(c) > 1e-6 * scale:
+            return 1.0 if c > 0 else -1.0
+    nz = np.flatnonzero(np.abs(d) > 1e-6 * scale)
+    return 1.0 if d[nz[0]] > 0 else -1.0
+
+
+def band_matvec(Hb: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """y = H x for H in upper band storage (bw+1, n)."""
+    bw = Hb.shape[0] - 1
+    y = Hb[bw] * x
+    for k in range(1, bw + 1):
+        a = Hb[bw - k, k:]  # H[i, i+k] for i = 0..n-k-1
+        y[:-k] += a * x[k:]
+        y[k:] += a * x[:-k]
+    return y
+
+
+def lowest_eigenpair(Hb: np.ndarray, tol: float = 1e-8, max_iter: int = 60):
+    """Smallest eigenvalue and unit eigenvector of a banded symmetric H (upper storage), cheaply.
+
+    ``eig_banded(select='i')`` forms an n x n transformation (O(n^2) memory and time), too slow on every
+    indefinite Newton iterate of a long ribbon; instead: shifted inverse iteration with banded Cholesky,
+    the shift sigma > -lambda_min found by trial factorisations and then tightened with the Rayleigh
+    quotient.  Deterministic start vector.  Returns (lambda, v).
+    """
+    n = Hb.shape[1]
+    scale = max(float(np.abs(Hb).max()), 1e-300)
+    sigma = 1e-9 * scale
+    for _ in range(80):
+        Hs = Hb.copy()
+        Hs[-1] += sigma
+        c = _is_pd(Hs)
+        if c is not None:
+            break
+        sigma *= 4.0
+    else:
+        raise SolverError("could not shift the Hessian to positive definite")
+    x = np.ones(n) + np.linspace(0.0, 0.5, n)
+    x /= np.linalg.norm(x)
+    lam_old = np.inf
+    for k in range(max_iter):
+        y = cho_solve_banded((c, False), x, check_finite=False)
+        x = y / np.linalg.norm(y)
+        lam = float(x @ band_matvec(Hb, x))
+        if abs(lam - lam_old) <= tol * scale and k > 2:
+            break
+        if k in (3, 10, 25):
+            # tighten the shift toward -lambda (faster convergence); keep it positive definite
+            trial = -lam + 1e-3 * abs(lam) + 1e-12 * scale
+            if trial < sigma:
+                Hs = Hb.copy()
+                Hs[-1] += trial
+                c2 = _is_pd(Hs)
+                if c2 is not None:
+                    c, sigma = c2, trial
+        lam_old = lam
+    return lam, x
+
+
+def _lowest_eig(Hb):
+    return lowest_eigenpair(Hb)
+
+
+def _is_pd(Hb):
+    try:
+        return cholesky_banded(Hb, lower=False, check_finite=False)
+    except LinAlgError:
+        return None
+
+
+def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOptions,
+             max_iterations: int | None = None, abort_on_saddle: bool = False) -> MinResult:
+    """Minimise E(q; end) from q0 to a stable equilibrium (gradient < gtol, Hessian positive definite)."""
+    maxit = opts.max_iterations if max_iterations is None else max_iterations
+    q = np.array(q0, dtype=float)
+    pres = model.pres_comp
+    left = 0
+    E, g, Hb, reac = model.evaluate(q, end)
+    for it in range(maxit + 1):
+        gmax = np.abs(g).max() if g.size else 0.0
+        chol = _is_pd(Hb)
+        if gmax < opts.gtol:
+            if chol is not None:
+                return MinResult(q, E, _grip(reac, pres), True, it, left, True)
+            if not opts.negative_curvature:
+                # the "plain Newton" of the issue (for comparison only): stop on the saddle
+                return MinResult(q, E, _grip(reac, pres), False, it, left, True)
+            # a saddle: leave it along the negative-curvature eigenvector
+            if abort_on_saddle:
+                return MinResult(q, E, _grip(reac, pres), False, it, left, True, aborted=True)
+            lam, d = _lowest_eig(Hb)
+            d = d * _side_sign(model, d)
+            q, E, g, Hb, reac = _escape(model, q, E, end, d, lam, opts)
+            left += 1
+            continue
+        if it == maxit:
+            break
+        if chol is not None:
+            p = -cho_solve_banded((chol, False), g, check_finite=False)
+            # Newton decrement: the energy the local quadratic model can still release.  A gliding strain
+            # soliton in a long ribbon sits on an almost flat landscape (forces ~1e-5 eV/nm, energy
+            # differences ~1e-9 eV): such a point is an equilibrium to within etol and we stop there.
+            if -0.5 * float(g @ p) < opts.etol_eV and gmax < opts.gtol_loose:
+                return MinResult(q, E, _grip(reac, pres), True, it, left, True)
+        elif not opts.negative_curvature:
+            p = -_solve_indefinite(Hb, g)  # plain Newton: heads for the nearest critical point, saddle or not
+        else:
+            lam, d = _lowest_eig(Hb)
+            if abort_on_saddle and opts.negative_curvature:
+                return MinResult(q, E, _grip(reac, pres), False, it, left, False, aborted=True)
+            sigma = -lam * 1.5 + 1e-8 + 1e-3 * abs(lam)
+            Hs = Hb.copy()
+            Hs[-1] += sigma
+            c2 = _is_pd(Hs)
+            if c2 is None:
+                Hs[-1] += 10 * sigma
+                c2 = _is_pd(Hs)
+            p = -cho_solve_banded((c2, False), g, check_finite=False)
+            gd = float(g @ d)
+            if abs(gd) <= 1e-6 * np.linalg.norm(g) and opts.negative_curvature:
+                # no gradient along the unstable mode: add it, on the documented side
+                p = p + d * _side_sign(model, d) * (0.01 / max(np.abs(d).max(), 1e-300))
+        pm = np.abs(p).max()
+        if pm > opts.max_move_nm:
+            p *= opts.max_move_nm / pm
+        slope = float(g @ p)
+        if slope >= 0:  # not a descent direction (numerical): fall back to steepest descent
+            p = -g * (opts.max_move_nm / max(gmax, 1e-300))
+            slope = float(g @ p)
+        alpha = 1.0
+        full = None
+        for _ in range(40):
+            qn = q + alpha * p
+            if alpha == 1.0:
+                full = model.evaluate(qn, end)  # the full step is usually accepted: evaluate everything at once
+                En = full[0]
+            else:
+                full = None
+                En = model.energy(qn, end)
+            if np.isfinite(En) and En <= E + 1e-4 * alpha * slope:
+                break
+            alpha *= 0.5
+        else:
+            # no decrease possible along p: at round-off level; accept the point as converged if gradient is small
+            if gmax < 1e3 * opts.gtol and chol is not None:
+                return MinResult(q, E, _grip(reac, pres), True, it, left, True)
+            raise SolverError(f"line search failed (|g| = {gmax:.3g} eV/nm)")
+        if _DEBUG:
+            print(f"  it {it} E {E:.9f} gmax {gmax:.3g} chol {chol is not None} pmax {np.abs(p).max():.3g} alpha {alpha:.3g}")
+        q = qn
+        E, g, Hb, reac = full if full is not None else model.evaluate(q, end)
+    return MinResult(q, E, _grip(reac, pres), _is_pd(Hb) is not None, maxit, left, False, aborted=True)
+
+
+def _solve_indefinite(Hb, g):
+    """H^-1 g for an indefinite banded H (LU on the full band), for the plain-Newton comparison mode."""
+    bw, n = Hb.shape[0] - 1, Hb.shape[1]
+    ab = np.zeros((2 * bw + 1, n))
+    ab[: bw + 1] = Hb
+    for k in range(1, bw + 1):
+        ab[bw + k, : n - k] = Hb[bw - k, k:]
+    return solve_banded((bw, bw), ab, g, check_finite=False)
+
+
+def _escape(model, q, E, end, d, lam, opts):
+    """Step off a saddle along d (unit eigenvector, lambda < 0) until the energy drops."""
+    step = 0.02 / max(np.abs(d).max(), 1e-300)
+    for _ in range(30):
+        qn = q + step * d
+        En = model.energy(qn, end)
+        if En < E:
+            break
+        step *= 0.5
+    En, g, Hb, reac = model.evaluate(qn, end)
+    return qn, En, g, Hb, reac
+
+
+def _grip(reaction, pres):
+    out = np.zeros(3)
+    out[pres] = reaction[pres]
+    return out
+
+
+# ----------------------------------------------------------------------------- path following
+
+def init_path(model: RibbonModel, path: LoadPath, opts: SolverOptions, t0: float = 0.0,
+              q0: np.ndarray | None = None) -> PathState:
+    """The equilibrium at t0 (the flat AB start q = 0 for t0 = 0), as step 0."""
+    q = np.zeros(model.n_dofs) if q0 is None else np.asarray(q0, float)
+    res = minimize(model, q, path.end(t0), opts)
+    if not res.converged:
+        raise SolverError("no equilibrium at the start of the path")
+    # the first steps are refined (step/16, doubling): the start of a path is where the curve is most
+    # nonlinear relative to its slope (the peel's traction stiffens ~8.5 uz/z0), and the recorded initial
+    # stiffness is a secant of the first points
+    return PathState(0, t0, res.q, res.energy, res.reaction, res.stable, res.iterations,
+                     dt_try=opts.step_nm * opts.first_step_fraction, left_saddle=res.left_saddle)
+
+
+def _next_grid(t: float, t0: float, dt: float, t_end: float) -> float:
+    k = math.floor((t - t0) / dt + 1e-9) + 1
+    return min(t0 + k * dt, t_end)
+
+
+def step(model: RibbonModel, path: LoadPath, state: PathState, opts: SolverOptions,
+         t_grid0: float = 0.0) -> PathState:
+    """Advance to the next accepted equilibrium: a requested grid point or a refined sub-step before it."""
+    if state.t >= path.t_end - 1e-12:
+        raise SolverError("the path is finished")
+    target = _next_grid(state.t, t_grid0, opts.step_nm, path.t_end)
+    dt_min = opts.step_nm * opts.min_step_fraction
+    dt = min(max(state.dt_try, dt_min), target - state.t)
+    end0 = path.end(state.t)
+    use_pred = opts.predictor and state.q_prev is not None and state.dt_prev > 0 and not state.slip
+    while True:
+        # decided before snapping to the grid point: a minimum-size attempt that snaps up to the target
+        # (at most 1.5 dt_min) is still the last one; deciding after the snap retried it forever
+        final = dt <= dt_min * (1 + 1e-9)
+        t_new = state.t + dt
+        if target - t_new < 0.5 * dt_min:
+            t_new = target
+            dt = t_new - state.t
+        end1 = path.end(t_new)
+        # the secant predictor speeds up smooth branches; it is never used for a final (slip) attempt,
+        # because near a fold it can jump into another basin while the current branch still exists
+        pred = use_pred and not final
+        q0 = state.q + (state.q - state.q_prev) * (dt / state.dt_prev) if pred else state.q
+        res = minimize(model, q0, end1, opts,
+                       max_iterations=None if final else opts.trial_iterations,
+                       abort_on_saddle=not final)
+        work = 0.5 * float((state.reaction + res.reaction) @ (end1 - end0))
+        released = state.energy + work - res.energy if res.converged else np.inf
+        tol = opts.release_tol_eV + opts.release_rel * abs(work)
+        suspicious = res.aborted or not res.converged or res.left_saddle > 0 or released > tol
+        if suspicious and pred:
+            use_pred = False  # retry the same step from the last equilibrium itself
+            continue
+        if suspicious and not final:
+            dt = max(0.5 * dt, dt_min)
+            continue
+        if not res.converged or (not res.stable and opts.negative_curvature):
+            raise SolverError(f"no stable equilibrium found at load {path.controlled(t_new):.5g} nm "
+                              f"after {res.iterations} iterations")
+        slip = bool(released > tol)
+        dt_next = opts.step_nm if slip else min(2.0 * dt, opts.step_nm)
+        return PathState(state.step + 1, t_new, res.q, res.energy, res.reaction, res.stable,
+                         res.iterations, slip, float(released),
+                         work, dt_next, state.q, dt, res.left_saddle)
+
+
+def solve_path(model: RibbonModel, path: LoadPath, opts: SolverOptions, t0: float = 0.0,
+               callback=None) -> list[PathState]:
+    """Run the whole path from t0 to path.t_end; returns the accepted states (step 0 first)."""
+    st = init_path(model, path, opts, t0)
+    states = [st]
+    if callback:
+        callback(st)
+    while st.t < path.t_end - 1e-12:
+        st = step(model, path, st, opts, t_grid0=t0)
+        states.append(st)
+        if callback:
+            callback(st)
+    return states

@@ -1,0 +1,150 @@
+"""The continuum scene adapter: options, bad input, a real run into the recorder, resume, the examples."""
+
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from continuum import closed_form as cf
+from continuum.units import EV_PER_NM_IN_NN as NN
+from validation.engines import continuum_engine as ce
+from validation.recorder import RunRecorder
+from validation.scene import Constraints, Loading, Output, Ribbon, Scene, SceneError
+
+EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
+
+
+def make_scene(ribbon, loading, constraints=None, continuum=None, fields_every=10, name="t"):
+    """A Scene from plain tables (the scene module's dataclasses; the [continuum] table via parse_options)."""
+    return Scene(ribbon=Ribbon(**ribbon), loading=Loading(**loading), constraints=Constraints(**(constraints or {})),
+                 continuum=ce.parse_options(continuum or {}), output=Output(fields_every=fields_every), name=name)
+
+
+def scene_from_file(path):
+    d = tomllib.loads(Path(path).read_text())
+    return make_scene(d["ribbon"], d["loading"], d.get("constraints"), d.get("continuum"),
+                      d.get("output", {}).get("fields_every", 10), d.get("name", "x"))
+
+
+PEEL = dict(ribbon=dict(length_nm=3.0, width_nm=1.0, orientation="zigzag"),
+            loading=dict(mode="peel", end_displacement_nm=0.5, step_nm=0.01))
+
+
+def test_parse_options_defaults_and_errors():
+    assert ce.parse_options({}) == {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto",
+                                  "checkpoint_every": 20}
+    assert ce.parse_options({"mesh_nm": 0.5})["mesh_nm"] == 0.5
+    for table, words in [({"colour": 1}, ["colour", "allowed", "fidelity"]),
+                         ({"fidelity": "shell"}, ["fidelity", "rod"]),
+                         ({"mesh_nm": -1}, ["mesh_nm", "> 0"]),
+                         ({"mesh_nm": "fine"}, ["mesh_nm", "auto"]),
+                         ({"grip_rotation": "welded"}, ["grip_rotation", "clamped"]),
+                         ({"checkpoint_every": 0}, ["checkpoint_every", ">= 1"])]:
+        with pytest.raises(SceneError) as exc:
+            ce.parse_options(table)
+        msg = str(exc.value)
+        assert "\n" not in msg and all(w in msg for w in words), msg
+
+
+def test_bad_scenes_give_one_line_scene_errors(tmp_path):
+    cases = [
+        (make_scene(PEEL["ribbon"], dict(mode="peel", end_displacement_nm=2.0, step_nm=0.2)), ["step_nm", "too large"]),
+        (make_scene(dict(length_nm=50.0, width_nm=1.0, orientation="zigzag"),
+                    dict(mode="slide", end_displacement_nm=0.5, step_nm=0.05)), ["step_nm", "too large"]),
+        (make_scene(PEEL["ribbon"], PEEL["loading"], continuum={"fidelity": "chain"}), ["fidelity", "normal"]),
+        (make_scene(PEEL["ribbon"], PEEL["loading"], continuum={"fidelity": "rod-inplane"}), ["fidelity", "normal"]),
+        (make_scene(dict(length_nm=3.0, width_nm=1.0, orientation="zigzag"),
+                    dict(mode="slide-lifted", end_displacement_nm=0.2, step_nm=0.0025, lift_nm=2.0)), ["lift_nm"]),
+    ]
+    for scene, words in cases:
+        rec = RunRecorder(tmp_path / "x", scene, "continuum")
+        with pytest.raises(SceneError) as exc:
+            ce.run(scene, rec, progress=False)
+        msg = str(exc.value)
+        assert "\n" not in msg and all(w in msg for w in words), msg
+    # normal fixed with a peel cannot even be built as a scene
+    with pytest.raises(SceneError):
+        make_scene(PEEL["ribbon"], PEEL["loading"], constraints={"normal": "fixed"})
+
+
+def test_run_records_every_step_and_the_model(tmp_path):
+    scene = make_scene(**PEEL, fields_every=5)
+    rec = RunRecorder(tmp_path / "peel", scene, "continuum")
+    model = ce.run(scene, rec, progress=False)
+    assert model["fidelity"] == "rod" and model["fields"] == ["axial", "normal"]
+    assert model["dofs"] > 0 and 0 < model["mesh_nm"] < 0.1 and "lambda_z" in model["why"]
+    result = rec.finish(model=model, wall_s=0.1)
+    c = result["curve"]
+    d = np.array(c["end_displacement_nm"])
+    assert d[0] == 0.0 and d[-1] == pytest.approx(0.5) and np.all(np.diff(d) > 0)
+    assert c["force_nN"]["normal"][0] == 0.0 and all(c["stable"])
+    Fz = np.array(c["force_nN"]["normal"])
+    assert Fz.max() == pytest.approx(2 * cf.F_z_steady(1.0) * NN, rel=0.05)
+    assert np.allclose(c["end_nm"]["normal"], d)                      # the grip's displacement is the end's
+    assert result["metrics"]["peak_force_nN"] == pytest.approx(Fz.max())
+    files = {p.name for p in (tmp_path / "peel").iterdir()}
+    assert {"result.json", "curve.csv", "fields.npz", ce.CHECKPOINT} <= files
+    with np.load(tmp_path / "peel" / "fields.npz") as z:
+        assert any("u_nm" in k for k in z.files)
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_interrupted_run_resumes_to_the_same_result(tmp_path):
+    tables = dict(ribbon=dict(length_nm=30.0, width_nm=1.0, orientation="zigzag"),
+                  loading=dict(mode="slide", end_displacement_nm=0.3, step_nm=0.005),
+                  constraints=dict(lateral="fixed", normal="fixed"), continuum={"checkpoint_every": 7})
+    scene = make_scene(**tables)
+    ref_rec = RunRecorder(tmp_path / "ref", scene, "continuum")
+    ce.run(scene, ref_rec, progress=False)
+    ref = ref_rec.finish(model={}, wall_s=0.0)["curve"]
+
+    rec = RunRecorder(tmp_path / "run", scene, "continuum")
+    orig = rec.record_step
+    count = {"n": 0}
+
+    def record_then_die(**kw):
+        orig(**kw)
+        count["n"] += 1
+        if count["n"] == 31:
+            raise _Stop  # killed after 31 steps; the last checkpoint is at 28
+
+    rec.record_step = record_then_die
+    with pytest.raises(_Stop):
+        ce.run(scene, rec, progress=False)
+    assert rec.n_steps == 31
+
+    again = RunRecorder(tmp_path / "run", scene, "continuum", resume=True)
+    assert again.n_steps == 31
+    ce.run(scene, again, progress=False)
+    res = again.finish(model={}, wall_s=0.0)["curve"]
+    assert len(res["end_displacement_nm"]) == len(ref["end_displacement_nm"])
+    assert np.allclose(res["end_displacement_nm"], ref["end_displacement_nm"])
+    assert np.allclose(res["force_nN"]["axial"], ref["force_nN"]["axial"], rtol=1e-9, atol=1e-9)
+
+
+def test_a_checkpoint_of_another_scene_is_not_used(tmp_path):
+    s1 = make_scene(**PEEL)
+    r1 = RunRecorder(tmp_path / "o", s1, "continuum")
+    ce.run(s1, r1, progress=False)
+    s2 = make_scene(PEEL["ribbon"], dict(mode="peel", end_displacement_nm=0.3, step_nm=0.005))
+    r2 = RunRecorder(tmp_path / "o", s2, "continuum", resume=True)
+    ce.run(s2, r2, progress=False)
+    d = r2.curve()["end_displacement_nm"]
+    assert d[0] == 0.0 and d[-1] == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_examples_are_runnable_scenes(path):
+    scene = scene_from_file(path)
+    ce._check(scene)
+    model, lp, info = ce.build(ce.case_of(scene))
+    assert info["dofs"] == model.n_dofs > 0
+    assert json.dumps(info)  # the model record is JSON-serialisable
+    # fine mesh where the ribbon peels: lambda_z / 5
+    if scene.loading.mode != "slide":
+        assert info["h_min_nm"] < 0.07
