@@ -16,7 +16,12 @@ LAMMPS runs are measured by one piece of code.  Definitions (docs/result.md):
 * ``max_strain`` / ``soliton_fwhm_nm``: from the axial-strain profile at the
   first slip (the last equilibrium before it when the engine gives it);
 * ``critical_angle_deg``: angle of the detached part from the substrate at the
-  first slip, from a line fitted to its middle (peel-fixed, slide-lifted).
+  first slip (peel-fixed, slide-lifted), measured as the direction of the grip
+  force at the last equilibrium before the slip, atan(F_normal / |F_axial|):
+  by Eq (42) the resultant is parallel to the detached ribbon, and unlike the
+  shape it does not depend on how curved the short detached part still is;
+* ``detached_line_angle_deg``: the geometric alternative, a line fitted to the
+  middle (30-80 % of the height) of the detached part at the first slip.
 """
 
 from __future__ import annotations
@@ -36,18 +41,28 @@ def first_peak_index(d: np.ndarray, f: np.ndarray) -> int:
     return int(peaks[0]) if len(peaks) else int(np.argmax(f))
 
 
-def initial_stiffness(d: np.ndarray, f: np.ndarray) -> float:
-    """Slope (nN/nm = N/m) of the force at the start of the curve."""
+def initial_stiffness(d: np.ndarray, f: np.ndarray, window: float = 0.1, max_points: int = 6) -> float:
+    """Slope (nN/nm = N/m) of the force at the start of the curve.
+
+    A quadratic through the first points (at most ``max_points``) within
+    ``window`` of the first peak's displacement, its linear coefficient taken:
+    the tangent at the start.  A
+    straight line over such a window under-reads a peel by ~20 %, because the
+    normal traction stiffens quickly with the opening (Eq 8); the quadratic
+    removes that bias.  The intercept is free, so a curve that starts loaded
+    (slide-lifted, whose step 0 is the lifted state) is measured correctly too.
+    """
     d, f = np.asarray(d, float), np.asarray(f, float)
     if len(d) < 2:
         return float("nan")
     i_peak = first_peak_index(d, f)
-    d_lin = 0.15 * (d[i_peak] - d[0])
-    sel = np.flatnonzero(d - d[0] <= d_lin)
+    sel = np.flatnonzero(d - d[0] <= window * (d[i_peak] - d[0]))[:max_points]
     if len(sel) < 3:
         sel = np.arange(min(3, len(d)))
-    slope = np.polyfit(d[sel], f[sel], 1)[0] if len(sel) >= 2 else float("nan")
-    return float(slope)
+    x = d[sel] - d[0]
+    deg = 2 if len(sel) >= 4 else 1
+    coef = np.polyfit(x, f[sel], deg)
+    return float(coef[-2])
 
 
 def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: float = 0.2) -> float | None:
@@ -150,6 +165,13 @@ def detached_angle_deg(s: np.ndarray, u: np.ndarray) -> float | None:
     return float(abs(math.degrees(math.atan(slope))))
 
 
+def force_angle_deg(f_axial: float, f_normal: float) -> float | None:
+    """Angle (deg) of the grip force from the substrate plane: parallel to the detached part by Eq (42)."""
+    if not (math.isfinite(f_axial) and math.isfinite(f_normal)) or (f_axial == 0 and f_normal == 0):
+        return None
+    return float(math.degrees(math.atan2(abs(f_normal), abs(f_axial))))
+
+
 def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> dict:
     """All metrics of result.json from the curve dict and the fields at the first slip (or None)."""
     d = np.asarray(curve["end_displacement_nm"], float)
@@ -161,14 +183,18 @@ def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> 
         "initial_stiffness_N_per_m": initial_stiffness(d, f),
         "steady_force_nN": steady_force(d, f) if mode == "peel" else None,
         "period_nm": period(d, f),
-        "max_strain": None, "soliton_fwhm_nm": None, "critical_angle_deg": None,
+        "max_strain": None, "soliton_fwhm_nm": None, "critical_angle_deg": None, "detached_line_angle_deg": None,
     }
     if slip_fields is not None:
         s, u, eps = slip_fields.s_nm, slip_fields.u_nm, slip_fields.axial_strain
         out["max_strain"] = float(np.max(eps))
         out["soliton_fwhm_nm"] = fwhm(s, eps)
         if mode in ("peel-fixed", "slide-lifted"):
-            out["critical_angle_deg"] = detached_angle_deg(s, u)
+            out["detached_line_angle_deg"] = detached_angle_deg(s, u)
+    slips = np.flatnonzero(np.asarray(curve.get("slip", []), bool))
+    if mode in ("peel-fixed", "slide-lifted") and len(slips) and slips[0] >= 1:
+        i = slips[0] - 1  # the last equilibrium before the first jump
+        out["critical_angle_deg"] = force_angle_deg(forces["axial"][i], forces["normal"][i])
     for k, v in list(out.items()):
         if isinstance(v, float) and not math.isfinite(v):
             out[k] = None

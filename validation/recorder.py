@@ -192,6 +192,7 @@ class RunRecorder:
             "tail_nm": {c: [s["tail_nm"][c] for s in st] for c in COMPONENTS},
             "energy_eV": [s["energy_eV"] for s in st],
             "stable": [s["stable"] for s in st],
+            "slip": [s["slip"] for s in st],
         }
 
     def slip_fields(self) -> StepFields | None:

@@ -1,0 +1,369 @@
+"""Geometry: a graphene nanoribbon lying flat on a rigid graphene substrate.
+
+Frame (the paper's, Sec. 2.1 and Fig. 1): x along a zigzag direction of the
+substrate lattice, y along an armchair direction, z normal; the substrate is the
+plane z = 0.  With bond length a the substrate lattice is spanned by
+a1 = (sqrt(3) a, 0) and a2 = (sqrt(3) a / 2, 3 a / 2) with basis sites (0, 0) and
+(0, a) -- so the C-C bonds along y make the zigzag chains run along x.  ASE's
+``graphene_nanoribbon`` would put the ribbon in the x-z plane along z; we build
+the lattice ourselves so that this module owns (and its tests check) the frame.
+
+AB (Bernal) registry: the ribbon layer is the substrate lattice shifted by
+(0, a); then half of its atoms sit over substrate atoms and half over hexagon
+centres (the u = 0 state of Eq. (1)).  AA (shift 0) is available for tests.
+
+The ribbon frame (LAMMPS runs in it, see :func:`ribbon_rotation`): axial e_s at
+``angle_deg`` from x (0 zigzag, 90 armchair), lateral e_t = e_z x e_s, normal z.
+Reference axial coordinate s runs from 0 at the tail to ~L at the pulled end.
+
+Units: nm at the public edges (``*_nm``); ASE and LAMMPS files are in Angstrom.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .errors import AtomisticSetupError
+
+BOND_NM = 0.142          # C-C bond of the substrate lattice (the paper's a, Sec. 2.1)
+CH_BOND_NM = 0.109       # C-H bond of the edge passivation (sp2 C-H)
+#: Equilibrium spacing of an infinite AB bilayer with CC.KC-full, cutoff 1.6 nm, taper on (the defaults),
+#: rigid layers at a = 0.142 nm: the minimum of E(d), found by
+#: ``lammps_run.kc_equilibrium_spacing_nm()`` (a test recomputes it).  The KC parameter
+#: z0 = 0.334 nm is not the minimum: the exp-repulsion plus the -A (r/z0)^-6 tail
+#: summed over the plane put it a little higher.
+KC_AB_SPACING_NM = 0.337770
+MOL_RIBBON, MOL_SUBSTRATE = 1, 2
+#: LAMMPS atom types: ribbon C, ribbon H, substrate C (always all three so pair_coeff maps are fixed)
+TYPE_C, TYPE_H, TYPE_SUB = 1, 2, 3
+MASSES = {TYPE_C: 12.011, TYPE_H: 1.008, TYPE_SUB: 12.011}
+NM = 10.0  # Angstrom per nm
+
+
+def ribbon_rotation(angle_deg: float) -> np.ndarray:
+    """(3, 3) rotation R with rows (e_s, e_t, e_z): r_ribbon = R @ r_paper."""
+    c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def honeycomb(xlo: float, xhi: float, ylo: float, yhi: float, bond: float, shift_y: float = 0.0) -> np.ndarray:
+    """(n, 2) sites of the zigzag-along-x lattice (shifted by (0, shift_y)) with xlo <= x < xhi, ylo <= y < yhi.
+
+    Tiles the orthogonal 4-atom cell (sqrt(3) a, 3 a); the box edges, when they are
+    whole cells from the origin, give an exactly periodic sheet.
+    """
+    cx, cy = math.sqrt(3.0) * bond, 3.0 * bond
+    basis = np.array([[0.0, 0.0], [0.0, bond], [cx / 2, 1.5 * bond], [cx / 2, 2.5 * bond]])
+    basis[:, 1] += shift_y
+    i = np.arange(math.floor(xlo / cx) - 1, math.ceil(xhi / cx) + 1)
+    j = np.arange(math.floor(ylo / cy) - 1, math.ceil(yhi / cy) + 1)
+    I, J = np.meshgrid(i, j, indexing="ij")
+    origins = np.stack([I.ravel() * cx, J.ravel() * cy], axis=1)
+    pts = (origins[:, None, :] + basis[None, :, :]).reshape(-1, 2)
+    eps = 1e-6 * bond
+    keep = (pts[:, 0] >= xlo - eps) & (pts[:, 0] < xhi - eps) & (pts[:, 1] >= ylo - eps) & (pts[:, 1] < yhi - eps)
+    return pts[keep]
+
+
+def _prune_dangling(xy: np.ndarray, bond: float) -> np.ndarray:
+    """Drop atoms with fewer than two C neighbours, repeatedly (cut edges leave such 'Klein' atoms)."""
+    keep = np.ones(len(xy), bool)
+    while True:
+        idx = np.flatnonzero(keep)
+        tree = cKDTree(xy[idx])
+        counts = np.array([len(n) - 1 for n in tree.query_ball_point(xy[idx], 1.1 * bond)])
+        bad = counts < 2
+        if not bad.any():
+            return keep
+        keep[idx[bad]] = False
+
+
+def _edge_hydrogens(xy: np.ndarray, bond: float, ch: float) -> np.ndarray:
+    """(m, 2) H positions: one on every two-coordinated C, along the outward bisector."""
+    tree = cKDTree(xy)
+    out = []
+    for i, nbrs in enumerate(tree.query_ball_point(xy, 1.1 * bond)):
+        nbrs = [j for j in nbrs if j != i]
+        if len(nbrs) == 2:
+            d = 2 * xy[i] - xy[nbrs[0]] - xy[nbrs[1]]
+            out.append(xy[i] + ch * d / np.linalg.norm(d))
+    return np.array(out).reshape(-1, 2)
+
+
+def _ribbon_sites(L, w, es, et, R, a, shift, c=0.0) -> np.ndarray:
+    """(n, 2) ribbon-layer sites in the window -L/2 <= s < L/2, c - w/2 <= t < c + w/2, dangling atoms pruned."""
+    off = 1e-3 * a  # keeps lattice sites off the window edges (no ties)
+    corners = np.array([[s, t] for s in (-L / 2, L / 2) for t in (c - w / 2, c + w / 2)]) @ R
+    sites = honeycomb(corners[:, 0].min() - 2 * a, corners[:, 0].max() + 2 * a, corners[:, 1].min() - 2 * a,
+                      corners[:, 1].max() + 2 * a, a, shift)
+    s_, t_ = sites @ es, sites @ et
+    rib = sites[(s_ >= -L / 2 + off) & (s_ < L / 2 + off) & (t_ >= c - w / 2 + off) & (t_ < c + w / 2 + off)]
+    if len(rib) == 0:
+        return rib
+    return rib[_prune_dangling(rib, a)]
+
+
+@dataclass(frozen=True)
+class System:
+    """Ribbon + substrate, positions in the paper frame.
+
+    positions_nm: (n, 3); symbols: (n,) 'C'/'H'; mol_id: (n,) 1 ribbon, 2 substrate;
+    s_nm: (n,) reference axial coordinate (0 = tail C, NaN on the substrate);
+    ribbon, substrate, grip, tail: (n,) bool masks; periodic_nm: in-plane box lengths
+    (paper frame) of a periodic substrate, or None for the trimmed one.
+    """
+
+    positions_nm: np.ndarray
+    symbols: np.ndarray
+    mol_id: np.ndarray
+    s_nm: np.ndarray
+    grip: np.ndarray
+    tail: np.ndarray
+    angle_deg: float
+    spacing_nm: float
+    bond_nm: float
+    length_nm: float
+    width_nm: float
+    edges: str
+    registry: str
+    travel_nm: tuple[float, float, float]
+    periodic_nm: tuple[float, float] | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def ribbon(self) -> np.ndarray:
+        return self.mol_id == MOL_RIBBON
+
+    @property
+    def substrate(self) -> np.ndarray:
+        return self.mol_id == MOL_SUBSTRATE
+
+    @property
+    def types(self) -> np.ndarray:
+        t = np.full(len(self.symbols), TYPE_SUB)
+        t[self.ribbon & (self.symbols == "C")] = TYPE_C
+        t[self.ribbon & (self.symbols == "H")] = TYPE_H
+        return t
+
+    def ribbon_frame_nm(self) -> np.ndarray:
+        """(n, 3) positions in the ribbon frame (axial, lateral, normal)."""
+        return self.positions_nm @ ribbon_rotation(self.angle_deg).T
+
+    def groups(self) -> dict:
+        """1-based atom IDs (as in the data file) of the ribbon, substrate, grip and tail groups."""
+        ids = np.arange(1, len(self.symbols) + 1)
+        return {name: ids[mask].tolist() for name, mask in
+                (("ribbon", self.ribbon), ("substrate", self.substrate), ("grip", self.grip), ("tail", self.tail))}
+
+    def summary(self) -> dict:
+        r = self.ribbon
+        return {"n_atoms": int(len(self.symbols)), "n_ribbon": int(r.sum()),
+                "n_ribbon_C": int((r & (self.symbols == "C")).sum()), "n_ribbon_H": int((r & (self.symbols == "H")).sum()),
+                "n_substrate": int(self.substrate.sum()), "n_grip": int(self.grip.sum()), "n_tail": int(self.tail.sum()),
+                "angle_deg": self.angle_deg, "spacing_nm": self.spacing_nm, "bond_nm": self.bond_nm,
+                "length_nm": self.length_nm, "width_nm": self.width_nm, "edges": self.edges,
+                "registry": self.registry, "periodic_nm": self.periodic_nm, **self.info}
+
+
+def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, edges: str = "bare",
+                 spacing_nm: float = KC_AB_SPACING_NM, bond_nm: float = BOND_NM, grip_nm: float = 0.5,
+                 cutoff_nm: float = 1.6, travel_nm: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 margin_nm: float = 0.2, registry: str = "AB", periodic: bool = False) -> System:
+    """A ribbon of the given length and width on a substrate (see the module docstring).
+
+    The ribbon is the set of ribbon-layer sites in the window 0 <= s < L, |t| <= b/2
+    (ribbon frame), minus atoms left with fewer than two neighbours; its measured
+    extent is therefore within one lattice row of L and b.  The substrate covers the
+    ribbon's footprint grown by ``cutoff_nm + margin_nm`` plus ``travel_nm`` (axial,
+    lateral) on every side -- every substrate atom the KC cutoff can reach over the
+    planned travel.  ``periodic=True`` (zigzag/armchair only) instead fills an
+    in-plane periodic box that leaves that much room between ribbon images.
+    """
+    for name, v in (("length_nm", length_nm), ("width_nm", width_nm), ("bond_nm", bond_nm),
+                    ("spacing_nm", spacing_nm), ("grip_nm", grip_nm), ("cutoff_nm", cutoff_nm)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise AtomisticSetupError(f"{name} = {v!r}: must be a finite number > 0")
+    if edges not in ("bare", "hydrogen"):
+        raise AtomisticSetupError(f"edges = {edges!r}: allowed 'bare', 'hydrogen'")
+    if registry not in ("AB", "AA"):
+        raise AtomisticSetupError(f"registry = {registry!r}: allowed 'AB', 'AA'")
+    a = bond_nm * NM
+    L, b = length_nm * NM, width_nm * NM
+    if b < 2.0 * a:
+        raise AtomisticSetupError(f"width_nm = {width_nm!r}: must be >= {2 * bond_nm:.3f} nm (two C rows)")
+    if grip_nm * 2 > length_nm:
+        raise AtomisticSetupError(f"grip_nm = {grip_nm!r}: must be <= half the ribbon length ({length_nm / 2:g} nm)")
+    R = ribbon_rotation(angle_deg)[:2, :2]
+    es, et = R[0], R[1]
+    shift = a if registry == "AB" else 0.0
+
+    # --- ribbon: window in (s, t) centred at the lattice origin.  The window's width is tuned so that
+    # the ribbon's effective width N_C * A_atom / L (the width a continuum sheet of the same atom count
+    # and length has) is nearest to b: a plain |t| <= b/2 cut loses up to a row on each edge.
+    A_atom = 3.0 * math.sqrt(3.0) / 4.0 * a * a
+    best = None
+    for c in (0.0, 0.5 * a, a, 1.5 * a):      # the window centre: one row step is at most 1.5 a
+        for k in range(-24, 25):
+            rib_k = _ribbon_sites(L, b + k * 0.05 * a, es, et, R, a, shift, c)
+            err = abs(len(rib_k) * A_atom / L - b)
+            if best is None or err < best[0] - 1e-9:
+                best = (err, rib_k)
+    rib = best[1]
+    if len(rib) < 4:
+        raise AtomisticSetupError(f"ribbon {length_nm} x {width_nm} nm at {angle_deg} deg has no connected atoms")
+    hyd = _edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen" else np.zeros((0, 2))
+
+    # --- substrate
+    rib_all = np.vstack([rib, hyd])
+    rs, rt = rib_all @ es, rib_all @ et
+    grow_s = (cutoff_nm + margin_nm + travel_nm[0]) * NM
+    grow_t = (cutoff_nm + margin_nm + travel_nm[1]) * NM
+    if periodic:
+        if angle_deg % 90.0 != 0.0:
+            raise AtomisticSetupError(f"a periodic substrate needs a zigzag or armchair ribbon, not angle {angle_deg}")
+        cx, cy = math.sqrt(3.0) * a, 3.0 * a
+        # paper-frame extents of the ribbon + room for the cutoff on each side; whole, even cell counts
+        span_x = np.ptp(rib_all[:, 0]) + 2 * max(grow_s, grow_t)
+        span_y = np.ptp(rib_all[:, 1]) + 2 * max(grow_s, grow_t)
+        nx, ny = 2 * math.ceil(span_x / cx / 2), 2 * math.ceil(span_y / cy / 2)
+        Lx, Ly = nx * cx, ny * cy
+        sub = honeycomb(-Lx / 2, Lx / 2, -Ly / 2, Ly / 2, a, 0.0)
+        if np.abs(rib_all[:, 0]).max() >= Lx / 2 or np.abs(rib_all[:, 1]).max() >= Ly / 2:
+            raise AtomisticSetupError("the ribbon does not fit the periodic box")  # cannot happen
+        periodic_nm = (Lx / NM, Ly / NM)
+    else:
+        lo_s, hi_s, lo_t, hi_t = rs.min() - grow_s, rs.max() + grow_s, rt.min() - grow_t, rt.max() + grow_t
+        box = np.array([[s, t] for s in (lo_s, hi_s) for t in (lo_t, hi_t)]) @ R
+        sub = honeycomb(box[:, 0].min() - a, box[:, 0].max() + a, box[:, 1].min() - a, box[:, 1].max() + a, a, 0.0)
+        ss, st = sub @ es, sub @ et
+        sub = sub[(ss >= lo_s) & (ss <= hi_s) & (st >= lo_t) & (st <= hi_t)]
+        periodic_nm = None
+
+    z = spacing_nm * NM
+    pos = np.vstack([np.column_stack([rib, np.full(len(rib), z)]),
+                     np.column_stack([hyd, np.full(len(hyd), z)]),
+                     np.column_stack([sub, np.zeros(len(sub))])]) / NM
+    symbols = np.array(["C"] * len(rib) + ["H"] * len(hyd) + ["C"] * len(sub))
+    mol = np.array([MOL_RIBBON] * (len(rib) + len(hyd)) + [MOL_SUBSTRATE] * len(sub))
+    s_all = pos[:, :2] @ es
+    sC = s_all[: len(rib)]
+    s_ref = np.where(mol == MOL_RIBBON, s_all - sC.min(), np.nan)
+    smax = sC.max() - sC.min()
+    grip = (mol == MOL_RIBBON) & (s_ref >= smax - grip_nm)
+    tail = (mol == MOL_RIBBON) & (s_ref <= grip_nm)
+    t_all = pos[:len(rib), :2] @ et
+    info = {"extent_s_nm": float(smax), "extent_t_nm": float(np.ptp(t_all)),
+            "effective_width_nm": float(len(rib) * A_atom / L / NM)}
+    return System(positions_nm=pos, symbols=symbols, mol_id=mol, s_nm=s_ref, grip=grip, tail=tail,
+                  angle_deg=float(angle_deg), spacing_nm=float(spacing_nm), bond_nm=float(bond_nm),
+                  length_nm=float(length_nm), width_nm=float(width_nm), edges=edges, registry=registry,
+                  travel_nm=tuple(float(v) for v in travel_nm), periodic_nm=periodic_nm, info=info)
+
+
+def registry_distances_nm(system: System) -> np.ndarray:
+    """(n_ribbon_C,) in-plane distance from each ribbon C to its nearest substrate atom.
+
+    AB: half ~0 (over an atom), half ~a (over a hexagon centre, which is a from its six atoms).
+    """
+    sub = system.positions_nm[system.substrate, :2]
+    ribC = system.positions_nm[system.ribbon & (system.symbols == "C"), :2]
+    return cKDTree(sub).query(ribC)[0]
+
+
+def shift_ribbon(system: System, delta_nm) -> System:
+    """A copy with the ribbon translated by delta_nm (3,), paper frame (rigid scans in tests)."""
+    pos = system.positions_nm.copy()
+    pos[system.ribbon] += np.asarray(delta_nm, float)
+    return System(**{**system.__dict__, "positions_nm": pos})
+
+
+# --- writers ---------------------------------------------------------------------------
+
+def lammps_box_A(system: System) -> tuple[np.ndarray, str]:
+    """((3, 2) box bounds in Angstrom, ribbon frame; boundary string) for the data file.
+
+    Non-periodic boxes are fixed ('f'): atoms leaving them are lost and LAMMPS stops,
+    which is what we want for a ribbon that flies off.  The box leaves room for the
+    planned travel (axial, lateral, normal) plus 1 nm.
+    """
+    x = system.ribbon_frame_nm() * NM
+    pad = 1.0 * NM
+    ta, tl, tn = (v * NM for v in system.travel_nm)
+    lo = x.min(axis=0) - np.array([ta + pad, tl + pad, pad])
+    hi = x.max(axis=0) + np.array([ta + pad, tl + pad, tn + pad])
+    if system.periodic_nm is None:
+        return np.column_stack([lo, hi]), "f f f"
+    Lx, Ly = (v * NM for v in system.periodic_nm)
+    if system.angle_deg % 180.0 == 0.0:
+        sx, sy = (Lx, Ly)
+    else:
+        sx, sy = (Ly, Lx)
+    bounds = np.array([[-sx / 2, sx / 2], [-sy / 2, sy / 2], [lo[2], hi[2]]])
+    return bounds, "p p f"
+
+
+def write_lammps_data(system: System, path: str | Path) -> Path:
+    """LAMMPS data file, atom_style full, in the ribbon frame (Angstrom): what the runs read.
+
+    Columns: id mol type q x y z.  Types 1 ribbon C, 2 ribbon H, 3 substrate C;
+    molecule 1 ribbon, 2 substrate (kolmogorov/crespi/full acts between molecules).
+    """
+    path = Path(path)
+    x = system.ribbon_frame_nm() * NM
+    bounds, boundary = lammps_box_A(system)
+    if system.periodic_nm is not None:
+        # wrap the in-plane coordinates into the box (a rotated periodic sheet may start outside)
+        for d in range(2):
+            span = bounds[d, 1] - bounds[d, 0]
+            x[:, d] = bounds[d, 0] + np.mod(x[:, d] - bounds[d, 0], span)
+    types = system.types
+    lines = [f"gnrvdw GNR on graphene, ribbon frame (x axial at {system.angle_deg:g} deg from zigzag), "
+             f"boundary {boundary}, Angstrom", "",
+             f"{len(x)} atoms", "3 atom types", "",
+             f"{bounds[0, 0]:.10f} {bounds[0, 1]:.10f} xlo xhi",
+             f"{bounds[1, 0]:.10f} {bounds[1, 1]:.10f} ylo yhi",
+             f"{bounds[2, 0]:.10f} {bounds[2, 1]:.10f} zlo zhi", "", "Masses", ""]
+    lines += [f"{t} {m}" for t, m in MASSES.items()]
+    lines += ["", "Atoms # full", ""]
+    lines += [f"{i + 1} {system.mol_id[i]} {types[i]} 0.0 {x[i, 0]:.10f} {x[i, 1]:.10f} {x[i, 2]:.10f}"
+              for i in range(len(x))]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def to_ase(system: System):
+    """An ase.Atoms in the paper frame (Angstrom) with per-atom arrays mol_id, ribbon, grip, tail, s_nm."""
+    from ase import Atoms  # noqa: PLC0415
+
+    atoms = Atoms(symbols=list(system.symbols), positions=system.positions_nm * NM)
+    if system.periodic_nm is not None:
+        atoms.cell = [system.periodic_nm[0] * NM, system.periodic_nm[1] * NM, 0.0]
+        atoms.pbc = [True, True, False]
+    atoms.new_array("mol_id", system.mol_id.astype(int))
+    for name in ("grip", "tail"):
+        atoms.new_array(name, getattr(system, name).astype(int))
+    atoms.new_array("ribbon", system.ribbon.astype(int))
+    atoms.new_array("s_nm", np.nan_to_num(system.s_nm, nan=-1.0))
+    atoms.info.update({"frame": "paper: x zigzag, y armchair, z normal (Angstrom)",
+                       **{k: v for k, v in system.summary().items() if v is not None}})
+    return atoms
+
+
+def write_extxyz(system: System, path: str | Path) -> Path:
+    from ase.io import write  # noqa: PLC0415
+
+    path = Path(path)
+    write(path, to_ase(system), format="extxyz")
+    return path
+
+
+def write_groups(system: System, path: str | Path) -> Path:
+    path = Path(path)
+    path.write_text(json.dumps({**system.groups(), "summary": system.summary()}) + "\n")
+    return path

@@ -1,0 +1,189 @@
+"""Geometry of the atomistic engine (ASE side, no LAMMPS): bonds, size, orientation, registry, trimming."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from atomistic.analysis import binned_fields, lattice_period_nm, soliton
+from atomistic.build import (BOND_NM, CH_BOND_NM, build_system, registry_distances_nm, ribbon_rotation, to_ase,
+                             write_extxyz, write_lammps_data)
+from atomistic.errors import AtomisticSetupError
+
+A = BOND_NM
+
+
+def _bonds(system):
+    xy = system.positions_nm[system.ribbon & (system.symbols == "C")]
+    pairs = np.array(sorted(cKDTree(xy).query_pairs(1.2 * A)))
+    return xy, pairs
+
+
+@pytest.mark.parametrize("orientation,angle", [("zigzag", 0.0), ("armchair", 90.0), ("chiral", 13.9)])
+def test_bonds_size_and_orientation(orientation, angle):
+    L, b = 2.6, 1.0
+    s = build_system(L, b, angle)
+    xy, pairs = _bonds(s)
+    d = np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1)
+    assert np.allclose(d, A, atol=1e-9)                       # every C-C bond is a
+    coord = np.bincount(pairs.ravel(), minlength=len(xy))
+    assert set(coord) <= {2, 3}                                # no dangling atoms
+    # orientation: in the paper frame the bonds point at 90, 210, 330 deg (zigzag chains along x),
+    # so in the ribbon frame every bond direction is (90 - angle) mod 60
+    rib = (xy[pairs[:, 1]] - xy[pairs[:, 0]]) @ ribbon_rotation(angle).T
+    phi = np.degrees(np.arctan2(rib[:, 1], rib[:, 0]))
+    assert np.allclose(np.mod(phi - (90.0 - angle) + 1e-6, 60.0), 0.0, atol=1e-5)
+    # length: the window [0, L) keeps the lattice up to one axial period short of L
+    period = lattice_period_nm(angle) if orientation != "chiral" else 0.6
+    assert L - period - A <= s.info["extent_s_nm"] <= L
+    # width: N_C * A_atom / L is the requested b to within half a row step (zigzag rows 1.5 a)
+    assert abs(s.info["effective_width_nm"] - b) <= 0.75 * A + 0.02
+    assert s.info["extent_t_nm"] <= b + 1e-9
+    # frame: the ribbon is flat at the spacing, the substrate is the plane z = 0
+    assert np.allclose(s.positions_nm[s.ribbon, 2], s.spacing_nm)
+    assert np.allclose(s.positions_nm[s.substrate, 2], 0.0)
+
+
+def test_zigzag_axis_is_paper_x():
+    """Our builder (not ASE's graphene_nanoribbon, which lies in x-z along z) puts a zigzag ribbon along x."""
+    s = build_system(3.0, 0.8, 0.0)
+    r = s.positions_nm[s.ribbon]
+    assert np.ptp(r[:, 0]) > 2.5 and np.ptp(r[:, 1]) < 1.0 and np.ptp(r[:, 2]) == 0.0
+    # a bond along y exists (the armchair direction), none along x
+    xy, pairs = _bonds(s)
+    v = xy[pairs[:, 1]] - xy[pairs[:, 0]]
+    assert np.any(np.isclose(np.abs(v[:, 1]), A)) and not np.any(np.isclose(np.abs(v[:, 0]), A))
+
+
+@pytest.mark.parametrize("angle", [0.0, 90.0, 13.9])
+def test_ab_registry_half_on_atoms_half_on_centres(angle):
+    s = build_system(2.5, 1.0, angle)
+    d = registry_distances_nm(s)
+    on_atom, on_centre = np.isclose(d, 0.0, atol=1e-9), np.isclose(d, A, atol=1e-9)
+    assert np.all(on_atom | on_centre)                    # every atom is at an AB site
+    assert abs(on_atom.sum() - on_centre.sum()) <= 2       # half and half (edges may leave one over)
+    aa = registry_distances_nm(build_system(2.5, 1.0, angle, registry="AA"))
+    assert np.allclose(aa, 0.0, atol=1e-9)
+
+
+def test_hydrogen_edges():
+    s = build_system(2.5, 1.0, 0.0, edges="hydrogen")
+    H = s.positions_nm[s.ribbon & (s.symbols == "H")]
+    C = s.positions_nm[s.ribbon & (s.symbols == "C")]
+    d, _ = cKDTree(C).query(H)
+    assert np.allclose(d, CH_BOND_NM, atol=1e-9)
+    xy, pairs = _bonds(s)
+    coord = np.bincount(pairs.ravel(), minlength=len(xy))
+    assert len(H) == np.sum(coord == 2)                    # one H per two-coordinated C
+
+
+def test_substrate_covers_cutoff_and_travel():
+    cut, travel = 1.0, (0.4, 0.2, 0.0)
+    s = build_system(2.5, 0.8, 13.9, cutoff_nm=cut, travel_nm=travel, margin_nm=0.0)
+    big = build_system(2.5, 0.8, 13.9, cutoff_nm=cut + 3.0, travel_nm=travel, margin_nm=0.0)
+    R = ribbon_rotation(13.9)
+    rib = s.ribbon_frame_nm()[s.ribbon]
+    sub_big = big.ribbon_frame_nm()[big.substrate]
+    # every substrate site within the cutoff of the ribbon's footprint moved by the travel must be there
+    lo, hi = rib.min(axis=0), rib.max(axis=0)
+    need = ((sub_big[:, 0] >= lo[0] - cut - travel[0] + 1e-9) & (sub_big[:, 0] <= hi[0] + cut + travel[0] - 1e-9)
+            & (sub_big[:, 1] >= lo[1] - cut - travel[1] + 1e-9) & (sub_big[:, 1] <= hi[1] + cut + travel[1] - 1e-9))
+    have = cKDTree(s.ribbon_frame_nm()[s.substrate][:, :2])
+    dist, _ = have.query(sub_big[need][:, :2])
+    assert np.all(dist < 1e-9)
+    assert s.substrate.sum() < big.substrate.sum() / 2      # and it is trimmed
+    assert np.allclose(R @ np.array([1.0, 0.0, 0.0]), [math.cos(math.radians(13.9)), -math.sin(math.radians(13.9)), 0])
+
+
+def test_grip_and_tail_groups():
+    s = build_system(3.0, 0.8, 90.0, grip_nm=0.4)
+    sr = s.s_nm[s.ribbon & (s.symbols == "C")]
+    assert np.isclose(sr.min(), 0.0)
+    smax = sr.max()
+    assert np.all(s.s_nm[s.grip] >= smax - 0.4 - 1e-9)
+    assert np.all(s.s_nm[s.ribbon & ~s.grip] < smax - 0.4)
+    assert np.all(s.s_nm[s.tail] <= 0.4 + 1e-9) and s.tail.sum() > 0
+    assert not np.any(s.grip & s.substrate)
+
+
+def test_writers_roundtrip(tmp_path):
+    from ase.io import read
+
+    s = build_system(2.5, 0.8, 90.0, edges="hydrogen")
+    atoms = read(write_extxyz(s, tmp_path / "s.extxyz"))
+    assert np.allclose(atoms.positions, s.positions_nm * 10.0)
+    assert np.array_equal(atoms.arrays["mol_id"], s.mol_id)
+    assert np.array_equal(atoms.arrays["grip"].astype(bool), s.grip)
+    text = write_lammps_data(s, tmp_path / "s.data").read_text().splitlines()
+    i = text.index("Atoms # full") + 2
+    rows = np.array([r.split() for r in text[i:i + len(s.symbols)]], float)
+    assert np.array_equal(rows[:, 1], s.mol_id) and np.array_equal(rows[:, 2], s.types)
+    assert np.allclose(rows[:, 4:7], s.ribbon_frame_nm() * 10.0, atol=1e-8)   # ribbon frame in the data file
+    assert to_ase(s).info["frame"].startswith("paper")
+
+
+def test_bad_geometry_is_one_line_error():
+    with pytest.raises(AtomisticSetupError, match="width_nm"):
+        build_system(2.0, 0.1, 0.0)
+    with pytest.raises(AtomisticSetupError, match="grip_nm"):
+        build_system(1.0, 1.0, 0.0, grip_nm=0.6)
+    with pytest.raises(AtomisticSetupError, match="edges"):
+        build_system(2.0, 1.0, 0.0, edges="fluorine")
+
+
+def test_fields_of_a_uniform_stretch_and_a_bump():
+    """The binned strain of an affine stretch is the stretch; a Gaussian bump's FWHM is 2.355 sigma."""
+    s = build_system(6.0, 0.8, 0.0)
+    ref = s.ribbon_frame_nm()[s.ribbon] * 10.0
+    x = ref.copy()
+    x[:, 0] = ref[:, 0] * 1.01
+    f = binned_fields(ref, x, lattice_period_nm(0.0))
+    assert np.allclose(f.axial_strain, 0.01, atol=1e-9)
+    # u_s = integral of a Gaussian strain: eps(s) = e0 exp(-(s-s0)^2 / 2 sig^2)
+    from scipy.special import erf
+
+    e0, s0, sig = 0.02, 3.0, 0.6
+    sref = (ref[:, 0] - ref[:, 0].min()) / 10.0
+    u = e0 * sig * math.sqrt(math.pi / 2) * (1 + erf((sref - s0) / (sig * math.sqrt(2))))
+    x = ref.copy()
+    x[:, 0] += u * 10.0
+    f = binned_fields(ref, x, lattice_period_nm(0.0))
+    sol = soliton(f.s_nm, f.axial_strain)
+    assert sol["peak_strain"] == pytest.approx(e0, rel=0.05)
+    assert sol["position_nm"] == pytest.approx(s0, abs=0.15)
+    assert sol["fwhm_nm"] == pytest.approx(2.3548 * sig, rel=0.05)
+
+
+def test_detached_angle_of_a_synthetic_peel():
+    from atomistic.analysis import detached_angle_deg
+
+    s = build_system(6.0, 0.8, 0.0)
+    ref = s.ribbon_frame_nm()[s.ribbon] * 10.0
+    sref = (ref[:, 0] - ref[:, 0].min()) / 10.0
+    theta, s0 = math.radians(60.0), 3.0
+    x = ref.copy()
+    up = sref > s0
+    x[up, 0] = (ref[:, 0].min() / 10.0 + s0 + (sref[up] - s0) * math.cos(theta)) * 10.0
+    x[up, 2] = ref[up, 2] + (sref[up] - s0) * math.sin(theta) * 10.0
+    f = binned_fields(ref, x, lattice_period_nm(0.0))
+    assert detached_angle_deg(f) == pytest.approx(60.0, abs=1.0)
+    # the strain of a rigidly rotated strand is zero (the stretch measure is rotation invariant)
+    assert np.abs(f.axial_strain[(f.s_nm < s0 - 0.5) | (f.s_nm > s0 + 0.5)]).max() < 1e-9
+
+
+def test_dump_reader_sorts_ids_keeps_steps_and_truncates(tmp_path):
+    """MDAnalysis reads the text dump; frames keep their load-step numbers; a resume drops redone frames."""
+    from atomistic.analysis import read_dump, truncate_dump
+
+    path = tmp_path / "d.lammpstrj"
+    txt = ""
+    for st in (0, 10, 20):      # dump_every = 10; atoms written out of ID order as an MPI run may
+        txt += (f"ITEM: TIMESTEP\n{st}\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS ff ff ff\n0 10\n0 10\n0 10\n"
+                f"ITEM: ATOMS id mol type x y z\n2 1 1 1 1 {st / 10}\n1 1 1 0 0 0\n")
+    path.write_text(txt)
+    t = read_dump(path)
+    assert list(t.steps) == [0, 10, 20] and list(t.ids) == [1, 2]
+    assert np.allclose(t.positions_A[:, 1, 2], [0, 1, 2]) and np.allclose(t.positions_A[:, 0], 0)
+    truncate_dump(path, 15)
+    assert list(read_dump(path).steps) == [0, 10]

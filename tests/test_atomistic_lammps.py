@@ -1,0 +1,191 @@
+"""Real tiny LAMMPS jobs: KC spacing and registry, trimmed vs periodic substrate, quasi-static equilibrium."""
+
+import numpy as np
+import pytest
+
+from atomistic.build import KC_AB_SPACING_NM, build_system, shift_ribbon
+from atomistic.errors import AtomisticSetupError, LammpsRunError
+from atomistic.lammps_run import (EV_PER_A_IN_NN, Interactions, Loading, Minimiser, QuasiStaticRun,
+                                  RibbonSimulation, kc_equilibrium_spacing_nm)
+
+pytestmark = pytest.mark.lammps
+
+
+def _energy(system, inter=Interactions()):
+    with RibbonSimulation(system, inter) as sim:
+        e, f = sim.evaluate()
+        return e, f[sim.ribbon_idx]
+
+
+def test_spacing_is_the_kc_minimum():
+    # the builder's constant is the minimum of the infinite AB bilayer for the default options
+    assert kc_equilibrium_spacing_nm() == pytest.approx(KC_AB_SPACING_NM, abs=2e-6)
+    # for the finite rigid ribbon, the parabola through E(d0 - h), E(d0), E(d0 + h) has its vertex
+    # within 0.001 nm of d0 (edge atoms see less substrate, which shifts the minimum only slightly)
+    s = build_system(2.5, 0.8, 0.0, cutoff_nm=1.6)
+    h = 0.005
+    e0, _ = _energy(s)
+    em, _ = _energy(shift_ribbon(s, [0, 0, -h]))
+    ep, _ = _energy(shift_ribbon(s, [0, 0, h]))
+    curvature = ep - 2 * e0 + em
+    assert curvature > 0
+    vertex = -h * (ep - em) / (2 * curvature)
+    assert abs(vertex) < 0.001
+
+
+def test_ab_lower_than_aa():
+    ab, _ = _energy(build_system(2.5, 0.8, 0.0))
+    aa, _ = _energy(build_system(2.5, 0.8, 0.0, registry="AA"))
+    n = build_system(2.5, 0.8, 0.0).ribbon.sum()
+    # KC: AA lies a few meV/atom above AB (Kolmogorov & Crespi 2005: ~10 meV/atom for the bilayer at fixed spacing)
+    assert 1e-3 < (aa - ab) / n < 3e-2
+
+
+@pytest.mark.parametrize("angle", [0.0, 90.0])
+def test_trimmed_substrate_matches_periodic(angle, capsys):
+    trimmed = build_system(2.5, 0.8, angle, cutoff_nm=1.6)
+    periodic = build_system(2.5, 0.8, angle, cutoff_nm=1.6, periodic=True)
+    # the ribbon is the same set of atoms in both (same window on the same lattice)
+    assert np.allclose(trimmed.positions_nm[trimmed.ribbon], periodic.positions_nm[periodic.ribbon])
+    # perturb the ribbon (a non-trivial state: every KC term and normal is exercised)
+    out = {}
+    for name, s in (("trimmed", trimmed), ("periodic", periodic)):
+        pos = s.positions_nm.copy()
+        pos[s.ribbon] += np.random.default_rng(1).normal(0, 0.003, (s.ribbon.sum(), 3))
+        s = type(s)(**{**s.__dict__, "positions_nm": pos})
+        with RibbonSimulation(s) as sim:
+            e, f = sim.evaluate()
+            out[name] = (e, f[sim.ribbon_idx], sim.force_call_s(3), s.substrate.sum())
+    (e1, f1, t1, n1), (e2, f2, t2, n2) = out["trimmed"], out["periodic"]
+    assert abs(e1 - e2) < 1e-6
+    assert np.abs(f1 - f2).max() < 1e-6
+    with capsys.disabled():
+        print(f"\n[force call, angle {angle}] trimmed: {n1} substrate atoms {t1 * 1e3:.1f} ms; "
+              f"periodic: {n2} substrate atoms {t2 * 1e3:.1f} ms")
+
+
+def _check_steps(results, ftol_eV_per_A):
+    for r in results:
+        assert r.converged
+        assert r.fmax_free_eV_per_A <= ftol_eV_per_A * (1 + 1e-9)
+        # the net force on the free atoms is ~0 (bounded by their count times the tolerance)
+        assert np.linalg.norm(r.net_force_free_eV_per_A) <= ftol_eV_per_A * 20
+
+
+@pytest.mark.slow
+def test_peel_fixed_equilibrium_and_work():
+    """Every minimised step is an equilibrium; on a smooth branch dE/d(delta) equals the grip force.
+
+    With the KC taper on (a smooth cutoff) the minimiser reaches 2e-4 eV/A, so the check is tight.
+    """
+    inter = Interactions(taper=True)
+    s = build_system(2.5, 0.8, 0.0, grip_nm=0.3, travel_nm=(0, 0.3, 0.3),
+                     spacing_nm=kc_equilibrium_spacing_nm(taper=True))
+    mini = Minimiser(ftol_eV_per_nm=0.002)
+    with RibbonSimulation(s, inter) as sim:
+        qs = QuasiStaticRun(sim, Loading("peel-fixed", 0.15, 0.05), mini)
+        res = [qs.relax()] + [qs.step(k) for k in (1, 2, 3)]
+    _check_steps(res, mini.ftol_eV_per_A)
+    assert res[0].energy_eV == pytest.approx(0.0, abs=1e-6)
+    for a, b in zip(res[1:-1], res[2:]):
+        work = 0.5 * (a.force_nN[2] + b.force_nN[2]) / EV_PER_A_IN_NN * 10.0 * 0.05     # eV
+        assert b.energy_eV - a.energy_eV == pytest.approx(work, rel=0.03)
+    # in-plane held: the grip does not move in-plane; the normal displacement is the control
+    assert np.allclose([r.end_nm[2] for r in res], [0, 0.05, 0.10, 0.15], atol=1e-9)
+    assert np.allclose([r.end_nm[0] for r in res[1:]], 0.0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_slide_equilibrium_and_free_directions():
+    s = build_system(2.5, 0.8, 90.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.5))
+    mini = Minimiser()
+    with RibbonSimulation(s) as sim:
+        qs = QuasiStaticRun(sim, Loading("slide", 0.04, 0.02), mini)
+        res = [qs.relax(), qs.step(1), qs.step(2)]
+    _check_steps(res, mini.ftol_eV_per_A)
+    # lateral and normal free: the grip's reaction there is ~0; the axial one resists the pull
+    for r in res[1:]:
+        assert abs(r.force_nN[1]) < 0.02 and abs(r.force_nN[2]) < 0.02
+        assert r.force_nN[0] > 0.05
+    assert res[2].end_nm[0] == pytest.approx(0.04, abs=1e-9)
+
+
+def test_lost_atoms_is_a_one_line_run_error():
+    s = build_system(2.5, 0.8, 0.0)
+    with RibbonSimulation(s) as sim:
+        x = sim.positions_A()
+        x[sim.ribbon_idx[0], 2] += 200.0     # far outside the fixed box
+        sim.set_positions_A(x)
+        with pytest.raises(LammpsRunError) as exc:
+            sim.evaluate()
+    msg = str(exc.value)
+    assert "Lost atoms" in msg and "\n" not in msg
+
+
+def test_missing_potential_file_and_bad_pairing():
+    s = build_system(2.5, 0.8, 0.0)
+    with pytest.raises(AtomisticSetupError, match="interlayer_file = 'nope.KC'"):
+        RibbonSimulation(s, Interactions(interlayer_file="nope.KC"))
+    h = build_system(2.5, 0.8, 0.0, edges="hydrogen")
+    with pytest.raises(AtomisticSetupError, match="no C-H parameters"):
+        RibbonSimulation(h, Interactions(interlayer_file="CC.KC-full"))
+    with pytest.raises(AtomisticSetupError, match="tersoff"):
+        RibbonSimulation(h, Interactions(intralayer="tersoff", interlayer_file="CH_taper.KC"))
+
+
+def test_hydrogen_edges_and_other_intralayer_potentials_run():
+    h = build_system(2.5, 0.8, 0.0, edges="hydrogen")
+    e_h, f_h = _energy(h, Interactions(interlayer_file="CH_taper.KC"))
+    s = build_system(2.5, 0.8, 0.0)
+    e_t, f_t = _energy(s, Interactions(intralayer="tersoff"))
+    e_a, f_a = _energy(s, Interactions(intralayer="airebo"))
+    for e, f in ((e_h, f_h), (e_t, f_t), (e_a, f_a)):
+        assert np.isfinite(e) and e < 0 and np.all(np.isfinite(f))
+    # newton's third law inside the ribbon: the ribbon's net in-plane force comes only from the substrate,
+    # which is tiny for a flat AB ribbon
+    assert np.abs(f_t[:, :2].sum(axis=0)).max() < 1e-3
+
+
+def test_grip_reaction_is_the_total_potential_force_on_the_grip():
+    """fix setforce's vector (what QuasiStaticRun reads) is the grip's summed potential force, all
+    three components, even those it does not set; fix aveforce gives every grip atom the mean."""
+    s = build_system(2.5, 0.8, 0.0, grip_nm=0.3)
+    with RibbonSimulation(s) as sim:
+        x = sim.positions_A()
+        x[sim.ribbon_idx] += np.random.default_rng(0).normal(0, 0.02, (len(sim.ribbon_idx), 3))
+        sim.set_positions_A(x)
+        _, raw = sim.evaluate()
+        total = raw[sim.grip_idx].sum(axis=0)
+        sim.commands(["fix gsum grip setforce NULL NULL 0.0", "fix gave grip aveforce 0.0 0.0 NULL"])
+        _, f = sim.evaluate()
+        v = np.array([sim.lmp.extract_fix("gsum", 0, 1, i) for i in range(3)])
+    assert np.allclose(v, total, atol=1e-10)
+    g = f[sim.grip_idx]
+    assert np.allclose(g[:, 2], 0.0) and np.allclose(g[:, :2], total[:2] / len(g), atol=1e-12)
+
+
+@pytest.mark.slow
+def test_slide_lifted_holds_the_height():
+    s = build_system(2.2, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.6))
+    mini = Minimiser()
+    with RibbonSimulation(s) as sim:
+        qs = QuasiStaticRun(sim, Loading("slide-lifted", 0.04, 0.02, lift_nm=0.1), mini)
+        res = [qs.relax(), qs.step(1), qs.step(2)]
+    _check_steps(res, mini.ftol_eV_per_A)
+    assert np.allclose([r.end_nm[2] for r in res], 0.1, atol=1e-9)     # lifted, then slid at that height
+    assert all(r.force_nN[2] > 0.1 for r in res)                       # holding it up against adhesion
+    assert res[0].energy_eV > 0.05                                      # above the flat start
+    assert res[2].end_nm[0] == pytest.approx(0.04, abs=1e-9)
+
+
+def test_untapered_kc_runs_at_a_looser_tolerance():
+    """taper = false (KC as parametrised) works, but only to ~2e-3 eV/A (see Interactions)."""
+    inter = Interactions(taper=False)
+    s = build_system(2.2, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.5),
+                     spacing_nm=kc_equilibrium_spacing_nm(taper=False))
+    mini = Minimiser(ftol_eV_per_nm=0.02)
+    with RibbonSimulation(s, inter) as sim:
+        qs = QuasiStaticRun(sim, Loading("slide", 0.02, 0.02), mini)
+        res = [qs.relax(), qs.step(1)]
+    _check_steps(res, mini.ftol_eV_per_A)
+    assert res[1].force_nN[0] > 0.05

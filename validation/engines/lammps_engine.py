@@ -1,0 +1,294 @@
+"""The LAMMPS (atomistic) engine adapter: scene -> ASE geometry -> quasi-static LAMMPS run -> recorder.
+
+``[atomistic]`` scene table (every key optional; defaults in :data:`DEFAULTS`):
+
+  intralayer        "rebo" | "airebo" | "tersoff"     potential inside the ribbon
+  intralayer_file   ""  (the style's default: CH.rebo, CH.airebo, BNC.tersoff) or a file name/path
+  interlayer_file   "CC.KC-full" (or "CH_taper.KC", "CH.KC", a path)   kolmogorov/crespi/full
+  cutoff_nm         1.6      KC cutoff
+  taper             true     KC Tap(r) smoothing (see atomistic.lammps_run.Interactions: off, CG
+                             stalls near 1e-3 eV/A and runs are not reproducible; on, the adhesion
+                             is ~15 % weaker than untapered KC at 1.6 nm)
+  edges             "bare" | "hydrogen"
+  grip_nm           0.5      ribbon atoms within this of the pulled end form the grip
+  spacing_nm        0.0      initial ribbon-substrate spacing; 0 = the KC minimum for these options
+  min_style         "cg" | "fire" | "sd";  min_fallback "fire" | "cg" | "sd" | "none"
+  ftol_eV_per_nm    0.01     largest force left on any atom (LAMMPS ftol, norm max, etol = 0)
+  max_iterations    20000;   max_evaluations 200000
+  dump_every        1        ribbon dump frame every k load steps (dump.lammpstrj)
+  restart_every     10       checkpoint every N load steps (--resume loses at most N)
+  slip_threshold_eV 0.01     a step releasing more energy than this is a slip
+  substrate_margin_nm 0.2    substrate beyond footprint + cutoff + travel
+  bin_nm            0.0      field bin length along the axis; 0 = one lattice period
+  max_step_nm       0.05     largest load step (a bigger rigid grip jump breaks REBO bonds)
+
+Only MPI rank 0 writes (recorder.writer); LAMMPS itself writes its dump on rank 0.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from atomistic import analysis
+from atomistic.build import KC_AB_SPACING_NM, build_system, write_extxyz, write_groups, write_lammps_data
+from atomistic.errors import AtomisticSetupError, LammpsRunError
+from atomistic.lammps_run import (Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
+                                  kc_equilibrium_spacing_nm, load_checkpoint, save_checkpoint)
+from validation.scene import SceneError
+
+DEFAULTS = {
+    "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "cutoff_nm": 1.6,
+    "taper": True, "edges": "bare", "grip_nm": 0.5, "spacing_nm": 0.0,
+    "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
+    "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
+    "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
+}
+_CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"),
+            "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none")}
+_INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every")
+_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV")
+CHECKPOINT = "lammps_checkpoint.npz"
+DUMP = "dump.lammpstrj"
+
+
+def parse_options(table: dict) -> dict:
+    """The [atomistic] table with defaults filled; one-line SceneError on a bad key or value."""
+    out = dict(DEFAULTS)
+    for key, value in dict(table).items():
+        if key not in DEFAULTS:
+            raise SceneError(f"[atomistic] unknown key {key!r}; allowed: {', '.join(DEFAULTS)}")
+        default = DEFAULTS[key]
+        if key in _CHOICES:
+            if value not in _CHOICES[key]:
+                raise SceneError(f"[atomistic] {key} = {value!r}: allowed {', '.join(map(repr, _CHOICES[key]))}")
+        elif isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be true or false")
+        elif isinstance(default, str):
+            if not isinstance(value, str):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be a string (a potential file name or path)")
+        elif key in _INTS:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be an integer >= 1")
+        else:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be a number")
+            if value < 0 or (value == 0 and key not in _ZERO_OK):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be {'>= 0' if key in _ZERO_OK else '> 0'}")
+            value = float(value)
+        out[key] = value
+    if not 0.5 <= out["cutoff_nm"] <= 5.0:
+        raise SceneError(f"[atomistic] cutoff_nm = {out['cutoff_nm']!r}: must be in [0.5, 5] nm")
+    return out
+
+
+def _interactions(opts: dict) -> Interactions:
+    return Interactions(intralayer=opts["intralayer"], interlayer_file=opts["interlayer_file"],
+                        cutoff_nm=opts["cutoff_nm"], taper=opts["taper"],
+                        intralayer_file=opts["intralayer_file"] or None)
+
+
+def _minimiser(opts: dict) -> Minimiser:
+    fb = None if opts["min_fallback"] == "none" else opts["min_fallback"]
+    return Minimiser(style=opts["min_style"], ftol_eV_per_nm=opts["ftol_eV_per_nm"],
+                     max_iterations=opts["max_iterations"], max_evaluations=opts["max_evaluations"], fallback=fb)
+
+
+def _loading(scene) -> Loading:
+    ld, c = scene.loading, scene.constraints
+    return Loading(mode=ld.mode, end_displacement_nm=ld.end_displacement_nm, step_nm=ld.step_nm,
+                   lift_nm=ld.lift_nm or 0.0, lateral=c.lateral, normal=c.normal)
+
+
+def _travel_nm(scene) -> tuple[float, float, float]:
+    """Planned travel (axial, lateral, normal): sets the substrate's extent and the LAMMPS box."""
+    ld = scene.loading
+    lat = 0.0 if scene.constraints.lateral == "fixed" else 0.3
+    if ld.mode in ("peel", "peel-fixed"):
+        # the peeled strand rises over the ribbon's own footprint: no extra substrate along the axis
+        return (0.0, lat, ld.end_displacement_nm)
+    return (ld.end_displacement_nm + 0.1, lat, (ld.lift_nm or 0.0) + 0.5)
+
+
+def _spacing_nm(opts: dict) -> float:
+    if opts["spacing_nm"] > 0:
+        return opts["spacing_nm"]
+    if (opts["interlayer_file"], float(opts["cutoff_nm"]), bool(opts["taper"])) == ("CC.KC-full", 1.6, True):
+        return KC_AB_SPACING_NM      # precomputed (a test recomputes it), saves a LAMMPS scan per run
+    inter = _interactions(opts)
+    kc = str(inter.files()[1])
+    return kc_equilibrium_spacing_nm(kc, float(opts["cutoff_nm"]), bool(opts["taper"]))
+
+
+def _check_scene(scene) -> None:
+    opts = scene.atomistic
+    if scene.loading.step_nm > opts["max_step_nm"]:
+        raise SceneError(f"[loading] step_nm = {scene.loading.step_nm!r}: the atomistic engine needs "
+                         f"<= [atomistic] max_step_nm = {opts['max_step_nm']!r} (a larger rigid grip jump breaks bonds)")
+
+
+def _resolved(scene) -> dict:
+    """scene.atomistic with potential files given as relative paths resolved against the scene's folder."""
+    opts = dict(scene.atomistic)
+    base = Path(scene.source_path).parent if scene.source_path else None
+    for key in ("intralayer_file", "interlayer_file"):
+        name = opts[key]
+        if name and base is not None and not Path(name).is_absolute() and (base / name).is_file():
+            opts[key] = str(base / name)
+    return opts
+
+
+def system_for(scene):
+    """The ribbon-on-substrate System of a scene (paper frame)."""
+    opts = _resolved(scene)
+    r = scene.ribbon
+    try:
+        inter = _interactions(opts)
+        inter.pair_commands(opts["edges"] == "hydrogen")     # file and element checks before building
+        return build_system(r.length_nm, r.width_nm, r.angle_deg, edges=opts["edges"],
+                            spacing_nm=_spacing_nm(opts), grip_nm=opts["grip_nm"], cutoff_nm=opts["cutoff_nm"],
+                            travel_nm=_travel_nm(scene), margin_nm=opts["substrate_margin_nm"])
+    except AtomisticSetupError as exc:
+        raise SceneError(f"[atomistic] {exc}") from None
+
+
+def build(scene, out_dir) -> dict:
+    """``gnrvdw build``: out_dir/structure.extxyz (paper frame), structure.data (ribbon frame), groups.json."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    system = system_for(scene)
+    write_extxyz(system, out / "structure.extxyz")
+    write_lammps_data(system, out / "structure.data")
+    write_groups(system, out / "groups.json")
+    return system.summary()
+
+
+def _fingerprint(scene) -> str:
+    d = scene.to_dict()
+    for k in ("output", "name"):
+        d.pop(k, None)
+    for k in ("dump_every", "restart_every"):
+        d["atomistic"].pop(k, None)
+    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _fields(ref_c, x_c, bin_nm):
+    from validation.recorder import StepFields  # noqa: PLC0415
+
+    f = analysis.binned_fields(ref_c, x_c, bin_nm)
+    return StepFields(f.s_nm, f.u_nm, f.axial_strain)
+
+
+def run(scene, recorder, *, progress: bool = True) -> dict:
+    """Drive the LAMMPS engine over the scene's load steps, feeding the recorder (engine contract)."""
+    t_start = time.perf_counter()
+    _check_scene(scene)
+    opts = _resolved(scene)
+    system = system_for(scene)
+    try:
+        inter, mini, loading = _interactions(opts), _minimiser(opts), _loading(scene)
+    except AtomisticSetupError as exc:
+        raise SceneError(f"[atomistic] {exc}") from None
+    out = Path(recorder.out_dir)
+    sim = RibbonSimulation(system, inter, workdir=out / "lammps")
+    try:
+        return _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
+    finally:
+        sim.close()
+
+
+def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start) -> dict:
+    out = Path(recorder.out_dir)
+    writer = bool(recorder.writer) and sim.writer
+    qs = QuasiStaticRun(sim, loading, mini, slip_threshold_eV=opts["slip_threshold_eV"])
+    bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
+    carbon = (system.symbols[sim.ribbon_idx] == "C")
+    ckpt, dump = out / CHECKPOINT, out / DUMP
+    fp = _fingerprint(scene)
+    n_total = loading.n_steps + 1
+
+    start = 0
+    prev_x = None
+    if recorder.resume and ckpt.exists():
+        n, state, extra = load_checkpoint(ckpt)
+        if str(extra.get("fingerprint", "")) != fp:
+            raise SceneError(f"{ckpt} was written for a different scene; rerun without --resume")
+        recorder.rewind(n)
+        qs.restore(state)
+        prev_x = np.asarray(state["positions_A"])
+        if writer:
+            analysis.truncate_dump(dump, n)
+        start = n
+    else:
+        recorder.rewind(0)
+        if writer:
+            dump.unlink(missing_ok=True)
+            ckpt.unlink(missing_ok=True)
+
+    from tqdm import tqdm  # noqa: PLC0415
+
+    bar = tqdm(total=n_total, initial=start, disable=not (progress and writer), unit="step",
+               desc=f"lammps {scene.name}")
+    last_state = None
+    ribbon_atom_steps, min_wall, max_net = 0, 0.0, 0.0
+    try:
+        for k in range(start, n_total):
+            res = qs.relax() if k == 0 else qs.step(k)
+            ref_c = qs.ref_A[sim.ribbon_idx][carbon]
+            x = res.positions_A
+            fields = _fields(ref_c, x[carbon], bin_nm) if recorder.wants_fields(k, res.slip) else None
+            pre = _fields(ref_c, prev_x[carbon], bin_nm) if (res.slip and prev_x is not None) else None
+            recorder.record_step(end_displacement_nm=res.end_displacement_nm, force_nN=res.force_nN,
+                                 end_nm=res.end_nm, tail_nm=res.tail_nm, energy_eV=res.energy_eV,
+                                 stable=res.converged, slip=res.slip, released_eV=res.released_eV,
+                                 iterations=res.iterations, fields=fields, pre_slip_fields=pre)
+            if k % opts["dump_every"] == 0 or k == n_total - 1:
+                sim.write_dump(dump, k)
+            last_state = qs.state()
+            if writer and ((k + 1) % opts["restart_every"] == 0 or k == n_total - 1):
+                save_checkpoint(ckpt, k + 1, last_state, {"fingerprint": fp})
+            prev_x = x
+            ribbon_atom_steps += len(sim.ribbon_idx)
+            min_wall += res.wall_s
+            max_net = max(max_net, float(np.linalg.norm(res.net_force_free_eV_per_A)) * 1.602176634)
+            bar.update(1)
+            bar.set_postfix(F=f"{res.force_nN[loading.controlled_axis]:.3g} nN", it=res.iterations)
+    except LammpsRunError as exc:
+        if writer and last_state is not None:
+            save_checkpoint(ckpt, recorder.n_steps, last_state, {"fingerprint": fp})
+        raise LammpsRunError(f"{exc} (steps 0..{recorder.n_steps - 1} are kept in {out}; fix and rerun "
+                             "with --resume)") from None
+    finally:
+        bar.close()
+
+    lammps_mod = __import__("lammps")
+    return {
+        "fidelity": "atomistic: REBO-family ribbon on a rigid graphene substrate, Kolmogorov-Crespi between "
+                    "the layers, quasi-static energy minimisation per load step",
+        "fields": ["s_nm", "u_nm", "axial_strain"],
+        "dofs": int(3 * len(sim.ribbon_idx)),
+        "mesh_nm": float(bin_nm),
+        "why": "the atomistic reference the continuum model is checked against (issue 4)",
+        "lammps_version": int(sim.lmp.version()), "lammps_module": getattr(lammps_mod, "__version__", ""),
+        "nprocs": sim.nprocs,
+        "atoms": system.summary(),
+        "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
+                       "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
+                       "taper": opts["taper"]},
+        "minimiser": {**qs.describe(), "max_net_residual_force_nN": max_net},
+        "grip": {"grip_nm": opts["grip_nm"], "n_atoms": int(system.grip.sum()),
+                 "conditions": {"peel": "controlled normal, in-plane free (rigid, fix aveforce)",
+                                "peel-fixed": "controlled normal, in-plane held",
+                                "slide": "controlled axial, lateral and normal free (rigid)",
+                                "slide-lifted": "lifted (all held), then controlled axial at that height, lateral free"}
+                 [loading.mode]},
+        "dump": DUMP, "dump_every": opts["dump_every"], "restart_every": opts["restart_every"],
+        "ribbon_atom_steps_per_s": float(ribbon_atom_steps / min_wall) if min_wall > 0 else None,
+        "engine_wall_s": float(time.perf_counter() - t_start),
+    }
