@@ -39,6 +39,9 @@ CH_BOND_NM = 0.109       # C-H bond of the edge passivation (sp2 C-H)
 #: z0 = 0.334 nm is not the minimum: the exp-repulsion plus the -A (r/z0)^-6 tail
 #: summed over the plane put it a little higher.
 KC_AB_SPACING_NM = 0.337770
+#: The same minimum for every (interlayer file, cutoff nm, taper) whose value is kept here (a test recomputes
+#: each); other options are scanned on first use.
+KC_AB_SPACINGS_NM = {("CC.KC-full", 1.6, True): KC_AB_SPACING_NM, ("CH_taper.KC", 1.6, True): 0.339370}
 MOL_RIBBON, MOL_SUBSTRATE = 1, 2
 #: LAMMPS atom types: ribbon C, ribbon H, substrate C (always all three so pair_coeff maps are fixed)
 TYPE_C, TYPE_H, TYPE_SUB = 1, 2, 3

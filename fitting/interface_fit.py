@@ -570,10 +570,11 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
     """Refit eps0, eps1, beta (and z0) from a KC parameter file; write interface.toml, fit.json and plots.
 
     kc      : KC file (path, or a name in LAMMPS's potentials dir); its C-C row is used
-    variant : 'paper' (r_cut 20 A, d 2 A, continuum tail) or 'lammps' (KC-full as our MD runs it: 16 A, taper 0)
+    variant : 'paper' (r_cut 20 A, d 2 A, continuum tail) or 'lammps' (pair kolmogorov/crespi/full itself)
     lammps_rcut_A, lammps_taper : the pair style's cutoff and taper flag for the lammps variant and for the
-              LAMMPS reference numbers (default 16 A, 0 as in atomistic.lammps_run; CH_taper.KC was
-              parametrised with taper 1)
+              LAMMPS reference numbers (default 16 A and taper 0, the pair style's own default; CH_taper.KC was
+              parametrised with taper 1, and the MD engine runs with taper 1 by default -- see
+              atomistic.lammps_run.Interactions -- so refit with lammps_taper=True to match those runs)
     Returns the fit.json content (plus a one-line 'summary').  FitError on bad
     input (malformed KC file, unknown variant, empty z-window),
     FitConvergenceError if a nonlinear fit does not converge.

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from atomistic.build import KC_AB_SPACING_NM, build_system, shift_ribbon
+from atomistic.build import KC_AB_SPACING_NM, KC_AB_SPACINGS_NM, build_system, shift_ribbon
 from atomistic.errors import AtomisticSetupError, LammpsRunError
 from atomistic.lammps_run import (EV_PER_A_IN_NN, Interactions, Loading, Minimiser, QuasiStaticRun,
                                   RibbonSimulation, kc_equilibrium_spacing_nm)
@@ -18,8 +18,10 @@ def _energy(system, inter=Interactions()):
 
 
 def test_spacing_is_the_kc_minimum():
-    # the builder's constant is the minimum of the infinite AB bilayer for the default options
-    assert kc_equilibrium_spacing_nm() == pytest.approx(KC_AB_SPACING_NM, abs=2e-6)
+    # the builder's constants are the minima of the infinite AB bilayer for the options they are kept for
+    assert KC_AB_SPACINGS_NM[("CC.KC-full", 1.6, True)] == KC_AB_SPACING_NM
+    for (kc, cutoff_nm, taper), d in KC_AB_SPACINGS_NM.items():
+        assert kc_equilibrium_spacing_nm(kc, cutoff_nm, taper) == pytest.approx(d, abs=2e-6)
     # for the finite rigid ribbon, the parabola through E(d0 - h), E(d0), E(d0 + h) has its vertex
     # within 0.001 nm of d0 (edge atoms see less substrate, which shifts the minimum only slightly)
     s = build_system(2.5, 0.8, 0.0, cutoff_nm=1.6)
@@ -189,3 +191,21 @@ def test_untapered_kc_runs_at_a_looser_tolerance():
         res = [qs.relax(), qs.step(1)]
     _check_steps(res, mini.ftol_eV_per_A)
     assert res[1].force_nN[0] > 0.05
+
+
+@pytest.mark.slow
+def test_bare_edges_stretch_the_ribbon_hydrogen_edges_do_not():
+    """Edge stress: relaxed on the substrate, a bare 1 nm zigzag ribbon is ~2 % longer than the lattice it was cut
+    from (REBO's dangling-bond edges want to be longer), a hydrogen-passivated one keeps the substrate's period.
+    This is why the scene default is edges = "hydrogen" (docs/scene.md)."""
+    strain = {}
+    for edges, kc in (("bare", "CC.KC-full"), ("hydrogen", "CH_taper.KC")):
+        s = build_system(4.0, 1.0, 0.0, edges=edges, spacing_nm=KC_AB_SPACINGS_NM[(kc, 1.6, True)])
+        with RibbonSimulation(s, Interactions(interlayer_file=kc)) as sim:
+            x0 = sim.positions_A()[sim.ribbon_idx]
+            x1 = QuasiStaticRun(sim, Loading("slide", 0.05, 0.05)).relax().positions_A
+        carbon = s.symbols[s.ribbon] == "C"
+        middle = carbon & (np.abs(x0[:, 0]) < 12.0)          # away from the ribbon's two ends
+        strain[edges] = np.polyfit(x0[middle, 0], x1[middle, 0], 1)[0] - 1.0
+    assert 0.01 < strain["bare"] < 0.03
+    assert abs(strain["hydrogen"]) < 1e-3

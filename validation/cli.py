@@ -109,8 +109,8 @@ def cmd_build(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     info = adapter("lammps").build(scene, out)
-    print(f"{scene.name}: wrote {out / 'structure.extxyz'} and {out / 'structure.data'}"
-          + (f" ({info})" if isinstance(info, str) else ""))
+    print(f"{scene.name}: wrote {out / 'structure.extxyz'}, {out / 'structure.data'} and {out / 'groups.json'} "
+          f"({info['n_ribbon']} ribbon atoms, {info['n_grip']} in the grip, {info['n_substrate']} substrate atoms)")
     return 0
 
 
@@ -172,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     fi.add_argument("--cutoff-nm", type=_positive_float("--cutoff-nm"), default=None,
                     help="kolmogorov/crespi/full cutoff for the lammps variant and the LAMMPS references (default 1.6)")
     fi.add_argument("--taper", type=int, choices=(0, 1), default=None,
-                    help="its taper flag (default 0; CH_taper.KC was parametrised with 1)")
+                    help="its taper flag (default 0, the pair style's; CH_taper.KC was parametrised with 1, and `gnrvdw run --engine lammps` uses 1 unless the scene says taper = false)")
     fi.add_argument("--out", required=True, metavar="DIR")
     fi.add_argument("--no-progress", action="store_true")
     fi.set_defaults(func=cmd_fit)

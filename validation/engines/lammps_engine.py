@@ -4,12 +4,16 @@
 
   intralayer        "rebo" | "airebo" | "tersoff"     potential inside the ribbon
   intralayer_file   ""  (the style's default: CH.rebo, CH.airebo, BNC.tersoff) or a file name/path
-  interlayer_file   "CC.KC-full" (or "CH_taper.KC", "CH.KC", a path)   kolmogorov/crespi/full
+  interlayer_file   "auto": "CH_taper.KC" with hydrogen edges, "CC.KC-full" with bare ones (or any file name
+                    or path: "CC.KC-full", "CH_taper.KC", "CH.KC")   kolmogorov/crespi/full
   cutoff_nm         1.6      KC cutoff
   taper             true     KC Tap(r) smoothing (see atomistic.lammps_run.Interactions: off, CG
                              stalls near 1e-3 eV/A and runs are not reproducible; on, the adhesion
                              is ~15 % weaker than untapered KC at 1.6 nm)
-  edges             "bare" | "hydrogen"
+  edges             "hydrogen" (default) | "bare": bare REBO edges carry a large edge stress that stretches a
+                    1 nm ribbon by ~1.9 % along its axis as it relaxes (hydrogen edges: < 0.05 %), which makes a
+                    20 nm ribbon incommensurate with the substrate (misfit > one lattice period) and nearly
+                    superlubric -- not the scene the continuum model describes (the paper ignores edge effects)
   grip_nm           0.5      ribbon atoms within this of the pulled end form the grip
   spacing_nm        0.0      initial ribbon-substrate spacing; 0 = the KC minimum for these options
   min_style         "cg" | "fire" | "sd";  min_fallback "fire" | "cg" | "sd" | "none"
@@ -36,15 +40,15 @@ from pathlib import Path
 import numpy as np
 
 from atomistic import analysis
-from atomistic.build import KC_AB_SPACING_NM, build_system, write_extxyz, write_groups, write_lammps_data
+from atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
 from atomistic.errors import AtomisticSetupError, LammpsRunError
 from atomistic.lammps_run import (Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
                                   kc_equilibrium_spacing_nm, load_checkpoint, save_checkpoint)
 from validation.scene import SceneError
 
 DEFAULTS = {
-    "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "cutoff_nm": 1.6,
-    "taper": True, "edges": "bare", "grip_nm": 0.5, "spacing_nm": 0.0,
+    "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "auto", "cutoff_nm": 1.6,
+    "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
     "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
@@ -88,8 +92,15 @@ def parse_options(table: dict) -> dict:
     return out
 
 
+def _interlayer_file(opts: dict) -> str:
+    """The KC file: "auto" is CH_taper.KC (it has the C-H terms) with hydrogen edges, CC.KC-full with bare ones."""
+    if opts["interlayer_file"] != "auto":
+        return opts["interlayer_file"]
+    return "CH_taper.KC" if opts["edges"] == "hydrogen" else "CC.KC-full"
+
+
 def _interactions(opts: dict) -> Interactions:
-    return Interactions(intralayer=opts["intralayer"], interlayer_file=opts["interlayer_file"],
+    return Interactions(intralayer=opts["intralayer"], interlayer_file=_interlayer_file(opts),
                         cutoff_nm=opts["cutoff_nm"], taper=opts["taper"],
                         intralayer_file=opts["intralayer_file"] or None)
 
@@ -119,8 +130,9 @@ def _travel_nm(scene) -> tuple[float, float, float]:
 def _spacing_nm(opts: dict) -> float:
     if opts["spacing_nm"] > 0:
         return opts["spacing_nm"]
-    if (opts["interlayer_file"], float(opts["cutoff_nm"]), bool(opts["taper"])) == ("CC.KC-full", 1.6, True):
-        return KC_AB_SPACING_NM      # precomputed (a test recomputes it), saves a LAMMPS scan per run
+    key = (_interlayer_file(opts), float(opts["cutoff_nm"]), bool(opts["taper"]))
+    if key in KC_AB_SPACINGS_NM:
+        return KC_AB_SPACINGS_NM[key]      # precomputed (a test recomputes it), saves a LAMMPS scan per run
     inter = _interactions(opts)
     kc = str(inter.files()[1])
     return kc_equilibrium_spacing_nm(kc, float(opts["cutoff_nm"]), bool(opts["taper"]))
