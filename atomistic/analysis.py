@@ -135,18 +135,30 @@ def read_dump(path: str | Path) -> Trajectory:
 
     import MDAnalysis as mda  # noqa: PLC0415
 
+    origins = _box_origins_A(path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # no masses / no box dimension warnings for a bare dump
         u = mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP")
         steps, frames = [], []
-        for ts in u.trajectory:
+        for ts, origin in zip(u.trajectory, origins):
             steps.append(int(ts.data.get("step", ts.frame)))
-            frames.append(u.atoms.positions.astype(float).copy())
+            # MDAnalysis moves the box's lower corner to the origin; put the LAMMPS (ribbon-frame) coordinates back
+            frames.append(u.atoms.positions.astype(float) + origin)
         ids = np.asarray(u.atoms.ids, int)
         types = np.asarray(u.atoms.types).astype(int)
     order = np.argsort(ids)
     return Trajectory(steps=np.array(steps), ids=ids[order], types=types[order],
                       positions_A=np.array(frames)[:, order, :])
+
+
+def _box_origins_A(path) -> list[np.ndarray]:
+    """(3,) lower box bound of every frame of a text dump (orthogonal boxes, as ours are)."""
+    out = []
+    with open(path) as fh:
+        for line in fh:
+            if line.startswith("ITEM: BOX BOUNDS"):
+                out.append(np.array([float(next(fh).split()[0]) for _ in range(3)]))
+    return out
 
 
 def analyse(traj: Trajectory, bin_nm: float, *, carbon_type: int = 1, tail_nm: float = 0.5,

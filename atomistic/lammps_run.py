@@ -90,6 +90,14 @@ class Interactions:
     taper: bool = True
     intralayer_file: str | None = None      # None: the default file of the intralayer style
     exclude_substrate_pairs: bool = True
+    #: whether edge H atoms take part in the interlayer KC (needs C-H rows: CH_taper.KC, CH.KC).  Off by
+    #: default: KC's repulsion acts only along the layer normals, C exp(-lambda (r - z0)) with a tiny isotropic
+    #: C (8.8e-5 meV for C-H in CH_taper.KC), so an edge H that tilts down over a hollow site feels almost only
+    #: the -A (z0/r)^6 attraction and falls into the substrate: in an unconstrained 20 nm zigzag slide an H came
+    #: within 1.9 A of substrate atoms and the minimiser could not converge.  With it off the H atoms only
+    #: passivate the edges (REBO), which removes the bare edges' stress, and the interface is C-C KC, the
+    #: continuum model's (per-carbon) interface.
+    hydrogen_interlayer: bool = False
 
     def __post_init__(self):
         if self.intralayer not in INTRALAYER:
@@ -114,19 +122,23 @@ class Interactions:
         kc_pairs = _kc_elements(kc_file)
         if ("C", "C") not in kc_pairs:
             raise AtomisticSetupError(f"interlayer_file = {self.interlayer_file!r}: has no C-C parameters")
+        kc_h = has_hydrogen and self.hydrogen_interlayer
         if has_hydrogen:
             if "H" not in elements:
                 raise AtomisticSetupError(f"intralayer = {self.intralayer!r} has no hydrogen parameters; "
                                           "use edges = 'bare' or intralayer = 'rebo'/'airebo'")
-            if ("C", "H") not in kc_pairs:
+            if kc_h and ("C", "H") not in kc_pairs:
                 raise AtomisticSetupError(f"interlayer_file = {self.interlayer_file!r} has no C-H parameters; "
-                                          "with edges = 'hydrogen' use 'CH_taper.KC' or 'CH.KC'")
-        # without H atoms, type 2 is mapped to C: it has no atoms, but every type pair needs a coefficient
+                                          "with hydrogen_interlayer use 'CH_taper.KC' or 'CH.KC'")
+        # without H atoms, type 2 is mapped to C: it has no atoms, but every type pair needs a coefficient;
+        # H atoms kept out of the interlayer potential are mapped to NULL in its pair_coeff
         h = "H" if has_hydrogen else "C"
+        h_kc = ("H" if kc_h else "NULL") if has_hydrogen else "C"
         name = style.split()[0]
         return [f"pair_style hybrid/overlay {style} kolmogorov/crespi/full {self.cutoff_nm * NM:.6f} {int(bool(self.taper))}",
                 f"pair_coeff * * {name} {intra_file} C {h} NULL",
-                f"pair_coeff * * kolmogorov/crespi/full {kc_file} C {h} C"]
+                f"pair_coeff * * kolmogorov/crespi/full {kc_file} C {h_kc} C"] \
+            + (["pair_coeff 2 3 none"] if h_kc == "NULL" else [])    # ribbon H - substrate: no sub-style acts
 
 
 @dataclass(frozen=True)

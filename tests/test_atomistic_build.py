@@ -181,9 +181,13 @@ def test_dump_reader_sorts_ids_keeps_steps_and_truncates(tmp_path):
     for st in (0, 10, 20):      # dump_every = 10; atoms written out of ID order as an MPI run may
         txt += (f"ITEM: TIMESTEP\n{st}\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS ff ff ff\n0 10\n0 10\n0 10\n"
                 f"ITEM: ATOMS id mol type x y z\n2 1 1 1 1 {st / 10}\n1 1 1 0 0 0\n")
+    # a box whose lower corner is not the origin (ours never is): coordinates come back as LAMMPS wrote them
+    txt += ("ITEM: TIMESTEP\n30\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS ff ff ff\n-10 10\n-5 5\n-2 8\n"
+            "ITEM: ATOMS id mol type x y z\n1 1 1 -1 -2 0.5\n2 1 1 1 2 3\n")
     path.write_text(txt)
     t = read_dump(path)
-    assert list(t.steps) == [0, 10, 20] and list(t.ids) == [1, 2]
-    assert np.allclose(t.positions_A[:, 1, 2], [0, 1, 2]) and np.allclose(t.positions_A[:, 0], 0)
+    assert list(t.steps) == [0, 10, 20, 30] and list(t.ids) == [1, 2]
+    assert np.allclose(t.positions_A[:3, 1, 2], [0, 1, 2]) and np.allclose(t.positions_A[:3, 0], 0)
+    assert np.allclose(t.positions_A[3], [[-1, -2, 0.5], [1, 2, 3]])
     truncate_dump(path, 15)
     assert list(read_dump(path).steps) == [0, 10]

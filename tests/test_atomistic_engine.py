@@ -150,9 +150,8 @@ def test_mpi_two_ranks_agree_with_one(tmp_path):
 def test_parse_options_defaults_and_errors():
     opts = lammps_engine.parse_options({})
     assert opts["intralayer"] == "rebo" and opts["taper"] is True
-    assert opts["edges"] == "hydrogen" and opts["interlayer_file"] == "auto"
-    assert lammps_engine._interlayer_file(opts) == "CH_taper.KC"
-    assert lammps_engine._interlayer_file({**opts, "edges": "bare"}) == "CC.KC-full"
+    assert opts["edges"] == "hydrogen" and opts["interlayer_file"] == "CC.KC-full"
+    assert opts["hydrogen_interlayer"] is False
     with pytest.raises(SceneError, match=r"unknown key 'gripnm'; allowed: intralayer"):
         lammps_engine.parse_options({"gripnm": 1})
     with pytest.raises(SceneError, match=r"grip_nm = -1"):
@@ -171,7 +170,7 @@ def test_bad_scenes_are_one_line_errors(tmp_path, capsys):
     big = _scene(tmp_path, PEEL.replace("step_nm = 0.05", "step_nm = 0.1"), "bigstep")
     assert main(["run", str(big), "--engine", "lammps", "--out", str(tmp_path / "o2")]) == 2
     assert "max_step_nm" in capsys.readouterr().err
-    h = _scene(tmp_path, PEEL, "hyd", edges="hydrogen", interlayer_file="CC.KC-full")
+    h = _scene(tmp_path, PEEL, "hyd", edges="hydrogen", hydrogen_interlayer=True)
     with pytest.raises(SceneError, match="C-H parameters"):
         lammps_engine.build(load_scene(h), tmp_path / "b")
 

@@ -130,18 +130,20 @@ def test_missing_potential_file_and_bad_pairing():
         RibbonSimulation(s, Interactions(interlayer_file="nope.KC"))
     h = build_system(2.5, 0.8, 0.0, edges="hydrogen")
     with pytest.raises(AtomisticSetupError, match="no C-H parameters"):
-        RibbonSimulation(h, Interactions(interlayer_file="CC.KC-full"))
+        RibbonSimulation(h, Interactions(interlayer_file="CC.KC-full", hydrogen_interlayer=True))
     with pytest.raises(AtomisticSetupError, match="tersoff"):
         RibbonSimulation(h, Interactions(intralayer="tersoff", interlayer_file="CH_taper.KC"))
 
 
 def test_hydrogen_edges_and_other_intralayer_potentials_run():
     h = build_system(2.5, 0.8, 0.0, edges="hydrogen")
-    e_h, f_h = _energy(h, Interactions(interlayer_file="CH_taper.KC"))
+    e_h, f_h = _energy(h, Interactions(interlayer_file="CH_taper.KC", hydrogen_interlayer=True))
+    e_c, f_c = _energy(h)       # the H atoms only passivate: KC between the carbons alone
+    assert e_c > e_h            # with CH_taper.KC the H atoms add adhesion
     s = build_system(2.5, 0.8, 0.0)
     e_t, f_t = _energy(s, Interactions(intralayer="tersoff"))
     e_a, f_a = _energy(s, Interactions(intralayer="airebo"))
-    for e, f in ((e_h, f_h), (e_t, f_t), (e_a, f_a)):
+    for e, f in ((e_h, f_h), (e_c, f_c), (e_t, f_t), (e_a, f_a)):
         assert np.isfinite(e) and e < 0 and np.all(np.isfinite(f))
     # newton's third law inside the ribbon: the ribbon's net in-plane force comes only from the substrate,
     # which is tiny for a flat AB ribbon
@@ -199,9 +201,9 @@ def test_bare_edges_stretch_the_ribbon_hydrogen_edges_do_not():
     from (REBO's dangling-bond edges want to be longer), a hydrogen-passivated one keeps the substrate's period.
     This is why the scene default is edges = "hydrogen" (docs/scene.md)."""
     strain = {}
-    for edges, kc in (("bare", "CC.KC-full"), ("hydrogen", "CH_taper.KC")):
-        s = build_system(4.0, 1.0, 0.0, edges=edges, spacing_nm=KC_AB_SPACINGS_NM[(kc, 1.6, True)])
-        with RibbonSimulation(s, Interactions(interlayer_file=kc)) as sim:
+    for edges in ("bare", "hydrogen"):
+        s = build_system(4.0, 1.0, 0.0, edges=edges)
+        with RibbonSimulation(s) as sim:
             x0 = sim.positions_A()[sim.ribbon_idx]
             x1 = QuasiStaticRun(sim, Loading("slide", 0.05, 0.05)).relax().positions_A
         carbon = s.symbols[s.ribbon] == "C"

@@ -4,8 +4,10 @@
 
   intralayer        "rebo" | "airebo" | "tersoff"     potential inside the ribbon
   intralayer_file   ""  (the style's default: CH.rebo, CH.airebo, BNC.tersoff) or a file name/path
-  interlayer_file   "auto": "CH_taper.KC" with hydrogen edges, "CC.KC-full" with bare ones (or any file name
-                    or path: "CC.KC-full", "CH_taper.KC", "CH.KC")   kolmogorov/crespi/full
+  interlayer_file   "CC.KC-full" (or "CH_taper.KC", "CH.KC", a file name or path)   kolmogorov/crespi/full
+  hydrogen_interlayer false   whether edge H atoms take part in KC (needs a file with C-H rows); off, they only
+                    passivate the edges -- KC's C-H repulsion acts only along the normals, so a tilted edge H
+                    falls into the substrate (see atomistic.lammps_run.Interactions.hydrogen_interlayer)
   cutoff_nm         1.6      KC cutoff
   taper             true     KC Tap(r) smoothing (see atomistic.lammps_run.Interactions: off, CG
                              stalls near 1e-3 eV/A and runs are not reproducible; on, the adhesion
@@ -47,7 +49,8 @@ from atomistic.lammps_run import (Interactions, Loading, Minimiser, QuasiStaticR
 from validation.scene import SceneError
 
 DEFAULTS = {
-    "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "auto", "cutoff_nm": 1.6,
+    "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
+    "cutoff_nm": 1.6,
     "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
     "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
@@ -92,15 +95,9 @@ def parse_options(table: dict) -> dict:
     return out
 
 
-def _interlayer_file(opts: dict) -> str:
-    """The KC file: "auto" is CH_taper.KC (it has the C-H terms) with hydrogen edges, CC.KC-full with bare ones."""
-    if opts["interlayer_file"] != "auto":
-        return opts["interlayer_file"]
-    return "CH_taper.KC" if opts["edges"] == "hydrogen" else "CC.KC-full"
-
-
 def _interactions(opts: dict) -> Interactions:
-    return Interactions(intralayer=opts["intralayer"], interlayer_file=_interlayer_file(opts),
+    return Interactions(intralayer=opts["intralayer"], interlayer_file=opts["interlayer_file"],
+                        hydrogen_interlayer=opts["hydrogen_interlayer"],
                         cutoff_nm=opts["cutoff_nm"], taper=opts["taper"],
                         intralayer_file=opts["intralayer_file"] or None)
 
@@ -130,7 +127,7 @@ def _travel_nm(scene) -> tuple[float, float, float]:
 def _spacing_nm(opts: dict) -> float:
     if opts["spacing_nm"] > 0:
         return opts["spacing_nm"]
-    key = (_interlayer_file(opts), float(opts["cutoff_nm"]), bool(opts["taper"]))
+    key = (opts["interlayer_file"], float(opts["cutoff_nm"]), bool(opts["taper"]))
     if key in KC_AB_SPACINGS_NM:
         return KC_AB_SPACINGS_NM[key]      # precomputed (a test recomputes it), saves a LAMMPS scan per run
     inter = _interactions(opts)
@@ -292,7 +289,8 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
         "atoms": system.summary(),
         "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
                        "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
-                       "taper": opts["taper"]},
+                       "taper": opts["taper"], "edges": opts["edges"],
+                       "hydrogen_interlayer": opts["hydrogen_interlayer"]},
         "minimiser": {**qs.describe(), "max_net_residual_force_nN": max_net},
         "grip": {"grip_nm": opts["grip_nm"], "n_atoms": int(system.grip.sum()),
                  "conditions": {"peel": "controlled normal, in-plane free (rigid, fix aveforce)",
