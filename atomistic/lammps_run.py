@@ -3,8 +3,9 @@
 Potentials (pair_style hybrid/overlay):
   * inside the ribbon: REBO (default), AIREBO or Tersoff; the substrate's type is mapped
     to NULL, so the rigid substrate has no intralayer energy at all;
-  * between the layers: kolmogorov/crespi/full (CC.KC-full default; CH_taper.KC / CH.KC for
-    H-passivated edges), which acts only between different molecule IDs (ribbon 1,
+  * between the layers: kolmogorov/crespi/full (CC.KC-full default; edge H atoms stay out of it
+    unless ``Interactions.hydrogen_interlayer``, which needs CH_taper.KC / CH.KC), which acts only
+    between different molecule IDs (ribbon 1,
     substrate 2).  Substrate-substrate pairs are excluded from the neighbour lists
     (``neigh_modify exclude molecule/intra``): they carry no energy, and the substrate's
     KC normals -- computed from no neighbours -- are then exactly +z, which is the

@@ -44,7 +44,7 @@ def main() -> int:
         shutil.rmtree(final, ignore_errors=True)
         tmp.rename(final)
         print(f"{name}: {time.perf_counter() - t:.0f} s -> {final.relative_to(HERE.parent)}")
-        print("  " + p.stdout.strip().replace("\n", "\n  "))
+        print("  " + p.stdout.strip().replace(str(tmp), str(final)).replace("\n", "\n  "))
     return 0
 
 

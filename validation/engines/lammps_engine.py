@@ -13,7 +13,7 @@
                              stalls near 1e-3 eV/A and runs are not reproducible; on, the adhesion
                              is ~15 % weaker than untapered KC at 1.6 nm)
   edges             "hydrogen" (default) | "bare": bare REBO edges carry a large edge stress that stretches a
-                    1 nm ribbon by ~1.9 % along its axis as it relaxes (hydrogen edges: < 0.05 %), which makes a
+                    1 nm ribbon by ~1.9 % along its axis as it relaxes (hydrogen edges: < 0.1 %), which makes a
                     20 nm ribbon incommensurate with the substrate (misfit > one lattice period) and nearly
                     superlubric -- not the scene the continuum model describes (the paper ignores edge effects)
   grip_nm           0.5      ribbon atoms within this of the pulled end form the grip
