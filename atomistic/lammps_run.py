@@ -417,19 +417,24 @@ class QuasiStaticRun:
         self.phase = phase
 
     # --- one minimisation --------------------------------------------------------------
+    def _largest_free_force(self, f: np.ndarray) -> float:
+        """Largest force (eV/A) on a free ribbon atom; f: (n_atoms, 3)."""
+        free = self.sim.free_idx
+        return float(np.linalg.norm(f[free], axis=1).max()) if len(free) else 0.0
+
     def _minimise(self, step: int) -> tuple[int, float, np.ndarray, float]:
         m = self.minimiser
         sim = self.sim
         n0 = int(sim.lmp.extract_global("ntimestep"))
         sim.command(f"minimize 0.0 {m.ftol_eV_per_A:.6g} {m.max_iterations} {m.max_evaluations}")
         energy, f = sim.evaluate()
-        fmax = float(np.linalg.norm(f[sim.free_idx], axis=1).max()) if len(sim.free_idx) else 0.0
+        fmax = self._largest_free_force(f)
         if fmax > m.ftol_eV_per_A * m.accept_factor and m.fallback and m.fallback != m.style:
             sim.command(f"min_style {m.fallback}")
             sim.command(f"minimize 0.0 {m.ftol_eV_per_A:.6g} {m.max_iterations} {m.max_evaluations}")
             sim.command(f"min_style {m.style}")
             energy, f = sim.evaluate()
-            fmax = float(np.linalg.norm(f[sim.free_idx], axis=1).max()) if len(sim.free_idx) else 0.0
+            fmax = self._largest_free_force(f)
         iters = int(sim.lmp.extract_global("ntimestep")) - n0
         return iters, energy, f, fmax
 

@@ -44,7 +44,8 @@ import numpy as np
 from atomistic import analysis
 from atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
 from atomistic.errors import AtomisticSetupError, LammpsRunError
-from atomistic.lammps_run import (Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
+from atomistic.lammps_loader import lammps_module
+from atomistic.lammps_run import (EV_PER_A_IN_NN, Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
                                   kc_equilibrium_spacing_nm, load_checkpoint, save_checkpoint)
 from validation.scene import SceneError
 
@@ -153,9 +154,9 @@ def _resolved(scene) -> dict:
     return opts
 
 
-def system_for(scene):
-    """The ribbon-on-substrate System of a scene (paper frame)."""
-    opts = _resolved(scene)
+def system_for(scene, opts: dict | None = None):
+    """The ribbon-on-substrate System of a scene (paper frame); opts: its resolved [atomistic] table, if at hand."""
+    opts = _resolved(scene) if opts is None else opts
     r = scene.ribbon
     try:
         inter = _interactions(opts)
@@ -199,7 +200,7 @@ def run(scene, recorder, *, progress: bool = True) -> dict:
     t_start = time.perf_counter()
     _check_scene(scene)
     opts = _resolved(scene)
-    system = system_for(scene)
+    system = system_for(scene, opts)
     try:
         inter, mini, loading = _interactions(opts), _minimiser(opts), _loading(scene)
     except AtomisticSetupError as exc:
@@ -265,7 +266,7 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
             prev_x = x
             ribbon_atom_steps += len(sim.ribbon_idx)
             min_wall += res.wall_s
-            max_net = max(max_net, float(np.linalg.norm(res.net_force_free_eV_per_A)) * 1.602176634)
+            max_net = max(max_net, float(np.linalg.norm(res.net_force_free_eV_per_A)) * EV_PER_A_IN_NN)
             bar.update(1)
             bar.set_postfix(F=f"{res.force_nN[loading.controlled_axis]:.3g} nN", it=res.iterations)
     except LammpsRunError as exc:
@@ -276,7 +277,6 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
     finally:
         bar.close()
 
-    lammps_mod = __import__("lammps")
     return {
         "fidelity": "atomistic: REBO-family ribbon on a rigid graphene substrate, Kolmogorov-Crespi between "
                     "the layers, quasi-static energy minimisation per load step",
@@ -284,7 +284,7 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
         "dofs": int(3 * len(sim.ribbon_idx)),
         "mesh_nm": float(bin_nm),
         "why": "the atomistic reference the continuum model is checked against (issue 4)",
-        "lammps_version": int(sim.lmp.version()), "lammps_module": getattr(lammps_mod, "__version__", ""),
+        "lammps_version": int(sim.lmp.version()), "lammps_module": getattr(lammps_module(), "__version__", ""),
         "nprocs": sim.nprocs,
         "atoms": system.summary(),
         "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
