@@ -55,6 +55,8 @@ INTRALAYER = {  # name -> (pair style with its arguments, default potential file
     "tersoff": ("tersoff", "BNC.tersoff", ("C",)),
 }
 MIN_STYLES = ("cg", "fire", "sd")
+LINE_SEARCHES = ("quadratic", "backtrack", "forcezero")
+PREDICTORS = ("none", "secant", "quadratic")     # polynomial order 0, 1, 2 through the last accepted states
 
 
 def _kc_elements(path: Path) -> set[tuple[str, str]]:
@@ -145,10 +147,10 @@ class Interactions:
 @dataclass(frozen=True)
 class Minimiser:
     """Energy minimisation per load step: LAMMPS ``minimize 0 ftol maxiter maxeval`` with
-    ``min_modify norm max`` (ftol bounds the largest per-atom force), etol = 0 so that only
-    the force criterion stops it; if a line search stalls above ftol, ``fallback`` (FIRE)
-    continues.  A step is accepted when the largest force on a free ribbon atom is
-    <= accept_factor * ftol; otherwise the run stops with LammpsRunError."""
+    ``min_modify norm max`` (ftol bounds the largest per-atom force) and ``min_modify line``
+    ``line_search``, etol = 0 so that only the force criterion stops it; if a line search stalls
+    above ftol, ``fallback`` (FIRE) continues.  A step is accepted when the largest force on a
+    free ribbon atom is <= accept_factor * ftol; otherwise the run stops with LammpsRunError."""
 
     style: str = "cg"
     ftol_eV_per_nm: float = 0.01            # 1e-3 eV/Angstrom
@@ -156,14 +158,23 @@ class Minimiser:
     max_evaluations: int = 200000
     fallback: str | None = "fire"
     accept_factor: float = 1.0
+    line_search: str = "quadratic"
+    #: the grip-force stopping rule (see QuasiStaticRun._minimise): also minimise until the net residual
+    #: force on the free ribbon atoms, the error of the grip force, is <= this; None: the per-atom rule only
+    net_ftol_nN: float | None = None
 
     def __post_init__(self):
         if self.style not in MIN_STYLES:
             raise AtomisticSetupError(f"min_style = {self.style!r}: allowed {', '.join(map(repr, MIN_STYLES))}")
         if self.fallback is not None and self.fallback not in MIN_STYLES:
             raise AtomisticSetupError(f"min_fallback = {self.fallback!r}: allowed {', '.join(map(repr, MIN_STYLES))}")
+        if self.line_search not in LINE_SEARCHES:
+            raise AtomisticSetupError(f"line_search = {self.line_search!r}: allowed "
+                                      f"{', '.join(map(repr, LINE_SEARCHES))}")
         if not self.ftol_eV_per_nm > 0:
             raise AtomisticSetupError(f"ftol_eV_per_nm = {self.ftol_eV_per_nm!r}: must be > 0")
+        if self.net_ftol_nN is not None and not self.net_ftol_nN > 0:
+            raise AtomisticSetupError(f"net_ftol_nN = {self.net_ftol_nN!r}: must be > 0 (or none)")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise AtomisticSetupError(f"max_iterations = {self.max_iterations!r}: must be an integer >= 1")
 
@@ -212,6 +223,34 @@ class Loading:
         return int(math.ceil(self.lift_nm / self.step_nm - 1e-9)) if self.mode == "slide-lifted" else 0
 
 
+@dataclass(frozen=True)
+class AdaptiveSteps:
+    """Adaptive load steps (:meth:`QuasiStaticRun.advance`): multiples m = 1, 2, 4, ... of the scene's step_nm,
+    up to max_step_nm.  A long trial is rejected and halved when its iterations exceed
+    max(min_trial_iterations, trial_iteration_factor x the last step's), when it releases energy (a slip),
+    or when its grip force departs from the secant extrapolation by more than force_tol_nN (the curve bends:
+    linear interpolation between the recorded points would miss it by about a quarter of that)."""
+
+    max_step_nm: float = 0.02
+    force_tol_nN: float = 0.05
+    trial_iteration_factor: float = 3.0
+    min_trial_iterations: int = 100
+    grow_after: int = 2
+
+    def check(self, loading: "Loading") -> None:
+        if not self.max_step_nm > 0:
+            raise AtomisticSetupError(f"adaptive_max_step_nm = {self.max_step_nm!r}: must be > 0")
+        if not self.force_tol_nN > 0:
+            raise AtomisticSetupError(f"adaptive_force_tol_nN = {self.force_tol_nN!r}: must be > 0")
+
+    def max_multiple(self, loading: "Loading") -> int:
+        """The largest power of 2 times step_nm that stays within max_step_nm (at least 1)."""
+        m = 1
+        while 2 * m * loading.step_nm <= self.max_step_nm * (1 + 1e-9):
+            m *= 2
+        return m
+
+
 @dataclass
 class StepResult:
     """One minimised load step.  Ribbon frame; forces are those the grip applies to the ribbon."""
@@ -229,6 +268,7 @@ class StepResult:
     slip: bool = False
     released_eV: float = 0.0
     wall_s: float = 0.0
+    force_calls: int = 0                  # energy + force evaluations for this step, rejected trials included
     positions_A: np.ndarray | None = field(default=None, repr=False)   # (n_ribbon, 3) ribbon frame
 
 
@@ -289,6 +329,7 @@ class RibbonSimulation:
         self.grip_idx = np.flatnonzero(system.grip)
         self.tail_idx = np.flatnonzero(system.tail)
         self.free_idx = np.flatnonzero(system.ribbon & ~system.grip)
+        self.force_calls = 0          # energy + force evaluations so far (see minimize)
         cmds = ["units metal", "dimension 3", f"boundary {boundary}", "atom_style full",
                 "atom_modify map array sort 0 0.0", "newton on", f"read_data {data}", *pair,
                 f"group ribbon id {_ranges(groups['ribbon'])}",
@@ -346,7 +387,32 @@ class RibbonSimulation:
     def evaluate(self) -> tuple[float, np.ndarray]:
         """(potential energy eV, (n_atoms, 3) forces eV/A) of the current state, after the active fixes."""
         self.command("run 0 post no")
+        self.force_calls += 1
         return float(self.lmp.get_thermo("pe")), self.gather("f")
+
+    def minimize(self, ftol_eV_per_A: float, max_iterations: int, max_evaluations: int) -> tuple[int, int]:
+        """LAMMPS ``minimize 0 ftol maxiter maxeval``; returns (iterations, force evaluations).
+
+        LAMMPS keeps its evaluation count (``Min::neval``) to itself; it prints it in the log
+        ("Iterations, force evaluations = I E"), so the minimisation is logged to a scratch file
+        and that line is read back.  The setup's evaluation is counted too (+1).  Only rank 0
+        writes the log: other ranks count 1 evaluation per iteration (their count is not used).
+        """
+        n0 = int(self.lmp.extract_global("ntimestep"))
+        log = self.workdir / "minimize.log"
+        self.command(f"log {log}")
+        try:
+            self.command(f"minimize 0.0 {ftol_eV_per_A:.6g} {int(max_iterations)} {int(max_evaluations)}")
+        finally:
+            self.command("log none")
+        iters = int(self.lmp.extract_global("ntimestep")) - n0
+        neval = iters
+        if self.writer:
+            m = re.search(r"Iterations, force evaluations\s*=\s*(\d+)\s+(\d+)", log.read_text())
+            if m:
+                neval = int(m.group(2))
+        self.force_calls += neval + 1
+        return iters, neval + 1
 
     def write_dump(self, path: str | Path, step: int) -> None:
         """Append one frame of the ribbon (id mol type x y z, sorted by ID; LAMMPS writes it on rank 0).
@@ -368,25 +434,47 @@ class RibbonSimulation:
 class QuasiStaticRun:
     """Drives one displacement-controlled run on a :class:`RibbonSimulation`.
 
-    Use ``relax()`` once (step 0), then ``step(k)`` for k = 1..n_steps; ``state()`` /
-    ``restore(state)`` make a checkpoint.  ``slip_threshold_eV``: a step whose energy
-    released (work done by the grip minus energy change) exceeds it is a slip.
+    Use ``relax()`` once (step 0), then either ``step(k)`` for k = 1..n_steps (the scene's grid)
+    or ``advance()`` until ``finished`` (with ``adaptive`` the steps are multiples of the grid
+    step, longer where the curve is smooth); ``state()`` / ``restore(state)`` make a checkpoint.
+    ``slip_threshold_eV``: a step whose energy released (work done by the grip minus energy
+    change) exceeds it is a slip.  ``predictor``: each step starts from the polynomial extrapolation of
+    the last accepted states of every ribbon atom to the new grip displacement ("secant": the last converged
+    increment scaled to the new step, as continuation methods do; "quadratic": through the last three), the
+    grip's controlled component moved exactly; with "none" (or right after a slip) only the grip moves.
     """
 
     def __init__(self, sim: RibbonSimulation, loading: Loading, minimiser: Minimiser = Minimiser(), *,
-                 slip_threshold_eV: float = 0.01):
+                 slip_threshold_eV: float = 0.01, predictor: str = "quadratic",
+                 adaptive: "AdaptiveSteps | None" = None):
         self.sim = sim
         self.loading = loading
         self.minimiser = minimiser
         self.slip_threshold_eV = slip_threshold_eV
+        if predictor not in PREDICTORS:
+            raise AtomisticSetupError(f"predictor = {predictor!r}: allowed {', '.join(map(repr, PREDICTORS))}")
+        # the predictor extrapolates gathered (wrapped) coordinates: only for a non-periodic box
+        self.predictor = predictor if sim.system.periodic_nm is None else "none"
+        self._order = PREDICTORS.index(self.predictor)     # 0 none, 1 secant, 2 quadratic
+        self.adaptive = adaptive
+        if adaptive is not None:
+            adaptive.check(loading)
         self.axis = loading.controlled_axis
         self.ref_A: np.ndarray | None = None       # (n_atoms, 3) relaxed flat start
         self.energy_ref_eV = 0.0
         self.prev: StepResult | None = None
         self.phase = None
         self._fixes: list[str] = []
+        # the predictor's history on the current branch, newest last: (displacement nm, (n_atoms, 3) positions,
+        # grip force nN); restarted by a slip
+        self._hist: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self._calls_mark = 0
+        self.grid_index = 0                        # the last accepted displacement is loading.displacement_nm(grid_index)
+        self.m_try = 1                             # adaptive: the next trial step in grid steps
+        self._good_at_m = 0                        # adaptive: accepted steps in a row at m_try
+        self.n_accepted = 0
         self.sim.command(f"min_style {minimiser.style}")
-        self.sim.command("min_modify norm max")
+        self.sim.command(f"min_modify norm max line {minimiser.line_search}")
 
     # --- fixes per phase ------------------------------------------------------------
     def _set_phase(self, phase: str) -> None:
@@ -422,29 +510,49 @@ class QuasiStaticRun:
         free = self.sim.free_idx
         return float(np.linalg.norm(f[free], axis=1).max()) if len(free) else 0.0
 
-    def _minimise(self, step: int) -> tuple[int, float, np.ndarray, float]:
+    def _minimise(self, step: int, max_iterations: int | None = None) -> tuple[int, float, np.ndarray, float]:
+        """Minimise from the current state.  max_iterations caps a trial (no fallback then: the trial
+        is rejected instead).  The force calls are counted by the simulation (sim.force_calls)."""
         m = self.minimiser
         sim = self.sim
-        n0 = int(sim.lmp.extract_global("ntimestep"))
-        sim.command(f"minimize 0.0 {m.ftol_eV_per_A:.6g} {m.max_iterations} {m.max_evaluations}")
+        cap = max_iterations is not None
+        iters, _ = sim.minimize(m.ftol_eV_per_A, max_iterations if cap else m.max_iterations, m.max_evaluations)
         energy, f = sim.evaluate()
         fmax = self._largest_free_force(f)
-        if fmax > m.ftol_eV_per_A * m.accept_factor and m.fallback and m.fallback != m.style:
+        if fmax > m.ftol_eV_per_A * m.accept_factor and m.fallback and m.fallback != m.style and not cap:
             sim.command(f"min_style {m.fallback}")
-            sim.command(f"minimize 0.0 {m.ftol_eV_per_A:.6g} {m.max_iterations} {m.max_evaluations}")
+            it, _ = sim.minimize(m.ftol_eV_per_A, m.max_iterations, m.max_evaluations)
+            iters += it
             sim.command(f"min_style {m.style}")
             energy, f = sim.evaluate()
             fmax = self._largest_free_force(f)
-        iters = int(sim.lmp.extract_global("ntimestep")) - n0
+        # the grip-force rule: the grip force is read as minus the grip's potential force, which equals the
+        # load the ribbon carries only when the free atoms are balanced as a whole.  Their net residual force
+        # is the error of the grip force (the soft modes -- the ribbon sliding over the weak corrugation,
+        # its uniform stretch -- leave every per-atom force below ftol while their sum is still ~1e-2 nN on
+        # a 5 nm ribbon), so minimise on with ftol / 4, / 16, ... until it is below net_ftol_nN
+        rounds = 0
+        while (m.net_ftol_nN is not None and fmax <= m.ftol_eV_per_A * m.accept_factor and rounds < 4
+               and self._net_free_force_nN(f) > m.net_ftol_nN and iters < (max_iterations or m.max_iterations)):
+            rounds += 1
+            it, _ = sim.minimize(m.ftol_eV_per_A / 4 ** rounds, max_iterations or m.max_iterations,
+                                 m.max_evaluations)
+            iters += it
+            energy, f = sim.evaluate()
+            fmax = self._largest_free_force(f)
         return iters, energy, f, fmax
+
+    def _net_free_force_nN(self, f: np.ndarray) -> float:
+        return float(np.linalg.norm(f[self.sim.free_idx].sum(axis=0))) * EV_PER_A_IN_NN
 
     def _grip_force_nN(self) -> tuple[float, float, float]:
         # fix setforce's vector: the grip's total potential force before the fix changed it
         f = [float(self.sim.lmp.extract_fix("gsum", 0, 1, i)) for i in range(3)]
         return tuple(-v * EV_PER_A_IN_NN for v in f)   # the grip applies minus that
 
-    def _result(self, step: int, disp_nm: float, iters: int, energy: float, f: np.ndarray, fmax: float,
-                wall: float) -> StepResult:
+    def _measure(self, step: int, disp_nm: float, iters: int, energy: float, f: np.ndarray, fmax: float,
+                 wall: float) -> tuple[StepResult, np.ndarray]:
+        """The StepResult of the current (minimised) state and its (n_atoms, 3) positions; no side effects."""
         sim = self.sim
         x = sim.positions_A()
         u = (x - self.ref_A) / NM
@@ -454,7 +562,8 @@ class QuasiStaticRun:
                          end_nm=tuple(u[sim.grip_idx].mean(axis=0)), tail_nm=tuple(u[sim.tail_idx].mean(axis=0)),
                          energy_eV=energy - self.energy_ref_eV, iterations=iters, fmax_free_eV_per_A=fmax,
                          net_force_free_eV_per_A=tuple(f[sim.free_idx].sum(axis=0)), converged=converged,
-                         wall_s=wall, positions_A=x[sim.ribbon_idx])
+                         wall_s=wall, positions_A=x[sim.ribbon_idx],
+                         force_calls=sim.force_calls - self._calls_mark)
         if self.prev is not None and step > 0:
             a = self.axis
             work = 0.5 * (res.force_nN[a] + self.prev.force_nN[a]) / EV_PER_A_IN_NN * NM \
@@ -462,12 +571,26 @@ class QuasiStaticRun:
             released = work - (res.energy_eV - self.prev.energy_eV)
             res.released_eV = float(max(released, 0.0))
             res.slip = bool(released > self.slip_threshold_eV)
-        if not converged:
+        return res, x
+
+    def _result(self, step: int, disp_nm: float, iters: int, energy: float, f: np.ndarray, fmax: float,
+                wall: float) -> StepResult:
+        res, x = self._measure(step, disp_nm, iters, energy, f, fmax, wall)
+        return self._commit(res, x)
+
+    def _commit(self, res: StepResult, x: np.ndarray) -> StepResult:
+        """Accept res (x: its positions): the convergence check, then the predictor's history."""
+        m = self.minimiser
+        if not res.converged:
             raise LammpsRunError(
-                f"step {step}: the minimiser did not converge (largest force on a free ribbon atom "
-                f"{fmax * NM:.3g} eV/nm > ftol {m.ftol_eV_per_nm:g} eV/nm after {iters} iterations); "
-                "raise [atomistic] max_iterations or ftol_eV_per_nm")
+                f"step {res.step}: the minimiser did not converge (largest force on a free ribbon atom "
+                f"{res.fmax_free_eV_per_A * NM:.3g} eV/nm > ftol {m.ftol_eV_per_nm:g} eV/nm after "
+                f"{res.iterations} iterations); raise [atomistic] max_iterations or ftol_eV_per_nm")
+        entry = (res.end_displacement_nm, x, np.asarray(res.force_nN, float))
+        self._hist = [entry] if (self.prev is None or res.step == 0 or res.slip) else (self._hist + [entry])[-3:]
+        self._calls_mark = self.sim.force_calls
         self.prev = res
+        self.n_accepted = res.step
         return res
 
     def relax(self) -> StepResult:
@@ -493,43 +616,174 @@ class QuasiStaticRun:
         self.prev = None
         return self._result(0, 0.0, iters, energy, f, fmax, time.perf_counter() - t)
 
-    def step(self, k: int) -> StepResult:
+    def _trial(self, k: int, d_nm: float, max_iterations: int | None, predict: bool) -> tuple[StepResult, np.ndarray]:
+        """Minimise at grip displacement d_nm from the last accepted state; nothing is committed."""
         t = time.perf_counter()
         self._set_phase("load")
-        d_prev, d = self.loading.displacement_nm(k - 1), self.loading.displacement_nm(k)
-        move = [0.0, 0.0, 0.0]
-        move[self.axis] = (d - d_prev) * NM
-        self.sim.command(f"displace_atoms grip move {move[0]:.10f} {move[1]:.10f} {move[2]:.10f} units box")
-        iters, energy, f, fmax = self._minimise(k)
-        return self._result(k, d, iters, energy, f, fmax, time.perf_counter() - t)
+        dd = d_nm - self.prev.end_displacement_nm
+        x0 = self._hist[-1][1]
+        x = x0.copy()
+        if predict:
+            r = self.sim.ribbon_idx
+            x[r] = self._extrapolate([h[1][r] for h in self._hist], d_nm)
+        g = self.sim.grip_idx
+        x[g, self.axis] = x0[g, self.axis] + dd * NM          # the grip's controlled component: exact
+        self.sim.set_positions_A(x)
+        iters, energy, f, fmax = self._minimise(k, max_iterations)
+        return self._measure(k, d_nm, iters, energy, f, fmax, time.perf_counter() - t)
+
+    def _extrapolate(self, values: list, d_nm: float):
+        """Lagrange extrapolation to d_nm through the last min(order + 1, len) history points (values in order)."""
+        n = min(self._order + 1, len(self._hist))
+        ds = [h[0] for h in self._hist[-n:]]
+        out = 0.0
+        for i, (di, vi) in enumerate(zip(ds, values[-n:])):
+            w = 1.0
+            for j, dj in enumerate(ds):
+                if j != i:
+                    w *= (d_nm - dj) / (di - dj)
+            out = out + w * vi
+        return out
+
+    def _can_predict(self) -> bool:
+        # the history is restarted by a slip: the increment of a jump says nothing about the next branch
+        return self._order > 0 and len(self._hist) >= 2
+
+    def _settle(self, k: int, d_nm: float) -> StepResult:
+        """The accepted result of one step to d_nm (no cap).  A predicted step that slips is redone from
+        the last equilibrium with only the grip moved: near a fold the predictor could carry the state
+        into another basin while the current branch still exists, and the plain start is the one a
+        fixed-step run without predictor uses, so the slip lands on the same branch end."""
+        pred = self._can_predict()
+        res, x = self._trial(k, d_nm, None, pred)
+        if pred and res.slip:
+            first = res
+            res, x = self._trial(k, d_nm, None, False)
+            res.iterations += first.iterations
+        res.force_calls = self.sim.force_calls - self._calls_mark
+        return self._commit(res, x)
+
+    def step(self, k: int) -> StepResult:
+        """Load step k of the scene's grid (after step k - 1 or a restore at it)."""
+        res = self._settle(k, self.loading.displacement_nm(k))
+        self.grid_index = k
+        return res
+
+    @property
+    def finished(self) -> bool:
+        return self.grid_index >= self.loading.n_steps
+
+    def advance(self) -> StepResult:
+        """The next accepted load step: one grid step, or with ``adaptive`` m grid steps (m a power of 2).
+
+        A long trial (m > 1) is rejected and halved when it does not converge within its iteration cap,
+        releases more than slip_threshold_eV, or its grip force departs from the secant extrapolation
+        of the last two accepted forces by more than ``force_tol_nN``; at m = 1 the step is taken as the
+        fixed-step run takes it, so a slip lands on the same grid point (within one scene step).  After a
+        rejection the step does not grow; after a slip it restarts at one grid step; it doubles after
+        ``grow_after`` accepted steps in a row.
+        """
+        if self.finished:
+            raise LammpsRunError("the load path is finished")
+        k = self.n_accepted + 1
+        ad = self.adaptive
+        i = self.grid_index
+        if ad is None:
+            return self.step(i + 1)
+        m = min(self.m_try, self.loading.n_steps - i)
+        iters, rejected = 0, False
+        while m > 1:
+            d = self.loading.displacement_nm(i + m)
+            pred = self._can_predict()
+            cap = max(ad.min_trial_iterations, int(ad.trial_iteration_factor * max(self.prev.iterations, 1)))
+            res, x = self._trial(k, d, cap, pred)
+            iters += res.iterations
+            ok = res.converged and not res.slip
+            if ok and len(self._hist) >= 2:
+                (d1, _, f1), (d2, _, f2) = self._hist[-2:]
+                expected = f2 + (f2 - f1) * ((d - d2) / (d2 - d1))      # the secant of the last two forces
+                a = self.axis
+                ok = (float(np.abs(np.asarray(res.force_nN) - expected).max()) <= ad.force_tol_nN
+                      # a turning point of the controlled force inside the step: refine, so that a smooth
+                      # peak is recorded at the grid point a fixed-step run records it at
+                      and (res.force_nN[a] - f2[a]) * (f2[a] - f1[a]) > 0)
+            if ok:
+                res.iterations = iters
+                res.force_calls = self.sim.force_calls - self._calls_mark
+                self._commit(res, x)
+                break
+            rejected = True
+            m //= 2
+        else:
+            res = self._settle(k, self.loading.displacement_nm(i + 1))
+            res.iterations += iters
+            m = 1
+        self.grid_index = i + m
+        if res.slip:
+            self.m_try, self._good_at_m = 1, 0
+        elif rejected:
+            self.m_try, self._good_at_m = m, 0
+        else:
+            self._good_at_m += 1
+            if self._good_at_m >= ad.grow_after:
+                self.m_try, self._good_at_m = min(2 * m, ad.max_multiple(self.loading)), 0
+            else:
+                self.m_try = m
+        return res
 
     # --- checkpoints ------------------------------------------------------------------------
     def state(self) -> dict:
         """Everything needed to continue after the last step (plain arrays and numbers)."""
         p = self.prev
-        return {"positions_A": self.sim.positions_A()[self.sim.ribbon_idx], "ref_A": self.ref_A,
+        r = self.sim.ribbon_idx
+        return {"positions_A": self._hist[-1][1][r], "ref_A": self.ref_A,
                 "energy_ref_eV": self.energy_ref_eV,
                 "prev_step": p.step, "prev_disp_nm": p.end_displacement_nm,
-                "prev_force_nN": np.array(p.force_nN), "prev_energy_eV": p.energy_eV}
+                "prev_force_nN": np.array(p.force_nN), "prev_energy_eV": p.energy_eV,
+                "prev_slip": p.slip, "prev_iterations": p.iterations,
+                "history_disp_nm": np.array([h[0] for h in self._hist]),
+                "history_positions_A": np.array([h[1][r] for h in self._hist]),
+                "history_force_nN": np.array([h[2] for h in self._hist]),
+                "grid_index": self.grid_index, "m_try": self.m_try, "good_at_m": self._good_at_m}
 
     def restore(self, state: dict) -> None:
         x = self.sim.positions_A()
-        x[self.sim.ribbon_idx] = np.asarray(state["positions_A"])
+        r = self.sim.ribbon_idx
+        x[r] = np.asarray(state["positions_A"])
         self.sim.set_positions_A(x)
+        self._hist = []
+        if "history_disp_nm" in state:
+            for d, xr, fr in zip(state["history_disp_nm"], state["history_positions_A"], state["history_force_nN"]):
+                xh = x.copy()
+                xh[r] = xr
+                self._hist.append((float(d), xh, np.asarray(fr, float)))
+        else:       # a checkpoint without history: restart it at the restored state
+            self._hist = [(float(state["prev_disp_nm"]), x, np.asarray(state["prev_force_nN"], float))]
         self.ref_A = np.asarray(state["ref_A"])
         self.energy_ref_eV = float(state["energy_ref_eV"])
         self.prev = StepResult(step=int(state["prev_step"]), end_displacement_nm=float(state["prev_disp_nm"]),
                                force_nN=tuple(np.asarray(state["prev_force_nN"], float)), end_nm=(0, 0, 0),
-                               tail_nm=(0, 0, 0), energy_eV=float(state["prev_energy_eV"]), iterations=0,
-                               fmax_free_eV_per_A=0.0, net_force_free_eV_per_A=(0, 0, 0), converged=True)
+                               tail_nm=(0, 0, 0), energy_eV=float(state["prev_energy_eV"]),
+                               iterations=int(state.get("prev_iterations", 0)),
+                               fmax_free_eV_per_A=0.0, net_force_free_eV_per_A=(0, 0, 0), converged=True,
+                               slip=bool(state.get("prev_slip", False)))
+        self.n_accepted = self.prev.step
+        self.grid_index = int(state.get("grid_index", self.prev.step))
+        self.m_try = int(state.get("m_try", 1))
+        self._good_at_m = int(state.get("good_at_m", 0))
+        self._calls_mark = self.sim.force_calls
         self._set_phase("load")
 
     def describe(self) -> dict:
         m = self.minimiser
-        return {"algorithm": f"LAMMPS minimize, min_style {m.style} (norm max, line search quadratic)"
+        ad = self.adaptive
+        return {"algorithm": f"LAMMPS minimize, min_style {m.style} (norm max, line search {m.line_search})"
                              + (f", {m.fallback} fallback" if m.fallback else ""),
                 "etol": 0.0, "ftol_eV_per_nm": m.ftol_eV_per_nm, "max_iterations": m.max_iterations,
-                "max_evaluations": m.max_evaluations, "accept_factor": m.accept_factor}
+                "max_evaluations": m.max_evaluations, "accept_factor": m.accept_factor,
+                "net_ftol_nN": m.net_ftol_nN,
+                "predictor": self.predictor,
+                "adaptive_steps": None if ad is None else asdict(ad)}
 
 
 def save_checkpoint(path: str | Path, n_steps: int, state: dict, extra: dict | None = None) -> None:

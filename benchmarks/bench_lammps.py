@@ -1,17 +1,19 @@
-"""Benchmark of the LAMMPS engine on the MD scenes the validation matches (issue 4).
+"""Benchmark of the LAMMPS engine: the old way (grip moved, CG from there, every scene step) against the new
+way (secant predictor, the grip-force stopping rule, adaptive load steps) on the four L = 5 nm MD scenes.
 
-Scenes: peel (zigzag, b = 1 nm, L = 7 nm, delta_z 0 -> 4 nm); zigzag and armchair slides
-(L = 20 nm, b = 1 nm) constrained (lateral and normal fixed) and unconstrained.  Each runs
-through the CLI (``gnrvdw run --engine lammps``, optionally under ``mpirun -np N``) and we report
-the peak force, the initial stiffness, the wall time and ribbon-atom-steps per second
-(ribbon atoms x load steps / wall seconds spent minimising).  Then the cost of one force
-call (energy + forces) with the trimmed and with a full periodic substrate, for growing L.
+Scenes (b = 1 nm, hydrogen edges, the examples/ files): constrained zigzag slide, unconstrained zigzag slide,
+constrained armchair slide (0.3 nm in steps of 0.0025 nm) and a 90-degree peel (1 nm in steps of 0.01 nm).
+Each runs through the CLI (``gnrvdw run --engine lammps``, ``mpirun -np N`` when N > 1), both ways one after
+the other on the same machine, and we print per scene and way: force calls (energy + force evaluations, the
+minimiser's own count) per scene step, wall per curve, and the curve difference new - old: peak force, the slip
+displacements, max |dF| of the controlled force at the displacements both curves hold.  The machine load
+(``os.getloadavg``) is printed before and after each run: the walls are only comparable under similar load.
 
-    /tmp/venv/bin/python benchmarks/bench_lammps.py [--np 2] [--coarse] [--only peel_L7,slide_zz_c]
-                                                    [--slide-end 0.3] [--skip-force-calls] [--out DIR]
+    nice -n 5 python benchmarks/bench_lammps.py [--np 1] [--scenes zz_c,zz_u,ac_c,peel] [--end-nm 0.3]
+                                                [--ways old,new] [--out DIR] [--force-call-costs]
 
-``--coarse`` uses 5x coarser load steps (peel 0.05 nm, slides 0.0125 nm) so the whole set fits in
-minutes on 2 cores; the default steps are the scenes' (peel 0.01 nm, slides 0.0025 nm).
+``--end-nm`` shortens every scene to that end displacement (a quick look); ``--force-call-costs`` adds the cost
+of one force call with the trimmed and with a full periodic substrate for growing L.
 """
 
 from __future__ import annotations
@@ -20,68 +22,86 @@ import argparse
 import json
 import os
 import platform
+import re
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
 
 SCENES = {
-    "peel_L7": dict(length=7.0, orientation="zigzag", mode="peel", end=4.0, step=0.01, lateral="free", normal="free"),
-    "slide_zz_c": dict(length=20.0, orientation="zigzag", mode="slide", end=0.3, step=0.0025, lateral="fixed", normal="fixed"),
-    "slide_zz_u": dict(length=20.0, orientation="zigzag", mode="slide", end=0.3, step=0.0025, lateral="free", normal="free"),
-    "slide_ac_c": dict(length=20.0, orientation="armchair", mode="slide", end=0.3, step=0.0025, lateral="fixed", normal="fixed"),
-    "slide_ac_u": dict(length=20.0, orientation="armchair", mode="slide", end=0.3, step=0.0025, lateral="free", normal="free"),
+    "zz_c": "slide_zigzag_constrained_L5.toml",
+    "zz_u": "slide_zigzag_unconstrained_L5.toml",
+    "ac_c": "slide_armchair_constrained_L5.toml",
+    "peel": "peel_L5.toml",
+}
+#: the [atomistic] keys of each way; everything else is the scene's (engine defaults)
+WAYS = {
+    "old": {"predictor": "none", "net_ftol_nN": 0.0, "adaptive_steps": False},
+    "new": {"predictor": "quadratic", "net_ftol_nN": 0.002, "adaptive_steps": True, "adaptive_max_step_nm": 0.02},
 }
 
 
-def scene_text(name: str, sc: dict, coarse: bool) -> str:
-    step = sc["step"] * 5 if coarse else sc["step"]
-    return f"""name = "{name}"
-[ribbon]
-length_nm = {sc['length']}
-width_nm = 1.0
-orientation = "{sc['orientation']}"
-[loading]
-mode = "{sc['mode']}"
-end_displacement_nm = {sc['end']}
-step_nm = {step}
-[constraints]
-lateral = "{sc['lateral']}"
-normal = "{sc['normal']}"
-[atomistic]
-dump_every = 10
-restart_every = 20
-[output]
-fields_every = 10
-"""
+def scene_text(name: str, end_nm: float | None, way: dict) -> str:
+    text = (ROOT / "examples" / SCENES[name]).read_text()
+    if end_nm is not None:
+        text = re.sub(r"end_displacement_nm = [0-9.]+", f"end_displacement_nm = {end_nm}", text)
+    extra = "".join(f"{k} = {json.dumps(v)}\n" for k, v in way.items())
+    return text + "\n[atomistic]\ndump_every = 10\nrestart_every = 20\n" + extra
 
 
-def run_scene(name: str, sc: dict, out: Path, nprocs: int, coarse: bool) -> dict:
+def run_scene(name: str, way_name: str, out: Path, nprocs: int, end_nm: float | None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{name}.toml"
-    path.write_text(scene_text(name, sc, coarse))
+    path = out / f"{name}_{way_name}.toml"
+    path.write_text(scene_text(name, end_nm, WAYS[way_name]))
     cmd = [sys.executable, "-m", "validation.cli", "run", str(path), "--engine", "lammps",
-           "--out", str(out / name), "--no-progress"]
+           "--out", str(out / f"{name}_{way_name}"), "--no-progress"]
     if nprocs > 1:
         cmd = [str(Path(sys.executable).parent / "mpirun"), "-np", str(nprocs)] + cmd
+    load0 = os.getloadavg()[0]
     t = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, cwd=HERE.parent)
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
     wall = time.perf_counter() - t
+    row = {"scene": name, "way": way_name, "wall_s": wall, "load_before": load0, "load_after": os.getloadavg()[0]}
     if p.returncode != 0:
-        return {"name": name, "error": (p.stderr.strip().splitlines() or ["?"])[-1], "wall_s": wall}
-    res = json.loads((out / name / "result.json").read_text())
-    m, model = res["metrics"], res["model"]
-    steps = len(res["curve"]["end_displacement_nm"])
-    return {"name": name, "ribbon_atoms": model["atoms"]["n_ribbon"], "substrate_atoms": model["atoms"]["n_substrate"],
-            "steps": steps, "step_nm": float(res["scene"]["loading"]["step_nm"]),
-            "peak_force_nN": m["peak_force_nN"], "peak_nN": m["peak_nN"],
-            "initial_stiffness_N_per_m": m["initial_stiffness_N_per_m"], "steady_force_nN": m.get("steady_force_nN"),
-            "wall_s": wall, "iterations_per_step": res["iterations"]["per_step_mean"],
-            "ribbon_atom_steps_per_s": model["ribbon_atom_steps_per_s"], "nprocs": nprocs}
+        return {**row, "error": (p.stderr.strip().splitlines() or ["?"])[-1]}
+    res = json.loads((out / f"{name}_{way_name}" / "result.json").read_text())
+    c = res["curve"]
+    axis = {"peel": "normal"}.get(name, "axial")
+    step_nm = float(res["scene"]["loading"]["step_nm"])
+    d = np.asarray(c["end_displacement_nm"])
+    grid_steps = int(round(d[-1] / step_nm))
+    calls = int(res["model"]["force_calls"])
+    return {**row, "step_nm": step_nm, "axis": axis, "d_nm": d.tolist(), "force_nN": c["force_nN"][axis],
+            "slips_nm": res["slips"]["end_displacement_nm"], "peak_nN": res["metrics"]["peak_force_nN"],
+            "recorded_steps": len(d), "grid_steps": grid_steps, "force_calls": calls,
+            "calls_per_scene_step": calls / max(grid_steps, 1),
+            "calls_per_recorded_step": calls / max(len(d) - 1, 1),
+            "iterations_per_step": res["iterations"]["per_step_mean"], "metrics": res["metrics"]}
+
+
+def compare(old: dict, new: dict) -> dict:
+    """new - old: peak (relative), slips matched within one scene step, max |dF| at the shared displacements."""
+    step = old["step_nm"]
+    d_old, d_new = np.asarray(old["d_nm"]), np.asarray(new["d_nm"])
+    f_old, f_new = np.asarray(old["force_nN"]), np.asarray(new["force_nN"])
+    i_old = {int(round(x / step)): i for i, x in enumerate(d_old)}
+    shared = [(i_old[int(round(x / step))], j) for j, x in enumerate(d_new) if int(round(x / step)) in i_old]
+    df = max(abs(f_new[j] - f_old[i]) for i, j in shared)
+    so, sn = list(old["slips_nm"]), list(new["slips_nm"])
+    # every slip of either curve has one of the other within one scene step
+    matched = (all(any(abs(a - b) <= step * (1 + 1e-6) for b in sn) for a in so)
+               and all(any(abs(a - b) <= step * (1 + 1e-6) for a in so) for b in sn))
+    return {"peak_rel": (new["peak_nN"] - old["peak_nN"]) / abs(old["peak_nN"]), "max_dF_nN": float(df),
+            "shared_points": len(shared), "slips_match": matched,
+            "speedup_wall": old["wall_s"] / new["wall_s"], "speedup_calls": old["force_calls"] / new["force_calls"]}
 
 
 def force_call_costs(lengths=(2.5, 5.0, 10.0, 20.0), repeats=5) -> list[dict]:
@@ -95,62 +115,69 @@ def force_call_costs(lengths=(2.5, 5.0, 10.0, 20.0), repeats=5) -> list[dict]:
             s = build_system(L, 1.0, 0.0, periodic=periodic)
             with RibbonSimulation(s) as sim:
                 times = [sim.force_call_s(1) for _ in range(repeats)]
-                e, f = sim.evaluate()
                 row[kind] = {"substrate_atoms": int(s.substrate.sum()), "ribbon_atoms": int(s.ribbon.sum()),
-                             "force_call_ms": 1e3 * statistics.median(times), "energy_eV": e,
-                             "ribbon_forces": f[sim.ribbon_idx]}
-        diffE = abs(row["trimmed"]["energy_eV"] - row["periodic"]["energy_eV"])
-        diffF = float(abs(row["trimmed"]["ribbon_forces"] - row["periodic"]["ribbon_forces"]).max())
-        for kind in ("trimmed", "periodic"):
-            row[kind].pop("ribbon_forces")
-        row["dE_eV"], row["dF_eV_per_A"] = diffE, diffF
+                             "force_call_ms": 1e3 * statistics.median(times)}
         rows.append(row)
     return rows
 
 
+def _slips(xs) -> str:
+    return "[" + " ".join(f"{x:.4g}" for x in xs) + "]"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--np", type=int, default=2)
-    ap.add_argument("--coarse", action="store_true")
-    ap.add_argument("--only", default="")
+    ap.add_argument("--np", type=int, default=1)
+    ap.add_argument("--scenes", default=",".join(SCENES), help=f"comma list of {', '.join(SCENES)}")
+    ap.add_argument("--ways", default="old,new")
+    ap.add_argument("--end-nm", type=float, default=None, help="end displacement of every scene, nm")
     ap.add_argument("--out", default="/tmp/gnrvdw_bench_lammps")
-    ap.add_argument("--skip-force-calls", action="store_true")
-    ap.add_argument("--slide-end", type=float, default=None, help="end displacement of the slides, nm (0.3)")
+    ap.add_argument("--force-call-costs", action="store_true")
     args = ap.parse_args()
     out = Path(args.out)
-    names = [n for n in SCENES if not args.only or n in args.only.split(",")]
-    if args.slide_end:
-        for n in SCENES:
-            if SCENES[n]["mode"] == "slide":
-                SCENES[n]["end"] = args.slide_end
+    names = [n for n in args.scenes.split(",") if n]
+    ways = [w for w in args.ways.split(",") if w]
+    for n in names:
+        if n not in SCENES:
+            ap.error(f"--scenes: unknown {n!r}; allowed {', '.join(SCENES)}")
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"python {platform.python_version()}; mpirun -np {args.np}; {'coarse' if args.coarse else 'scene'} steps")
+          f"python {platform.python_version()}; mpirun -np {args.np}; load average {os.getloadavg()}")
+    for w in ways:
+        print(f"way {w}: [atomistic] {WAYS[w]}")
     report = {"machine": {"cores": os.cpu_count(), "platform": platform.platform()}, "np": args.np,
-              "coarse": args.coarse, "scenes": [], "force_calls": []}
-    if not args.skip_force_calls:
+              "end_nm": args.end_nm, "ways": {w: WAYS[w] for w in ways}, "runs": [], "comparisons": {}}
+    if args.force_call_costs:
         print("\nforce call (energy + forces, np=1, median of 5), zigzag b = 1 nm:")
-        print(f"{'L nm':>6} {'ribbon':>7} {'sub trim':>9} {'ms trim':>8} {'sub per':>8} {'ms per':>7} {'|dE| eV':>9} {'|dF| eV/A':>10}")
         for r in force_call_costs():
             t, p = r["trimmed"], r["periodic"]
-            print(f"{r['length_nm']:6.1f} {t['ribbon_atoms']:7d} {t['substrate_atoms']:9d} {t['force_call_ms']:8.1f} "
-                  f"{p['substrate_atoms']:8d} {p['force_call_ms']:7.1f} {r['dE_eV']:9.1e} {r['dF_eV_per_A']:10.1e}")
-            report["force_calls"].append(r)
-    print("\nscenes:")
-    print(f"{'scene':12} {'atoms':>6} {'steps':>6} {'peak nN':>8} {'K0 N/m':>8} {'steady':>7} {'it/step':>8} "
-          f"{'wall s':>8} {'atom-steps/s':>13}")
+            print(f"L {r['length_nm']:5.1f} nm: trimmed {t['substrate_atoms']} substrate atoms {t['force_call_ms']:.1f} ms;"
+                  f" periodic {p['substrate_atoms']} {p['force_call_ms']:.1f} ms")
+            report["force_calls"] = report.get("force_calls", []) + [r]
+    print(f"\n{'scene':6} {'way':4} {'steps':>9} {'calls':>7} {'calls/step':>10} {'it/step':>8} {'wall s':>8} "
+          f"{'load':>9} {'peak nN':>8}  slips nm")
     for n in names:
-        r = run_scene(n, SCENES[n], out, args.np, args.coarse)
-        report["scenes"].append(r)
-        if "error" in r:
-            print(f"{n:12} FAILED after {r['wall_s']:.0f} s: {r['error']}")
-            continue
-        st = r["steady_force_nN"]
-        print(f"{n:12} {r['ribbon_atoms']:6d} {r['steps']:6d} {r['peak_force_nN']:8.3f} "
-              f"{r['initial_stiffness_N_per_m']:8.2f} {st if st is None else round(st, 3)!s:>7} "
-              f"{r['iterations_per_step']:8.0f} {r['wall_s']:8.1f} {r['ribbon_atom_steps_per_s']:13.1f}", flush=True)
+        rows = {}
+        for w in ways:
+            r = run_scene(n, w, out, args.np, args.end_nm)
+            rows[w] = r
+            report["runs"].append(r)
+            load = f"{r['load_before']:.1f}/{r['load_after']:.1f}"
+            if "error" in r:
+                print(f"{n:6} {w:4} FAILED after {r['wall_s']:.0f} s: {r['error']}", flush=True)
+                continue
+            print(f"{n:6} {w:4} {r['recorded_steps'] - 1:4d}/{r['grid_steps']:<4d} {r['force_calls']:7d} "
+                  f"{r['calls_per_scene_step']:10.1f} {r['iterations_per_step']:8.1f} {r['wall_s']:8.1f} {load:>9} "
+                  f"{r['peak_nN']:8.4f}  {_slips(r['slips_nm'])}", flush=True)
+        if "old" in rows and "new" in rows and "error" not in rows["old"] and "error" not in rows["new"]:
+            c = compare(rows["old"], rows["new"])
+            report["comparisons"][n] = c
+            print(f"{n:6} new vs old: wall {c['speedup_wall']:.1f}x less, force calls {c['speedup_calls']:.1f}x less, "
+                  f"peak {100 * c['peak_rel']:+.3f} %, max |dF| {c['max_dF_nN']:.4f} nN over {c['shared_points']} "
+                  f"shared points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}", flush=True)
+    print(f"\nload average at the end {os.getloadavg()}")
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_lammps.json").write_text(json.dumps(report, indent=1, default=float) + "\n")
-    print(f"\n-> {out / 'bench_lammps.json'}")
+    print(f"-> {out / 'bench_lammps.json'}")
     return 0
 
 

@@ -79,6 +79,11 @@ def test_tiny_peel_end_to_end(tmp_path):
     assert abs(fz[0]) < 0.01 and np.all(fz[1:] > 0.2)          # adhesion resists the lift
     assert np.allclose(c["end_nm"]["normal"], c["end_displacement_nm"], atol=1e-9)
     assert all(c["stable"])
+    # force calls: per step in the curve, their total in the model; every minimiser iteration costs at least
+    # one energy + force evaluation, and each step at least its setup and the final evaluation
+    calls = c["force_calls"]
+    assert len(calls) == len(c["end_displacement_nm"]) and all(n >= 2 for n in calls)
+    assert result["model"]["force_calls"] == sum(calls) >= result["iterations"]["total"]
     # the dump (MDAnalysis) holds every step; the analysis sees the lifted end and the flat tail
     traj = read_dump(out / "dump.lammpstrj")
     assert list(traj.steps) == [0, 1, 2, 3]
@@ -92,8 +97,13 @@ def test_tiny_peel_end_to_end(tmp_path):
 
 
 @pytest.mark.slow
-def test_kill_and_resume_gives_the_same_curve(tmp_path):
-    scene = _scene(tmp_path, SLIDE, "slide")
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_kill_and_resume_gives_the_same_curve(tmp_path, adaptive):
+    # adaptive: 10 grid steps of 0.01 nm taken in steps of up to 0.04 nm, so the checkpoint holds a
+    # step size and a predictor history that the resumed run must continue from
+    text = SLIDE.replace("step_nm = 0.02", "step_nm = 0.01") if adaptive else SLIDE
+    extra = {"adaptive_steps": True, "adaptive_max_step_nm": 0.04} if adaptive else {}
+    scene = _scene(tmp_path, text, "slide", **extra)
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(full), "--no-progress"]) == 0
     # a real kill: the process SIGKILLs itself right after recording step 3 (checkpoint at n = 2)
@@ -121,7 +131,11 @@ def test_kill_and_resume_gives_the_same_curve(tmp_path):
     for comp in ("axial", "lateral", "normal"):
         assert np.allclose(a["force_nN"][comp], b["force_nN"][comp], atol=1e-6)
     assert np.allclose(a["energy_eV"], b["energy_eV"], atol=1e-7)
-    assert list(read_dump(cut / "dump.lammpstrj").steps) == list(range(6))
+    assert list(read_dump(cut / "dump.lammpstrj").steps) == list(range(len(a["end_displacement_nm"])))
+    if adaptive:       # long steps were taken, every point on the scene's grid
+        d = np.asarray(a["end_displacement_nm"])
+        assert len(d) < 11 and d[-1] == pytest.approx(0.1)
+        assert np.allclose(d / 0.01, np.round(d / 0.01), atol=1e-9)
 
 
 @pytest.mark.slow

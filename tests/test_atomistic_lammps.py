@@ -5,7 +5,7 @@ import pytest
 
 from atomistic.build import KC_AB_SPACING_NM, KC_AB_SPACINGS_NM, build_system, shift_ribbon
 from atomistic.errors import AtomisticSetupError, LammpsRunError
-from atomistic.lammps_run import (EV_PER_A_IN_NN, Interactions, Loading, Minimiser, QuasiStaticRun,
+from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
                                   RibbonSimulation, kc_equilibrium_spacing_nm)
 
 pytestmark = pytest.mark.lammps
@@ -211,3 +211,39 @@ def test_bare_edges_stretch_the_ribbon_hydrogen_edges_do_not():
         strain[edges] = np.polyfit(x0[middle, 0], x1[middle, 0], 1)[0] - 1.0
     assert 0.01 < strain["bare"] < 0.03
     assert abs(strain["hydrogen"]) < 1e-3
+
+
+@pytest.mark.slow
+def test_predictor_and_adaptive_steps_reproduce_the_fixed_step_curve():
+    """A tiny constrained zigzag slide over its first force maximum (at ~0.065 nm): fixed scene steps with
+    only the grip moved, against the quadratic predictor with adaptive steps.  Both stop on the grip-force
+    rule (net residual force on the free atoms <= 0.002 nN), which bounds each run's grip-force error; so
+    the two curves agree within 2.5 x that (two such errors and a margin) wherever both have a point, the
+    maximum is recorded at the same grid point, and the new way costs fewer force calls."""
+    s = build_system(2.2, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.2, 0.3, 0.5))
+    loading = Loading("slide", 0.08, 0.005, lateral="fixed", normal="fixed")
+    mini = Minimiser(net_ftol_nN=0.002)
+    runs = {}
+    for name, kw in (("fixed", dict(predictor="none")),
+                     ("new", dict(predictor="quadratic", adaptive=AdaptiveSteps(max_step_nm=0.02)))):
+        with RibbonSimulation(s) as sim:
+            qs = QuasiStaticRun(sim, loading, mini, **kw)
+            res = [qs.relax()]
+            while not qs.finished:
+                res.append(qs.advance())
+            assert sim.force_calls == sum(r.force_calls for r in res)
+        _check_steps(res, mini.ftol_eV_per_A)
+        runs[name] = res
+    fixed = {round(r.end_displacement_nm / 0.005): r for r in runs["fixed"]}
+    assert len(fixed) == 17
+    new = runs["new"]
+    assert len(new) < len(fixed)                          # some steps were longer than the scene's
+    for r in new:
+        k = round(r.end_displacement_nm / 0.005)
+        assert r.end_displacement_nm == pytest.approx(0.005 * k, abs=1e-12)      # on the scene's grid
+        assert r.force_nN[0] == pytest.approx(fixed[k].force_nN[0], abs=2.5 * 0.002)
+        assert r.energy_eV == pytest.approx(fixed[k].energy_eV, abs=2e-4)
+    peak_fixed = max(fixed.values(), key=lambda r: r.force_nN[0])
+    peak_new = max(new, key=lambda r: r.force_nN[0])
+    assert peak_new.end_displacement_nm == pytest.approx(peak_fixed.end_displacement_nm)
+    assert sum(r.force_calls for r in new[1:]) < sum(r.force_calls for r in runs["fixed"][1:])

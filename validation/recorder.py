@@ -157,8 +157,8 @@ class RunRecorder:
         return slip or step_index % self.scene.output.fields_every == 0
 
     def record_step(self, *, end_displacement_nm, force_nN, end_nm, tail_nm, energy_eV, stable,
-                    slip=False, released_eV=0.0, iterations=0, fields: StepFields | None = None,
-                    pre_slip_fields: StepFields | None = None) -> None:
+                    slip=False, released_eV=0.0, iterations=0, force_calls=None,
+                    fields: StepFields | None = None, pre_slip_fields: StepFields | None = None) -> None:
         step = len(self._steps)
         rec = _clean({
             "step": step, "end_displacement_nm": float(end_displacement_nm),
@@ -169,6 +169,8 @@ class RunRecorder:
             "released_eV": float(released_eV), "iterations": int(iterations),
             "has_fields": fields is not None, "has_pre_slip_fields": pre_slip_fields is not None,
         })
+        if force_calls is not None:     # engines that count energy + force evaluations (LAMMPS)
+            rec["force_calls"] = int(force_calls)
         self._steps.append(rec)
         if not self.writer:
             return
@@ -193,6 +195,7 @@ class RunRecorder:
             "energy_eV": [s["energy_eV"] for s in st],
             "stable": [s["stable"] for s in st],
             "slip": [s["slip"] for s in st],
+            **({"force_calls": [s.get("force_calls", 0) for s in st]} if any("force_calls" in s for s in st) else {}),
         }
 
     def slip_fields(self) -> StepFields | None:

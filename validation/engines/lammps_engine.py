@@ -27,6 +27,11 @@
   substrate_margin_nm 0.2    substrate beyond footprint + cutoff + travel
   bin_nm            0.0      field bin length along the axis; 0 = one lattice period
   max_step_nm       0.05     largest load step (a bigger rigid grip jump breaks REBO bonds)
+  line_search       "quadratic" | "backtrack" | "forcezero"   CG's line search
+  net_ftol_nN       0.002    grip-force rule: minimise until the free atoms' net residual force is below (0: off)
+  predictor         "quadratic" | "secant" | "none"   start of each step (atomistic.lammps_run.QuasiStaticRun)
+  adaptive_steps    false    steps of 1, 2, 4, ... scene steps where the curve is smooth (QuasiStaticRun.advance)
+  adaptive_max_step_nm 0.02; adaptive_force_tol_nN 0.05
 
 Only MPI rank 0 writes (recorder.writer); LAMMPS itself writes its dump on rank 0.
 """
@@ -45,7 +50,7 @@ from atomistic import analysis
 from atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
 from atomistic.errors import AtomisticSetupError, LammpsRunError
 from atomistic.lammps_loader import lammps_module
-from atomistic.lammps_run import (EV_PER_A_IN_NN, Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
+from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
                                   kc_equilibrium_spacing_nm, load_checkpoint, save_checkpoint)
 from validation.scene import SceneError
 
@@ -56,11 +61,14 @@ DEFAULTS = {
     "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
+    "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False, "adaptive_max_step_nm": 0.02,
+    "adaptive_force_tol_nN": 0.05,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"),
-            "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none")}
+            "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none"),
+            "line_search": ("quadratic", "backtrack", "forcezero"), "predictor": ("none", "secant", "quadratic")}
 _INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every")
-_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV")
+_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "net_ftol_nN")
 CHECKPOINT = "lammps_checkpoint.npz"
 DUMP = "dump.lammpstrj"
 
@@ -106,7 +114,14 @@ def _interactions(opts: dict) -> Interactions:
 def _minimiser(opts: dict) -> Minimiser:
     fb = None if opts["min_fallback"] == "none" else opts["min_fallback"]
     return Minimiser(style=opts["min_style"], ftol_eV_per_nm=opts["ftol_eV_per_nm"],
-                     max_iterations=opts["max_iterations"], max_evaluations=opts["max_evaluations"], fallback=fb)
+                     max_iterations=opts["max_iterations"], max_evaluations=opts["max_evaluations"], fallback=fb,
+                     line_search=opts["line_search"], net_ftol_nN=opts["net_ftol_nN"] or None)
+
+
+def _adaptive(opts: dict) -> AdaptiveSteps | None:
+    if not opts["adaptive_steps"]:
+        return None
+    return AdaptiveSteps(max_step_nm=opts["adaptive_max_step_nm"], force_tol_nN=opts["adaptive_force_tol_nN"])
 
 
 def _loading(scene) -> Loading:
@@ -141,6 +156,9 @@ def _check_scene(scene) -> None:
     if scene.loading.step_nm > opts["max_step_nm"]:
         raise SceneError(f"[loading] step_nm = {scene.loading.step_nm!r}: the atomistic engine needs "
                          f"<= [atomistic] max_step_nm = {opts['max_step_nm']!r} (a larger rigid grip jump breaks bonds)")
+    if opts["adaptive_steps"] and opts["adaptive_max_step_nm"] > opts["max_step_nm"]:
+        raise SceneError(f"[atomistic] adaptive_max_step_nm = {opts['adaptive_max_step_nm']!r}: must be "
+                         f"<= max_step_nm = {opts['max_step_nm']!r}")
 
 
 def _resolved(scene) -> dict:
@@ -216,12 +234,13 @@ def run(scene, recorder, *, progress: bool = True) -> dict:
 def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start) -> dict:
     out = Path(recorder.out_dir)
     writer = bool(recorder.writer) and sim.writer
-    qs = QuasiStaticRun(sim, loading, mini, slip_threshold_eV=opts["slip_threshold_eV"])
+    qs = QuasiStaticRun(sim, loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
+                        predictor=opts["predictor"], adaptive=_adaptive(opts))
     bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
     carbon = (system.symbols[sim.ribbon_idx] == "C")
     ckpt, dump = out / CHECKPOINT, out / DUMP
     fp = _fingerprint(scene)
-    n_total = loading.n_steps + 1
+    n_grid = loading.n_steps + 1
 
     start = 0
     prev_x = None
@@ -243,13 +262,16 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
 
     from tqdm import tqdm  # noqa: PLC0415
 
-    bar = tqdm(total=n_total, initial=start, disable=not (progress and writer), unit="step",
-               desc=f"lammps {scene.name}")
+    # the bar counts grid steps (adaptive steps cover several)
+    bar = tqdm(total=n_grid, initial=qs.grid_index + (1 if start else 0), disable=not (progress and writer),
+               unit="step", desc=f"lammps {scene.name}")
     last_state = None
     ribbon_atom_steps, min_wall, max_net = 0, 0.0, 0.0
+    k = start
     try:
-        for k in range(start, n_total):
-            res = qs.relax() if k == 0 else qs.step(k)
+        while k == 0 or not qs.finished:
+            g0 = qs.grid_index
+            res = qs.relax() if k == 0 else qs.advance()
             ref_c = qs.ref_A[sim.ribbon_idx][carbon]
             x = res.positions_A
             fields = _fields(ref_c, x[carbon], bin_nm) if recorder.wants_fields(k, res.slip) else None
@@ -257,18 +279,22 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
             recorder.record_step(end_displacement_nm=res.end_displacement_nm, force_nN=res.force_nN,
                                  end_nm=res.end_nm, tail_nm=res.tail_nm, energy_eV=res.energy_eV,
                                  stable=res.converged, slip=res.slip, released_eV=res.released_eV,
-                                 iterations=res.iterations, fields=fields, pre_slip_fields=pre)
-            if k % opts["dump_every"] == 0 or k == n_total - 1:
+                                 iterations=res.iterations, force_calls=res.force_calls,
+                                 fields=fields, pre_slip_fields=pre)
+            last = qs.finished
+            if k % opts["dump_every"] == 0 or last:
                 sim.write_dump(dump, k)
             last_state = qs.state()
-            if writer and ((k + 1) % opts["restart_every"] == 0 or k == n_total - 1):
+            if writer and ((k + 1) % opts["restart_every"] == 0 or last):
                 save_checkpoint(ckpt, k + 1, last_state, {"fingerprint": fp})
             prev_x = x
-            ribbon_atom_steps += len(sim.ribbon_idx)
+            ribbon_atom_steps += len(sim.ribbon_idx) * max(qs.grid_index - g0, 1)
             min_wall += res.wall_s
             max_net = max(max_net, float(np.linalg.norm(res.net_force_free_eV_per_A)) * EV_PER_A_IN_NN)
-            bar.update(1)
-            bar.set_postfix(F=f"{res.force_nN[loading.controlled_axis]:.3g} nN", it=res.iterations)
+            bar.update(max(qs.grid_index - g0, 1))
+            bar.set_postfix(F=f"{res.force_nN[loading.controlled_axis]:.3g} nN", it=res.iterations,
+                            calls=res.force_calls)
+            k += 1
     except LammpsRunError as exc:
         if writer and last_state is not None:
             save_checkpoint(ckpt, recorder.n_steps, last_state, {"fingerprint": fp})
@@ -300,5 +326,6 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
                  [loading.mode]},
         "dump": DUMP, "dump_every": opts["dump_every"], "restart_every": opts["restart_every"],
         "ribbon_atom_steps_per_s": float(ribbon_atom_steps / min_wall) if min_wall > 0 else None,
+        "force_calls": int(sum(recorder.curve().get("force_calls") or [])),
         "engine_wall_s": float(time.perf_counter() - t_start),
     }
