@@ -228,16 +228,18 @@ class AdaptiveSteps:
     """Adaptive load steps (:meth:`QuasiStaticRun.advance`): multiples m = 1, 2, 4, ... of the scene's step_nm,
     up to max_step_nm.  A long trial is rejected and halved when its iterations exceed
     max(min_trial_iterations, trial_iteration_factor x the last step's), when it releases energy (a slip),
-    or when its grip force departs from the secant extrapolation by more than force_tol_nN (the curve bends:
-    linear interpolation between the recorded points would miss it by about a quarter of that)."""
+    when the controlled force turns inside it (a smooth maximum or minimum: refined to the scene's step, so it
+    is recorded where a fixed-step run records it), or when its grip force departs from the secant
+    extrapolation of the last two by more than force_tol_nN (the curve bends: linear interpolation between
+    the recorded points would miss it by about a quarter of that)."""
 
     max_step_nm: float = 0.02
-    force_tol_nN: float = 0.05
+    force_tol_nN: float = 0.2
     trial_iteration_factor: float = 3.0
     min_trial_iterations: int = 100
     grow_after: int = 2
 
-    def check(self, loading: "Loading") -> None:
+    def check(self) -> None:
         if not self.max_step_nm > 0:
             raise AtomisticSetupError(f"adaptive_max_step_nm = {self.max_step_nm!r}: must be > 0")
         if not self.force_tol_nN > 0:
@@ -458,7 +460,7 @@ class QuasiStaticRun:
         self._order = PREDICTORS.index(self.predictor)     # 0 none, 1 secant, 2 quadratic
         self.adaptive = adaptive
         if adaptive is not None:
-            adaptive.check(loading)
+            adaptive.check()
         self.axis = loading.controlled_axis
         self.ref_A: np.ndarray | None = None       # (n_atoms, 3) relaxed flat start
         self.energy_ref_eV = 0.0

@@ -5,14 +5,16 @@ Scenes (b = 1 nm, hydrogen edges, the examples/ files): constrained zigzag slide
 constrained armchair slide (0.3 nm in steps of 0.0025 nm) and a 90-degree peel (1 nm in steps of 0.01 nm).
 Each runs through the CLI (``gnrvdw run --engine lammps``, ``mpirun -np N`` when N > 1), both ways one after
 the other on the same machine, and we print per scene and way: force calls (energy + force evaluations, the
-minimiser's own count) per scene step, wall per curve, and the curve difference new - old: peak force, the slip
-displacements, max |dF| of the controlled force at the displacements both curves hold.  The machine load
+minimiser's own count) per scene step, wall per curve, the energy balance of the curve (grip work - stored energy
+over the steps without a slip: ~0 when the grip force is converged), and the curve difference new - old: peak
+force, the slip displacements, max |dF| of the controlled force at the displacements both curves hold.  The machine load
 (``os.getloadavg``) is printed before and after each run: the walls are only comparable under similar load.
 
     nice -n 5 python benchmarks/bench_lammps.py [--np 1] [--scenes zz_c,zz_u,ac_c,peel] [--end-nm 0.3]
-                                                [--ways old,new] [--out DIR] [--force-call-costs]
+                                                [--peel-end-nm 1.0] [--ways old,new] [--out DIR] [--force-call-costs]
 
-``--end-nm`` shortens every scene to that end displacement (a quick look); ``--force-call-costs`` adds the cost
+``--end-nm`` / ``--peel-end-nm`` shorten the slides / the peel (a quick look); ``--ways old,new,ref`` adds the old
+way converged by the grip-force rule (tells the old way's own error from the new way's); ``--force-call-costs`` adds the cost
 of one force call with the trimmed and with a full periodic substrate for growing L.
 """
 
@@ -44,16 +46,29 @@ SCENES = {
 #: the [atomistic] keys of each way; everything else is the scene's (engine defaults)
 WAYS = {
     "old": {"predictor": "none", "net_ftol_nN": 0.0, "adaptive_steps": False},
-    "new": {"predictor": "quadratic", "net_ftol_nN": 0.002, "adaptive_steps": True, "adaptive_max_step_nm": 0.02},
+    "new": {"predictor": "quadratic", "net_ftol_nN": 0.002, "ftol_eV_per_nm": 0.05, "adaptive_steps": True,
+            "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2},
+    # the old way's steps and start, converged by the grip-force rule: what the old curve would be if its
+    # minimiser had converged the grip force (expensive; to tell the old way's own error from the new way's)
+    "ref": {"predictor": "none", "net_ftol_nN": 0.002, "adaptive_steps": False},
 }
 
 
 def scene_text(name: str, end_nm: float | None, way: dict) -> str:
     text = (ROOT / "examples" / SCENES[name]).read_text()
-    if end_nm is not None:
+    if end_nm is not None and end_nm > 0:
         text = re.sub(r"end_displacement_nm = [0-9.]+", f"end_displacement_nm = {end_nm}", text)
     extra = "".join(f"{k} = {json.dumps(v)}\n" for k, v in way.items())
     return text + "\n[atomistic]\ndump_every = 10\nrestart_every = 20\n" + extra
+
+
+def energy_balance_eV(d, f, e, slip) -> float:
+    """Sum over the steps without a slip of (grip work by the trapezoid rule - change of stored energy): ~0 on
+    an equilibrium path (each step's trapezoid error is O(h^3)); a grip force that is off by dF adds ~dF x travel."""
+    d, f, e = map(np.asarray, (d, f, e))
+    w = 0.5 * (f[1:] + f[:-1]) * np.diff(d) / 1.602176634 * 10.0       # nN nm -> eV
+    keep = ~np.asarray(slip[1:], bool)
+    return float(np.sum((w - np.diff(e))[keep]))
 
 
 def run_scene(name: str, way_name: str, out: Path, nprocs: int, end_nm: float | None) -> dict:
@@ -84,7 +99,8 @@ def run_scene(name: str, way_name: str, out: Path, nprocs: int, end_nm: float | 
             "recorded_steps": len(d), "grid_steps": grid_steps, "force_calls": calls,
             "calls_per_scene_step": calls / max(grid_steps, 1),
             "calls_per_recorded_step": calls / max(len(d) - 1, 1),
-            "iterations_per_step": res["iterations"]["per_step_mean"], "metrics": res["metrics"]}
+            "iterations_per_step": res["iterations"]["per_step_mean"], "metrics": res["metrics"],
+            "energy_balance_eV": energy_balance_eV(d, c["force_nN"][axis], c["energy_eV"], c["slip"])}
 
 
 def compare(old: dict, new: dict) -> dict:
@@ -130,7 +146,8 @@ def main() -> int:
     ap.add_argument("--np", type=int, default=1)
     ap.add_argument("--scenes", default=",".join(SCENES), help=f"comma list of {', '.join(SCENES)}")
     ap.add_argument("--ways", default="old,new")
-    ap.add_argument("--end-nm", type=float, default=None, help="end displacement of every scene, nm")
+    ap.add_argument("--end-nm", type=float, default=None, help="end displacement of the slides, nm (scene: 0.3)")
+    ap.add_argument("--peel-end-nm", type=float, default=None, help="end displacement of the peel, nm (scene: 1.0)")
     ap.add_argument("--out", default="/tmp/gnrvdw_bench_lammps")
     ap.add_argument("--force-call-costs", action="store_true")
     args = ap.parse_args()
@@ -154,11 +171,11 @@ def main() -> int:
                   f" periodic {p['substrate_atoms']} {p['force_call_ms']:.1f} ms")
             report["force_calls"] = report.get("force_calls", []) + [r]
     print(f"\n{'scene':6} {'way':4} {'steps':>9} {'calls':>7} {'calls/step':>10} {'it/step':>8} {'wall s':>8} "
-          f"{'load':>9} {'peak nN':>8}  slips nm")
+          f"{'load':>9} {'peak nN':>8} {'W-dE eV':>8}  slips nm")
     for n in names:
         rows = {}
         for w in ways:
-            r = run_scene(n, w, out, args.np, args.end_nm)
+            r = run_scene(n, w, out, args.np, args.peel_end_nm if n == "peel" else args.end_nm)
             rows[w] = r
             report["runs"].append(r)
             load = f"{r['load_before']:.1f}/{r['load_after']:.1f}"
@@ -167,11 +184,13 @@ def main() -> int:
                 continue
             print(f"{n:6} {w:4} {r['recorded_steps'] - 1:4d}/{r['grid_steps']:<4d} {r['force_calls']:7d} "
                   f"{r['calls_per_scene_step']:10.1f} {r['iterations_per_step']:8.1f} {r['wall_s']:8.1f} {load:>9} "
-                  f"{r['peak_nN']:8.4f}  {_slips(r['slips_nm'])}", flush=True)
-        if "old" in rows and "new" in rows and "error" not in rows["old"] and "error" not in rows["new"]:
-            c = compare(rows["old"], rows["new"])
-            report["comparisons"][n] = c
-            print(f"{n:6} new vs old: wall {c['speedup_wall']:.1f}x less, force calls {c['speedup_calls']:.1f}x less, "
+                  f"{r['peak_nN']:8.4f} {r['energy_balance_eV']:8.4f}  {_slips(r['slips_nm'])}", flush=True)
+        for a in [w for w in ("new", "ref") if w in rows]:
+            if "old" not in rows or "error" in rows["old"] or "error" in rows[a]:
+                continue
+            c = compare(rows["old"], rows[a])
+            report["comparisons"][f"{n} {a}"] = c
+            print(f"{n:6} {a} vs old: wall {c['speedup_wall']:.1f}x less, force calls {c['speedup_calls']:.1f}x less, "
                   f"peak {100 * c['peak_rel']:+.3f} %, max |dF| {c['max_dF_nN']:.4f} nN over {c['shared_points']} "
                   f"shared points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}", flush=True)
     print(f"\nload average at the end {os.getloadavg()}")

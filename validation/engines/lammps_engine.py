@@ -31,7 +31,7 @@
   net_ftol_nN       0.002    grip-force rule: minimise until the free atoms' net residual force is below (0: off)
   predictor         "quadratic" | "secant" | "none"   start of each step (atomistic.lammps_run.QuasiStaticRun)
   adaptive_steps    false    steps of 1, 2, 4, ... scene steps where the curve is smooth (QuasiStaticRun.advance)
-  adaptive_max_step_nm 0.02; adaptive_force_tol_nN 0.05
+  adaptive_max_step_nm 0.02; adaptive_force_tol_nN 0.2
 
 Only MPI rank 0 writes (recorder.writer); LAMMPS itself writes its dump on rank 0.
 """
@@ -62,7 +62,7 @@ DEFAULTS = {
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
     "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False, "adaptive_max_step_nm": 0.02,
-    "adaptive_force_tol_nN": 0.05,
+    "adaptive_force_tol_nN": 0.2,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"),
             "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none"),
