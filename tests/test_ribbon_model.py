@@ -144,3 +144,62 @@ def test_graded_mesh_is_fine_at_the_pulled_end_and_grows_gently():
     assert h.max() <= 1.0 + 1e-12
     ratios = np.maximum(h[1:] / h[:-1], h[:-1] / h[1:])
     assert ratios.max() < 1.3
+
+
+@pytest.mark.parametrize("angle,fields,pres", [CASES[0], CASES[1], CASES[2]])
+def test_rigid_grip_segment_derivatives_and_reaction_match_finite_differences(angle, fields, pres):
+    """A rigid grip segment ties every node within grip_nm of the end to the end node; the energy stays exact."""
+    L = 3.0
+    nodes = np.linspace(0.0, L, 13)
+    m = RibbonModel(RibbonSpec(L, 1.0, nodes, angle, fields, pres, grip_nm=0.6))
+    assert list(m.grip_nodes) == [10, 11]  # s = 2.5, 2.75 (>= L - 0.6); the end node 12 carries them
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=m.n_dofs) * 0.05
+    end = np.array([0.03, 0.02, 0.4])
+    Q = m.full(q, end)
+    assert np.allclose(Q[10], Q[12]) and np.allclose(Q[11], Q[12])  # a rigid translation, no stretch or turn
+    E, g, Hb, reac = m.evaluate(q, end)
+    H = m.hessian_dense(q, end)
+    eps = 1e-6
+    eye = np.eye(m.n_dofs)
+    g_fd = np.array([(m.energy(q + eps * e, end) - m.energy(q - eps * e, end)) / (2 * eps) for e in eye])
+    H_fd = np.array([(m.evaluate(q + eps * e, end, 1)[1] - m.evaluate(q - eps * e, end, 1)[1]) / (2 * eps) for e in eye])
+    assert np.allclose(g, g_fd, rtol=1e-6, atol=1e-6 * np.abs(g).max())
+    assert np.allclose(H, H_fd, rtol=1e-5, atol=1e-6 * np.abs(H).max())
+    for c in m.pres_comp:
+        de = np.zeros(3)
+        de[c] = eps
+        r_fd = (m.energy(q, end + de) - m.energy(q, end - de)) / (2 * eps)
+        assert reac[c] == pytest.approx(r_fd, rel=1e-6, abs=1e-6 * np.abs(g).max())
+
+
+@pytest.mark.parametrize("grip_nm", [0.25, 0.5])
+def test_peel_with_a_rigid_flat_grip_has_the_guided_end_stiffness(grip_nm):
+    """Linearised peel (Eq 10 with Eq 12) of a long ribbon whose last g nm are a rigid flat segment: the beam on the
+    elastic foundation has a guided end (zero slope), K = k_z b lambda_z / (2 * 1/2) = k_z b lambda_z, plus the
+    rigid segment's own foundation k_z b g: K_z = k_z b (g + lambda_z) (free end, Eq 14: 1/2 k_z b lambda_z)."""
+    from continuum import closed_form as cf
+    from continuum.ribbon import Case, SolverOptions, build, minimize
+    ip, mp = InterfaceParams(), MaterialParams()
+    model, _, info = build(Case(8.0, 1.0, 0.0, "peel", 1.0, grip_nm=grip_nm))
+    assert info["grip_nm"] == grip_nm and info["grip_nodes"] >= 3
+    r = minimize(model, np.zeros(model.n_dofs), np.array([0.0, 0.0, 1e-5]), SolverOptions())
+    kz = 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2  # Eq 12
+    lz = cf.lambda_z(ip, mp)
+    assert r.reaction[2] / 1e-5 == pytest.approx(kz * 1.0 * (grip_nm + lz), rel=0.01)
+
+
+def test_rigid_grip_peel_stiffness_converges_with_the_mesh():
+    """The junction with the rigid segment converges to the guided-end closed form (a dual cell that straddled the
+    curvature jump left a k_z h / 2 error: -2.2 % at h = 0.015 nm).  Meshes whose nodes fall on the junction;
+    observed errors -1.2 %, -0.33 %, -0.17 % at h = 0.1, 0.05, 0.025 nm."""
+    from continuum import closed_form as cf
+    from continuum.ribbon import Case, SolverOptions, build, minimize
+    ip, mp = InterfaceParams(), MaterialParams()
+    exact = 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2 * (0.5 + cf.lambda_z(ip, mp))
+    errors = []
+    for h in (0.1, 0.05, 0.025):
+        model, _, _ = build(Case(8.0, 1.0, 0.0, "peel", 1.0, grip_nm=0.5, mesh_nm=h))
+        r = minimize(model, np.zeros(model.n_dofs), np.array([0.0, 0.0, 1e-5]), SolverOptions())
+        errors.append(abs(r.reaction[2] / 1e-5 / exact - 1.0))
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 2.5e-3

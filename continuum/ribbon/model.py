@@ -67,6 +67,12 @@ class RibbonSpec:
                  A free end rotation lets the armchair ribbon leave the straight path earlier: its
                  unconstrained peak drops from 0.457 to 0.411 F_y^max (paper: 0.458).  See
                  ``plan.grip_clamps_rotation_for`` for which loading modes use it.
+    grip_nm    : length of a rigid, flat grip segment at the pulled end (0: the grip holds the end node only).
+                 Every node within ``grip_nm`` of the end translates with the end node (no stretch, no bending,
+                 no rotation inside it), as the MD grip does: a rigid patch of the atoms within ``grip_nm`` of the
+                 end.  For a peel this clamps the end's slope, which changes the physics: a semi-infinite
+                 elastica on the linearised foundation (Eq 12) with a guided end and a rigid flat segment of length
+                 g has K_z = k_z b (g + lambda_z), against Eq 14's 1/2 k_z lambda_z b for the free end.
     """
 
     length_nm: float
@@ -80,6 +86,7 @@ class RibbonSpec:
     gauss_axis: int = 2
     gauss_width: int | None = None  # None: 3 with a lateral field, else 1
     grip_clamps_rotation: bool = True
+    grip_nm: float = 0.0
 
     def __post_init__(self):
         nodes = np.asarray(self.nodes_nm, dtype=float)
@@ -88,6 +95,8 @@ class RibbonSpec:
             raise ParameterError(f"length_nm = {self.length_nm!r}: must be > 0")
         if not (self.width_nm > 0):
             raise ParameterError(f"width_nm = {self.width_nm!r}: must be > 0")
+        if not (self.grip_nm >= 0 and np.isfinite(self.grip_nm)):
+            raise ParameterError(f"[continuum] grip_nm = {self.grip_nm!r}: must be >= 0")
         if nodes.ndim != 1 or nodes.size < 3 or np.any(np.diff(nodes) <= 0):
             raise ParameterError("nodes_nm: must be an increasing array of >= 3 positions")
         if abs(nodes[0]) > 1e-12 or abs(nodes[-1] - self.length_nm) > 1e-9 * self.length_nm:
@@ -145,18 +154,37 @@ class RibbonModel:
         self.has = {f: (f in spec.fields) for f in FIELDS}
 
         # full -> reduced index map.  ``owner`` maps every full dof to the dof whose value it takes: itself,
-        # except the lateral of node n-2 when the grip clamps the end rotation (it follows the end node's).
+        # except the dofs the grip carries along with the end node: the lateral of node n-2 when the grip clamps
+        # the end rotation, and every component of the nodes inside a rigid grip segment (``grip_nm``).
         free = np.zeros((n, 3), dtype=bool)
         for f in spec.fields:
             free[:, _COMP[f]] = True
         self.pres_comp = np.array(sorted(_COMP[f] for f in spec.prescribed), dtype=int)
         free[n - 1, self.pres_comp] = False
         owner = np.arange(3 * n)
-        self._tied = bool(spec.grip_clamps_rotation and self.has["lateral"])
-        self._lat_prev, self._lat_end = 3 * (n - 2) + 1, 3 * (n - 1) + 1
+        self.grip_nodes = np.flatnonzero(s[:-1] >= spec.length_nm - spec.grip_nm - 1e-9 * spec.length_nm) \
+            if spec.grip_nm > 0 else np.zeros(0, dtype=int)
+        if self.grip_nodes.size >= n - 1:
+            raise ParameterError(f"[continuum] grip_nm = {spec.grip_nm!r}: the grip would hold the whole ribbon; "
+                                 f"must be < length_nm")
+        for i in self.grip_nodes:  # a rigid, flat segment: translates with the end node, cannot stretch or turn
+            owner[3 * i:3 * i + 3] = 3 * (n - 1) + np.arange(3)
+            free[i, :] = False
+        if self.grip_nodes.size:
+            # The curvature jumps at the junction with the rigid segment (the grip carries the moment there).  The
+            # junction node's dual cell is only its half element on the flexible side: with the usual average of
+            # both sides the turning energy is spread into the rigid part and the stiffness errs by O(h)
+            # (k_z h / 2 in the guided-end peel stiffness) instead of O(h^2).
+            j = int(self.grip_nodes[0])
+            self.hbar = self.hbar.copy()
+            self.hbar[j - 1] = 0.5 * self.h[j - 1]
+        self._tied = bool(spec.grip_clamps_rotation and self.has["lateral"] and self.grip_nodes.size == 0)
         if self._tied:
-            owner[self._lat_prev] = self._lat_end
+            owner[3 * (n - 2) + 1] = 3 * (n - 1) + 1
             free[n - 2, 1] = False
+        self._owner = owner
+        # full dofs that move with the end node, per end component (the grip's reaction sums their gradients)
+        self._grip_full = [np.flatnonzero(owner == 3 * (n - 1) + c) for c in range(3)]
         self.free_full = free  # the independent unknowns
         indep = -np.ones(3 * n, dtype=int)
         indep[free.ravel()] = np.arange(int(free.sum()))
@@ -217,8 +245,6 @@ class RibbonModel:
         self._gsel, self._hsel = gsel, hsel
         self._gidx = np.concatenate(gidx)
         self._hflat = np.concatenate(hflat)
-        # end-node full indices for reactions
-        self._end_full = 3 * (n - 1) + np.arange(3)
 
         # constant in-plane bending matrices (m, 3, 3)
         if self.use_inplane:
@@ -239,6 +265,8 @@ class RibbonModel:
         Qn[-1, self.pres_comp] = np.asarray(end, dtype=float)[self.pres_comp]
         if self._tied:
             Qn[-2, 1] = Qn[-1, 1]  # the clamped end rotation: both nodes move together laterally
+        if self.grip_nodes.size:
+            Qn[self.grip_nodes] = Qn[-1]  # the rigid grip segment translates with the end node
         return Qn
 
     def reduce(self, Q: np.ndarray) -> np.ndarray:
@@ -463,16 +491,10 @@ class RibbonModel:
         names = [nm for nm, _ in self._terms]
         gw = np.concatenate([P[nm][1][self._gsel[nm]] for nm in names])
         g = np.bincount(self._gidx, weights=gw, minlength=self.n_dofs)
-        # reaction: full gradient at the end node's three components
-        reaction = np.zeros(3)
-        for nm, idx in self._terms:
-            loc = P[nm][1]
-            m = idx[-1]  # the last stencil touches the end node
-            for a, fi in enumerate(m):
-                if fi >= self._end_full[0]:
-                    reaction[fi - self._end_full[0]] += loc[-1, a]
-            if self._tied:  # the grip holds node n-2 laterally too
-                reaction[1] += loc[idx == self._lat_prev].sum()
+        # reaction: the full gradient summed over the dofs that move with the end node's three components
+        gfull = np.bincount(np.concatenate([idx.ravel() for _, idx in self._terms]),
+                            weights=np.concatenate([P[nm][1].ravel() for nm in names]), minlength=3 * self.n_nodes)
+        reaction = np.array([gfull[j].sum() for j in self._grip_full])
         if order == 1:
             return E, g, None, reaction
         hw = np.concatenate([P[nm][2][self._hsel[nm]] for nm in names])

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .. import closed_form as cf
 from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
@@ -49,6 +51,7 @@ class Case:
     fidelity: str = "auto"
     mesh_nm: float | str = "auto"
     grip_rotation: str = "auto"  # in-plane rotation of the pulled end: see grip_clamps_rotation_for
+    grip_nm: float = 0.0  # rigid flat grip segment at the pulled end (RibbonSpec.grip_nm); 0 = a point grip
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -58,6 +61,9 @@ class Case:
         if self.grip_rotation not in GRIP_ROTATIONS:
             raise ParameterError(f"[continuum] grip_rotation = {self.grip_rotation!r}: allowed "
                                  f"{', '.join(map(repr, GRIP_ROTATIONS))}")
+        if not (isinstance(self.grip_nm, (int, float)) and 0.0 <= self.grip_nm < self.length_nm):
+            raise ParameterError(f"[continuum] grip_nm = {self.grip_nm!r}: must be >= 0 and < length_nm "
+                                 f"({self.length_nm:g})")
         for k in ("lateral", "normal"):
             if getattr(self, k) not in ("free", "fixed"):
                 raise ParameterError(f"[constraints] {k} = {getattr(self, k)!r}: allowed 'free', 'fixed'")
@@ -153,16 +159,34 @@ def path_for(case: Case) -> LoadPath:
     return LoadPath("lift-then-axial", case.lift_nm + case.end_displacement_nm, case.lift_nm)
 
 
+def _with_grip_node(nodes, length_nm: float, grip_nm: float):
+    """The mesh with a node exactly at the inner end of the rigid grip segment (the nearest node moved there)."""
+    if grip_nm <= 0:
+        return nodes
+    nodes = np.array(nodes, dtype=float)
+    target = length_nm - grip_nm
+    i = int(np.argmin(np.abs(nodes - target)))
+    if 0 < i < nodes.size - 1:
+        nodes[i] = target
+    else:
+        nodes = np.sort(np.append(nodes, target))
+    return nodes
+
+
 def build(case: Case) -> tuple[RibbonModel, LoadPath, dict]:
     """The model, its load path and the ``model`` record (fidelity, fields, dofs, mesh_nm, why)."""
     fields, why_f = fields_for(case)
     nodes, h, why_m = mesh_for(case)
+    nodes = _with_grip_node(nodes, case.length_nm, case.grip_nm)
     pres = tuple(p for p in prescribed_for(case.mode))
     clamp, why_g = grip_clamps_rotation_for(case)
     if "lateral" not in fields:
         why_g = ""
+    if case.grip_nm > 0:
+        why_g = (f"rigid flat grip segment over the last {case.grip_nm:g} nm (translates with the end: no stretch, "
+                 f"bending or rotation inside it, like the MD grip)")
     spec = RibbonSpec(case.length_nm, case.width_nm, nodes, case.angle_deg, fields, pres,
-                      case.material, case.interface, grip_clamps_rotation=clamp)
+                      case.material, case.interface, grip_clamps_rotation=clamp, grip_nm=case.grip_nm)
     model = RibbonModel(spec)
     fid = case.fidelity if case.fidelity != "auto" else "rod"
     why = "; ".join(x for x in (f"1D ribbon (b << L): elastica in the axial-normal plane, in-plane beam, "
@@ -170,5 +194,6 @@ def build(case: Case) -> tuple[RibbonModel, LoadPath, dict]:
                                 f"{spec.gauss_width} across the width", why_f, why_m, why_g) if x)
     info = {"fidelity": fid, "fields": list(fields), "dofs": model.n_dofs, "mesh_nm": h, "why": why,
             "nodes": model.n_nodes, "h_min_nm": float(min(model.h)), "h_max_nm": float(max(model.h)),
-            "prescribed": list(pres), "grip_rotation": ("clamped" if clamp else "free") if "lateral" in fields else None}
+            "prescribed": list(pres), "grip_rotation": ("clamped" if clamp else "free") if "lateral" in fields else None,
+            "grip_nm": case.grip_nm, "grip_nodes": int(model.grip_nodes.size)}
     return model, path_for(case), info

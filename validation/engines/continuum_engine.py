@@ -11,6 +11,8 @@
   the paper's shells and the rigid MD grip - and "free" for the lifted end of ``peel-fixed`` and
   ``slide-lifted``, a point grip like an AFM tip) | "clamped" | "free": the pulled end's in-plane rotation
   (see ``continuum.ribbon.plan.grip_clamps_rotation_for``).
+* ``grip_nm`` : 0 (default: the grip holds the end node) or the length of a rigid flat grip segment at the
+  pulled end, as the MD grip (a rigid patch of the atoms within ``[atomistic] grip_nm`` of the end).
 * ``checkpoint_every`` : steps between checkpoints (default 20).
 
 ``run(scene, recorder, progress=True)`` drives the quasi-static solver step by
@@ -37,7 +39,7 @@ from continuum.units import EV_PER_NM_IN_NN
 
 from ..scene import SceneError
 
-DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "checkpoint_every": 20}
+DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "checkpoint_every": 20}
 GRIP_ROTATIONS = ("auto", "clamped", "free")
 FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain")
 CHECKPOINT = "continuum_checkpoint.npz"
@@ -60,6 +62,10 @@ def parse_options(table: dict) -> dict:
         if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:
             raise SceneError(f"[continuum] mesh_nm = {m!r}: must be 'auto' or a number > 0")
         out["mesh_nm"] = float(m)
+    g = out["grip_nm"]
+    if isinstance(g, bool) or not isinstance(g, (int, float)) or not math.isfinite(g) or g < 0:
+        raise SceneError(f"[continuum] grip_nm = {g!r}: must be a number >= 0 (0 = a point grip)")
+    out["grip_nm"] = float(g)
     c = out["checkpoint_every"]
     if isinstance(c, bool) or not isinstance(c, int) or c < 1:
         raise SceneError(f"[continuum] checkpoint_every = {c!r}: must be an integer >= 1")
@@ -86,7 +92,7 @@ def case_of(scene) -> Case:
                 lateral=scene.constraints.lateral, normal=scene.constraints.normal,
                 material=scene.material, interface=scene.interface,
                 fidelity=opts.get("fidelity", "auto"), mesh_nm=opts.get("mesh_nm", "auto"),
-                grip_rotation=opts.get("grip_rotation", "auto"))
+                grip_rotation=opts.get("grip_rotation", "auto"), grip_nm=opts.get("grip_nm", 0.0))
 
 
 def _check(scene) -> None:
