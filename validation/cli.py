@@ -93,6 +93,16 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from .compare import compare, summary_lines  # noqa: PLC0415
+    engines = tuple(e.strip() for e in args.engines.split(",") if e.strip())
+    out = compare(args.scene, args.out, engines=engines, np_=args.np, progress=not args.no_progress)
+    verdict = {True: "agree within the tolerances", False: "DISAGREE", None: "ran"}[out.get("passed")]
+    print(f"{out['scene']['name']}: continuum vs MD {verdict} -> {Path(args.out) / 'compare.json'}")
+    print("\n".join(summary_lines(out)))
+    return 0
+
+
 def _mpi_rank() -> int:
     """Rank under mpirun (the MPI launchers set one of these), 0 otherwise."""
     import os  # noqa: PLC0415
@@ -158,6 +168,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="continue an interrupted run in DIR")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
+
+    c = sub.add_parser("compare", help="run a scene with the continuum and LAMMPS engines on matched terms")
+    c.add_argument("scene", metavar="SCENE.toml")
+    c.add_argument("--out", required=True, metavar="DIR")
+    c.add_argument("--engines", default="continuum,lammps", help="comma-separated (default continuum,lammps)")
+    c.add_argument("--np", type=int, default=1, help="MPI ranks for the LAMMPS run (default 1)")
+    c.add_argument("--no-progress", action="store_true")
+    c.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("build", help="build the atomistic structure of a scene (extxyz + LAMMPS data)")
     b.add_argument("scene", metavar="SCENE.toml")

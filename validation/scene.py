@@ -12,6 +12,7 @@ adapters' ``parse_options`` so that each engine owns its own keys.
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import asdict, dataclass, field
@@ -237,6 +238,26 @@ def scene_from_mapping(data: Mapping[str, Any], source_path: Path | None = None)
         source_path=source_path,
     )
     return scene
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise SceneError(f"cannot write {value!r} to a scene file")
+
+
+def dumps_scene(mapping: Mapping[str, Any]) -> str:
+    """A scene mapping (as ``Scene.to_dict()`` gives, engine tables included) as scene-file TOML text."""
+    top = [f"{k} = {_toml_value(v)}" for k, v in mapping.items() if not isinstance(v, dict)]
+    tables = [f"[{k}]\n" + "".join(f"{kk} = {_toml_value(vv)}\n" for kk, vv in v.items())
+              for k, v in mapping.items() if isinstance(v, dict) and v]
+    return "\n".join(top) + "\n\n" + "\n".join(tables)
 
 
 def load_scene(path: str | Path) -> Scene:

@@ -1,0 +1,378 @@
+"""``gnrvdw compare``: one scene, run by the continuum and the LAMMPS engine on matched terms, side by side.
+
+Matched terms (what makes the two runs the same physical scene):
+
+* **interface**: the continuum's interface potential is fitted to the very KC file, cutoff and taper the MD run
+  uses (``fitting.interface_fit.fit_interface``, lammps variant);
+* **material**: Et, nu, D of the MD's intralayer potential (``fitting.elastic.fit_elastic``);
+* **ribbon**: the continuum's width is the MD ribbon's carbon count times the area per atom over the length,
+  ``N_C A0 / L`` (a zigzag ``width_nm = 1`` ribbon has 5 chains, 6.35 % more carbon than b L / A0), so both carry
+  the same number of interface atoms; the nominal width is kept beside it;
+* **grip**: the continuum's pulled end is a rigid flat segment of the MD grip's length (``[continuum] grip_nm``),
+  as the MD grip is a rigid, non-rotating patch of the atoms within ``[atomistic] grip_nm`` of the end.
+
+A scene that pins ``[interface]`` or ``[material]`` (has the table) keeps its own values for that table.
+Fits are cached by potential file content and settings (``$GNRVDW_CACHE``, default ``~/.cache/gnrvdw``); the
+fits kept in ``docs/fits`` seed the cache when their settings match, so the default scenes need no refit.
+
+Output (``DIR``): ``compare.json`` (per metric each engine's value, the ratio, the tolerance, pass or fail; wall
+times; the parameters used and where they came from), ``compare.png`` (both force-displacement curves and the
+profiles at matching displacements), ``continuum_scene.toml`` (the matched scene, runnable on its own) and each
+engine's run folder ``DIR/continuum``, ``DIR/lammps``.  A run whose folder already holds a finished result of the
+same scene is reused; a new run writes into ``DIR/.<engine>.running`` and replaces the old folder only when it
+has finished, so a failed or killed compare loses no earlier result (rerun: the LAMMPS run resumes).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from continuum import InterfaceParams, MaterialParams, load_parameter_file
+
+from .recorder import atomic_write_text
+from .scene import Scene, SceneError, dumps_scene, load_scene
+
+ENGINES = ("continuum", "lammps")
+#: relative tolerances of the matched comparison (issue goals); the first slip: within two load steps
+TOLERANCES = {"peak_force_nN": 0.03, "initial_stiffness_N_per_m": 0.05, "period_nm": 0.02, "steady_force_nN": 0.03}
+SLIP_STEPS = 2
+REPO = Path(__file__).resolve().parents[1]
+BUNDLED_FITS = REPO / "docs" / "fits"
+
+
+class CompareError(RuntimeError):
+    """An engine run of a compare failed (its message is the engine's one-line error)."""
+
+
+# --- fitted parameters, cached ----------------------------------------------------------------------------------
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("GNRVDW_CACHE", Path.home() / ".cache" / "gnrvdw"))
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
+def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
+    """A docs/fits interface fit made with these settings (variant lammps, same cutoff and taper), or None."""
+    for fit in sorted(BUNDLED_FITS.glob("interface_*/fit.json")):
+        try:
+            d = json.loads(fit.read_text())
+        except (OSError, ValueError):
+            continue
+        vs = d.get("variant_settings") or {}
+        if (d.get("variant") == "lammps" and Path(str(d.get("kc_file", ""))).name == kc_name
+                and math.isclose(float(vs.get("rcut_A", -1)), settings["rcut_A"])
+                and bool(vs.get("taper")) == settings["taper"] and (fit.parent / "interface.toml").is_file()):
+            return fit.parent / "interface.toml"
+    return None
+
+
+def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: bool = False) -> tuple[InterfaceParams, str]:
+    """The continuum interface fitted to a KC file as pair kolmogorov/crespi/full runs it; (params, source)."""
+    settings = {"rcut_A": 10.0 * cutoff_nm, "taper": bool(taper)}
+    key = f"interface_{kc_file.name}_{_sha(kc_file)}_rc{settings['rcut_A']:g}_t{int(taper)}"
+    cached = cache_dir() / "fits" / key / "interface.toml"
+    if not cached.is_file():
+        bundled = _bundled_interface(kc_file.name, settings)
+        if bundled is not None:
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(bundled, cached.with_suffix(".tmp"))
+            os.replace(cached.with_suffix(".tmp"), cached)
+            (cached.parent / "source.txt").write_text(f"copied from {bundled}\n")
+        else:
+            from fitting.interface_fit import fit_interface  # noqa: PLC0415 - a refit only when needed
+            tmp = cached.parent.with_name(cached.parent.name + ".tmp")
+            shutil.rmtree(tmp, ignore_errors=True)
+            fit_interface(kc=str(kc_file), variant="lammps", out_dir=tmp, progress=progress,
+                          lammps_rcut_A=settings["rcut_A"], lammps_taper=settings["taper"])
+            shutil.rmtree(cached.parent, ignore_errors=True)
+            tmp.rename(cached.parent)
+            (cached.parent / "source.txt").write_text(f"gnrvdw fit interface --kc {kc_file} --variant lammps "
+                                                      f"--cutoff-nm {cutoff_nm:g} --taper {int(taper)}\n")
+    ip = load_parameter_file(cached)[0]
+    return ip, f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
+
+
+def fitted_material(intralayer: str, intralayer_file: Path, *, progress: bool = False) -> tuple[MaterialParams, str]:
+    """Et, nu, D of the MD ribbon's intralayer potential; (params, source)."""
+    key = f"elastic_{intralayer}_{intralayer_file.name}_{_sha(intralayer_file)}"
+    cached = cache_dir() / "fits" / key / "material.toml"
+    if not cached.is_file():
+        bundled = BUNDLED_FITS / f"elastic_{intralayer}" / "material.toml"
+        default_file = {"rebo": "CH.rebo", "airebo": "CH.airebo", "tersoff": "BNC.tersoff"}.get(intralayer)
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        if bundled.is_file() and intralayer_file.name == default_file:
+            shutil.copyfile(bundled, cached.with_suffix(".tmp"))
+            os.replace(cached.with_suffix(".tmp"), cached)
+            (cached.parent / "source.txt").write_text(f"copied from {bundled}\n")
+        else:
+            from fitting.elastic import fit_elastic  # noqa: PLC0415
+            fit_elastic(intralayer=intralayer, out_dir=cached.parent, progress=progress)
+            (cached.parent / "source.txt").write_text(f"gnrvdw fit elastic --intralayer {intralayer}\n")
+    mp = load_parameter_file(cached)[1]
+    return mp, f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
+
+
+# --- the matched continuum scene ----------------------------------------------------------------------------------
+
+def _raw_tables(scene: Scene) -> dict:
+    if scene.source_path is None:
+        return {}
+    return tomllib.loads(Path(scene.source_path).read_text())
+
+
+def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, dict]:
+    """(the continuum scene mapping matched to the scene's MD set-up, the provenance record)."""
+    from .engines import lammps_engine as le  # noqa: PLC0415 - atomistic and LAMMPS load on first use
+
+    raw = _raw_tables(scene)
+    opts = le._resolved(scene)
+    inter = le._interactions(opts)
+    intra_file, kc_file = (Path(p) for p in inter.files())
+    system = le.system_for(scene, opts)
+    n_c = int((system.ribbon & (system.symbols == "C")).sum())
+    L = scene.ribbon.length_nm
+
+    sources = {}
+    if raw.get("interface"):
+        ip, sources["interface"] = scene.interface, "pinned by the scene's [interface] table"
+    else:
+        ip, sources["interface"] = fitted_interface(kc_file, opts["cutoff_nm"], opts["taper"], progress=progress)
+    if raw.get("material"):
+        mp, sources["material"] = scene.material, "pinned by the scene's [material] table"
+    else:
+        mp, sources["material"] = fitted_material(opts["intralayer"], intra_file, progress=progress)
+    width = n_c * ip.cell_area_nm2 / L
+    sources["width_nm"] = (f"N_C A0 / L = {n_c} x {ip.cell_area_nm2:.6g} nm^2 / {L:g} nm: the MD ribbon's carbon "
+                           f"count (nominal width {scene.ribbon.width_nm:g} nm)")
+    sources["grip_nm"] = f"[atomistic] grip_nm = {opts['grip_nm']:g}: the MD grip's rigid patch"
+
+    d = scene.to_dict()
+    d["name"] = f"{scene.name}_continuum_matched"
+    d["ribbon"]["width_nm"] = width
+    d["interface"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ip.to_mapping().items()}
+    d["material"] = mp.to_mapping()
+    d["continuum"] = {**d["continuum"], "grip_nm": float(opts["grip_nm"])}
+    d.pop("atomistic", None)
+    d.pop("version", None)
+    prov = {"n_carbon": n_c, "nominal_width_nm": scene.ribbon.width_nm, "matched_width_nm": width,
+            "length_nm": L, "interface": ip.to_mapping(), "material": mp.to_mapping(),
+            "grip_nm": float(opts["grip_nm"]), "sources": sources}
+    return d, prov
+
+
+# --- running an engine without losing what was there --------------------------------------------------------------
+
+def _cli(np_: int, engine: str) -> list[str]:
+    base = [sys.executable, "-m", "validation.cli"]
+    if engine == "lammps" and np_ > 1:
+        return [str(Path(sys.executable).parent / "mpirun"), "-np", str(np_)] + base
+    return base
+
+
+def _finished(folder: Path, scene_dict: dict) -> dict | None:
+    path = folder / "result.json"
+    if not path.is_file():
+        return None
+    try:
+        res = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    mine = {k: v for k, v in scene_dict.items() if k not in ("name", "output")}
+    theirs = {k: v for k, v in res.get("scene", {}).items() if k not in ("name", "output")}
+    return res if json.dumps(mine, sort_keys=True, default=str) == json.dumps(theirs, sort_keys=True, default=str) else None
+
+
+def run_engine(scene_path: Path, scene: Scene, engine: str, out_dir: Path, *, np_: int = 1,
+               progress: bool = True) -> tuple[dict, bool]:
+    """(result.json of the engine's run in out_dir/engine, whether it was reused)."""
+    final = out_dir / engine
+    done = _finished(final, scene.to_dict())
+    if done is not None:
+        return done, True
+    work = out_dir / f".{engine}.running"
+    # an interrupted run resumes (the engine refuses a checkpoint of another scene and starts over)
+    resume = (work / "progress.jsonl").is_file() and any(work.glob("*_checkpoint.npz"))
+    cmd = _cli(np_, engine) + ["run", str(scene_path), "--engine", engine, "--out", str(work)]
+    cmd += ["--resume"] if resume else []
+    cmd += [] if progress else ["--no-progress"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None if progress else subprocess.PIPE, text=True, env=env)
+    if p.returncode != 0:
+        msg = (p.stderr or "").strip().splitlines()[-1:] if p.stderr else []
+        raise CompareError(f"{engine} run of {scene.name} failed (exit {p.returncode})"
+                           + (f": {msg[0]}" if msg else "") + f"; its steps are kept in {work}, rerun to resume")
+    old = out_dir / f".{engine}.old"
+    shutil.rmtree(old, ignore_errors=True)
+    if final.exists():
+        final.rename(old)
+    work.rename(final)
+    shutil.rmtree(old, ignore_errors=True)
+    return json.loads((final / "result.json").read_text()), False
+
+
+# --- comparing two results ---------------------------------------------------------------------------------------
+
+def _ratio(a, b):
+    if a is None or b is None or not math.isfinite(a) or not math.isfinite(b) or b == 0:
+        return None
+    return a / b
+
+
+def compare_metrics(cont: dict, md: dict, step_nm: float) -> dict:
+    """Per metric: each engine's value, continuum / MD, the tolerance and pass/fail (None where a value is missing)."""
+    out = {}
+    for key, tol in TOLERANCES.items():
+        a, b = cont["metrics"].get(key), md["metrics"].get(key)
+        r = _ratio(a, b)
+        out[key] = {"continuum": a, "lammps": b, "ratio": r, "tolerance": tol,
+                    "pass": None if r is None else bool(abs(r - 1.0) <= tol)}
+    sa, sb = cont["slips"]["end_displacement_nm"], md["slips"]["end_displacement_nm"]
+    a, b = (sa[0] if sa else None), (sb[0] if sb else None)
+    out["first_slip_nm"] = {"continuum": a, "lammps": b,
+                            "difference_nm": None if a is None or b is None else a - b,
+                            "tolerance_nm": SLIP_STEPS * step_nm,
+                            "pass": None if a is None or b is None else bool(abs(a - b) <= SLIP_STEPS * step_nm + 1e-12)}
+    return out
+
+
+def _fields(folder: Path):
+    path = folder / "fields.npz"
+    if not path.is_file():
+        return None
+    with np.load(path) as z:
+        if "s_nm" not in z:
+            return None
+        return {k: z[k] for k in ("end_displacement_nm", "s_nm", "u_nm", "axial_strain")}
+
+
+def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene | None) -> Path:
+    import matplotlib  # noqa: PLC0415
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    comp = {"axial": 0, "lateral": 1, "normal": 2}[scene.loading.controlled]
+    name = scene.loading.controlled
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    ax = axes[0, 0]
+    styles = {"continuum": dict(color="C0", lw=1.6), "lammps": dict(color="C3", lw=1.0, marker=".", ms=3)}
+    for eng, res in results.items():
+        c = res["curve"]
+        ax.plot(c["end_displacement_nm"], c["force_nN"][name], label=f"{eng} ({res['wall_s']:.3g} s)", **styles[eng])
+    if cont_scene is not None and scene.ribbon.length_nm >= 20.0:  # the long-ribbon closed forms only
+        from .predictions import force_curve  # noqa: PLC0415
+        d = np.linspace(0.0, scene.loading.end_displacement_nm, 400)
+        cf = force_curve(cont_scene, d)
+        if cf is not None:
+            ax.plot(d, cf[1], "k--", lw=0.8, label=cf[0] + " (matched parameters)")
+    ax.set_xlabel(f"end displacement ({name}), nm")
+    ax.set_ylabel(f"grip force ({name}), nN")
+    ax.legend(fontsize=8)
+    ax.set_title(scene.name)
+    # profiles at matching displacements: the MD snapshots, each with the continuum's nearest one
+    fc = _fields(out_dir / "continuum") if "continuum" in results else None
+    fm = _fields(out_dir / "lammps") if "lammps" in results else None
+    panels = [(axes[0, 1], "axial strain", None), (axes[1, 0], "lateral deflection, nm", 1),
+              (axes[1, 1], "normal deflection, nm", 2)]
+    if fc is not None and fm is not None:
+        dm = fm["end_displacement_nm"]
+        picks = np.unique(np.linspace(0, dm.size - 1, min(4, dm.size)).round().astype(int))
+        for n, i in enumerate(picks):
+            j = int(np.argmin(np.abs(fc["end_displacement_nm"] - dm[i])))
+            for axp, label, k in panels:
+                ym = fm["axial_strain"][i] if k is None else fm["u_nm"][i][:, k]
+                yc = fc["axial_strain"][j] if k is None else fc["u_nm"][j][:, k]
+                axp.plot(fm["s_nm"][i], ym, ".", color=f"C{n}", ms=3)
+                axp.plot(fc["s_nm"][j], yc, "-", color=f"C{n}", lw=1.0,
+                         label=f"d = {dm[i]:.3g} nm" if k is None else None)
+        for axp, label, _ in panels:
+            axp.set_xlabel("s (tail = 0), nm")
+            axp.set_ylabel(label)
+        axes[0, 1].legend(fontsize=7, title="lines continuum, dots MD", title_fontsize=7)
+    else:
+        for axp, label, _ in panels:
+            axp.set_axis_off()
+    fig.tight_layout()
+    path = out_dir / "compare.png"
+    tmp = path.with_name(".compare.png.tmp")
+    fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_: int = 1,
+            progress: bool = True) -> dict:
+    """Run the scene with each engine on matched terms; write compare.json and compare.png; return compare.json."""
+    scene_path = Path(scene_path)
+    scene = load_scene(scene_path)
+    for e in engines:
+        if e not in ENGINES:
+            raise SceneError(f"--engines {','.join(engines)!r}: allowed {', '.join(ENGINES)}")
+    from .engines import adapter  # noqa: PLC0415
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise SceneError(f"--out {str(out_dir)!r} is a file, not a folder")
+    # every check before any run: both engines' own options, and the matched continuum scene
+    lammps_check = adapter("lammps")._check_scene
+    if "lammps" in engines:
+        lammps_check(scene)
+    t0 = time.perf_counter()
+    cont_map, prov = matched_continuum(scene, progress=progress)
+    from .scene import scene_from_mapping  # noqa: PLC0415
+    cont_scene = scene_from_mapping(cont_map, source_path=None)
+    if "continuum" in engines:
+        adapter("continuum")._check(cont_scene)
+    t_params = time.perf_counter() - t0
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cont_path = out_dir / "continuum_scene.toml"
+    atomic_write_text(cont_path, "# the continuum side of a matched comparison, written by gnrvdw compare\n"
+                      + dumps_scene(cont_map))
+    cont_scene = load_scene(cont_path)
+    results, reused = {}, {}
+    for eng in engines:
+        path, sc = (cont_path, cont_scene) if eng == "continuum" else (scene_path, scene)
+        results[eng], reused[eng] = run_engine(path, sc, eng, out_dir, np_=np_, progress=progress)
+    out = {"schema": "gnrvdw.compare/1", "scene": scene.to_dict(), "scene_file": str(scene_path),
+           "matched": prov, "parameters_s": t_params,
+           "runs": {e: {"folder": str(out_dir / e), "wall_s": r["wall_s"], "reused": reused[e],
+                        "model": {k: r["model"].get(k) for k in ("fidelity", "fields", "dofs", "mesh_nm", "n_ribbon",
+                                                                 "force_calls") if k in r["model"]}}
+                    for e, r in results.items()}}
+    if set(results) == set(ENGINES):
+        out["metrics"] = compare_metrics(results["continuum"], results["lammps"], scene.loading.step_nm)
+        verdicts = [m["pass"] for m in out["metrics"].values() if m["pass"] is not None]
+        out["passed"] = bool(verdicts) and all(verdicts)
+        out["wall_ratio_lammps_over_continuum"] = _ratio(results["lammps"]["wall_s"], results["continuum"]["wall_s"])
+    plot_compare(out_dir, scene, results, cont_scene)
+    atomic_write_text(out_dir / "compare.json", json.dumps(out, indent=1, default=str) + "\n")
+    return out
+
+
+def summary_lines(out: dict) -> list[str]:
+    lines = []
+    for key, m in out.get("metrics", {}).items():
+        if key == "first_slip_nm":
+            lines.append(f"  first slip: continuum {m['continuum']} nm, MD {m['lammps']} nm "
+                         f"(tolerance {m['tolerance_nm']:.3g} nm) {'' if m['pass'] is None else ('pass' if m['pass'] else 'FAIL')}")
+            continue
+        r = m["ratio"]
+        lines.append(f"  {key}: continuum {m['continuum']}, MD {m['lammps']}, ratio "
+                     f"{'-' if r is None else f'{r:.4f}'} (tol {m['tolerance']:.0%}) "
+                     f"{'' if m['pass'] is None else ('pass' if m['pass'] else 'FAIL')}")
+    for e, r in out["runs"].items():
+        lines.append(f"  {e}: {r['wall_s']:.3g} s{' (reused)' if r['reused'] else ''}")
+    return lines
