@@ -319,9 +319,8 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
     """Run the scene with each engine on matched terms; write compare.json and compare.png; return compare.json."""
     scene_path = Path(scene_path)
     scene = load_scene(scene_path)
-    for e in engines:
-        if e not in ENGINES:
-            raise SceneError(f"--engines {','.join(engines)!r}: allowed {', '.join(ENGINES)}")
+    if not engines or any(e not in ENGINES for e in engines):
+        raise SceneError(f"--engines {','.join(engines)!r}: allowed a comma-separated subset of {', '.join(ENGINES)}")
     from .engines import adapter  # noqa: PLC0415
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():

@@ -1,0 +1,110 @@
+"""Continuum vs MD on a matrix of matched scenes (``gnrvdw compare`` for each), one table.
+
+    python benchmarks/bench_compare.py [--out DIR] [--kc CC.KC-full,CH_taper.KC] [--lengths 5,20]
+                                       [--only NAME,...] [--np N] [--list]
+
+The matrix: zigzag, armchair and 45-degree chiral ribbons x constrained (lateral and normal fixed) and
+unconstrained slides at each length; a 90-degree peel at L = 5 nm lifted 2 nm; a peel-fixed 5 nm ribbon.  The peels
+run on the first KC file only (the issue's matrix: every scene on CC.KC-full, the slides on CH_taper.KC too).
+Every run is kept under DIR (default ``bench_compare_out``); a rerun reuses finished runs, so the matrix can be
+built up over several sessions and the table printed at once.  Each row: each metric for both engines, the ratio
+(continuum / MD) and each engine's wall time; the goals are those of ``validation.compare.TOLERANCES``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+SLIDES = [("zigzag", None), ("armchair", None), ("chiral", 45.0)]
+SLIDE_END_NM = {"zigzag": 0.3, "armchair": 0.45, "chiral": 0.35}
+
+
+def scenes(kc_files: list[str], lengths: list[float]) -> dict[str, str]:
+    """name -> scene TOML text."""
+    out = {}
+    for ki, kc in enumerate(kc_files):
+        tag = kc.replace(".", "")
+        atom = f'[atomistic]\ninterlayer_file = "{kc}"\n'
+        for L in lengths:
+            for orient, angle in SLIDES:
+                for cons in ("constrained", "unconstrained"):
+                    name = f"{tag}_{orient}_{cons}_L{L:g}"
+                    fixed = "fixed" if cons == "constrained" else "free"
+                    out[name] = (f'name = "{name}"\n[ribbon]\nlength_nm = {L!r}\nwidth_nm = 1.0\norientation = "{orient}"\n'
+                                 + (f"chiral_angle_deg = {angle!r}\n" if angle is not None else "")
+                                 + f'[loading]\nmode = "slide"\nend_displacement_nm = {SLIDE_END_NM[orient]!r}\n'
+                                 f'step_nm = 0.0125\n[constraints]\nlateral = "{fixed}"\nnormal = "{fixed}"\n' + atom)
+        if ki == 0:
+            out[f"{tag}_peel_L5"] = (f'name = "{tag}_peel_L5"\n[ribbon]\nlength_nm = 5.0\nwidth_nm = 1.0\n'
+                                     'orientation = "zigzag"\n[loading]\nmode = "peel"\nend_displacement_nm = 2.0\n'
+                                     'step_nm = 0.025\n' + atom)
+            out[f"{tag}_peel_fixed_L5"] = (f'name = "{tag}_peel_fixed_L5"\n[ribbon]\nlength_nm = 5.0\nwidth_nm = 1.0\n'
+                                           'orientation = "zigzag"\n[loading]\nmode = "peel-fixed"\n'
+                                           'end_displacement_nm = 1.0\nstep_nm = 0.025\n' + atom)
+    return out
+
+
+def _fmt(v, spec=".4g"):
+    return "-" if v is None else format(v, spec)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="bench_compare_out")
+    ap.add_argument("--kc", default="CC.KC-full,CH_taper.KC")
+    ap.add_argument("--lengths", default="5,20")
+    ap.add_argument("--only", default="", help="comma-separated scene names (see --list)")
+    ap.add_argument("--np", type=int, default=1)
+    ap.add_argument("--list", action="store_true")
+    args = ap.parse_args()
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from validation.compare import TOLERANCES, compare  # noqa: PLC0415
+
+    all_scenes = scenes(args.kc.split(","), [float(x) for x in args.lengths.split(",")])
+    names = [n for n in all_scenes if not args.only or n in args.only.split(",")]
+    if args.list:
+        print("\n".join(all_scenes))
+        return 0
+    base = Path(args.out)
+    (base / "scenes").mkdir(parents=True, exist_ok=True)
+    rows = []
+    for name in names:
+        path = base / "scenes" / f"{name}.toml"
+        path.write_text(all_scenes[name])
+        t = time.perf_counter()
+        try:
+            out = compare(path, base / name, np_=args.np, progress=False)
+        except Exception as exc:  # noqa: BLE001 - one failed scene must not hide the others
+            print(f"{name}: FAILED {exc}", file=sys.stderr)
+            continue
+        rows.append((name, out))
+        print(f"{name}: {time.perf_counter() - t:.0f} s", file=sys.stderr, flush=True)
+    keys = list(TOLERANCES) + ["first_slip_nm"]
+    print(f"# continuum vs MD, matched scenes ({platform.node()}, {platform.processor() or platform.machine()}, "
+          f"np = {args.np}); ratio = continuum / MD; goals: " +
+          ", ".join(f"{k} {v:.0%}" for k, v in TOLERANCES.items()) + ", first slip within 2 steps")
+    print("| scene | " + " | ".join(f"{k} (C / MD / ratio)" for k in keys) + " | wall C s | wall MD s |")
+    print("|---" * (len(keys) + 3) + "|")
+    for name, out in rows:
+        cells = []
+        for k in keys:
+            m = out["metrics"][k]
+            if k == "first_slip_nm":
+                cells.append(f"{_fmt(m['continuum'])} / {_fmt(m['lammps'])} / "
+                             f"{_fmt(m['difference_nm'], '+.3g')}{' ok' if m['pass'] else (' X' if m['pass'] is False else '')}")
+            else:
+                cells.append(f"{_fmt(m['continuum'])} / {_fmt(m['lammps'])} / {_fmt(m['ratio'], '.3f')}"
+                             f"{' ok' if m['pass'] else (' X' if m['pass'] is False else '')}")
+        r = out["runs"]
+        print(f"| {name} | " + " | ".join(cells) + f" | {r['continuum']['wall_s']:.3g} | {r['lammps']['wall_s']:.3g} |")
+    (base / "table.json").write_text(json.dumps({n: o["metrics"] for n, o in rows}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

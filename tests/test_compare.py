@@ -1,0 +1,110 @@
+"""`gnrvdw compare`: the matched continuum scene (parameters, width, grip), the compare folder's contract, reuse of
+finished runs, and one-line errors."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from validation.compare import compare, matched_continuum
+from validation.scene import dumps_scene, load_scene, scene_from_mapping
+
+ROOT = Path(__file__).resolve().parents[1]
+A0 = 3.0 * math.sqrt(3.0) / 4.0 * 0.142**2
+
+SLIDE = """name = "tiny_slide"
+[ribbon]
+length_nm = 2.5
+width_nm = 1.0
+orientation = "zigzag"
+[loading]
+mode = "slide"
+end_displacement_nm = 0.15
+step_nm = 0.0125
+[constraints]
+lateral = "fixed"
+normal = "fixed"
+"""
+
+
+@pytest.fixture()
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("GNRVDW_CACHE", str(tmp_path / "cache"))
+    return tmp_path / "cache"
+
+
+def _scene(tmp_path, text=SLIDE, name="scene.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_matched_continuum_takes_the_md_ribbons_carbon_count_grip_and_fitted_potentials(tmp_path, cache):
+    scene = load_scene(_scene(tmp_path))
+    mapping, prov = matched_continuum(scene)
+    from validation.engines import lammps_engine as le
+    system = le.system_for(scene)
+    n_c = int((system.ribbon & (system.symbols == "C")).sum())
+    assert prov["n_carbon"] == n_c
+    # the continuum ribbon carries exactly the MD ribbon's carbon atoms: b L / A0 = N_C
+    assert mapping["ribbon"]["width_nm"] * 2.5 / A0 == pytest.approx(n_c, rel=1e-12)
+    assert mapping["ribbon"]["width_nm"] > 1.0                      # a zigzag 1 nm ribbon carries more than b L / A0
+    assert mapping["continuum"]["grip_nm"] == 0.5 == prov["grip_nm"]
+    # the fits of the MD's own potentials (REBO: Et ~ 243 N/m, nu ~ 0.40), not the paper's 345 N/m
+    assert 230 < mapping["material"]["youngs_2d_N_per_m"] < 255
+    assert "CC.KC-full" in prov["sources"]["interface"] and (cache / "fits").is_dir()
+    # the mapping is a valid scene, and survives the TOML round trip
+    s1 = scene_from_mapping(mapping)
+    p = tmp_path / "cont.toml"
+    p.write_text(dumps_scene(mapping))
+    assert load_scene(p).to_dict() | {"name": ""} == s1.to_dict() | {"name": ""}
+
+
+def test_a_pinned_interface_table_is_kept(tmp_path, cache):
+    scene = load_scene(_scene(tmp_path, SLIDE + "[interface]\nepsilon1_meV = 0.5\n"))
+    mapping, prov = matched_continuum(scene)
+    assert mapping["interface"]["epsilon1_meV"] == 0.5
+    assert "pinned" in prov["sources"]["interface"]
+
+
+def test_continuum_only_compare_writes_the_folder_and_reuses_a_finished_run(tmp_path, cache):
+    out = tmp_path / "cmp"
+    res = compare(_scene(tmp_path), out, engines=("continuum",), progress=False)
+    for name in ("compare.json", "compare.png", "continuum_scene.toml", "continuum/result.json"):
+        assert (out / name).is_file(), name
+    assert json.loads((out / "compare.json").read_text())["matched"]["n_carbon"] == res["matched"]["n_carbon"]
+    assert res["runs"]["continuum"]["reused"] is False
+    first = json.loads((out / "continuum" / "result.json").read_text())
+    again = compare(_scene(tmp_path), out, engines=("continuum",), progress=False)
+    assert again["runs"]["continuum"]["reused"] is True
+    assert json.loads((out / "continuum" / "result.json").read_text())["wall_s"] == first["wall_s"]
+    # the continuum result is the matched scene's: its width is the carbon-count width
+    assert first["scene"]["ribbon"]["width_nm"] == pytest.approx(res["matched"]["matched_width_nm"])
+
+
+def _gnrvdw():
+    exe = Path(sys.executable).parent / "gnrvdw"
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
+
+
+@pytest.mark.parametrize("extra,words", [(["--engines", "continuum,abaqus"], ["--engines", "allowed"]),
+                                         (["--np", "0"], ["--np", ">= 1"])])
+def test_bad_compare_input_is_one_line_and_exit_2(tmp_path, cache, extra, words):
+    p = subprocess.run(_gnrvdw() + ["compare", str(_scene(tmp_path)), "--out", str(tmp_path / "o")] + extra,
+                       capture_output=True, text=True, timeout=120, env={**__import__("os").environ})
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and all(w in lines[0] for w in words), lines
+    assert not (tmp_path / "o").exists()                              # refused before any work
+
+
+def test_out_naming_a_file_is_refused(tmp_path, cache):
+    f = tmp_path / "afile"
+    f.write_text("keep me")
+    p = subprocess.run(_gnrvdw() + ["compare", str(_scene(tmp_path)), "--out", str(f), "--engines", "continuum"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "is a file" in p.stderr and f.read_text() == "keep me"
