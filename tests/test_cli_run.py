@@ -29,6 +29,9 @@ normal = "fixed"
 """
 
 
+ROOT = Path(__file__).resolve().parents[1]
+
+
 def _gnrvdw():
     exe = Path(sys.executable).parent / "gnrvdw"
     return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
@@ -88,3 +91,28 @@ def test_cli_errors_are_one_line_with_exit_status_2(tmp_path, args, words):
     assert p.returncode == 2
     err = p.stderr.strip()
     assert len(err.splitlines()) == 1 and all(w in err for w in words), err
+
+
+def test_a_refused_run_keeps_the_previous_results(tmp_path):
+    """The engine's own limits are checked before the output folder is touched."""
+    scene = tmp_path / "s.toml"
+    scene.write_text((ROOT / "examples" / "slide_zigzag_constrained_L5.toml").read_text())
+    out = tmp_path / "out"
+    cmd = _gnrvdw() + ["run", str(scene), "--engine", "continuum", "--out", str(out), "--no-progress"]
+    assert subprocess.run(cmd, capture_output=True, timeout=300).returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    scene.write_text(scene.read_text().replace("step_nm = 0.0025", "step_nm = 0.05"))  # > a/8: refused
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and "step_nm" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert {q.name: q.read_bytes() for q in out.iterdir() if q.is_file()} == before
+
+
+def test_out_naming_a_file_and_a_broken_pipe_are_not_tracebacks(tmp_path):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    p = subprocess.run(_gnrvdw() + ["run", str(ROOT / "examples" / "peel_L7.toml"), "--out", str(f)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "is a file" in p.stderr and "Traceback" not in p.stderr
+    p = subprocess.run(" ".join(_gnrvdw()) + " analytic --json | head -c 10", shell=True, capture_output=True,
+                       text=True, timeout=120)
+    assert "Traceback" not in p.stderr and "BrokenPipe" not in p.stderr

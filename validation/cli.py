@@ -73,12 +73,27 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def _check_out_dir(out: str) -> None:
+    """--out must be a folder we can write (an existing one, or one we can create)."""
+    import os  # noqa: PLC0415
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"--out {out!r} is a file, not a folder")
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {out!r}: {str(probe)!r} is not writable")
+
+
 def cmd_run(args) -> int:
-    from .engines import adapter  # noqa: PLC0415
+    from .engines import adapter, check  # noqa: PLC0415
     from .recorder import RunRecorder  # noqa: PLC0415
     from .scene import load_scene  # noqa: PLC0415
     scene = load_scene(args.scene)
     engine = adapter(args.engine)
+    _check_out_dir(args.out)
+    check(args.engine, scene)  # the engine's own limits, before the recorder touches the output folder
     writer = _mpi_rank() == 0
     recorder = RunRecorder(args.out, scene, args.engine, resume=args.resume, writer=writer)
     t0 = time.perf_counter()
@@ -208,10 +223,17 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)
+    except BrokenPipeError:  # `gnrvdw analytic --json | head`: the reader left, nothing is wrong
+        import os  # noqa: PLC0415
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (UsageError, ParameterError, FileNotFoundError) as exc:
         print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except ValueError as exc:  # SceneError, AtomisticSetupError, FitError: set-up failures
+        print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except PermissionError as exc:  # an output folder we may not write: refused input, not a failed run
         print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

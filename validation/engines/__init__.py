@@ -21,3 +21,12 @@ def adapter(engine: str):
     if engine not in ENGINES:
         raise ValueError(f"engine {engine!r}: allowed {', '.join(ENGINES)}")
     return importlib.import_module(ENGINES[engine][0])
+
+
+#: the function of each adapter that checks a scene against the engine's own limits, without running anything
+_CHECKS = {"continuum": "_check", "lammps": "_check_scene"}
+
+
+def check(engine: str, scene) -> None:
+    """Refuse (SceneError) a scene the engine cannot run, before any output folder is touched."""
+    getattr(adapter(engine), _CHECKS[engine])(scene)
