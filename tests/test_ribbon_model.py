@@ -34,6 +34,11 @@ def test_gradient_hessian_reaction_match_finite_differences(angle, fields, pres)
         wi = wi[wi >= 0]
         q[wi] += np.linspace(0.2, 1.0, wi.size)
     end = np.array([0.03, 0.02, 1.1])
+    _assert_exact_derivatives(m, q, end)
+
+
+def _assert_exact_derivatives(m, q, end):
+    """Gradient, Hessian and the grip's reactions against central finite differences of the energy."""
     E, g, Hb, reac = m.evaluate(q, end)
     H = m.hessian_dense(q, end)
     eps = 1e-6
@@ -158,19 +163,7 @@ def test_rigid_grip_segment_derivatives_and_reaction_match_finite_differences(an
     end = np.array([0.03, 0.02, 0.4])
     Q = m.full(q, end)
     assert np.allclose(Q[10], Q[12]) and np.allclose(Q[11], Q[12])  # a rigid translation, no stretch or turn
-    E, g, Hb, reac = m.evaluate(q, end)
-    H = m.hessian_dense(q, end)
-    eps = 1e-6
-    eye = np.eye(m.n_dofs)
-    g_fd = np.array([(m.energy(q + eps * e, end) - m.energy(q - eps * e, end)) / (2 * eps) for e in eye])
-    H_fd = np.array([(m.evaluate(q + eps * e, end, 1)[1] - m.evaluate(q - eps * e, end, 1)[1]) / (2 * eps) for e in eye])
-    assert np.allclose(g, g_fd, rtol=1e-6, atol=1e-6 * np.abs(g).max())
-    assert np.allclose(H, H_fd, rtol=1e-5, atol=1e-6 * np.abs(H).max())
-    for c in m.pres_comp:
-        de = np.zeros(3)
-        de[c] = eps
-        r_fd = (m.energy(q, end + de) - m.energy(q, end - de)) / (2 * eps)
-        assert reac[c] == pytest.approx(r_fd, rel=1e-6, abs=1e-6 * np.abs(g).max())
+    _assert_exact_derivatives(m, q, end)
 
 
 @pytest.mark.parametrize("grip_nm", [0.25, 0.5])
