@@ -55,14 +55,41 @@ class _TomlTable:
         return dataclasses.replace(self, **changes)
 
 
+#: Largest number of reciprocal-lattice shells the interface may carry (|G| = 6 G1 at shell 19).
+MAX_HARMONICS = 19
+#: The powers of s = z0 / (z0 + uz) in the z-dependence of the higher shells (see InterfaceParams).
+SHELL_POWERS = (4, 10, 16)
+_SHELL_KEYS = ("shell_s4_meV", "shell_s10_meV", "shell_s16_meV")
+
+
+def _check_array(key: str, value: Any, n: int) -> tuple[float, ...]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ParameterError(f"[interface] {key} = {value!r}: must be an array of {n} numbers (harmonics - 1)")
+    if len(value) != n:
+        raise ParameterError(f"[interface] {key} has {len(value)} values: must have harmonics - 1 = {n}")
+    return tuple(_check_number("interface", f"{key}[{i}]", v, positive=False) for i, v in enumerate(value))
+
+
 @dataclass(frozen=True)
 class InterfaceParams(_TomlTable):
-    """Periodic interlayer potential, Eqs (1)-(4); defaults are the paper's.
+    """Periodic interlayer potential, Eqs (1)-(4) and its higher Fourier shells; defaults are the paper's.
 
     epsilon0_meV, epsilon1_meV : energies per atom (meV)
     beta                        : dimensionless exponent ratio of Eq (4)
     z0_nm                       : equilibrium separation (nm)
     bond_nm                     : C-C bond length a (nm); sets A0 and G1
+
+    Beyond the paper (all zero / 1 by default, which is exactly the paper's model), per atom, s = z0/(z0 + uz):
+
+    curvature0_meV   : U0 gains curvature0 s^4 (1 - s^6)^2 / A0: zero value and slope at z0, so Gamma0 and z0
+                       keep their meaning, while the normal stiffness becomes (40 eps0 + 72 curvature0) / (A0 z0^2).
+                       Eq (2)'s 4-10 form fixes k_z z0^2 / Gamma0 = 40; KC-full gives 47 (16 A taper), 42 (no
+                       taper), CH_taper.KC 36, so a fit near z0 needs this third term.
+    epsilon1_s16_meV : U1 gains epsilon1_s16 s^16 / A0 (the same third power as the higher shells).
+    harmonics        : number n of reciprocal-lattice shells (stars) in the registry (1 = Eq 3 only).
+    shell_s4_meV, shell_s10_meV, shell_s16_meV : arrays of n - 1 numbers, the coefficients of s^4, s^10, s^16 in
+                       U_k(uz) A0 for the shells k = 2..n (ordered by |G|: sqrt3, 2, sqrt7, 3, sqrt12 ... G1);
+                       see :mod:`continuum.potential` for f_k.
     """
 
     TABLE = "interface"
@@ -72,15 +99,45 @@ class InterfaceParams(_TomlTable):
     beta: float = 28.7
     z0_nm: float = 0.334
     bond_nm: float = 0.142
+    curvature0_meV: float = 0.0
+    epsilon1_s16_meV: float = 0.0
+    harmonics: int = 1
+    shell_s4_meV: tuple[float, ...] = ()
+    shell_s10_meV: tuple[float, ...] = ()
+    shell_s16_meV: tuple[float, ...] = ()
 
     def __post_init__(self):
-        for f in fields(self):
-            value = _check_number("interface", f.name, getattr(self, f.name))
-            object.__setattr__(self, f.name, value)
+        for name in ("epsilon0_meV", "epsilon1_meV", "beta", "z0_nm", "bond_nm"):
+            object.__setattr__(self, name, _check_number("interface", name, getattr(self, name)))
+        for name in ("curvature0_meV", "epsilon1_s16_meV"):
+            object.__setattr__(self, name, _check_number("interface", name, getattr(self, name), positive=False))
+        n = self.harmonics
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_HARMONICS:
+            raise ParameterError(f"[interface] harmonics = {n!r}: must be an integer from 1 to {MAX_HARMONICS}")
+        for key in _SHELL_KEYS:
+            value = getattr(self, key)
+            if n == 1 and value in ((), []):
+                object.__setattr__(self, key, ())
+                continue
+            object.__setattr__(self, key, _check_array(key, value, n - 1))
         if self.beta <= 1.0:
             # (beta - 1) eps1 is the corrugation amplitude U1e (Sec. 3.2): beta <= 1
             # turns AB stacking into a maximum and the model loses its meaning.
             raise ParameterError(f"[interface] beta = {self.beta!r}: must be > 1")
+        if self.epsilon0_meV + 1.8 * self.curvature0_meV <= 0:
+            raise ParameterError(f"[interface] curvature0_meV = {self.curvature0_meV!r}: the normal stiffness "
+                                 f"40 eps0 + 72 curvature0 must be > 0 (AB a minimum in z)")
+
+    @property
+    def is_paper_form(self) -> bool:
+        """True when U has the paper's form (Eqs 2-4): one shell, 4-10 powers only; the closed forms apply."""
+        return self.harmonics == 1 and self.curvature0_meV == 0.0 and self.epsilon1_s16_meV == 0.0
+
+    def to_mapping(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        for key in _SHELL_KEYS:
+            out[key] = list(out[key])
+        return out
 
     # --- derived, internal units (nm, eV) ----------------------------------
     @property
@@ -100,8 +157,8 @@ class InterfaceParams(_TomlTable):
 
     @property
     def u1e_eV_per_nm2(self) -> float:
-        """Corrugation amplitude at contact, U1e = U1(0) = (beta - 1) eps1 / A0."""
-        return (self.beta - 1.0) * self.epsilon1_meV * MEV_IN_EV / self.cell_area_nm2
+        """First-shell corrugation amplitude at contact, U1e = U1(0) = ((beta - 1) eps1 + eps1_s16) / A0."""
+        return ((self.beta - 1.0) * self.epsilon1_meV + self.epsilon1_s16_meV) * MEV_IN_EV / self.cell_area_nm2
 
 
 @dataclass(frozen=True)
@@ -124,6 +181,9 @@ class MaterialParams(_TomlTable):
     @property
     def youngs_2d_eV_per_nm2(self) -> float:
         return eV_per_nm2_from_N_per_m(self.youngs_2d_N_per_m)
+
+
+_OPTIONAL_KEYS = ("curvature0_meV", "epsilon1_s16_meV", "harmonics") + _SHELL_KEYS
 
 
 def load_parameter_file(path: str | Path) -> tuple[InterfaceParams | None, MaterialParams | None]:
@@ -161,7 +221,11 @@ def write_parameter_file(path: str | Path, interface: InterfaceParams | None = N
         if obj is None:
             continue
         lines.append(f"[{obj.TABLE}]")
-        lines += [f"{k} = {v!r}" for k, v in obj.to_mapping().items()]
+        defaults = type(obj)().to_mapping()
+        for k, v in obj.to_mapping().items():
+            if k in _OPTIONAL_KEYS and v == defaults[k]:
+                continue  # a paper-form file stays as it was: the beyond-paper keys only when used
+            lines.append(f"{k} = [{', '.join(repr(float(x)) for x in v)}]" if isinstance(v, list) else f"{k} = {v!r}")
         lines.append("")
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")

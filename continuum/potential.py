@@ -1,4 +1,4 @@
-"""The periodic interlayer potential of the paper, Eqs (1)-(9), vectorised.
+"""The periodic interlayer potential of the paper, Eqs (1)-(9), with as many Fourier shells as a landscape needs.
 
 Energy first: ``U(u)`` is the interface energy per unit area (eV/nm^2) as a
 function of the ribbon's displacement ``u = (ux, uy, uz)`` (nm) relative to the
@@ -6,11 +6,34 @@ substrate, measured from AB stacking at the equilibrium separation.  The
 tractions (Eqs 5-7) are its gradient and the 3x3 stiffness its Hessian; both are
 exact derivatives, checked against finite differences in the tests.
 
+The form, with ``s = z0 / (z0 + uz)`` and n = ``params.harmonics`` shells::
+
+    U = U0(uz) + U1(uz) f(ux, uy) + sum_{k=2..n} U_k(uz) f_k(ux, uy)
+
+* ``U0``, ``U1`` and ``f`` are Eqs (2)-(4) (plus the optional third power of
+  :class:`~continuum.parameters.InterfaceParams`: ``curvature0_meV``, ``epsilon1_s16_meV``).
+* ``f_k`` is the k-th star of the substrate's reciprocal lattice (|G| = G1, sqrt3 G1,
+  2 G1, sqrt7 G1, 3 G1, ...), ``f_k(u) = sum_{G in half-star k} [cos G.(u - u_AA) - cos G.(u_AB - u_AA)]``
+  with u_AA = (0, a), u_AB = 0: zero at AB, periodic, and C3v-symmetric about AB (the
+  rigid-bilayer energy is even and 6-fold symmetric about AA, so every star enters
+  with one real coefficient).  For k = 1 this is exactly Eq (3): 1.5 + sum of the
+  three first-star cosines.  Shell 1 keeps Eq (3)'s closed form (three trigonometric
+  calls), so ``harmonics = 1`` costs what the paper's model costs.
+* ``U_k = (c4 s^4 + c10 s^10 + c16 s^16) / A0``.  Why this z-form: Eq (4)'s s^4, s^10 pair
+  over z0 +- 0.3 A misses the KC shell amplitudes by up to 2 % at z0 (2.3 % for the
+  |G| = sqrt21 G1 shell of CC.KC-full) and the second shell, which changes sign at
+  3.3 A, by far more; a third power s^16 brings every shell within 0.3 % (0.5 % for
+  the small second shell), is linear in the coefficients (one least-squares solve per
+  shell), and a single exponential cannot follow the sign change.  Likewise U0 gets
+  ``curvature0 s^4 (1 - s^6)^2``: Eq (2) ties the normal stiffness to 40 Gamma0 / z0^2,
+  KC's is 47 Gamma0 / z0^2 (CC.KC-full, 16 A taper), 42 (no taper), 36 (CH_taper.KC).
+
 Frames.  The *substrate frame* is the paper's: x along a zigzag direction, y
 along an armchair direction, z normal.  A ribbon whose axis makes the angle
 ``theta`` with x is described in its own *ribbon frame* (axial, lateral, normal);
 :class:`InterfacePotential` converts between the two so that a solver can work
-in the ribbon frame for any orientation (theta = 0 zigzag, 90 deg armchair).
+in the ribbon frame for any orientation (theta = 0 zigzag, 90 deg armchair), and
+applies the stacking convention (:func:`start_stacking`).
 
 Shapes: ``u`` is ``(..., 3)``; energies are ``(...)``, gradients ``(..., 3)``,
 Hessians ``(..., 3, 3)``.
@@ -18,6 +41,7 @@ Hessians ``(..., 3, 3)``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -27,84 +51,192 @@ from .parameters import InterfaceParams
 from .units import MEV_IN_EV
 
 _DEFAULT = InterfaceParams()
+SQRT3 = math.sqrt(3.0)
 
 
 def _s(uz, p: InterfaceParams):
-    """s = z0 / (z0 + uz); interpenetration (uz <= -z0) is outside the model."""
+    """s = z0 / (z0 + uz); interpenetration (uz <= -z0) is outside the model (NaN)."""
     gap = p.z0_nm + np.asarray(uz, dtype=float)
+    if np.all(gap > 0):
+        return p.z0_nm / gap
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(gap > 0, p.z0_nm / np.where(gap > 0, gap, 1.0), np.nan)
 
 
-# --- normal parts, Eqs (2), (4), (8), (9) and their second derivatives --------
+# --- the radial functions as coefficients of s^4, s^10, s^16 (eV/nm^2) ----------
+
+def _radial_coefficients(p: InterfaceParams):
+    """(c0, c1, ck): coefficients of (s^4, s^10, s^16) of U0, U1 and U_2..U_n ((n-1, 3)), eV/nm^2."""
+    return _radial_cached(p)
+
+
+@functools.lru_cache(maxsize=64)
+def _radial_cached(p: InterfaceParams):
+    k = MEV_IN_EV / p.cell_area_nm2
+    g0, cu = p.gamma0_eV_per_nm2, p.curvature0_meV * k
+    # Eq (2) plus curvature0 s^4 (1 - s^6)^2 = s^4 - 2 s^10 + s^16
+    c0 = np.array([-5.0 / 3.0 * g0 + cu, 2.0 / 3.0 * g0 - 2.0 * cu, cu])
+    e1 = p.epsilon1_meV * k
+    c1 = np.array([-e1, p.beta * e1, p.epsilon1_s16_meV * k])  # Eq (4) plus the s^16 term
+    ck = np.stack([np.asarray(p.shell_s4_meV), np.asarray(p.shell_s10_meV),
+                   np.asarray(p.shell_s16_meV)], axis=1) * k if p.harmonics > 1 else np.zeros((0, 3))
+    uses16 = bool(c0[2] != 0.0 or c1[2] != 0.0 or np.any(ck[:, 2] != 0.0))
+    return c0, c1, ck, uses16
+
+
+def _radial(c, S, order, z0):
+    """Value, d/duz, d2/duz2 of sum c_p s^p from the power table S (see :func:`evaluate`)."""
+    v = c[0] * S[4] + c[1] * S[10]
+    if 16 in S:
+        v = v + c[2] * S[16]
+    if order < 1:
+        return v, None, None
+    d = -(4.0 * c[0] * S[5] + 10.0 * c[1] * S[11]) / z0
+    if 16 in S:
+        d = d - 16.0 * c[2] * S[17] / z0
+    if order < 2:
+        return v, d, None
+    d2 = (20.0 * c[0] * S[6] + 110.0 * c[1] * S[12]) / z0**2
+    if 16 in S:
+        d2 = d2 + 272.0 * c[2] * S[18] / z0**2
+    return v, d, d2
+
+
+def _powers(s, order, uses16):
+    """{p: s^p} for the powers U and its z-derivatives need."""
+    s2 = s * s
+    s4 = s2 * s2
+    s5 = s4 * s
+    s10 = s5 * s5
+    S = {4: s4, 10: s10}
+    if order >= 1:
+        S[5], S[11] = s5, s10 * s
+    if order >= 2:
+        S[6], S[12] = s5 * s, S[11] * s
+    if uses16:
+        s6 = s4 * s2
+        S[16] = s10 * s6
+        if order >= 1:
+            S[17] = S[16] * s
+        if order >= 2:
+            S[18] = S[17] * s
+    return S
+
+
+def _U0_parts(p: InterfaceParams, S, order):
+    """U0 and its z-derivatives in Eq (2)'s factored form (plus curvature0 s^4 (1 - s^6)^2).
+
+    Factored so that the slope at s = 1 is exactly zero in floating point (s^5 - s^11), as Eq (8) writes it.
+    """
+    g0, z0 = p.gamma0_eV_per_nm2, p.z0_nm
+    cu = p.curvature0_meV * MEV_IN_EV / p.cell_area_nm2
+    v = g0 * (2.0 / 3.0 * S[10] - 5.0 / 3.0 * S[4])
+    if cu:
+        v = v + cu * (S[4] - 2.0 * S[10] + S[16])
+    if order < 1:
+        return v, None, None
+    d = (20.0 * g0 / (3.0 * z0)) * (S[5] - S[11])
+    if cu:
+        d = d - (cu / z0) * (4.0 * S[5] - 20.0 * S[11] + 16.0 * S[17])
+    if order < 2:
+        return v, d, None
+    d2 = (-20.0 * g0 / (3.0 * z0 * z0)) * (5.0 * S[6] - 11.0 * S[12])
+    if cu:
+        d2 = d2 + (cu / z0**2) * (20.0 * S[6] - 220.0 * S[12] + 272.0 * S[18])
+    return v, d, d2
+
+
+# --- normal parts, Eqs (2), (4), (8), (9) ---------------------------------------
 
 def U0(uz, p: InterfaceParams = _DEFAULT):
     """Eq (2): AB-stacking energy per area vs normal separation (eV/nm^2)."""
-    s = _s(uz, p)
-    return p.gamma0_eV_per_nm2 * (-5.0 / 3.0 * s**4 + 2.0 / 3.0 * s**10)
+    return _U0_parts(p, _powers(_s(uz, p), 0, _radial_coefficients(p)[3]), 0)[0]
 
 
 def U1(uz, p: InterfaceParams = _DEFAULT):
-    """Eq (4): corrugation amplitude vs normal separation (eV/nm^2)."""
-    s = _s(uz, p)
-    c1 = p.epsilon1_meV * MEV_IN_EV / p.cell_area_nm2
-    return c1 * (-(s**4) + p.beta * s**10)
+    """Eq (4): first-shell corrugation amplitude vs normal separation (eV/nm^2)."""
+    _, c1, _, u16 = _radial_coefficients(p)
+    return _radial(c1, _powers(_s(uz, p), 0, u16), 0, p.z0_nm)[0]
 
 
 def sigma0(uz, p: InterfaceParams = _DEFAULT):
     """Eq (8): dU0/duz (eV/nm^3)."""
-    s = _s(uz, p)
-    return 20.0 * p.gamma0_eV_per_nm2 / (3.0 * p.z0_nm) * (s**5 - s**11)
+    return _U0_parts(p, _powers(_s(uz, p), 1, _radial_coefficients(p)[3]), 1)[1]
 
 
 def sigma1(uz, p: InterfaceParams = _DEFAULT):
     """Eq (9): dU1/duz (eV/nm^3)."""
-    s = _s(uz, p)
-    c1 = p.epsilon1_meV * MEV_IN_EV / p.cell_area_nm2
-    return c1 / p.z0_nm * (4.0 * s**5 - 10.0 * p.beta * s**11)
+    _, c1, _, u16 = _radial_coefficients(p)
+    return _radial(c1, _powers(_s(uz, p), 1, u16), 1, p.z0_nm)[1]
 
 
-def _d2U0(uz, p):
-    s = _s(uz, p)
-    return -20.0 * p.gamma0_eV_per_nm2 / (3.0 * p.z0_nm**2) * (5.0 * s**6 - 11.0 * s**12)
+def shell_amplitudes(uz, p: InterfaceParams = _DEFAULT):
+    """(..., n): U_1 .. U_n at uz (eV/nm^2)."""
+    _, c1, ck, u16 = _radial_coefficients(p)
+    S = _powers(_s(uz, p), 0, u16)
+    out = [_radial(c1, S, 0, p.z0_nm)[0]] + [_radial(c, S, 0, p.z0_nm)[0] for c in ck]
+    return np.stack(out, axis=-1)
 
 
-def _d2U1(uz, p):
-    s = _s(uz, p)
-    c1 = p.epsilon1_meV * MEV_IN_EV / p.cell_area_nm2
-    return -c1 / p.z0_nm**2 * (20.0 * s**6 - 110.0 * p.beta * s**12)
+# --- in-plane registry: Eq (3) and the higher stars -----------------------------
+
+@functools.lru_cache(maxsize=16)
+def _stars(n: int, bond_nm: float):
+    """Half-stars of the first n reciprocal-lattice shells of the substrate.
+
+    Returns (G (M, 2) per nm, shell index (M,) in 0..n-1, |G|^2 / G1^2 per shell (n,)).
+    Real-space lattice (Sec. 2): a1 = (sqrt3 a, 0), a2 = (sqrt3 a / 2, 3 a / 2).
+    """
+    a = bond_nm
+    A = np.array([[SQRT3 * a, 0.0], [0.5 * SQRT3 * a, 1.5 * a]])
+    B = 2.0 * math.pi * np.linalg.inv(A).T  # rows b1, b2 with a_i . b_j = 2 pi delta_ij
+    r = 12
+    m, k = np.meshgrid(np.arange(-r, r + 1), np.arange(-r, r + 1), indexing="ij")
+    G = m.reshape(-1, 1) * B[0] + k.reshape(-1, 1) * B[1]
+    G1 = 4.0 * math.pi / (3.0 * a)
+    g2 = np.round((G**2).sum(axis=1) / G1**2, 6)
+    half = (G[:, 1] > 1e-9 * G1) | ((np.abs(G[:, 1]) <= 1e-9 * G1) & (G[:, 0] > 0))
+    levels = np.unique(g2[half & (g2 > 0)])[:n]
+    if levels.size < n:
+        raise ValueError(f"harmonics = {n}: only {levels.size} shells within the generated lattice")
+    sel = half & np.isin(g2, levels)
+    Gs, shell = G[sel], np.searchsorted(levels, g2[sel])
+    order = np.argsort(shell, kind="stable")
+    Gs, shell = Gs[order], shell[order]
+    Gs.setflags(write=False)
+    shell.setflags(write=False)
+    return Gs, shell, levels
 
 
-# --- in-plane registry function, Eq (3) ---------------------------------------
+def shell_norms(n: int, bond_nm: float = _DEFAULT.bond_nm) -> np.ndarray:
+    """|G_k| / G1 for the first n shells: 1, sqrt3, 2, sqrt7, 3, sqrt12, sqrt13, 4, ..."""
+    return np.sqrt(_stars(n, bond_nm)[2])
+
 
 def registry(ux, uy, p: InterfaceParams = _DEFAULT):
     """Eq (3): f(ux, uy), zero at AB (u = 0), 4.5 at AA (uy = a), 0.5 at SP."""
     G = p.G1_per_nm
     ph = 0.5 * G * (np.asarray(uy, dtype=float) - p.bond_nm)
-    q = 0.5 * math.sqrt(3.0) * G * np.asarray(ux, dtype=float)
+    q = 0.5 * SQRT3 * G * np.asarray(ux, dtype=float)
     return 1.5 + np.cos(2.0 * ph) + 2.0 * np.cos(ph) * np.cos(q)
 
 
-def _registry_derivatives(ux, uy, p):
-    """f and its first and second derivatives in (ux, uy)."""
-    G = p.G1_per_nm
-    ph = 0.5 * G * (uy - p.bond_nm)
-    q = 0.5 * math.sqrt(3.0) * G * ux
-    cp, sp_, cq, sq = np.cos(ph), np.sin(ph), np.cos(q), np.sin(q)
-    c2p, s2p = np.cos(2 * ph), np.sin(2 * ph)
-    f = 1.5 + c2p + 2.0 * cp * cq
-    fx = -math.sqrt(3.0) * G * cp * sq
-    fy = -G * (s2p + sp_ * cq)
-    fxx = -1.5 * G**2 * cp * cq
-    fxy = 0.5 * math.sqrt(3.0) * G**2 * sp_ * sq
-    fyy = -0.5 * G**2 * (2.0 * c2p + cp * cq)
-    return f, fx, fy, fxx, fxy, fyy
+def shell_registry(ux, uy, n: int, p: InterfaceParams = _DEFAULT):
+    """(..., n): f_1 .. f_n, each sum over a half-star of cos G.(u - u_AA) - cos G.(u_AB - u_AA)."""
+    Gs, shell, _ = _stars(n, p.bond_nm)
+    ux, uy = np.broadcast_arrays(np.asarray(ux, float), np.asarray(uy, float))
+    ph = ux[..., None] * Gs[:, 0] + (uy[..., None] - p.bond_nm) * Gs[:, 1]
+    c = np.cos(ph) - np.cos(-p.bond_nm * Gs[:, 1])
+    out = np.zeros(ux.shape + (n,))
+    for k in range(n):
+        out[..., k] = c[..., shell == k].sum(axis=-1)
+    return out
 
 
 # --- the full potential in the substrate frame ---------------------------------
 
 def evaluate(u, p: InterfaceParams = _DEFAULT, order: int = 2):
-    """U, its gradient (sigma, tau_x, tau_y order: x, y, z) and Hessian at ``u``.
+    """U, its gradient (tau_x, tau_y, sigma: order x, y, z) and Hessian at ``u``.
 
     u : (..., 3) displacements (ux, uy, uz) in nm, substrate frame.
     Returns ``(U, grad, hess)`` with shapes (...), (..., 3), (..., 3, 3); the
@@ -112,22 +244,69 @@ def evaluate(u, p: InterfaceParams = _DEFAULT, order: int = 2):
     """
     u = np.asarray(u, dtype=float)
     ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
-    f, fx, fy, fxx, fxy, fyy = _registry_derivatives(ux, uy, p)
-    u1 = U1(uz, p)
-    energy = U0(uz, p) + u1 * f
+    c0, c1, ck, u16 = _radial_coefficients(p)
+    z0 = p.z0_nm
+    S = _powers(_s(uz, p), order, u16)
+    V0, dV0, d2V0 = _U0_parts(p, S, order)
+    V1, dV1, d2V1 = _radial(c1, S, order, z0)
+    # Eq (3) in closed form, and its derivatives
+    G = p.G1_per_nm
+    ph = (0.5 * G) * (uy - p.bond_nm)
+    q = (0.5 * SQRT3 * G) * ux
+    cp, cq = np.cos(ph), np.cos(q)
+    c2p = 2.0 * cp * cp - 1.0
+    f = 1.5 + c2p + 2.0 * cp * cq
+    energy = V0 + V1 * f
+    n = p.harmonics
+    if n > 1:
+        # higher shells: per half-star vector, the amplitude of its shell at this uz
+        Gs, shell, _ = _stars(n, p.bond_nm)
+        Gs, shell = Gs[3:], shell[3:] - 1  # the first three vectors are shell 1, done above
+        Vk = [_radial(c, S, order, z0) for c in ck]
+        W = np.stack([v[0] for v in Vk], axis=-1)[..., shell]  # (..., M)
+        phk = ux[..., None] * Gs[:, 0] + (uy[..., None] - p.bond_nm) * Gs[:, 1]
+        ck_, sk_ = np.cos(phk), (np.sin(phk) if order >= 1 else None)
+        dk = ck_ - np.cos(-p.bond_nm * Gs[:, 1])
+        energy = energy + np.einsum("...m,...m->...", W, dk)
     if order < 1:
         return energy, None, None
-    s1 = sigma1(uz, p)
-    grad = np.stack([u1 * fx, u1 * fy, sigma0(uz, p) + s1 * f], axis=-1)
+    sp, sq = np.sin(ph), np.sin(q)
+    s2p = 2.0 * sp * cp
+    fx = (-SQRT3 * G) * cp * sq
+    fy = -G * (s2p + sp * cq)
+    grad = np.empty(u.shape)
+    grad[..., 0] = V1 * fx
+    grad[..., 1] = V1 * fy
+    grad[..., 2] = dV0 + dV1 * f
+    if n > 1:
+        Ws = W * sk_
+        grad[..., 0] -= Ws @ Gs[:, 0]
+        grad[..., 1] -= Ws @ Gs[:, 1]
+        dW = np.stack([v[1] for v in Vk], axis=-1)[..., shell]
+        grad[..., 2] += np.einsum("...m,...m->...", dW, dk)
     if order < 2:
         return energy, grad, None
-    hess = np.empty(u.shape[:-1] + (3, 3))
-    hess[..., 0, 0] = u1 * fxx
-    hess[..., 1, 1] = u1 * fyy
-    hess[..., 0, 1] = hess[..., 1, 0] = u1 * fxy
-    hess[..., 0, 2] = hess[..., 2, 0] = s1 * fx
-    hess[..., 1, 2] = hess[..., 2, 1] = s1 * fy
-    hess[..., 2, 2] = _d2U0(uz, p) + _d2U1(uz, p) * f
+    hess = np.empty(u.shape + (3,))
+    hess[..., 0, 0] = V1 * (-1.5 * G * G) * cp * cq
+    hess[..., 1, 1] = V1 * (-0.5 * G * G) * (2.0 * c2p + cp * cq)
+    hess[..., 0, 1] = V1 * (0.5 * SQRT3 * G * G) * sp * sq
+    hess[..., 0, 2] = dV1 * fx
+    hess[..., 1, 2] = dV1 * fy
+    hess[..., 2, 2] = d2V0 + d2V1 * f
+    if n > 1:
+        Wc = W * ck_
+        gx, gy = Gs[:, 0], Gs[:, 1]
+        hess[..., 0, 0] -= Wc @ (gx * gx)
+        hess[..., 1, 1] -= Wc @ (gy * gy)
+        hess[..., 0, 1] -= Wc @ (gx * gy)
+        dWs = dW * sk_
+        hess[..., 0, 2] -= dWs @ gx
+        hess[..., 1, 2] -= dWs @ gy
+        d2W = np.stack([v[2] for v in Vk], axis=-1)[..., shell]
+        hess[..., 2, 2] += np.einsum("...m,...m->...", d2W, dk)
+    hess[..., 1, 0] = hess[..., 0, 1]
+    hess[..., 2, 0] = hess[..., 0, 2]
+    hess[..., 2, 1] = hess[..., 1, 2]
     return energy, grad, hess
 
 
@@ -154,33 +333,69 @@ def rotation(theta_deg: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def start_stacking(angle_deg: float) -> str:
+    """The stacking a ribbon at ``angle_deg`` from zigzag x starts in: "AB" or "BA".
+
+    The convention both engines share (the MD builder applies the same rule): in the
+    paper's frame (x zigzag, y armchair, u from AB, AA at u = (0, +a), Eq 3) a ribbon
+    starts in AB when sin(3 theta) <= 1e-9 and in the other minimum, BA, otherwise.
+    Why: a +axial pull then meets the same sequence of stackings at every orientation
+    that is the same lattice direction -- 30 deg runs AB -> AA -> BA -> SP -> AB as 90
+    does (Fig. 6), and 0 and 60 deg (zigzag) stay as they are.  Without it 30 and 90 deg,
+    the same armchair direction of the lattice, would be half a period apart.
+    """
+    return "AB" if math.sin(3.0 * math.radians(angle_deg)) <= 1e-9 else "BA"
+
+
+def landscape_angle_deg(angle_deg: float) -> float:
+    """The rotation the landscape is evaluated with: theta, or theta + 180 for a ribbon that starts in BA.
+
+    f(u + (0, -a)) = f(-u) (BA is AB seen with the in-plane displacement inverted),
+    so starting in BA is the same as turning the ribbon frame by 180 degrees.
+    """
+    return float(angle_deg) + (180.0 if start_stacking(angle_deg) == "BA" else 0.0)
+
+
 @dataclass(frozen=True)
 class InterfacePotential:
     """The interlayer potential seen from a ribbon whose axis is at ``angle_deg`` from zigzag.
 
     Displacements, gradients and Hessians are in the ribbon frame
-    (axial, lateral, normal).  ``angle_deg = 0`` is a zigzag ribbon (axis along x),
-    ``90`` an armchair ribbon (axis along y).
+    (axial, lateral, normal), measured from the ribbon's start stacking
+    (:func:`start_stacking`: AB, or BA where sin 3 theta > 0).  ``angle_deg = 0``
+    is a zigzag ribbon (axis along x), ``90`` an armchair ribbon (axis along y),
+    ``30`` the same armchair direction of the lattice and the same landscape as 90.
     """
 
     params: InterfaceParams = field(default_factory=InterfaceParams)
     angle_deg: float = 0.0
 
     @property
+    def stacking(self) -> str:
+        return start_stacking(self.angle_deg)
+
+    @property
     def R(self) -> np.ndarray:
-        return rotation(self.angle_deg)
+        return rotation(landscape_angle_deg(self.angle_deg))
+
+    @functools.cached_property
+    def _R_or_none(self):
+        R = self.R
+        return None if np.allclose(R, np.eye(3), rtol=0.0, atol=1e-15) else R
 
     def to_substrate(self, u_ribbon):
         return np.asarray(u_ribbon, dtype=float) @ self.R.T
 
     def evaluate(self, u_ribbon, order: int = 2):
         """(U, grad, hess) in the ribbon frame; shapes (...), (..., 3), (..., 3, 3)."""
-        R = self.R
-        energy, grad, hess = evaluate(self.to_substrate(u_ribbon), self.params, order)
-        if grad is not None:
-            grad = grad @ R  # R^T g, row-vector form
-        if hess is not None:
-            hess = np.einsum("ia,...ij,jb->...ab", R, hess, R)
+        R = self._R_or_none
+        u = np.asarray(u_ribbon, dtype=float)
+        energy, grad, hess = evaluate(u if R is None else u @ R.T, self.params, order)
+        if R is not None:
+            if grad is not None:
+                grad = grad @ R  # R^T g, row-vector form
+            if hess is not None:
+                hess = np.matmul(np.matmul(R.T, hess), R)
         return energy, grad, hess
 
     def energy(self, u_ribbon):

@@ -125,3 +125,94 @@ def test_interface_params_reject_bad_values():
         InterfaceParams(z0_nm=-0.3)
     with pytest.raises(ParameterError, match="epsilon1_meV"):
         InterfaceParams(epsilon1_meV="x")
+
+
+# --- the n-shell landscape ------------------------------------------------------------
+
+#: an 8-shell potential with KC-like amplitudes (meV per atom; shells 2..8) and the third powers in use
+IP8 = InterfaceParams(epsilon0_meV=36.7, epsilon1_meV=0.12, beta=26.0, z0_nm=0.3378, curvature0_meV=3.5,
+                      epsilon1_s16_meV=0.2, harmonics=8,
+                      shell_s4_meV=[0.05, -0.3, -0.05, 0.04, 0.06, 0.01, 0.004],
+                      shell_s10_meV=[-0.1, 0.2, 0.03, -0.02, -0.04, -0.006, -0.002],
+                      shell_s16_meV=[0.03, -0.04, -0.01, 0.01, 0.01, 0.002, 0.001])
+
+
+@pytest.mark.parametrize("ip", [IP, IP8], ids=["1 shell", "8 shells"])
+def test_n_shell_derivatives_by_finite_differences(ip):
+    u = random_points()
+    U, grad, hess = P.evaluate(u, ip)
+    fd = central_difference(lambda x: P.energy_density(x, ip), u, 1e-6)
+    assert np.max(np.abs(fd - grad)) < 1e-7 * np.abs(grad).max()
+    fd2 = central_difference(lambda x: P.evaluate(x, ip, order=1)[1], u, 1e-6)
+    assert np.allclose(hess, np.swapaxes(hess, -1, -2))
+    assert np.max(np.abs(fd2 - hess)) < 1e-6 * np.abs(hess).max()
+    # the lower orders agree with the full evaluation
+    np.testing.assert_allclose(P.evaluate(u, ip, order=0)[0], U, rtol=1e-13)
+    np.testing.assert_allclose(P.evaluate(u, ip, order=1)[1], grad, rtol=1e-13)
+
+
+def test_n_shell_periodic_and_C3v_about_AB():
+    u = random_points(200)
+    U = P.energy_density(u, IP8)
+    for t in (np.array([math.sqrt(3) * A, 0, 0]), np.array([math.sqrt(3) / 2 * A, 1.5 * A, 0])):
+        np.testing.assert_allclose(P.energy_density(u + t, IP8), U, rtol=1e-10, atol=1e-12)
+    C3 = P.rotation(120.0)
+    np.testing.assert_allclose(P.energy_density(u @ C3.T, IP8), U, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(P.energy_density(u * [-1, 1, 1], IP8), U, rtol=1e-10, atol=1e-12)
+    # not C6: BA (u = (0, -a)) is a minimum too but AB -> BA is not a rotation of the landscape about AB
+    assert abs(P.energy_density([0, 0.3 * A, 0], IP8) - P.energy_density([0, -0.3 * A, 0], IP8)) > 1e-4
+
+
+def test_shells_vanish_at_AB_and_shell_one_is_eq_3():
+    uz = np.linspace(-0.05, 0.3, 9)
+    zero = np.zeros_like(uz)
+    np.testing.assert_allclose(P.energy_density(np.stack([zero, zero, uz], -1), IP8), P.U0(uz, IP8), rtol=1e-13)
+    f = P.shell_registry(*RNG.uniform(-3 * A, 3 * A, (2, 100)), 8, IP8)
+    assert np.all(np.abs(P.shell_registry(0.0, 0.0, 8, IP8)) < 1e-13)
+    x, y = RNG.uniform(-3 * A, 3 * A, (2, 100))
+    np.testing.assert_allclose(P.shell_registry(x, y, 1, IP8)[..., 0], P.registry(x, y, IP8), atol=1e-13)
+    assert f.shape == (100, 8)
+    np.testing.assert_allclose(P.shell_norms(8), np.sqrt([1, 3, 4, 7, 9, 12, 13, 16]))
+    # the energy is the sum over shells with their amplitudes
+    uz = RNG.uniform(-0.02, 0.2, 100)
+    fk = P.shell_registry(x, y, 8, IP8)
+    expect = P.U0(uz, IP8) + (P.shell_amplitudes(uz, IP8) * fk).sum(-1)
+    np.testing.assert_allclose(P.energy_density(np.stack([x, y, uz], -1), IP8), expect, rtol=1e-12, atol=1e-12)
+
+
+def test_third_powers_keep_gamma0_and_z0_and_set_the_normal_stiffness():
+    _, grad, hess = P.evaluate(np.zeros(3), IP8)
+    assert P.energy_density(np.zeros(3), IP8) == pytest.approx(-IP8.gamma0_eV_per_nm2, rel=1e-13)
+    assert abs(grad[2]) < 1e-10 * IP8.gamma0_eV_per_nm2 / IP8.z0_nm
+    kz = (40 * IP8.epsilon0_meV + 72 * IP8.curvature0_meV) * 1e-3 / IP8.cell_area_nm2 / IP8.z0_nm**2
+    assert hess[2, 2] == pytest.approx(kz, rel=1e-12)
+
+
+# --- the stacking convention -------------------------------------------------------------
+
+def test_start_stacking_rule():
+    assert [P.start_stacking(t) for t in (0, 60, 90, 120, 180, -30)] == ["AB"] * 6
+    assert [P.start_stacking(t) for t in (30, 45, 10, 150, 1e-3)] == ["BA"] * 5
+    assert InterfacePotential(IP, 30.0).stacking == "BA"
+
+
+@pytest.mark.parametrize("ip", [IP, IP8], ids=["1 shell", "8 shells"])
+def test_chiral_30_is_armchair_90(ip):
+    """30 deg starts in BA: its landscape is 90 deg's exactly (the frames differ by the C3 rotation)."""
+    s = np.linspace(-3, 3, 61)
+    u_rib = np.stack([s * A, 0.4 * np.sin(s) * A, 0.03 * np.cos(s)], -1)
+    E30, g30, H30 = InterfacePotential(ip, 30.0).evaluate(u_rib)
+    E90, g90, H90 = InterfacePotential(ip, 90.0).evaluate(u_rib)
+    np.testing.assert_allclose(E30, E90, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(g30, g90, rtol=1e-8, atol=1e-9)
+    np.testing.assert_allclose(H30, H90, rtol=1e-8, atol=1e-7)
+
+
+@pytest.mark.parametrize("theta", [90.0, 30.0, 150.0, 210.0])
+def test_axial_pull_at_armchair_passes_AA_BA_SP(theta):
+    """Fig. 6's sequence for a +axial pull of an armchair ribbon: AB -> AA (a) -> BA (2a) -> SP (2.5a) -> AB (3a)."""
+    pot = InterfacePotential(IP, theta)
+    f = lambda t: (pot.energy([t * A, 0.0, 0.0]) + IP.gamma0_eV_per_nm2) / IP.u1e_eV_per_nm2  # noqa: E731
+    assert [round(float(f(t)), 12) for t in (0.0, 1.0, 2.0, 2.5, 3.0)] == [0.0, 4.5, 0.0, 0.5, 0.0]
+    # the other way (-axial) passes SP first: f(+0.75 a) = 2 + sqrt3, f(-0.75 a) = 2 - sqrt3
+    assert f(0.75) == pytest.approx(2 + math.sqrt(3)) and f(-0.75) == pytest.approx(2 - math.sqrt(3))

@@ -45,7 +45,6 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
-from .. import potential as _pot
 from ..potential import InterfacePotential
 
 FIELDS = ("axial", "lateral", "normal")
@@ -139,9 +138,6 @@ class RibbonModel:
         self.EI_in = mp.youngs_2d_eV_per_nm2 * b**3 / 12.0
         self.DB = mp.bending_eV * b
         self.pot = InterfacePotential(ip, spec.angle_deg)
-        R = _pot.rotation(spec.angle_deg)
-        self._R = None if np.allclose(R, np.eye(3), atol=1e-15) else R
-        self._c1 = ip.epsilon1_meV * 1e-3 / ip.cell_area_nm2  # eps1 / A0, Eq (4)
         self.has = {f: (f in spec.fields) for f in FIELDS}
 
         # full -> reduced index map.  ``owner`` maps every full dof to the dof whose value it takes: itself,
@@ -321,63 +317,8 @@ class RibbonModel:
         return P
 
     def _potential(self, P, order):
-        """U, gradient, Hessian in the ribbon frame at points P (..., 3).
-
-        The same Eqs (1)-(9) as :func:`continuum.potential.evaluate` (the tests compare the two), fused
-        for speed: one power chain in s = z0/(z0 + uz), three trigonometric calls, batched matmul for
-        the rotation instead of einsum.
-        """
-        R = self._R
-        u = P if R is None else P @ R.T
-        ip = self.spec.interface
-        ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
-        gap = ip.z0_nm + uz
-        if np.any(gap <= 0):
-            U = np.full(ux.shape, np.nan)
-            return U, (np.full(u.shape, np.nan) if order >= 1 else None), (np.full(u.shape + (3,), np.nan) if order >= 2 else None)
-        s1 = ip.z0_nm / gap
-        s2 = s1 * s1
-        s4 = s2 * s2
-        s5 = s4 * s1
-        s10 = s5 * s5
-        G, G0, c1, beta, z0 = ip.G1_per_nm, ip.gamma0_eV_per_nm2, self._c1, ip.beta, ip.z0_nm
-        ph = (0.5 * G) * (uy - ip.bond_nm)
-        qx = (0.5 * np.sqrt(3.0) * G) * ux
-        cp, sp = np.cos(ph), np.sin(ph)
-        cq = np.cos(qx)
-        c2p = 2.0 * cp * cp - 1.0
-        f = 1.5 + c2p + 2.0 * cp * cq
-        U1 = c1 * (beta * s10 - s4)
-        U = G0 * (2.0 / 3.0 * s10 - 5.0 / 3.0 * s4) + U1 * f
-        if order < 1:
-            return U, None, None
-        sq = np.sin(qx)
-        s2p = 2.0 * sp * cp
-        s11 = s10 * s1
-        fx = -np.sqrt(3.0) * G * cp * sq
-        fy = -G * (s2p + sp * cq)
-        sig1 = (c1 / z0) * (4.0 * s5 - 10.0 * beta * s11)
-        g = np.empty(u.shape)
-        g[..., 0] = U1 * fx
-        g[..., 1] = U1 * fy
-        g[..., 2] = (20.0 * G0 / (3.0 * z0)) * (s5 - s11) + sig1 * f
-        H = None
-        if order >= 2:
-            s6 = s5 * s1
-            s12 = s11 * s1
-            H = np.empty(u.shape + (3,))
-            H[..., 0, 0] = U1 * (-1.5 * G * G) * cp * cq
-            H[..., 1, 1] = U1 * (-0.5 * G * G) * (2.0 * c2p + cp * cq)
-            H[..., 0, 1] = H[..., 1, 0] = U1 * (0.5 * np.sqrt(3.0) * G * G) * sp * sq
-            H[..., 0, 2] = H[..., 2, 0] = sig1 * fx
-            H[..., 1, 2] = H[..., 2, 1] = sig1 * fy
-            H[..., 2, 2] = (-20.0 * G0 / (3.0 * z0 * z0)) * (5.0 * s6 - 11.0 * s12) \
-                - (c1 / (z0 * z0)) * (20.0 * s6 - 110.0 * beta * s12) * f
-        if R is not None:
-            g = g @ R
-            if H is not None:
-                H = np.matmul(np.matmul(R.T, H), R)
-        return U, g, H
+        """U, gradient, Hessian in the ribbon frame at points P (..., 3): :meth:`InterfacePotential.evaluate`."""
+        return self.pot.evaluate(P, order)
 
     def _iface(self, Q, order):
         P = self.interface_points(Q)
