@@ -295,3 +295,44 @@ def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), ce
         if job is not None:
             job.close()
     return out
+
+
+class RigidBilayer:
+    """One LAMMPS instance holding a rigid periodic bilayer: energy and force per atom at any shift and spacing.
+
+    For the rigid-flake checks of the interface fit (the AB well's stiffness, the largest force along a path),
+    which need many evaluations: the upper layer is moved, not rebuilt.  ``shift_nm`` is the in-plane shift
+    of the upper layer from AA (as in :func:`bilayer_energies_eV_per_atom`).  Use as a context manager.
+    """
+
+    def __init__(self, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (3, 2), zmax_nm: float = 0.5):
+        a = setup.bond_nm * 10.0
+        self.lower, self.box = sheet_A(*cells, a)
+        self.n = len(self.lower)
+        self._job = _Job(setup, self.lower, self._upper((0.0, -setup.bond_nm), 0.34), self.box, zmax_nm * 10.0)
+
+    def _upper(self, shift_nm, z_nm):
+        sx, sy = (10.0 * float(v) for v in shift_nm)
+        up = np.column_stack([self.lower[:, 0] + sx, self.lower[:, 1] + sy, np.full(self.n, 10.0 * z_nm)])
+        return up
+
+    def energy_force(self, shift_nm, z_nm):
+        """(E eV per atom of one layer, F (3,) eV/nm per atom: the total KC force on the upper layer / n)."""
+        self._job.set_upper(self._upper(shift_nm, z_nm))
+        self._job.run()
+        lmp = self._job.lmp
+        f = np.array(lmp.numpy.extract_atom("f"), dtype=float)
+        ids = np.array(lmp.numpy.extract_atom("id"), dtype=int)
+        nloc = lmp.extract_global("nlocal")
+        upper = ids[:nloc] > self._job.n_lower
+        F = f[:nloc][upper].sum(axis=0) * 10.0 / self.n  # eV/A -> eV/nm
+        return self._job.total_eV() / self.n, F
+
+    def close(self):
+        self._job.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -18,11 +18,16 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 FITS = {
     # the paper's DC variant (r_cut 20 A, 2 A smoothing, continuum tail) on KC-full: compare with the Appendix
-    "interface_CC.KC-full": ["fit", "interface", "--kc", "CC.KC-full", "--variant", "paper"],
+    "interface_CC.KC-full": ["fit", "interface", "--kc", "CC.KC-full", "--variant", "paper", "--harmonics", "auto"],
     # the hydrogen-passivated set as pair kolmogorov/crespi/full runs it (taper on, 1.6 nm): the MD engine's edges
-    "interface_CH_taper.KC": ["fit", "interface", "--kc", "CH_taper.KC", "--variant", "lammps", "--taper", "1"],
+    "interface_CH_taper.KC": ["fit", "interface", "--kc", "CH_taper.KC", "--variant", "lammps", "--taper", "1",
+                              "--harmonics", "auto"],
     # the MD engine's default interface (CC.KC-full, taper on, 1.6 nm): the parameters to cross-check MD with
-    "interface_CC.KC-full_md": ["fit", "interface", "--kc", "CC.KC-full", "--variant", "lammps", "--taper", "1"],
+    "interface_CC.KC-full_md": ["fit", "interface", "--kc", "CC.KC-full", "--variant", "lammps", "--taper", "1",
+                                "--harmonics", "auto"],
+    # the same without the taper (a scene's [atomistic] taper = false)
+    "interface_CC.KC-full_md_notaper": ["fit", "interface", "--kc", "CC.KC-full", "--variant", "lammps", "--taper",
+                                        "0", "--harmonics", "auto"],
     "elastic_rebo": ["fit", "elastic", "--intralayer", "rebo"],
 }
 

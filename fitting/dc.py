@@ -261,3 +261,42 @@ class AtomMonolayer:
     def stacking_meV_per_atom(self, stacking: str, z_A):
         sx, sy = stacking_shift_A(stacking, self.bond_A)
         return self.bilayer_meV_per_atom(sx, sy, z_A)
+
+
+# --- the Fourier shells of the rigid-bilayer landscape -------------------------------
+
+def bilayer_shells_meV(W: AtomMonolayer, z_A, n_shells: int, grid: int = 36):
+    """The rigid-bilayer energy per atom split into reciprocal-lattice shells, at each spacing z.
+
+    The DC bilayer energy E(d, z) (d the shift from AA) is even and 6-fold symmetric about AA, so
+    E = E_AB(z) + sum_k U_k(z) f_k(u) with f_k of :mod:`continuum.potential` (half-star sums of
+    cos G.d - cos G.d_AB, u = d + (0, a) from AB).  The amplitudes come from a discrete Fourier
+    transform on a ``grid`` x ``grid`` sampling of the cell: U_k = 2 c_G (c_G equal over a star,
+    the sum over a full star being twice that over a half-star).  A 36 x 36 grid resolves shells up to
+    |G| = 18 |b|; the shells beyond |G|^2 = 28 G1^2 are < 1e-6 meV for KC, so aliasing is negligible.
+
+    Returns (E_AB (nz,), U (nz, n_shells), |G|^2 / G1^2 (n_shells,)), energies in meV per atom.
+    """
+    z = np.atleast_1d(np.asarray(z_A, dtype=float))
+    a = W.bond_A
+    L = lattice_vectors_A(a)
+    i, j = np.meshgrid(np.arange(grid), np.arange(grid), indexing="ij")
+    d = (i[..., None] * L[0] + j[..., None] * L[1]) / grid
+    B = 2.0 * math.pi * np.linalg.inv(L).T
+    m = np.fft.fftfreq(grid, 1.0 / grid).round().astype(int)
+    M, N = np.meshgrid(m, m, indexing="ij")
+    G = M[..., None] * B[0] + N[..., None] * B[1]
+    G1 = 4.0 * math.pi / (3.0 * a)
+    g2 = np.round((G**2).sum(-1) / G1**2, 6)
+    levels = np.unique(g2[g2 > 0])[:n_shells]
+    if levels.size < n_shells:
+        raise FitError(f"harmonics = {n_shells}: a {grid} x {grid} grid resolves only {levels.size} shells")
+    e_ab = np.empty(z.size)
+    U = np.empty((z.size, n_shells))
+    for iz, zz in enumerate(z):
+        E = W.bilayer_meV_per_atom(d[..., 0], d[..., 1], zz)
+        C = np.fft.fft2(E).real / grid**2
+        for k, lev in enumerate(levels):
+            U[iz, k] = 2.0 * C[g2 == lev].mean()
+        e_ab[iz] = float(W.stacking_meV_per_atom("AB", zz))
+    return e_ab, U, levels

@@ -44,7 +44,8 @@ import numpy as np
 from continuum import InterfaceParams, MaterialParams, write_parameter_file
 from continuum.units import EV_PER_NM_IN_NN
 
-from .dc import BOND_A, AtomMonolayer, areal_density_per_A2, make_variant, sheet_atoms_A, stacking_shift_A
+from .dc import (BOND_A, AtomMonolayer, areal_density_per_A2, bilayer_shells_meV, make_variant, sheet_atoms_A,
+                 stacking_shift_A)
 from .errors import FitConvergenceError, FitError
 from .kc import KCParams, read_kc_file
 
@@ -374,6 +375,196 @@ def sensitivity(z_A, w0_meV, w1_meV, z0_A, W: AtomMonolayer | None = None,
             "direct_A9": direct, "direct_A9_spread": _spread(direct, ("z0_A",) + _KEYS)}
 
 
+# --- the n-shell fit (continuum.potential with harmonics = n) and its checks -----------------------------
+
+#: The scenes sample the interface within about +-0.3 A of the AB minimum (peel peak at 0.41 z0 comes later,
+#: where U -> 0 matters little); the shells' z-forms are fitted there.
+SHELL_HALF_WINDOW_A = 0.3
+MAX_AUTO_HARMONICS = 13
+CHECK_TOLERANCE = 0.02
+
+CHECK_DEFINITIONS = {
+    "AA_minus_AB_meV_per_atom": "rigid flat bilayer at the AB spacing z0: E(AA) - E(AB) per atom of one layer",
+    "SP_minus_AB_meV_per_atom": "the same, E(SP) - E(AB), SP = AB shifted by (0, -a/2)",
+    "shear_stiffness_x_eV_per_nm2_per_atom": "d2E/dux2 at AB, z0 fixed (ux along zigzag x), per atom",
+    "shear_stiffness_y_eV_per_nm2_per_atom": "d2E/duy2 at AB, z0 fixed (uy along armchair y), per atom",
+    "adhesion_meV_per_atom": "-E(AB) at z0, per atom",
+    "z0_nm": "the AB spacing of least energy",
+    "normal_curvature_eV_per_nm2_per_atom": "d2E/dz2 of AB stacking at z0, per atom",
+    "max_force_zigzag_line_eV_per_nm_per_atom":
+        "max |dE/dt| of the rigid flake along u = (t, 0), 0 <= t <= sqrt3 a, at z0 (constrained zigzag slide)",
+    "max_force_SP_path_eV_per_nm_per_atom":
+        "max |dE/dt| along u = (0, -t), 0 <= t <= a: AB -> SP -> BA at z0 (the armchair path that avoids AA)",
+    "max_force_over_AA_eV_per_nm_per_atom":
+        "max |dE/dt| along u = (0, t), 0 <= t <= a: AB -> AA at z0 (constrained armchair slide)",
+}
+
+
+def landscape_checks(energy_meV, grad_meV_per_A, bond_A: float = BOND_A, z_bounds_A=(3.0, 4.0)) -> dict:
+    """The check quantities of a rigid flat flake on a landscape given as E(ux, uy, z) (meV per atom, u from AB,
+    Angstrom) and its in-plane gradient (meV/A per atom); see CHECK_DEFINITIONS.  Units of the keys."""
+    from scipy.optimize import minimize_scalar  # noqa: PLC0415
+
+    a = bond_A
+    z0 = float(minimize_scalar(lambda z: energy_meV(0.0, 0.0, z), bounds=z_bounds_A, method="bounded",
+                               options={"xatol": 1e-7}).x)
+    e0 = energy_meV(0.0, 0.0, z0)
+    hz, hx = 0.005, 0.002
+    kzz = (energy_meV(0.0, 0.0, z0 + hz) + energy_meV(0.0, 0.0, z0 - hz) - 2.0 * e0) / hz**2
+    kx = (grad_meV_per_A(hx, 0.0, z0)[0] - grad_meV_per_A(-hx, 0.0, z0)[0]) / (2.0 * hx)
+    ky = (grad_meV_per_A(0.0, hx, z0)[1] - grad_meV_per_A(0.0, -hx, z0)[1]) / (2.0 * hx)
+
+    def path_max(e, length):
+        e = np.asarray(e, float)
+
+        def force(t):
+            return -abs(float(np.dot(grad_meV_per_A(t * e[0], t * e[1], z0), e)))
+
+        t = np.linspace(0.0, length, 41)
+        vals = [force(x) for x in t]
+        i = int(np.argmin(vals))
+        lo, hi = t[max(i - 1, 0)], t[min(i + 1, t.size - 1)]
+        r = minimize_scalar(force, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6 * a})
+        return -min(float(r.fun), vals[i])
+
+    return {
+        "AA_minus_AB_meV_per_atom": energy_meV(0.0, a, z0) - e0,
+        "SP_minus_AB_meV_per_atom": energy_meV(0.0, -0.5 * a, z0) - e0,
+        "shear_stiffness_x_eV_per_nm2_per_atom": 0.1 * kx,
+        "shear_stiffness_y_eV_per_nm2_per_atom": 0.1 * ky,
+        "adhesion_meV_per_atom": -e0,
+        "z0_nm": 0.1 * z0,
+        "normal_curvature_eV_per_nm2_per_atom": 0.1 * kzz,
+        "max_force_zigzag_line_eV_per_nm_per_atom": 0.01 * path_max((1.0, 0.0), math.sqrt(3.0) * a),
+        "max_force_SP_path_eV_per_nm_per_atom": 0.01 * path_max((0.0, -1.0), a),
+        "max_force_over_AA_eV_per_nm_per_atom": 0.01 * path_max((0.0, 1.0), a),
+    }
+
+
+def model_checks(ip: InterfaceParams) -> dict:
+    """The checks of the continuum potential itself (E per atom = A0 U)."""
+    from continuum import potential as cpot  # noqa: PLC0415
+
+    A0 = ip.cell_area_nm2
+
+    def ev(ux, uy, z):
+        return cpot.evaluate(np.array([0.1 * ux, 0.1 * uy, 0.1 * z - ip.z0_nm]), ip, order=1)
+
+    z0 = 10.0 * ip.z0_nm
+    return landscape_checks(lambda x, y, z: 1e3 * A0 * float(ev(x, y, z)[0]),
+                            lambda x, y, z: 1e2 * A0 * ev(x, y, z)[1][:2], 10.0 * ip.bond_nm,
+                            (z0 - 0.5, z0 + 0.5))
+
+
+def dc_checks(W: AtomMonolayer) -> dict:
+    """The checks of the DC lattice sum (the gradient by central differences, h = 1e-4 A)."""
+    a, h = W.bond_A, 1e-4
+
+    def e(ux, uy, z):
+        return float(W.bilayer_meV_per_atom(ux, uy - a, z))
+
+    def g(ux, uy, z):
+        return np.array([e(ux + h, uy, z) - e(ux - h, uy, z), e(ux, uy + h, z) - e(ux, uy - h, z)]) / (2 * h)
+
+    return landscape_checks(e, g, a)
+
+
+def lammps_checks(kc_path: str, rcut_A: float, taper: bool, bond_A: float = BOND_A):
+    """The checks from pair kolmogorov/crespi/full itself (LAMMPS forces for the gradient); (dict, seconds)."""
+    from atomistic.references import KCSetup, RigidBilayer  # noqa: PLC0415
+
+    t = time.perf_counter()
+    a = 0.1 * bond_A
+    with RigidBilayer(KCSetup(kc_file=kc_path, rcut_nm=0.1 * rcut_A, taper=int(taper), bond_nm=a)) as rb:
+        def e(ux, uy, z):
+            return 1e3 * rb.energy_force((0.1 * ux, 0.1 * uy - a), 0.1 * z)[0]
+
+        def g(ux, uy, z):
+            return -1e2 * rb.energy_force((0.1 * ux, 0.1 * uy - a), 0.1 * z)[1][:2]
+
+        out = landscape_checks(e, g, bond_A)
+    return out, time.perf_counter() - t
+
+
+def compare_checks(reference: dict, model: dict, dc: dict | None = None) -> dict:
+    """{check: {"reference", "model", "rel_error"[, "dc"]}}; rel_error = model / reference - 1."""
+    out = {}
+    for k, ref in reference.items():
+        row = {"reference": ref, "model": model[k], "rel_error": model[k] / ref - 1.0 if ref else float("nan")}
+        if dc is not None:
+            row["dc"] = dc[k]
+        out[k] = row
+    return out
+
+
+def fit_shells(W: AtomMonolayer, n_shells: int, half_window_A: float = SHELL_HALF_WINDOW_A, n_z: int = 13) -> dict:
+    """z-forms of U0 and of the first n shells from the DC lattice sum over z0 +- half_window.
+
+    U0: z0 and eps0 are the DC AB minimum and its depth, curvature0 matches the DC curvature there
+    (so adhesion, z0 and the normal stiffness are exact).  Each shell: (c4, c10, c16) of
+    c4 s^4 + c10 s^10 + c16 s^16 (s = z0/z) by least squares over the window, with the value at z0 held
+    exact (the in-plane checks are taken at z0).  Returns a dict (meV per atom, Angstrom) with residuals.
+    """
+    from scipy.optimize import minimize_scalar  # noqa: PLC0415
+
+    if not (isinstance(n_shells, int) and 1 <= n_shells <= MAX_AUTO_HARMONICS):
+        raise FitError(f"harmonics = {n_shells!r}: must be an integer from 1 to {MAX_AUTO_HARMONICS} or 'auto'")
+    z0 = float(minimize_scalar(lambda q: float(W.stacking_meV_per_atom("AB", q)), bounds=(3.0, 4.0),
+                               method="bounded", options={"xatol": 1e-8}).x)
+    z = z0 + np.linspace(-half_window_A, half_window_A, n_z)
+    mid = n_z // 2
+    z[mid] = z0
+    e_ab, U, levels = bilayer_shells_meV(W, z, n_shells)
+    eps0 = -e_ab[mid]
+    h = 0.002
+    eh = [float(W.stacking_meV_per_atom("AB", z0 + d)) for d in (-h, h)]
+    kzz = (eh[0] + eh[1] - 2.0 * e_ab[mid]) / h**2           # meV/A^2
+    curvature0 = (kzz * z0**2 - 40.0 * eps0) / 72.0           # k = (40 eps0 + 72 c) / z0^2
+    s = z0 / z
+    u0_model = eps0 * (-5.0 / 3.0 * s**4 + 2.0 / 3.0 * s**10) + curvature0 * s**4 * (1 - s**6) ** 2
+    coef = np.empty((n_shells, 3))
+    resid = []
+    for k in range(n_shells):
+        y = U[:, k]
+        B = np.stack([s**4 - s**16, s**10 - s**16], axis=1)
+        c, *_ = np.linalg.lstsq(B, y - y[mid] * s**16, rcond=None)
+        coef[k] = [c[0], c[1], y[mid] - c[0] - c[1]]
+        fit = coef[k, 0] * s**4 + coef[k, 1] * s**10 + coef[k, 2] * s**16
+        resid.append({"shell": k + 1, "G_over_G1": float(math.sqrt(levels[k])), "U_z0_meV": float(y[mid]),
+                      "max_abs_meV": float(np.abs(fit - y).max()),
+                      "max_rel": float(np.abs(fit - y).max() / max(np.abs(y).max(), 1e-30))})
+    return {"z0_A": z0, "epsilon0_meV": eps0, "curvature0_meV": curvature0, "coefficients_meV": coef,
+            "window_A": [float(z[0]), float(z[-1])], "n_z": n_z, "U0_max_abs_meV": float(np.abs(u0_model - e_ab).max()),
+            "shell_residuals": resid, "shells_G2_over_G1sq": levels.tolist(), "bond_A": W.bond_A}
+
+
+def params_from_shells(sh: dict, n: int) -> InterfaceParams:
+    """The InterfaceParams of the first n shells of a :func:`fit_shells` result."""
+    c = sh["coefficients_meV"][:n]
+    eps1 = -float(c[0, 0])
+    if not eps1 > 0 or not c[0, 1] / eps1 > 1:
+        raise FitError(f"first shell s^4, s^10 coefficients {c[0, :2].tolist()} meV: need eps1 > 0 and beta > 1")
+    return InterfaceParams(epsilon0_meV=sh["epsilon0_meV"], epsilon1_meV=eps1, beta=float(c[0, 1]) / eps1,
+                           z0_nm=0.1 * sh["z0_A"], bond_nm=0.1 * sh["bond_A"], curvature0_meV=sh["curvature0_meV"],
+                           epsilon1_s16_meV=float(c[0, 2]), harmonics=n,
+                           shell_s4_meV=[float(v) for v in c[1:, 0]], shell_s10_meV=[float(v) for v in c[1:, 1]],
+                           shell_s16_meV=[float(v) for v in c[1:, 2]])
+
+
+def choose_harmonics(sh: dict, reference: dict, harmonics, tolerance: float = CHECK_TOLERANCE):
+    """(n, params, model checks, per-n worst error) for harmonics = n or 'auto' (fewest within tolerance)."""
+    n_max = len(sh["coefficients_meV"])
+    trials = range(1, n_max + 1) if harmonics == "auto" else [int(harmonics)]
+    worst = {}
+    for n in trials:
+        ip = params_from_shells(sh, n)
+        mc = model_checks(ip)
+        worst[n] = max(abs(mc[k] / reference[k] - 1.0) for k in reference)
+        if harmonics != "auto" or worst[n] <= tolerance:
+            return n, ip, mc, worst
+    return n, ip, mc, worst
+
+
 # --- output helpers ------------------------------------------------------------------
 
 def _atomic_write_text(path: Path, text: str):
@@ -566,7 +757,7 @@ def _lammps_references(kc_path: str, W: AtomMonolayer, z_ref_A: float, lammps_va
 
 def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path | str = Path("fit_interface"),
                   progress: bool = True, window_A=DEFAULT_WINDOW_A, weighting: str = "uniform",
-                  lammps_rcut_A: float | None = None, lammps_taper: bool | None = None) -> dict:
+                  lammps_rcut_A: float | None = None, lammps_taper: bool | None = None, harmonics=None) -> dict:
     """Refit eps0, eps1, beta (and z0) from a KC parameter file; write interface.toml, fit.json and plots.
 
     kc      : KC file (path, or a name in LAMMPS's potentials dir); its C-C row is used
@@ -575,11 +766,20 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
               LAMMPS reference numbers (default 16 A and taper 0, the pair style's own default; CH_taper.KC was
               parametrised with taper 1, and the MD engine runs with taper 1 by default -- see
               atomistic.lammps_run.Interactions -- so refit with lammps_taper=True to match those runs)
+    harmonics : None (the paper's route: the direct A9 fit over ``window_A`` goes into interface.toml), an
+              integer n (the n-shell potential of :func:`fit_shells`, z-forms fitted over z0 +- 0.3 A), or
+              "auto": the fewest shells whose checks are all within 2 % (:func:`choose_harmonics`)
+    fit.json's ``checks`` compares the written potential with the reference: LAMMPS (pair
+    kolmogorov/crespi/full at the lammps settings) for the lammps variant, the DC lattice sum for the paper
+    variant (LAMMPS cannot run its 20 A smoothing and continuum tail; its LAMMPS numbers are beside).
     Returns the fit.json content (plus a one-line 'summary').  FitError on bad
     input (malformed KC file, unknown variant, empty z-window),
     FitConvergenceError if a nonlinear fit does not converge.
     """
     t_start = time.perf_counter()
+    if not (harmonics is None or harmonics == "auto" or (isinstance(harmonics, int) and not isinstance(harmonics, bool)
+                                                         and 1 <= harmonics <= MAX_AUTO_HARMONICS)):
+        raise FitError(f"harmonics = {harmonics!r}: allowed: 'auto' or an integer from 1 to {MAX_AUTO_HARMONICS}")
     lmp_variant = make_variant("lammps", rcut_A=lammps_rcut_A, taper=lammps_taper)
     dc_variant = lmp_variant if variant == "lammps" else make_variant(variant)
     window_mask(Z_GRID_A, window_A)
@@ -633,7 +833,7 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
     # Eqs A5/A8 keep only the first star of reciprocal vectors; KC's higher harmonics show up as
     # SP - AB != (AA - AB)/9 and as the miss of A5 at the bond midpoint
     bx = 0.5 * math.sqrt(3.0) * W.bond_A
-    harmonics = {"z_A": 3.34, "AA_minus_AB_meV": dc_bilayer["AA"] - dc_bilayer["AB"],
+    higher_harmonics = {"z_A": 3.34, "AA_minus_AB_meV": dc_bilayer["AA"] - dc_bilayer["AB"],
                  "SP_minus_AB_meV": dc_bilayer["SP"] - dc_bilayer["AB"],
                  "SP_minus_AB_first_harmonic_meV": (dc_bilayer["AA"] - dc_bilayer["AB"]) / 9.0,
                  "A8_AA_minus_AB_from_W1_meV": -4.5 * w1_334, "A8_SP_minus_AB_from_W1_meV": -0.5 * w1_334,
@@ -643,12 +843,48 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
     say("LAMMPS references")
     lmp_ref, lmp_note = _lammps_references(str(p.source), W, 3.34, lmp_variant)
 
-    params = InterfaceParams(epsilon0_meV=direct["epsilon0_meV"], epsilon1_meV=direct["epsilon1_meV"],
-                             beta=direct["beta"], z0_nm=0.1 * direct["z0_A"], bond_nm=0.1 * W.bond_A)
+    say("checks: rigid flat flake on the DC landscape" + ("" if lmp_ref is None else " and in LAMMPS"))
+    dc_chk = dc_checks(W)
+    lmp_chk, lmp_chk_s = (None, 0.0) if lmp_ref is None else lammps_checks(str(p.source), lmp_variant.rcut_A,
+                                                                          lmp_variant.taper, W.bond_A)
+    if variant == "lammps" and lmp_chk is not None:
+        ref_chk, ref_src = lmp_chk, (f"LAMMPS kolmogorov/crespi/full {lmp_variant.rcut_A:g} A, taper "
+                                     f"{int(lmp_variant.taper)} (rigid periodic bilayer, atomistic.references)")
+    else:
+        ref_chk, ref_src = dc_chk, f"DC lattice sum, {variant} variant (fitting.dc)"
+    shells = None
+    if harmonics is None:
+        params = InterfaceParams(epsilon0_meV=direct["epsilon0_meV"], epsilon1_meV=direct["epsilon1_meV"],
+                                 beta=direct["beta"], z0_nm=0.1 * direct["z0_A"], bond_nm=0.1 * W.bond_A)
+        model_chk = model_checks(params)
+        how = (f"direct fit of Eq A9 to the DC bilayer energies, z window {list(window_A)} A, "
+               f"z0 free; rms {direct['rms_meV_per_atom']:.3g} meV/atom")
+        source = "direct_A9_fit"
+    else:
+        say(f"shells of the DC landscape over z0 +- {SHELL_HALF_WINDOW_A} A, harmonics = {harmonics}")
+        sh = fit_shells(W, MAX_AUTO_HARMONICS if harmonics == "auto" else harmonics)
+        n, params, model_chk, worst = choose_harmonics(sh, ref_chk, harmonics)
+        how = (f"{n} reciprocal-lattice shells fitted to the DC bilayer landscape over z "
+               f"{sh['window_A'][0]:.3f}-{sh['window_A'][1]:.3f} A (harmonics = {harmonics}); "
+               f"worst check {100 * worst[n]:.2f} %")
+        source = "shell_fit"
+        shells = {
+            "z_form": "U_k(z) A0 = c4 s^4 + c10 s^10 + c16 s^16, s = z0 / z, value at z0 exact, least squares over "
+                      "the window; U0 = eps0 (-5/3 s^4 + 2/3 s^10) + curvature0 s^4 (1 - s^6)^2 with z0, eps0 and the "
+                      "curvature at z0 those of the DC AB curve",
+            "window_A": sh["window_A"], "n_z": sh["n_z"], "z0_A": sh["z0_A"], "epsilon0_meV": sh["epsilon0_meV"],
+            "curvature0_meV": sh["curvature0_meV"], "U0_max_abs_error_over_window_meV": sh["U0_max_abs_meV"],
+            "harmonics": n, "harmonics_requested": harmonics, "tolerance": CHECK_TOLERANCE,
+            "worst_check_rel_error_by_harmonics": {str(k): v for k, v in worst.items()},
+            "shells": [{**r, "c4_meV": float(c[0]), "c10_meV": float(c[1]), "c16_meV": float(c[2])}
+                       for r, c in zip(sh["shell_residuals"], sh["coefficients_meV"])],
+        }
     write_parameter_file(out_dir / "interface.toml", interface=params,
-                         comment=f"gnrvdw fit interface: kc = {p.source}, variant = {variant}\n"
-                                 f"direct fit of Eq A9 to the DC bilayer energies, z window {list(window_A)} A, "
-                                 f"z0 free; rms {direct['rms_meV_per_atom']:.3g} meV/atom")
+                         comment=f"gnrvdw fit interface: kc = {p.source}, variant = {variant}\n{how}")
+    checks = compare_checks(ref_chk, model_chk, dc_chk)
+    if lmp_chk is not None:
+        for k, row in checks.items():
+            row["lammps"] = lmp_chk[k]
 
     pw = PAPER
     comparison = {
@@ -686,7 +922,7 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
         "bilayer_meV_per_atom": {"z_angstrom": 3.34, "lammps": None if lmp_ref is None else lmp_ref["bilayer"],
                                  "dc": dc_bilayer},
         "lammps_reference": lmp_ref if lmp_ref is not None else {"unavailable": lmp_note},
-        "registry_higher_harmonics": harmonics,
+        "registry_higher_harmonics": higher_harmonics,
         "AB_equilibrium_spacing_dc_A": float(zeq),
         "AB_energy_at_equilibrium_dc_meV_per_atom": float(W.stacking_meV_per_atom("AB", zeq)),
         "data": {"z_A": z.tolist(), "W0_meV": w0.tolist(), "W1_meV": w1.tolist()},
@@ -699,7 +935,15 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
         "W1_alternative_forms": alt_effect,
         "direct_A9_fit": direct,
         "direct_A9_fit_z0_fixed_at_kc_z0": direct_fixed,
-        "interface_toml": {"source": "direct_A9_fit", **params.to_mapping()},
+        "interface_toml": {"source": source, **params.to_mapping()},
+        "checks": checks,
+        "checks_reference": ref_src,
+        "checks_definitions": {**CHECK_DEFINITIONS, "rel_error": "model / reference - 1", "model": "the written "
+                               "interface.toml's U (continuum.potential), E per atom = A0 U", "dc": "the DC lattice sum"
+                               " of this variant", "lammps": "pair kolmogorov/crespi/full at the lammps settings"},
+        "checks_worst_rel_error": max(abs(r["rel_error"]) for r in checks.values()),
+        "checks_lammps_seconds": lmp_chk_s,
+        "shell_fit": shells,
         "what_sliding_and_peeling_depend_on": {
             "beta_minus_1_times_epsilon1_meV": {
                 "direct_A9": direct["beta_minus_1_times_epsilon1_meV"],
@@ -722,6 +966,7 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
         f"W1(3.34) = {w1_334:.3f} meV (paper -3.3); direct A9 fit: eps0 = {direct['epsilon0_meV']:.2f} meV, "
         f"eps1 = {direct['epsilon1_meV']:.4f} meV, beta = {direct['beta']:.2f}, z0 = {direct['z0_A']:.3f} A, "
         f"(beta-1) eps1 = {direct['beta_minus_1_times_epsilon1_meV']:.3f} meV, "
-        f"Gamma0 = {direct['Gamma0_J_per_m2']:.4f} J/m^2")
+        f"Gamma0 = {direct['Gamma0_J_per_m2']:.4f} J/m^2; interface.toml: {how}; checks against "
+        f"{ref_src}, worst {100 * report['checks_worst_rel_error']:.2f} %")
     say(report["summary"])
     return report

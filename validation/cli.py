@@ -114,6 +114,18 @@ def cmd_build(args) -> int:
     return 0
 
 
+def _harmonics(text: str):
+    if text == "auto":
+        return "auto"
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= 13:
+        raise argparse.ArgumentTypeError(f"--harmonics {text!r}: allowed: auto or an integer from 1 to 13")
+    return n
+
+
 def cmd_fit(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -121,7 +133,8 @@ def cmd_fit(args) -> int:
         from fitting.interface_fit import fit_interface  # noqa: PLC0415
         summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress,
                                 lammps_rcut_A=None if args.cutoff_nm is None else 10.0 * args.cutoff_nm,
-                                lammps_taper=None if args.taper is None else bool(args.taper))
+                                lammps_taper=None if args.taper is None else bool(args.taper),
+                                harmonics=args.harmonics)
         toml_name = "interface.toml"
     else:
         from fitting.elastic import fit_elastic  # noqa: PLC0415
@@ -173,6 +186,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="kolmogorov/crespi/full cutoff for the lammps variant and the LAMMPS references (default 1.6)")
     fi.add_argument("--taper", type=int, choices=(0, 1), default=None,
                     help="its taper flag (default 0, the pair style's; CH_taper.KC was parametrised with 1, and `gnrvdw run --engine lammps` uses 1 unless the scene says taper = false)")
+    fi.add_argument("--harmonics", type=_harmonics, default=None, metavar="auto|N",
+                    help="reciprocal-lattice shells of the written potential: 'auto' (the fewest whose checks are "
+                         "within 2 %%), or N (1-13), z-forms fitted near z0; default: the paper's one-shell "
+                         "direct A9 fit over 3-5 A")
     fi.add_argument("--out", required=True, metavar="DIR")
     fi.add_argument("--no-progress", action="store_true")
     fi.set_defaults(func=cmd_fit)
