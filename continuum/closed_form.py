@@ -4,6 +4,23 @@ Every function takes the parameter objects explicitly (defaults: the paper's)
 and returns plain floats or arrays; forces are in eV/nm (multiply by
 ``units.EV_PER_NM_IN_NN`` for nN), stiffnesses per area in eV/nm^4, tractions in
 eV/nm^3.  ``b`` is the ribbon width and ``L`` its length, both in nm.
+
+One shell or n.  The closed forms of Secs 3 and 5 assume Eqs (2)-(4): one Fourier shell and the 4-10 powers
+(``InterfaceParams.is_paper_form``); for those parameters every function below is the paper's formula.  For
+an n-shell potential (``harmonics > 1``, or the third powers in use) the functions that have an exact
+generalisation compute it from the actual landscape of :mod:`continuum.potential` instead of silently
+returning one-shell numbers:
+
+* stiffnesses k_z, k_x, k_y: the Hessian of U at AB (so lambda_z, lambda_x, K_z, K_x follow);
+* tau_xm, tau_ym: the largest shear traction along the zigzag line u = (t, 0, 0) and along the armchair line
+  over AA u = (0, t, 0) (rigid-flake peaks);
+* Eqs (20)-(22), (30)-(32), (36), (41): a semi-infinite ribbon sliding on a landscape has the first integral
+  F = b sqrt(2 Et dU(delta)) with dU the energy rise along its path (the paper's formulas are this for
+  Eq 3), so F_x, F_x_max, eps_xm, F_y, F_y_max, eps_y, eps_ym use dU along the straight line and the
+  unconstrained forms dU minimised over the lateral coordinate at each delta (Eqs 34 and 38 pick that
+  minimum for one shell);
+* Eq (34)'s lateral path, Eqs (35) and (38)'s tractions and the unconstrained rigid-flake peaks have no such
+  form here: they raise ParameterError for an n-shell potential.
 """
 
 from __future__ import annotations
@@ -21,6 +38,72 @@ _M = MaterialParams()
 SQRT3 = math.sqrt(3.0)
 
 
+def _landscape_dU(ip: InterfaceParams, ux, uy):
+    """U(ux, uy, 0) - U(0) (eV/nm^2) on the actual landscape (any number of shells)."""
+    from . import potential  # noqa: PLC0415 - potential imports parameters only; kept local for clarity
+
+    ux, uy = np.broadcast_arrays(np.asarray(ux, float), np.asarray(uy, float))
+    u = np.stack([ux, uy, np.zeros_like(ux)], axis=-1)
+    return potential.energy_density(u, ip) + ip.gamma0_eV_per_nm2
+
+
+def _landscape_grad(ip: InterfaceParams, ux, uy):
+    from . import potential  # noqa: PLC0415
+
+    ux, uy = np.broadcast_arrays(np.asarray(ux, float), np.asarray(uy, float))
+    return potential.evaluate(np.stack([ux, uy, np.zeros_like(ux)], axis=-1), ip, order=1)[1]
+
+
+def _landscape_hessian0(ip: InterfaceParams):
+    from . import potential  # noqa: PLC0415
+
+    return potential.hessian(np.zeros(3), ip)
+
+
+def _line_max(values_of_t, t):
+    """Max of a smooth function sampled densely on t (parabolic refinement at the best sample)."""
+    v = values_of_t(t)
+    i = int(np.argmax(v))
+    if 0 < i < t.size - 1:
+        y0, y1, y2 = v[i - 1], v[i], v[i + 1]
+        den = y0 - 2.0 * y1 + y2
+        if den < 0:
+            return float(y1 - 0.125 * (y2 - y0) ** 2 / den)
+    return float(v[i])
+
+
+_ZIGZAG_T = np.linspace(0.0, 1.0, 4001)  # fractions of the path length
+
+
+def _dU_max_zigzag(ip):
+    return _line_max(lambda t: _landscape_dU(ip, t, 0.0), SQRT3 * ip.bond_nm * _ZIGZAG_T)
+
+
+def _dU_max_armchair(ip):
+    return _line_max(lambda t: _landscape_dU(ip, 0.0, t), ip.bond_nm * _ZIGZAG_T)
+
+
+def _dU_min_lateral(ip, delta, along_x: bool):
+    """min over the lateral coordinate of dU at each delta (the unconstrained path), eV/nm^2."""
+    d = np.atleast_1d(np.asarray(delta, float))
+    period = 3.0 * ip.bond_nm if along_x else SQRT3 * ip.bond_nm
+    lat = np.linspace(-0.5 * period, 0.5 * period, 1440, endpoint=False)
+    X, Y = (d[:, None], lat[None, :]) if along_x else (lat[None, :], d[:, None])
+    v = _landscape_dU(ip, X, Y)
+    i = np.argmin(v, axis=1)
+    r = np.arange(d.size)
+    y0, y1, y2 = v[r, (i - 1) % lat.size], v[r, i], v[r, (i + 1) % lat.size]
+    den = y0 - 2.0 * y1 + y2
+    out = np.where(den > 0, y1 - 0.125 * (y2 - y0) ** 2 / np.where(den > 0, den, 1.0), y1)
+    return np.maximum(out, 0.0).reshape(np.shape(delta))
+
+
+def _needs_one_shell(ip: InterfaceParams, what: str):
+    if not ip.is_paper_form:
+        raise ParameterError(f"{what} is a closed form of the one-shell model (Eq 3); this interface has "
+                             f"harmonics = {ip.harmonics} (or the s^16 terms): use the ribbon solver")
+
+
 def _positive(name, value):
     if not (value > 0 and math.isfinite(value)):
         raise ParameterError(f"{name} = {value!r}: must be a positive number")
@@ -30,7 +113,9 @@ def _positive(name, value):
 # --- 3.1 peeling ---------------------------------------------------------------
 
 def k_z(ip: InterfaceParams = _I) -> float:
-    """Eq (12): initial normal interface stiffness k_z = 40 Gamma0 / z0^2 (eV/nm^4)."""
+    """Eq (12): initial normal interface stiffness k_z = 40 Gamma0 / z0^2 (eV/nm^4); n shells: d2U/duz2 at AB."""
+    if not ip.is_paper_form:
+        return float(_landscape_hessian0(ip)[2, 2])
     return 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2
 
 
@@ -81,17 +166,23 @@ def z0_from_stiffness(gamma0: float, kz: float) -> float:
 # --- 3.2 one-dimensional sliding -------------------------------------------------
 
 def tau_xm(ip: InterfaceParams = _I) -> float:
-    """Eq (16): interface shear strength along zigzag, sqrt(3)/2 U1e G1 (eV/nm^3)."""
+    """Eq (16): interface shear strength along zigzag, sqrt(3)/2 U1e G1 (eV/nm^3); n shells: max tau_x on u = (t, 0, 0)."""
+    if not ip.is_paper_form:
+        return _line_max(lambda t: np.abs(_landscape_grad(ip, t, 0.0)[..., 0]), SQRT3 * ip.bond_nm * _ZIGZAG_T)
     return 0.5 * SQRT3 * ip.u1e_eV_per_nm2 * ip.G1_per_nm
 
 
 def k_x(ip: InterfaceParams = _I) -> float:
-    """Eq (23): initial shear stiffness sqrt(3)/2 tau_xm G1 (eV/nm^4); Eq (33) k_y is identical."""
+    """Eq (23): initial shear stiffness sqrt(3)/2 tau_xm G1 (eV/nm^4); Eq (33) k_y is identical; n shells: Hessian at AB."""
+    if not ip.is_paper_form:
+        return float(_landscape_hessian0(ip)[0, 0])
     return 0.5 * SQRT3 * tau_xm(ip) * ip.G1_per_nm
 
 
 def k_y(ip: InterfaceParams = _I) -> float:
-    """Eq (33): k_y = 3/4 U1e G1^2 (eV/nm^4), equal to k_x by hexagonal symmetry."""
+    """Eq (33): k_y = 3/4 U1e G1^2 (eV/nm^4), equal to k_x by hexagonal symmetry; n shells: Hessian at AB."""
+    if not ip.is_paper_form:
+        return float(_landscape_hessian0(ip)[1, 1])
     return 0.75 * ip.u1e_eV_per_nm2 * ip.G1_per_nm**2
 
 
@@ -109,26 +200,34 @@ def K_x(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: Material
 
 
 def eps_xm(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
-    """Eq (20): peak soliton strain sqrt(8 tau_xm / (sqrt(3) G1 Et)); paper: 0.0162."""
+    """Eq (20): peak soliton strain sqrt(8 tau_xm / (sqrt(3) G1 Et)); paper: 0.0162; n shells: sqrt(2 dU_max / Et)."""
+    if not ip.is_paper_form:
+        return math.sqrt(2.0 * _dU_max_zigzag(ip) / mp.youngs_2d_eV_per_nm2)
     return math.sqrt(8.0 * tau_xm(ip) / (SQRT3 * ip.G1_per_nm * mp.youngs_2d_eV_per_nm2))
 
 
 def F_x(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
-    """Eq (21): pulling force of constrained zigzag sliding vs end displacement (eV/nm)."""
+    """Eq (21): pulling force of constrained zigzag sliding vs end displacement (eV/nm); n shells: b sqrt(2 Et dU)."""
+    if not ip.is_paper_form:
+        return b * np.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * np.maximum(_landscape_dU(ip, delta, 0.0), 0.0))
     G, Et = ip.G1_per_nm, mp.youngs_2d_eV_per_nm2
     arg = 4.0 * tau_xm(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(0.5 * SQRT3 * G * np.asarray(delta, float)))
     return b * np.sqrt(np.maximum(arg, 0.0))
 
 
 def F_x_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
-    """Eq (22): 4 b / (3^(3/4) a) sqrt((beta - 1) Et eps1) (eV/nm); paper: ~5.6 N/m x b."""
+    """Eq (22): 4 b / (3^(3/4) a) sqrt((beta - 1) Et eps1) (eV/nm); paper: ~5.6 N/m x b; n shells: b sqrt(2 Et dU_max)."""
+    if not ip.is_paper_form:
+        return _positive("width_nm", b) * math.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * _dU_max_zigzag(ip))
     eps1 = ip.epsilon1_meV * 1e-3
     return 4.0 * _positive("width_nm", b) / (3.0**0.75 * ip.bond_nm) * math.sqrt(
         (ip.beta - 1.0) * mp.youngs_2d_eV_per_nm2 * eps1)
 
 
 def tau_y_1d(uy, ip: InterfaceParams = _I):
-    """Eq (28): primary shear traction of 1D armchair sliding (eV/nm^3)."""
+    """Eq (28): primary shear traction of 1D armchair sliding (eV/nm^3); n shells: dU/duy on u = (0, uy, 0)."""
+    if not ip.is_paper_form:
+        return _landscape_grad(ip, 0.0, uy)[..., 1]
     G = ip.G1_per_nm
     t = G * (np.asarray(uy, float) - ip.bond_nm)
     return -ip.u1e_eV_per_nm2 * G * (np.sin(t) + np.sin(0.5 * t))
@@ -138,14 +237,18 @@ def tau_ym(ip: InterfaceParams = _I) -> float:
     """Maximum of Eq (28), 1.76 U1e G1 in the paper (here in closed form).
 
     d/dt [sin t + sin(t/2)] = 0 gives 2c^2 + c/2 - 1 = 0 with c = cos(t/2), so
-    c = (sqrt(33) - 1) / 8 and the maximum is 1.7602 U1e G1.
+    c = (sqrt(33) - 1) / 8 and the maximum is 1.7602 U1e G1.  n shells: max |tau_y| on u = (0, t, 0), 0 <= t <= a.
     """
+    if not ip.is_paper_form:
+        return _line_max(lambda t: np.abs(_landscape_grad(ip, 0.0, t)[..., 1]), ip.bond_nm * _ZIGZAG_T)
     t = 2.0 * math.acos((math.sqrt(33.0) - 1.0) / 8.0)
     return (math.sin(t) + math.sin(0.5 * t)) * ip.u1e_eV_per_nm2 * ip.G1_per_nm
 
 
 def eps_y(uy, ip: InterfaceParams = _I, mp: MaterialParams = _M):
-    """Eq (30): strain of 1D armchair sliding vs local displacement."""
+    """Eq (30): strain of 1D armchair sliding vs local displacement; n shells: sqrt(2 dU / Et)."""
+    if not ip.is_paper_form:
+        return np.sqrt(2.0 * np.maximum(_landscape_dU(ip, 0.0, uy), 0.0) / mp.youngs_2d_eV_per_nm2)
     G = ip.G1_per_nm
     t = G * (np.asarray(uy, float) - ip.bond_nm)
     return np.sqrt(2.0 * ip.u1e_eV_per_nm2 / mp.youngs_2d_eV_per_nm2
@@ -153,7 +256,9 @@ def eps_y(uy, ip: InterfaceParams = _I, mp: MaterialParams = _M):
 
 
 def eps_ym(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
-    """Eq (30): sqrt(9 U1e / Et); paper: 0.024 (secondary maximum eps_ym / 3 = 0.008)."""
+    """Eq (30): sqrt(9 U1e / Et); paper: 0.024 (secondary maximum eps_ym / 3 = 0.008); n shells: sqrt(2 dU_max / Et)."""
+    if not ip.is_paper_form:
+        return math.sqrt(2.0 * _dU_max_armchair(ip) / mp.youngs_2d_eV_per_nm2)
     return math.sqrt(9.0 * ip.u1e_eV_per_nm2 / mp.youngs_2d_eV_per_nm2)
 
 
@@ -163,7 +268,9 @@ def F_y(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
 
 
 def F_y_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
-    """Eq (32): 6 b / (3^(3/4) a) sqrt((beta - 1) Et eps1), exactly 1.5 F_x_max."""
+    """Eq (32): 6 b / (3^(3/4) a) sqrt((beta - 1) Et eps1), exactly 1.5 F_x_max; n shells: Et b eps_ym."""
+    if not ip.is_paper_form:
+        return mp.youngs_2d_eV_per_nm2 * _positive("width_nm", b) * eps_ym(ip, mp)
     return 1.5 * F_x_max(b, ip, mp)
 
 
@@ -171,6 +278,7 @@ def F_y_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> floa
 
 def lateral_for_zigzag_slide(ux, ip: InterfaceParams = _I):
     """Eq (34): the lateral displacement u_y in [0, a/2] that makes tau_y = 0 for a given u_x."""
+    _needs_one_shell(ip, "Eq (34)")
     G = ip.G1_per_nm
     c = np.clip(-0.5 * np.cos(0.5 * SQRT3 * G * np.asarray(ux, float)), -1.0, 1.0)
     # cos(G (uy - a)/2) = c, with G (uy - a) / 2 in [-2 pi/3, -pi/2] for uy in [0, a/4]...[a/2]
@@ -179,11 +287,16 @@ def lateral_for_zigzag_slide(ux, ip: InterfaceParams = _I):
 
 def tau_x_unconstrained(ux, ip: InterfaceParams = _I):
     """Eq (35): tau_x = tau_xm / 2 sin(sqrt(3) G1 u_x) on the zigzag path."""
+    _needs_one_shell(ip, "Eq (35)")
     return 0.5 * tau_xm(ip) * np.sin(SQRT3 * ip.G1_per_nm * np.asarray(ux, float))
 
 
 def F_x_unconstrained(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
-    """Eq (36): unconstrained zigzag pulling force; its maximum is F_x_max / 2, period sqrt(3) a / 2."""
+    """Eq (36): unconstrained zigzag pulling force; its maximum is F_x_max / 2, period sqrt(3) a / 2.
+
+    n shells: b sqrt(2 Et dU_min(delta)), dU minimised over the lateral displacement."""
+    if not ip.is_paper_form:
+        return b * np.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * _dU_min_lateral(ip, delta, True))
     G, Et = ip.G1_per_nm, mp.youngs_2d_eV_per_nm2
     arg = tau_xm(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(SQRT3 * G * np.asarray(delta, float)))
     return b * np.sqrt(np.maximum(arg, 0.0))
@@ -197,6 +310,7 @@ def tau_y_unconstrained(uy, ip: InterfaceParams = _I):
     We select, at each uy, the branch whose force (Eq 41) is lower, as the paper
     does in Fig. 10a.
     """
+    _needs_one_shell(ip, "Eq (38)")
     G = ip.G1_per_nm
     t = G * (np.asarray(uy, float) - ip.bond_nm)
     plus = -ip.u1e_eV_per_nm2 * G * (np.sin(t) + np.sin(0.5 * t))
@@ -206,7 +320,11 @@ def tau_y_unconstrained(uy, ip: InterfaceParams = _I):
 
 
 def F_y_unconstrained(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
-    """Eq (41): the lower of the two branches; primary peak b sqrt(Et U1e) = F_y_max / 3, period 1.5 a."""
+    """Eq (41): the lower of the two branches; primary peak b sqrt(Et U1e) = F_y_max / 3, period 1.5 a.
+
+    n shells: b sqrt(2 Et dU_min(delta)), dU minimised over the lateral displacement (the lower branch)."""
+    if not ip.is_paper_form:
+        return b * np.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * _dU_min_lateral(ip, delta, False))
     G = ip.G1_per_nm
     t = G * (np.asarray(delta, float) - ip.bond_nm)
     c = np.cos(t) + 1.5
@@ -225,6 +343,8 @@ def rigid_flake_peak(b: float, L: float, mode: str = "constrained-zigzag", ip: I
            "unconstrained-armchair": ip.G1_per_nm * ip.u1e_eV_per_nm2}
     if mode not in tau:
         raise ParameterError(f"mode = {mode!r}: allowed {', '.join(tau)}")
+    if mode.startswith("unconstrained"):
+        _needs_one_shell(ip, f"rigid_flake_peak({mode!r})")
     return tau[mode] * _positive("width_nm", b) * _positive("length_nm", L)
 
 

@@ -966,7 +966,7 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
         f"W1(3.34) = {w1_334:.3f} meV (paper -3.3); direct A9 fit: eps0 = {direct['epsilon0_meV']:.2f} meV, "
         f"eps1 = {direct['epsilon1_meV']:.4f} meV, beta = {direct['beta']:.2f}, z0 = {direct['z0_A']:.3f} A, "
         f"(beta-1) eps1 = {direct['beta_minus_1_times_epsilon1_meV']:.3f} meV, "
-        f"Gamma0 = {direct['Gamma0_J_per_m2']:.4f} J/m^2; interface.toml: {how}; checks against "
-        f"{ref_src}, worst {100 * report['checks_worst_rel_error']:.2f} %")
+        f"Gamma0 = {direct['Gamma0_J_per_m2']:.4f} J/m^2; interface.toml: {how} (checks against "
+        f"{ref_src})")
     say(report["summary"])
     return report

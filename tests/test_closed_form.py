@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from continuum import InterfaceParams, MaterialParams
+from continuum import InterfaceParams, MaterialParams, ParameterError
 from continuum import closed_form as cf
 from continuum import potential as P
 from continuum.units import GPa_from_eV_per_nm3, N_per_m_from_eV_per_nm2, eV_per_nm_from_nN, nN_from_eV_per_nm
@@ -122,3 +122,33 @@ def test_peeling_with_sliding_eqs_42_to_45():
 def test_shear_strength_in_GPa_is_consistent_with_units():
     # tau_xm = sqrt(3)/2 U1e G1 with U1e = 0.0225 J/m^2 and G1 = 29.5 /nm: 0.576 GPa
     assert GPa_from_eV_per_nm3(cf.tau_xm()) == pytest.approx(0.866 * 0.022534 * 29.50, rel=2e-3)
+
+
+# --- n shells: the same quantities from the actual landscape --------------------------------
+
+def test_landscape_forms_equal_the_closed_forms_on_the_papers_landscape():
+    """A second shell with zero amplitude leaves U as Eq (3) but takes the landscape route: same numbers."""
+    ip1 = InterfaceParams()
+    ip2 = InterfaceParams(harmonics=2, shell_s4_meV=[0.0], shell_s10_meV=[0.0], shell_s16_meV=[0.0])
+    assert ip1.is_paper_form and not ip2.is_paper_form
+    mp, b = MaterialParams(), 1.0
+    for fun in (cf.k_z, cf.k_x, cf.k_y, cf.tau_xm, cf.tau_ym):
+        assert fun(ip2) == pytest.approx(fun(ip1), rel=1e-7), fun.__name__
+    for fun in (cf.eps_xm, cf.eps_ym, cf.lambda_x):
+        assert fun(ip2, mp) == pytest.approx(fun(ip1, mp), rel=1e-7), fun.__name__
+    for fun in (cf.F_x_max, cf.F_y_max):
+        assert fun(b, ip2, mp) == pytest.approx(fun(b, ip1, mp), rel=1e-7), fun.__name__
+    d = np.linspace(0.0, 0.5, 37)
+    for fun in (cf.F_x, cf.F_y, cf.F_x_unconstrained, cf.F_y_unconstrained):
+        np.testing.assert_allclose(fun(d, b, ip2, mp), fun(d, b, ip1, mp), rtol=1e-5, atol=1e-6 * cf.F_x_max(b))
+    np.testing.assert_allclose(cf.tau_y_1d(d, ip2), cf.tau_y_1d(d, ip1), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(cf.eps_y(d, ip2, mp), cf.eps_y(d, ip1, mp), rtol=1e-9, atol=1e-12)
+    with pytest.raises(ParameterError, match="one-shell"):
+        cf.tau_x_unconstrained(d, ip2)
+    with pytest.raises(ParameterError, match="one-shell"):
+        cf.rigid_flake_peak(1.0, 5.0, "unconstrained-zigzag", ip2)
+
+
+def test_third_power_changes_k_z():
+    ip = InterfaceParams(curvature0_meV=5.0)
+    assert cf.k_z(ip) == pytest.approx((40 * 41.1 + 72 * 5.0) * 1e-3 / ip.cell_area_nm2 / ip.z0_nm**2, rel=1e-10)
