@@ -8,9 +8,19 @@ a1 = (sqrt(3) a, 0) and a2 = (sqrt(3) a / 2, 3 a / 2) with basis sites (0, 0) an
 ``graphene_nanoribbon`` would put the ribbon in the x-z plane along z; we build
 the lattice ourselves so that this module owns (and its tests check) the frame.
 
-AB (Bernal) registry: the ribbon layer is the substrate lattice shifted by
-(0, a); then half of its atoms sit over substrate atoms and half over hexagon
-centres (the u = 0 state of Eq. (1)).  AA (shift 0) is available for tests.
+Stacking convention (shared with the continuum's Eq. (3)): in the substrate frame the
+displacement u is measured from AB and the AA stacking is at u = (0, +a), so the ribbon
+layer of the AB start is the substrate lattice shifted by (0, -a) from AA; the other
+Bernal minimum BA is the shift (0, +a).  A +y pull of an armchair ribbon then passes
+AB -> AA (a) -> BA (2a) -> SP (2.5a) -> AB (3a), the sequence of the paper's Fig. 6.  In
+both minima half of the ribbon's atoms sit over substrate atoms and half over hexagon
+centres.  The start stacking of a ribbon whose axis is at theta from x is AB when
+sin(3 theta) <= 1e-9 and BA otherwise (:func:`start_stacking`): the landscape is C3v, not
+C6, so a 60 degree rotation of the axis maps AB to BA -- with this rule the armchair
+axes 30, 90 and 150 deg all reach AA a distance a along +axial, and the zigzag axes 0, 60
+and 120 deg see the same (mirror-symmetric) path.  The continuum implements the same
+rule by evaluating its landscape at theta + 180 deg where sin(3 theta) > 0.  AA
+(shift 0) is available for tests.
 
 The ribbon frame (LAMMPS runs in it, see :func:`ribbon_rotation`): axial e_s at
 ``angle_deg`` from x (0 zigzag, 90 armchair), lateral e_t = e_z x e_s, normal z.
@@ -42,6 +52,8 @@ KC_AB_SPACING_NM = 0.337770
 #: The same minimum for every (interlayer file, cutoff nm, taper) whose value is kept here (a test recomputes
 #: each); other options are scanned on first use.
 KC_AB_SPACINGS_NM = {("CC.KC-full", 1.6, True): KC_AB_SPACING_NM, ("CH_taper.KC", 1.6, True): 0.339370}
+#: y shift of the ribbon layer from the AA stacking, in units of the bond a (paper frame)
+STACKING_SHIFT = {"AA": 0.0, "AB": -1.0, "BA": 1.0}
 MOL_RIBBON, MOL_SUBSTRATE = 1, 2
 #: LAMMPS atom types: ribbon C, ribbon H, substrate C (always all three so pair_coeff maps are fixed)
 TYPE_C, TYPE_H, TYPE_SUB = 1, 2, 3
@@ -53,6 +65,11 @@ def ribbon_rotation(angle_deg: float) -> np.ndarray:
     """(3, 3) rotation R with rows (e_s, e_t, e_z): r_ribbon = R @ r_paper."""
     c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def start_stacking(angle_deg: float) -> str:
+    """'AB' or 'BA': the Bernal minimum a ribbon at angle_deg starts in (see the module docstring)."""
+    return "AB" if math.sin(3.0 * math.radians(angle_deg)) <= 1e-9 else "BA"
 
 
 def honeycomb(xlo: float, xhi: float, ylo: float, yhi: float, bond: float, shift_y: float = 0.0) -> np.ndarray:
@@ -99,13 +116,20 @@ def _edge_hydrogens(xy: np.ndarray, bond: float, ch: float) -> np.ndarray:
     return np.array(out).reshape(-1, 2)
 
 
-def _ribbon_sites(L, w, es, et, R, a, shift, c=0.0) -> np.ndarray:
-    """(n, 2) ribbon-layer sites in the window -L/2 <= s < L/2, c - w/2 <= t < c + w/2, dangling atoms pruned."""
+def _ribbon_sites(L, w, es, et, R, a, c=0.0) -> np.ndarray:
+    """(n, 2) sites of the AA-stacked ribbon layer in the window -L/2 <= s < L/2, c - w/2 <= t < c + w/2
+    around the hexagon centre (0, -a), dangling atoms pruned.
+
+    Why a hexagon centre: a 60 degree rotation about it maps the lattice onto itself, so the ribbons cut at
+    theta and theta +- 60 deg are congruent -- with :func:`start_stacking` the 30 and 90 deg (armchair)
+    ribbons are the same ribbon on the same landscape, not two ribbons with different edges.
+    """
     off = 1e-3 * a  # keeps lattice sites off the window edges (no ties)
-    corners = np.array([[s, t] for s in (-L / 2, L / 2) for t in (c - w / 2, c + w / 2)]) @ R
+    h = np.array([0.0, -a])
+    corners = h + np.array([[s, t] for s in (-L / 2, L / 2) for t in (c - w / 2, c + w / 2)]) @ R
     sites = honeycomb(corners[:, 0].min() - 2 * a, corners[:, 0].max() + 2 * a, corners[:, 1].min() - 2 * a,
-                      corners[:, 1].max() + 2 * a, a, shift)
-    s_, t_ = sites @ es, sites @ et
+                      corners[:, 1].max() + 2 * a, a)
+    s_, t_ = (sites - h) @ es, (sites - h) @ et
     rib = sites[(s_ >= -L / 2 + off) & (s_ < L / 2 + off) & (t_ >= c - w / 2 + off) & (t_ < c + w / 2 + off)]
     if len(rib) == 0:
         return rib
@@ -177,7 +201,7 @@ class System:
 def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, edges: str = "bare",
                  spacing_nm: float = KC_AB_SPACING_NM, bond_nm: float = BOND_NM, grip_nm: float = 0.5,
                  cutoff_nm: float = 1.6, travel_nm: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 margin_nm: float = 0.2, registry: str = "AB", periodic: bool = False) -> System:
+                 margin_nm: float = 0.2, registry: str = "auto", periodic: bool = False) -> System:
     """A ribbon of the given length and width on a substrate (see the module docstring).
 
     The ribbon is the set of ribbon-layer sites in the window 0 <= s < L, |t| <= b/2
@@ -194,8 +218,10 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
             raise AtomisticSetupError(f"{name} = {v!r}: must be a finite number > 0")
     if edges not in ("bare", "hydrogen"):
         raise AtomisticSetupError(f"edges = {edges!r}: allowed 'bare', 'hydrogen'")
-    if registry not in ("AB", "AA"):
-        raise AtomisticSetupError(f"registry = {registry!r}: allowed 'AB', 'AA'")
+    if registry not in ("auto", *STACKING_SHIFT):
+        raise AtomisticSetupError(f"registry = {registry!r}: allowed 'auto', 'AB', 'BA', 'AA'")
+    if registry == "auto":
+        registry = start_stacking(angle_deg)
     a = bond_nm * NM
     L, b = length_nm * NM, width_nm * NM
     if b < 2.0 * a:
@@ -204,20 +230,20 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
         raise AtomisticSetupError(f"grip_nm = {grip_nm!r}: must be <= half the ribbon length ({length_nm / 2:g} nm)")
     R = ribbon_rotation(angle_deg)[:2, :2]
     es, et = R[0], R[1]
-    shift = a if registry == "AB" else 0.0
 
-    # --- ribbon: window in (s, t) centred at the lattice origin.  The window's width is tuned so that
+    # --- ribbon: a window in (s, t) of the AA lattice (the same atoms for every stacking), then shifted by
+    # the stacking's (0, y) offset (module docstring).  The window's width is tuned so that
     # the ribbon's effective width N_C * A_atom / L (the width a continuum sheet of the same atom count
     # and length has) is nearest to b: a plain |t| <= b/2 cut loses up to a row on each edge.
     A_atom = 3.0 * math.sqrt(3.0) / 4.0 * a * a
     best = None
     for c in (0.0, 0.5 * a, a, 1.5 * a):      # the window centre: one row step is at most 1.5 a
         for k in range(-24, 25):
-            rib_k = _ribbon_sites(L, b + k * 0.05 * a, es, et, R, a, shift, c)
+            rib_k = _ribbon_sites(L, b + k * 0.05 * a, es, et, R, a, c)
             err = abs(len(rib_k) * A_atom / L - b)
             if best is None or err < best[0] - 1e-9:
                 best = (err, rib_k)
-    rib = best[1]
+    rib = best[1] + np.array([0.0, STACKING_SHIFT[registry] * a])
     if len(rib) < 4:
         raise AtomisticSetupError(f"ribbon {length_nm} x {width_nm} nm at {angle_deg} deg has no connected atoms")
     hyd = _edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen" else np.zeros((0, 2))

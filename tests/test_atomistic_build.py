@@ -7,8 +7,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from atomistic.analysis import binned_fields, lattice_period_nm, soliton
-from atomistic.build import (BOND_NM, CH_BOND_NM, build_system, registry_distances_nm, ribbon_rotation, to_ase,
-                             write_extxyz, write_lammps_data)
+from atomistic.build import (BOND_NM, CH_BOND_NM, build_system, registry_distances_nm, ribbon_rotation, shift_ribbon,
+                             start_stacking, to_ase, write_extxyz, write_lammps_data)
 from atomistic.errors import AtomisticSetupError
 
 A = BOND_NM
@@ -59,12 +59,53 @@ def test_zigzag_axis_is_paper_x():
 @pytest.mark.parametrize("angle", [0.0, 90.0, 13.9])
 def test_ab_registry_half_on_atoms_half_on_centres(angle):
     s = build_system(2.5, 1.0, angle)
+    assert s.registry == start_stacking(angle) and s.summary()["registry"] == s.registry
     d = registry_distances_nm(s)
     on_atom, on_centre = np.isclose(d, 0.0, atol=1e-9), np.isclose(d, A, atol=1e-9)
     assert np.all(on_atom | on_centre)                    # every atom is at an AB site
     assert abs(on_atom.sum() - on_centre.sum()) <= 2       # half and half (edges may leave one over)
     aa = registry_distances_nm(build_system(2.5, 1.0, angle, registry="AA"))
     assert np.allclose(aa, 0.0, atol=1e-9)
+
+
+def _axial_nm(angle):
+    return np.array([math.cos(math.radians(angle)), math.sin(math.radians(angle)), 0.0])
+
+
+def test_stacking_convention():
+    """The continuum's Eq. (3) convention: from the start, AA lies a along +y; 30 deg starts in BA, 90 deg in AB."""
+    assert [start_stacking(t) for t in (0.0, 30.0, 45.0, 60.0, 90.0, 120.0, 150.0, 13.9)] == \
+        ["AB", "BA", "BA", "AB", "AB", "AB", "BA", "BA"]
+    # AB is the AA ribbon shifted by (0, -a), BA by (0, +a): the same atoms, translated
+    aa = build_system(2.5, 1.0, 90.0, registry="AA")
+    for reg, dy in (("AB", -A), ("BA", A)):
+        s = build_system(2.5, 1.0, 90.0, registry=reg)
+        assert np.allclose(s.positions_nm[s.ribbon], aa.positions_nm[aa.ribbon] + [0.0, dy, 0.0], atol=1e-12)
+    # a +axial translation by a takes both armchair ribbons (30 and 90 deg) to AA (every atom over an atom)
+    # and by 2.5 a to SP; the zigzag one (0 deg) never passes AA
+    for angle in (30.0, 90.0, 150.0):
+        s = build_system(2.5, 1.0, angle)
+        assert np.allclose(registry_distances_nm(shift_ribbon(s, A * _axial_nm(angle))), 0.0, atol=1e-9)
+        sp = registry_distances_nm(shift_ribbon(s, 2.5 * A * _axial_nm(angle)))
+        assert np.all(np.isclose(sp, A / 2, atol=1e-9) | np.isclose(sp, math.sqrt(3) * A / 2, atol=1e-9))
+    z = build_system(2.5, 1.0, 0.0)
+    for k in range(1, 12):
+        assert registry_distances_nm(shift_ribbon(z, k * math.sqrt(3) * A / 12 * _axial_nm(0.0))).max() > 0.4 * A
+
+
+def test_armchair_30_and_90_are_the_same_ribbon():
+    """Cut around a hexagon centre, the 30 deg ribbon is the 90 deg one turned by -60 deg (and moved by a
+    lattice vector): the same atoms on the same landscape, so the two orientations are one scene."""
+    for edges in ("bare", "hydrogen"):
+        s90, s30 = build_system(3.0, 1.0, 90.0, edges=edges), build_system(3.0, 1.0, 30.0, edges=edges)
+        h = np.array([0.0, -A, 0.0])
+        turned = (s90.positions_nm[s90.ribbon] - h) @ ribbon_rotation(60.0).T + h
+        r30 = s30.positions_nm[s30.ribbon]
+        move = r30.mean(axis=0) - turned.mean(axis=0)
+        assert np.allclose(move, [math.sqrt(3) * A / 2, 1.5 * A, 0.0], atol=1e-12)     # the lattice vector a2
+        d, _ = cKDTree(r30).query(turned + move)
+        assert len(r30) == len(turned) and d.max() < 1e-12
+        assert s90.info == pytest.approx(s30.info)
 
 
 def test_hydrogen_edges():
@@ -191,3 +232,35 @@ def test_dump_reader_sorts_ids_keeps_steps_and_truncates(tmp_path):
     assert np.allclose(t.positions_A[3], [[-1, -2, 0.5], [1, 2, 3]])
     truncate_dump(path, 15)
     assert list(read_dump(path).steps) == [0, 10]
+
+
+def _rigid_axial_scan(angle, n=12, length_nm=2.5):
+    """KC energy (eV, from the start) of the built ribbon moved rigidly by k * 3a / n along +axial, k = 0..n."""
+    from atomistic.lammps_run import RibbonSimulation
+
+    s = build_system(length_nm, 1.0, angle, edges="hydrogen")
+    with RibbonSimulation(s) as sim:
+        x0 = sim.positions_A()
+        e = []
+        for k in range(n + 1):
+            x = x0.copy()
+            x[sim.ribbon_idx, 0] += k * 3.0 * A / n * 10.0       # LAMMPS runs in the ribbon frame: x is axial
+            sim.set_positions_A(x)
+            e.append(sim.evaluate()[0])
+    return np.array(e) - e[0], int((s.ribbon & (s.symbols == "C")).sum())
+
+
+@pytest.mark.lammps
+def test_armchair_pull_passes_aa_then_ba_then_sp_in_lammps():
+    """Real KC energies of a rigid +axial translation: AB -> AA (a, the largest) -> BA (2a) -> SP (2.5a) -> AB (3a),
+    the continuum's (Eq. 3, Fig. 6) sequence, for both armchair axes.
+
+    30 and 90 deg are the same ribbon up to a lattice vector (see the test above), so their profiles agree to
+    round-off: 1e-8 eV, the trimmed substrates (cut differently beyond the KC cutoff) contribute nothing."""
+    (e90, n), (e30, _) = _rigid_axial_scan(90.0), _rigid_axial_scan(30.0)
+    assert int(np.argmax(e90)) == 4                              # AA at u = a
+    assert 5e-3 < e90[4] / n < 2e-2                               # AA - AB: ~12.7 meV per C (CC.KC-full, taper)
+    assert abs(e90[8]) < 0.02 * e90[4]                            # BA is a minimum like AB (edges break the tie)
+    assert e90[9] > 0 and e90[10] > e90[9] > e90[8] and e90[10] > e90[11]   # SP at 2.5 a: the low barrier
+    assert e90[10] < 0.15 * e90[4]
+    assert np.abs(e30 - e90).max() < 1e-8
