@@ -142,7 +142,7 @@ class System:
 
     positions_nm: (n, 3); symbols: (n,) 'C'/'H'; mol_id: (n,) 1 ribbon, 2 substrate;
     s_nm: (n,) reference axial coordinate (0 = tail C, NaN on the substrate);
-    ribbon, substrate, grip, tail: (n,) bool masks; periodic_nm: in-plane box lengths
+    ribbon, substrate, grip, tail, midline: (n,) bool masks; periodic_nm: in-plane box lengths
     (paper frame) of a periodic substrate, or None for the trimmed one.
     """
 
@@ -162,6 +162,7 @@ class System:
     travel_nm: tuple[float, float, float]
     periodic_nm: tuple[float, float] | None = None
     info: dict = field(default_factory=dict)
+    midline: np.ndarray | None = None      # (n,) bool: the carbons whose lateral motion 'lateral = fixed' holds
 
     @property
     def ribbon(self) -> np.ndarray:
@@ -185,14 +186,17 @@ class System:
     def groups(self) -> dict:
         """1-based atom IDs (as in the data file) of the ribbon, substrate, grip and tail groups."""
         ids = np.arange(1, len(self.symbols) + 1)
-        return {name: ids[mask].tolist() for name, mask in
-                (("ribbon", self.ribbon), ("substrate", self.substrate), ("grip", self.grip), ("tail", self.tail))}
+        masks = [("ribbon", self.ribbon), ("substrate", self.substrate), ("grip", self.grip), ("tail", self.tail)]
+        if self.midline is not None:
+            masks.append(("midline", self.midline))
+        return {name: ids[mask].tolist() for name, mask in masks}
 
     def summary(self) -> dict:
         r = self.ribbon
         return {"n_atoms": int(len(self.symbols)), "n_ribbon": int(r.sum()),
                 "n_ribbon_C": int((r & (self.symbols == "C")).sum()), "n_ribbon_H": int((r & (self.symbols == "H")).sum()),
                 "n_substrate": int(self.substrate.sum()), "n_grip": int(self.grip.sum()), "n_tail": int(self.tail.sum()),
+                "n_midline": int(self.midline.sum()) if self.midline is not None else 0,
                 "angle_deg": self.angle_deg, "spacing_nm": self.spacing_nm, "bond_nm": self.bond_nm,
                 "length_nm": self.length_nm, "width_nm": self.width_nm, "edges": self.edges,
                 "registry": self.registry, "periodic_nm": self.periodic_nm, **self.info}
@@ -233,8 +237,9 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
 
     # --- ribbon: a window in (s, t) of the AA lattice (the same atoms for every stacking), then shifted by
     # the stacking's (0, y) offset (module docstring).  The window's width is tuned so that
-    # the ribbon's effective width N_C * A_atom / L (the width a continuum sheet of the same atom count
-    # and length has) is nearest to b: a plain |t| <= b/2 cut loses up to a row on each edge.
+    # N_C * A_atom / L (the width a continuum sheet of the same atom count and the nominal length has)
+    # is nearest to b: a plain |t| <= b/2 cut loses up to a row on each edge.  The width is quantised by
+    # rows, so the built ribbon's own effective width (recorded below) differs from b by up to half a row.
     A_atom = 3.0 * math.sqrt(3.0) / 4.0 * a * a
     best = None
     for c in (0.0, 0.5 * a, a, 1.5 * a):      # the window centre: one row step is at most 1.5 a
@@ -287,12 +292,35 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     grip = (mol == MOL_RIBBON) & (s_ref >= smax - grip_nm)
     tail = (mol == MOL_RIBBON) & (s_ref <= grip_nm)
     t_all = pos[:len(rib), :2] @ et
+    # The midline: one lateral line of carbons next to the ribbon's lateral centre, the carbons with
+    # 0 <= t - t_c <= 0.45 a (zigzag: one sub-row of the central chain; armchair: one dimer line).  Holding
+    # only their lateral motion fixes the ribbon's lateral rigid motion and in-plane bending, as the
+    # continuum's lateral constraint fixes its centreline, and leaves the Poisson contraction and REBO's
+    # internal relaxation free: a free-standing ribbon between rigid ends keeps its uniaxial stiffness
+    # (zigzag 260.7 N/m free, 260.7 midline held, 283 both sub-rows of the central chain, 348 every atom
+    # held; armchair 236.4, 236.7, 242.4, 262.4).
+    t_c = 0.5 * (t_all.min() + t_all.max())
+    t_rib = np.full(len(pos), np.nan)
+    t_rib[:len(rib)] = t_all
+    with np.errstate(invalid="ignore"):
+        midline = (t_rib >= t_c - 1e-9 * a) & (t_rib <= t_c + 0.45 * a / NM)
+    # The length the carbons represent: their axial extent plus one mean spacing of their distinct axial
+    # positions (each atom owns half a gap on either side).  Zigzag: sqrt(3) a / 2 = 0.123 nm (uniform);
+    # armchair: 3a / 4 = 0.107 nm (gaps a and a/2 alternate; where the window cuts the period the true end
+    # gap is a or a/2, so this is good to ~a/8 of L); chiral: the positions are dense and the spacing ~L/N_C.
+    # The effective width N_C A0 / L_built (A0 = 3 sqrt(3) a^2 / 4, one carbon's area) is the width of the
+    # continuum sheet with the same carbon count over the same length: what a matched continuum run uses.
+    levels = np.unique(np.round(sC - sC.min(), 9))
+    spacing = float(np.diff(levels).mean()) if len(levels) > 1 else 0.0
+    sg = s_ref[grip & (symbols == "C")]
     info = {"extent_s_nm": float(smax), "extent_t_nm": float(np.ptp(t_all)),
-            "effective_width_nm": float(len(rib) * A_atom / L / NM)}
+            "axial_spacing_nm": spacing, "built_length_nm": float(smax + spacing),
+            "effective_width_nm": float(len(rib) * A_atom / NM ** 2 / (smax + spacing)),
+            "grip_length_nm": float(np.ptp(sg) + spacing)}
     return System(positions_nm=pos, symbols=symbols, mol_id=mol, s_nm=s_ref, grip=grip, tail=tail,
                   angle_deg=float(angle_deg), spacing_nm=float(spacing_nm), bond_nm=float(bond_nm),
                   length_nm=float(length_nm), width_nm=float(width_nm), edges=edges, registry=registry,
-                  travel_nm=tuple(float(v) for v in travel_nm), periodic_nm=periodic_nm, info=info)
+                  travel_nm=tuple(float(v) for v in travel_nm), periodic_nm=periodic_nm, info=info, midline=midline)
 
 
 def registry_distances_nm(system: System) -> np.ndarray:

@@ -21,7 +21,8 @@ energy is minimised with
   * the grip's controlled component held (setforce 0) and, per mode, its other
     components held (peel-fixed; slide-lifted's height) or free but common to all grip
     atoms (fix aveforce: the grip moves as one rigid group);
-  * the scene constraints (lateral/normal fixed) applied to every ribbon atom.
+  * the scene constraints: lateral fixed holds the lateral motion of the grip and of one line of
+    carbons at the ribbon's centre (the continuum's centreline), normal fixed every atom's height.
 The force the grip applies to the ribbon is minus the total potential force on the grip
 atoms, read from the first setforce fix (its vector is the group's force before the fix
 acts).  Paper note: the paper's FE runs are dynamic-implicit with mass scaling (Sec. 4);
@@ -295,6 +296,7 @@ class RibbonSimulation:
                 f"group substrate id {_ranges(groups['substrate'])}",
                 f"group grip id {_ranges(groups['grip'])}",
                 f"group tail id {_ranges(groups['tail'])}",
+                *([f"group midline id {_ranges(groups['midline'])}"] if groups.get("midline") else []),
                 "group free subtract ribbon grip",
                 "neighbor 2.0 bin", "neigh_modify every 1 delay 0 check yes"]
         if interactions.exclude_substrate_pairs:
@@ -409,8 +411,13 @@ class QuasiStaticRun:
             grip = ["fix gsum grip setforce 0.0 NULL 0.0", "fix gave grip aveforce NULL 0.0 NULL"]
         cons = []
         if self.loading.lateral == "fixed":
-            cons.append("fix clat ribbon setforce NULL 0.0 NULL")
+            # the continuum's lateral constraint holds the centreline: hold the lateral motion of one line of
+            # carbons at the centre (System.midline) and of the rigid grip, not of every atom -- freezing every
+            # atom's lateral coordinate blocks the Poisson contraction and REBO's internal relaxation and
+            # stiffens the ribbon from the uniaxial ~261 to ~348 N/m (zigzag; see atomistic.build)
+            cons += ["fix clat midline setforce NULL 0.0 NULL", "fix clatg grip setforce NULL 0.0 NULL"]
         if self.loading.normal == "fixed":
+            # every atom's height: a flat sheet under in-plane load has no normal contraction to block
             cons.append("fix cnorm ribbon setforce NULL NULL 0.0")
         self.sim.commands(grip + cons)
         self._fixes = [c.split()[1] for c in grip + cons]

@@ -264,3 +264,28 @@ def test_armchair_pull_passes_aa_then_ba_then_sp_in_lammps():
     assert e90[9] > 0 and e90[10] > e90[9] > e90[8] and e90[10] > e90[11]   # SP at 2.5 a: the low barrier
     assert e90[10] < 0.15 * e90[4]
     assert np.abs(e30 - e90).max() < 1e-8
+
+
+@pytest.mark.parametrize("angle,row_nm", [(0.0, 1.5 * A), (90.0, math.sqrt(3) * A / 2)])
+def test_built_length_and_effective_width(angle, row_nm):
+    """N_C A0 / L_built is the width of the continuum sheet with the built ribbon's carbons: rows x row spacing
+    (zigzag chains 1.5 a apart, armchair dimer lines sqrt(3) a / 2), to within the ends' unequal rows."""
+    A0 = 3.0 * math.sqrt(3.0) / 4.0 * A * A
+    for L in (2.5, 5.0):
+        s = build_system(L, 1.0, angle, edges="hydrogen")
+        i = s.info
+        n_c = int((s.ribbon & (s.symbols == "C")).sum())
+        assert i["built_length_nm"] == pytest.approx(i["extent_s_nm"] + i["axial_spacing_nm"])
+        assert i["effective_width_nm"] * i["built_length_nm"] == pytest.approx(n_c * A0, rel=1e-12)
+        rows = round(i["extent_t_nm"] / row_nm) + 1
+        assert i["effective_width_nm"] == pytest.approx(rows * row_nm, rel=0.025 * 2.5 / L)
+        if angle == 0.0:
+            assert i["axial_spacing_nm"] == pytest.approx(math.sqrt(3) * A / 2, rel=1e-9)   # uniform along zigzag
+    # the issue's numbers: zigzag 1 nm, L = 5: five chains, 203 carbons = 1.0635 b L / A0, 41 axial positions
+    s = build_system(5.0, 1.0, 0.0, edges="hydrogen")
+    assert int((s.ribbon & (s.symbols == "C")).sum()) == 203
+    assert s.info["built_length_nm"] == pytest.approx(41 * math.sqrt(3) * A / 2, rel=1e-9)
+    # the grip's length is the axial span of its carbons plus the same spacing (the segment they stand for)
+    sg = s.s_nm[s.grip & (s.symbols == "C")]
+    assert s.info["grip_length_nm"] == pytest.approx(np.ptp(sg) + s.info["axial_spacing_nm"])
+    assert s.info["grip_length_nm"] == pytest.approx(5 * math.sqrt(3) * A / 2, rel=1e-9)   # 5 rows within 0.5 nm

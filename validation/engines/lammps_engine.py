@@ -168,6 +168,15 @@ def system_for(scene, opts: dict | None = None):
         raise SceneError(f"[atomistic] {exc}") from None
 
 
+def ribbon_record(system) -> dict:
+    """The built ribbon as a matched continuum run needs it (docs/scene.md, "The built ribbon")."""
+    i = system.info
+    return {"start_stacking": system.registry, "n_carbon": int((system.ribbon & (system.symbols == "C")).sum()),
+            "nominal_length_nm": system.length_nm, "nominal_width_nm": system.width_nm,
+            "axial_extent_nm": i["extent_s_nm"], "axial_spacing_nm": i["axial_spacing_nm"],
+            "built_length_nm": i["built_length_nm"], "effective_width_nm": i["effective_width_nm"]}
+
+
 def build(scene, out_dir) -> dict:
     """``gnrvdw build``: out_dir/structure.extxyz (paper frame), structure.data (ribbon frame), groups.json."""
     out = Path(out_dir)
@@ -287,12 +296,15 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
         "lammps_version": int(sim.lmp.version()), "lammps_module": getattr(lammps_module(), "__version__", ""),
         "nprocs": sim.nprocs,
         "atoms": system.summary(),
+        "ribbon": ribbon_record(system),
         "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
                        "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
                        "taper": opts["taper"], "edges": opts["edges"],
                        "hydrogen_interlayer": opts["hydrogen_interlayer"]},
         "minimiser": {**qs.describe(), "max_net_residual_force_nN": max_net},
-        "grip": {"grip_nm": opts["grip_nm"], "n_atoms": int(system.grip.sum()),
+        "grip": {"grip_nm": opts["grip_nm"], "grip_atoms": int(system.grip.sum()),
+                 "grip_carbons": int((system.grip & (system.symbols == "C")).sum()),
+                 "grip_length_nm": system.info["grip_length_nm"],
                  "conditions": {"peel": "controlled normal, in-plane free (rigid, fix aveforce)",
                                 "peel-fixed": "controlled normal, in-plane held",
                                 "slide": "controlled axial, lateral and normal free (rigid)",
