@@ -4,7 +4,12 @@ KC file), for 0, 30, 45 and 90 degrees: the same shape and amplitude.
 
 A rigid flat flake is where the two descriptions coincide exactly: each flake atom sees the atom-monolayer energy of
 the substrate, and the continuum's U per atom is that energy averaged over the two sublattices, so any difference is
-the interface fit itself plus the ribbon's edges (the continuum has none)."""
+the interface fit itself plus the ribbon's edges (the continuum has none).
+
+The ribbon is 0.8 nm wide so that its two sublattices hold the same number of atoms at every angle.  An extra atom
+on one sublattice adds half that atom's own corrugation, which the continuum (a sublattice-averaged areal density)
+cannot carry: measured on the 1 nm zigzag ribbon (5 chains, N_C odd), continuum / MD amplitude 1.026 at L = 3 nm
+(62 on-top, 61 hollow), 0.975 at L = 2.9 nm (56, 57), 1.016 at L = 5 nm (102, 101) -- a 1/N_C edge effect."""
 
 import math
 from pathlib import Path
@@ -20,10 +25,12 @@ A = 0.142
 
 
 def _md_profile(angle, u_nm):
-    from atomistic.build import KC_AB_SPACINGS_NM, build_system
+    from atomistic.build import KC_AB_SPACINGS_NM, build_system, registry_distances_nm
     from atomistic.lammps_run import RibbonSimulation
     spacing = KC_AB_SPACINGS_NM[("CC.KC-full", 1.6, True)]
-    s = build_system(3.0, 1.0, angle, edges="hydrogen", spacing_nm=spacing, travel_nm=(3 * A, 0.0, 0.0))
+    s = build_system(3.0, 0.8, angle, edges="hydrogen", spacing_nm=spacing, travel_nm=(3 * A, 0.0, 0.0))
+    d = registry_distances_nm(s)
+    assert np.isclose(d, 0.0, atol=1e-9).sum() == np.isclose(d, A, atol=1e-9).sum()  # balanced sublattices
     e = []
     with RibbonSimulation(s) as sim:
         x0 = sim.positions_A()
