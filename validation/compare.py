@@ -65,6 +65,15 @@ def _sha(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
+def _code_sha(*modules: str) -> str:
+    """Hash of the source of the modules that compute a fit: a changed fitting code is a new cache entry."""
+    import importlib.util  # noqa: PLC0415
+    h = hashlib.sha256()
+    for name in modules:
+        h.update(Path(importlib.util.find_spec(name).origin).read_bytes())
+    return h.hexdigest()[:10]
+
+
 def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
     """A docs/fits interface fit made with these settings (variant lammps, same cutoff and taper), or None."""
     for fit in sorted(BUNDLED_FITS.glob("interface_*/fit.json")):
@@ -83,7 +92,8 @@ def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
 def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: bool = False) -> tuple[InterfaceParams, str]:
     """The continuum interface fitted to a KC file as pair kolmogorov/crespi/full runs it; (params, source)."""
     settings = {"rcut_A": 10.0 * cutoff_nm, "taper": bool(taper)}
-    key = f"interface_{kc_file.name}_{_sha(kc_file)}_rc{settings['rcut_A']:g}_t{int(taper)}"
+    code = _code_sha("fitting.interface_fit", "fitting.dc", "continuum.potential", "continuum.parameters")
+    key = f"interface_{kc_file.name}_{_sha(kc_file)}_rc{settings['rcut_A']:g}_t{int(taper)}_{code}"
     cached = cache_dir() / "fits" / key / "interface.toml"
     if not cached.is_file():
         bundled = _bundled_interface(kc_file.name, settings)
@@ -108,7 +118,8 @@ def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: 
 
 def fitted_material(intralayer: str, intralayer_file: Path, *, progress: bool = False) -> tuple[MaterialParams, str]:
     """Et, nu, D of the MD ribbon's intralayer potential; (params, source)."""
-    key = f"elastic_{intralayer}_{intralayer_file.name}_{_sha(intralayer_file)}"
+    key = (f"elastic_{intralayer}_{intralayer_file.name}_{_sha(intralayer_file)}_"
+           f"{_code_sha('fitting.elastic', 'atomistic.elastic_runs')}")
     cached = cache_dir() / "fits" / key / "material.toml"
     if not cached.is_file():
         bundled = BUNDLED_FITS / f"elastic_{intralayer}" / "material.toml"
