@@ -85,6 +85,9 @@ class InterfaceParams(_TomlTable):
                        keep their meaning, while the normal stiffness becomes (40 eps0 + 72 curvature0) / (A0 z0^2).
                        Eq (2)'s 4-10 form fixes k_z z0^2 / Gamma0 = 40; KC-full gives 47 (16 A taper), 42 (no
                        taper), CH_taper.KC 36, so a fit near z0 needs this third term.
+    anharmonicity0_meV : U0 gains anharmonicity0 s^4 (1 - s^6)^3 / A0: zero value, slope and curvature at z0; it
+                       shapes U0 away from z0 (over z0 +- 0.3 A it cuts the misfit of KC-full's AB curve from 1.5 to
+                       0.14 meV per atom).
     epsilon1_s16_meV : U1 gains epsilon1_s16 s^16 / A0 (the same third power as the higher shells).
     harmonics        : number n of reciprocal-lattice shells (stars) in the registry (1 = Eq 3 only).
     shell_s4_meV, shell_s10_meV, shell_s16_meV : arrays of n - 1 numbers, the coefficients of s^4, s^10, s^16 in
@@ -100,6 +103,7 @@ class InterfaceParams(_TomlTable):
     z0_nm: float = 0.334
     bond_nm: float = 0.142
     curvature0_meV: float = 0.0
+    anharmonicity0_meV: float = 0.0
     epsilon1_s16_meV: float = 0.0
     harmonics: int = 1
     shell_s4_meV: tuple[float, ...] = ()
@@ -109,7 +113,7 @@ class InterfaceParams(_TomlTable):
     def __post_init__(self):
         for name in ("epsilon0_meV", "epsilon1_meV", "beta", "z0_nm", "bond_nm"):
             object.__setattr__(self, name, _check_number("interface", name, getattr(self, name)))
-        for name in ("curvature0_meV", "epsilon1_s16_meV"):
+        for name in ("curvature0_meV", "anharmonicity0_meV", "epsilon1_s16_meV"):
             object.__setattr__(self, name, _check_number("interface", name, getattr(self, name), positive=False))
         n = self.harmonics
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_HARMONICS:
@@ -131,7 +135,8 @@ class InterfaceParams(_TomlTable):
     @property
     def is_paper_form(self) -> bool:
         """True when U has the paper's form (Eqs 2-4): one shell, 4-10 powers only; the closed forms apply."""
-        return self.harmonics == 1 and self.curvature0_meV == 0.0 and self.epsilon1_s16_meV == 0.0
+        return (self.harmonics == 1 and self.curvature0_meV == 0.0 and self.anharmonicity0_meV == 0.0
+                and self.epsilon1_s16_meV == 0.0)
 
     def to_mapping(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
@@ -183,7 +188,7 @@ class MaterialParams(_TomlTable):
         return eV_per_nm2_from_N_per_m(self.youngs_2d_N_per_m)
 
 
-_OPTIONAL_KEYS = ("curvature0_meV", "epsilon1_s16_meV", "harmonics") + _SHELL_KEYS
+_OPTIONAL_KEYS = ("curvature0_meV", "anharmonicity0_meV", "epsilon1_s16_meV", "harmonics") + _SHELL_KEYS
 
 
 def load_parameter_file(path: str | Path) -> tuple[InterfaceParams | None, MaterialParams | None]:

@@ -11,7 +11,8 @@ The form, with ``s = z0 / (z0 + uz)`` and n = ``params.harmonics`` shells::
     U = U0(uz) + U1(uz) f(ux, uy) + sum_{k=2..n} U_k(uz) f_k(ux, uy)
 
 * ``U0``, ``U1`` and ``f`` are Eqs (2)-(4) (plus the optional third power of
-  :class:`~continuum.parameters.InterfaceParams`: ``curvature0_meV``, ``epsilon1_s16_meV``).
+  :class:`~continuum.parameters.InterfaceParams`: ``curvature0_meV``, ``anharmonicity0_meV``,
+  ``epsilon1_s16_meV``).
 * ``f_k`` is the k-th star of the substrate's reciprocal lattice (|G| = G1, sqrt3 G1,
   2 G1, sqrt7 G1, 3 G1, ...), ``f_k(u) = sum_{G in half-star k} [cos G.(u - u_AA) - cos G.(u_AB - u_AA)]``
   with u_AA = (0, a), u_AB = 0: zero at AB, periodic, and C3v-symmetric about AB (the
@@ -26,7 +27,9 @@ The form, with ``s = z0 / (z0 + uz)`` and n = ``params.harmonics`` shells::
   the small second shell), is linear in the coefficients (one least-squares solve per
   shell), and a single exponential cannot follow the sign change.  Likewise U0 gets
   ``curvature0 s^4 (1 - s^6)^2``: Eq (2) ties the normal stiffness to 40 Gamma0 / z0^2,
-  KC's is 47 Gamma0 / z0^2 (CC.KC-full, 16 A taper), 42 (no taper), 36 (CH_taper.KC).
+  KC's is 47 Gamma0 / z0^2 (CC.KC-full, 16 A taper), 42 (no taper), 36 (CH_taper.KC); and
+  ``anharmonicity0 s^4 (1 - s^6)^3`` (zero value, slope and curvature at z0) shapes it over the window:
+  KC-full's AB curve is then met within 0.14 meV per atom over z0 +- 0.3 A (1.5 meV without it).
 
 Frames.  The *substrate frame* is the paper's: x along a zigzag direction, y
 along an armchair direction, z normal.  A ribbon whose axis makes the angle
@@ -80,8 +83,9 @@ def _radial_cached(p: InterfaceParams):
     c1 = np.array([-e1, p.beta * e1, p.epsilon1_s16_meV * k])  # Eq (4) plus the s^16 term
     ck = np.stack([np.asarray(p.shell_s4_meV), np.asarray(p.shell_s10_meV),
                    np.asarray(p.shell_s16_meV)], axis=1) * k if p.harmonics > 1 else np.zeros((0, 3))
-    uses16 = bool(c0[2] != 0.0 or c1[2] != 0.0 or np.any(ck[:, 2] != 0.0))
-    return c0, c1, ck, uses16
+    uses22 = p.anharmonicity0_meV != 0.0
+    uses16 = bool(c0[2] != 0.0 or c1[2] != 0.0 or np.any(ck[:, 2] != 0.0) or uses22)
+    return c0, c1, ck, (uses16, uses22)
 
 
 def _radial(c, S, order, z0):
@@ -102,8 +106,9 @@ def _radial(c, S, order, z0):
     return v, d, d2
 
 
-def _powers(s, order, uses16):
-    """{p: s^p} for the powers U and its z-derivatives need."""
+def _powers(s, order, uses):
+    """{p: s^p} for the powers U and its z-derivatives need; uses = (s^16 terms, s^22 terms)."""
+    uses16, uses22 = uses
     s2 = s * s
     s4 = s2 * s2
     s5 = s4 * s
@@ -120,29 +125,43 @@ def _powers(s, order, uses16):
             S[17] = S[16] * s
         if order >= 2:
             S[18] = S[17] * s
+    if uses22:
+        S[22] = S[16] * s6
+        if order >= 1:
+            S[23] = S[22] * s
+        if order >= 2:
+            S[24] = S[23] * s
     return S
 
 
 def _U0_parts(p: InterfaceParams, S, order):
-    """U0 and its z-derivatives in Eq (2)'s factored form (plus curvature0 s^4 (1 - s^6)^2).
+    """U0 and its z-derivatives in Eq (2)'s factored form (plus curvature0 s^4 (1 - s^6)^2 and
+    anharmonicity0 s^4 (1 - s^6)^3).
 
     Factored so that the slope at s = 1 is exactly zero in floating point (s^5 - s^11), as Eq (8) writes it.
     """
     g0, z0 = p.gamma0_eV_per_nm2, p.z0_nm
     cu = p.curvature0_meV * MEV_IN_EV / p.cell_area_nm2
+    ca = p.anharmonicity0_meV * MEV_IN_EV / p.cell_area_nm2
     v = g0 * (2.0 / 3.0 * S[10] - 5.0 / 3.0 * S[4])
     if cu:
         v = v + cu * (S[4] - 2.0 * S[10] + S[16])
+    if ca:
+        v = v + ca * (S[4] - 3.0 * S[10] + 3.0 * S[16] - S[22])
     if order < 1:
         return v, None, None
     d = (20.0 * g0 / (3.0 * z0)) * (S[5] - S[11])
     if cu:
         d = d - (cu / z0) * (4.0 * S[5] - 20.0 * S[11] + 16.0 * S[17])
+    if ca:
+        d = d - (ca / z0) * (4.0 * S[5] - 30.0 * S[11] + 48.0 * S[17] - 22.0 * S[23])
     if order < 2:
         return v, d, None
     d2 = (-20.0 * g0 / (3.0 * z0 * z0)) * (5.0 * S[6] - 11.0 * S[12])
     if cu:
         d2 = d2 + (cu / z0**2) * (20.0 * S[6] - 220.0 * S[12] + 272.0 * S[18])
+    if ca:
+        d2 = d2 + (ca / z0**2) * (20.0 * S[6] - 330.0 * S[12] + 816.0 * S[18] - 506.0 * S[24])
     return v, d, d2
 
 
@@ -155,8 +174,8 @@ def U0(uz, p: InterfaceParams = _DEFAULT):
 
 def U1(uz, p: InterfaceParams = _DEFAULT):
     """Eq (4): first-shell corrugation amplitude vs normal separation (eV/nm^2)."""
-    _, c1, _, u16 = _radial_coefficients(p)
-    return _radial(c1, _powers(_s(uz, p), 0, u16), 0, p.z0_nm)[0]
+    _, c1, _, uses = _radial_coefficients(p)
+    return _radial(c1, _powers(_s(uz, p), 0, uses), 0, p.z0_nm)[0]
 
 
 def sigma0(uz, p: InterfaceParams = _DEFAULT):
@@ -166,14 +185,14 @@ def sigma0(uz, p: InterfaceParams = _DEFAULT):
 
 def sigma1(uz, p: InterfaceParams = _DEFAULT):
     """Eq (9): dU1/duz (eV/nm^3)."""
-    _, c1, _, u16 = _radial_coefficients(p)
-    return _radial(c1, _powers(_s(uz, p), 1, u16), 1, p.z0_nm)[1]
+    _, c1, _, uses = _radial_coefficients(p)
+    return _radial(c1, _powers(_s(uz, p), 1, uses), 1, p.z0_nm)[1]
 
 
 def shell_amplitudes(uz, p: InterfaceParams = _DEFAULT):
     """(..., n): U_1 .. U_n at uz (eV/nm^2)."""
-    _, c1, ck, u16 = _radial_coefficients(p)
-    S = _powers(_s(uz, p), 0, u16)
+    _, c1, ck, uses = _radial_coefficients(p)
+    S = _powers(_s(uz, p), 0, uses)
     out = [_radial(c1, S, 0, p.z0_nm)[0]] + [_radial(c, S, 0, p.z0_nm)[0] for c in ck]
     return np.stack(out, axis=-1)
 
@@ -244,9 +263,9 @@ def evaluate(u, p: InterfaceParams = _DEFAULT, order: int = 2):
     """
     u = np.asarray(u, dtype=float)
     ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
-    c0, c1, ck, u16 = _radial_coefficients(p)
+    c0, c1, ck, uses = _radial_coefficients(p)
     z0 = p.z0_nm
-    S = _powers(_s(uz, p), order, u16)
+    S = _powers(_s(uz, p), order, uses)
     V0, dV0, d2V0 = _U0_parts(p, S, order)
     V1, dV1, d2V1 = _radial(c1, S, order, z0)
     # Eq (3) in closed form, and its derivatives

@@ -501,9 +501,9 @@ def fit_shells(W: AtomMonolayer, n_shells: int, half_window_A: float = SHELL_HAL
     """z-forms of U0 and of the first n shells from the DC lattice sum over z0 +- half_window.
 
     U0: z0 and eps0 are the DC AB minimum and its depth, curvature0 matches the DC curvature there
-    (so adhesion, z0 and the normal stiffness are exact).  Each shell: (c4, c10, c16) of
-    c4 s^4 + c10 s^10 + c16 s^16 (s = z0/z) by least squares over the window, with the value at z0 held
-    exact (the in-plane checks are taken at z0).  Returns a dict (meV per atom, Angstrom) with residuals.
+    (so adhesion, z0 and the normal stiffness are exact), anharmonicity0 by least squares over the window.
+    Each shell: (c4, c10, c16) of c4 s^4 + c10 s^10 + c16 s^16 (s = z0/z) by least squares over the
+    window, with the value at z0 held exact (the in-plane checks are taken at z0).  Returns a dict (meV per atom, Angstrom) with residuals.
     """
     from scipy.optimize import minimize_scalar  # noqa: PLC0415
 
@@ -522,6 +522,9 @@ def fit_shells(W: AtomMonolayer, n_shells: int, half_window_A: float = SHELL_HAL
     curvature0 = (kzz * z0**2 - 40.0 * eps0) / 72.0           # k = (40 eps0 + 72 c) / z0^2
     s = z0 / z
     u0_model = eps0 * (-5.0 / 3.0 * s**4 + 2.0 / 3.0 * s**10) + curvature0 * s**4 * (1 - s**6) ** 2
+    g3 = s**4 * (1 - s**6) ** 3  # zero value, slope and curvature at z0: least squares over the window
+    anharmonicity0 = float(np.dot(g3, e_ab - u0_model) / np.dot(g3, g3))
+    u0_model = u0_model + anharmonicity0 * g3
     coef = np.empty((n_shells, 3))
     resid = []
     for k in range(n_shells):
@@ -533,7 +536,8 @@ def fit_shells(W: AtomMonolayer, n_shells: int, half_window_A: float = SHELL_HAL
         resid.append({"shell": k + 1, "G_over_G1": float(math.sqrt(levels[k])), "U_z0_meV": float(y[mid]),
                       "max_abs_meV": float(np.abs(fit - y).max()),
                       "max_rel": float(np.abs(fit - y).max() / max(np.abs(y).max(), 1e-30))})
-    return {"z0_A": z0, "epsilon0_meV": eps0, "curvature0_meV": curvature0, "coefficients_meV": coef,
+    return {"z0_A": z0, "epsilon0_meV": eps0, "curvature0_meV": curvature0, "anharmonicity0_meV": anharmonicity0,
+            "coefficients_meV": coef,
             "window_A": [float(z[0]), float(z[-1])], "n_z": n_z, "U0_max_abs_meV": float(np.abs(u0_model - e_ab).max()),
             "shell_residuals": resid, "shells_G2_over_G1sq": levels.tolist(), "bond_A": W.bond_A}
 
@@ -546,6 +550,7 @@ def params_from_shells(sh: dict, n: int) -> InterfaceParams:
         raise FitError(f"first shell s^4, s^10 coefficients {c[0, :2].tolist()} meV: need eps1 > 0 and beta > 1")
     return InterfaceParams(epsilon0_meV=sh["epsilon0_meV"], epsilon1_meV=eps1, beta=float(c[0, 1]) / eps1,
                            z0_nm=0.1 * sh["z0_A"], bond_nm=0.1 * sh["bond_A"], curvature0_meV=sh["curvature0_meV"],
+                           anharmonicity0_meV=sh["anharmonicity0_meV"],
                            epsilon1_s16_meV=float(c[0, 2]), harmonics=n,
                            shell_s4_meV=[float(v) for v in c[1:, 0]], shell_s10_meV=[float(v) for v in c[1:, 1]],
                            shell_s16_meV=[float(v) for v in c[1:, 2]])
@@ -870,10 +875,12 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
         source = "shell_fit"
         shells = {
             "z_form": "U_k(z) A0 = c4 s^4 + c10 s^10 + c16 s^16, s = z0 / z, value at z0 exact, least squares over "
-                      "the window; U0 = eps0 (-5/3 s^4 + 2/3 s^10) + curvature0 s^4 (1 - s^6)^2 with z0, eps0 and the "
-                      "curvature at z0 those of the DC AB curve",
+                      "the window; U0 = eps0 (-5/3 s^4 + 2/3 s^10) + curvature0 s^4 (1 - s^6)^2 + anharmonicity0 "
+                      "s^4 (1 - s^6)^3 with z0, eps0 and the curvature at z0 those of the DC AB curve, "
+                      "anharmonicity0 by least squares over the window",
             "window_A": sh["window_A"], "n_z": sh["n_z"], "z0_A": sh["z0_A"], "epsilon0_meV": sh["epsilon0_meV"],
-            "curvature0_meV": sh["curvature0_meV"], "U0_max_abs_error_over_window_meV": sh["U0_max_abs_meV"],
+            "curvature0_meV": sh["curvature0_meV"], "anharmonicity0_meV": sh["anharmonicity0_meV"],
+            "U0_max_abs_error_over_window_meV": sh["U0_max_abs_meV"],
             "harmonics": n, "harmonics_requested": harmonics, "tolerance": CHECK_TOLERANCE,
             "worst_check_rel_error_by_harmonics": {str(k): v for k, v in worst.items()},
             "shells": [{**r, "c4_meV": float(c[0]), "c10_meV": float(c[1]), "c16_meV": float(c[2])}

@@ -100,3 +100,4 @@ def test_cc_kc_full_md_fit_meets_every_check_within_2_percent(W_md):
     assert n >= 5  # one shell misses the AB well's shear stiffness by a factor 2.7
     assert worst[1] > 1.0
     assert max(r["max_rel"] for r in sh["shell_residuals"][:n]) < 0.02  # the z-forms over z0 +- 0.3 A
+    assert sh["U0_max_abs_meV"] < 0.3  # of a 36.7 meV well

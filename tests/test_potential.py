@@ -131,6 +131,7 @@ def test_interface_params_reject_bad_values():
 
 #: an 8-shell potential with KC-like amplitudes (meV per atom; shells 2..8) and the third powers in use
 IP8 = InterfaceParams(epsilon0_meV=36.7, epsilon1_meV=0.12, beta=26.0, z0_nm=0.3378, curvature0_meV=3.5,
+                      anharmonicity0_meV=-2.0,
                       epsilon1_s16_meV=0.2, harmonics=8,
                       shell_s4_meV=[0.05, -0.3, -0.05, 0.04, 0.06, 0.01, 0.004],
                       shell_s10_meV=[-0.1, 0.2, 0.03, -0.02, -0.04, -0.006, -0.002],
@@ -181,11 +182,17 @@ def test_shells_vanish_at_AB_and_shell_one_is_eq_3():
 
 
 def test_third_powers_keep_gamma0_and_z0_and_set_the_normal_stiffness():
+    """curvature0 sets k_z (40 eps0 + 72 curvature0) / (A0 z0^2); anharmonicity0 leaves it as it is."""
     _, grad, hess = P.evaluate(np.zeros(3), IP8)
     assert P.energy_density(np.zeros(3), IP8) == pytest.approx(-IP8.gamma0_eV_per_nm2, rel=1e-13)
     assert abs(grad[2]) < 1e-10 * IP8.gamma0_eV_per_nm2 / IP8.z0_nm
     kz = (40 * IP8.epsilon0_meV + 72 * IP8.curvature0_meV) * 1e-3 / IP8.cell_area_nm2 / IP8.z0_nm**2
     assert hess[2, 2] == pytest.approx(kz, rel=1e-12)
+    # the 0 / 60 degree (zigzag, lateral mirrored) equivalence holds for n shells too
+    s = np.linspace(-2, 2, 41)
+    u_rib = np.stack([s * A, 0.3 * s * A + 0.1 * A, 0.05 * np.cos(s)], -1)
+    E60 = InterfacePotential(IP8, 60.0).energy(u_rib)
+    np.testing.assert_allclose(E60, InterfacePotential(IP8, 0.0).energy(u_rib * [1, -1, 1]), rtol=1e-10, atol=1e-12)
 
 
 # --- the stacking convention -------------------------------------------------------------
