@@ -101,3 +101,11 @@ def test_cc_kc_full_md_fit_meets_every_check_within_2_percent(W_md):
     assert worst[1] > 1.0
     assert max(r["max_rel"] for r in sh["shell_residuals"][:n]) < 0.02  # the z-forms over z0 +- 0.3 A
     assert sh["U0_max_abs_meV"] < 0.3  # of a 36.7 meV well
+
+
+@pytest.mark.parametrize("value", ["99", "0", "many"])
+def test_cli_rejects_a_bad_harmonics_value_in_one_line(value, tmp_path, capsys):
+    from validation.cli import main
+    assert main(["fit", "interface", "--harmonics", value, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--harmonics" in err and len(err.splitlines()) == 1
