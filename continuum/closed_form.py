@@ -7,7 +7,7 @@ eV/nm^3.  ``b`` is the ribbon width and ``L`` its length, both in nm.
 
 One shell or n.  The closed forms of Secs 3 and 5 assume Eqs (2)-(4): one Fourier shell and the 4-10 powers
 (``InterfaceParams.is_paper_form``); for those parameters every function below is the paper's formula.  For
-an n-shell potential (``harmonics > 1``, or the third powers in use) the functions that have an exact
+an n-shell potential (``harmonics > 1``, or the terms beyond Eqs 2-4 in use) the functions that have an exact
 generalisation compute it from the actual landscape of :mod:`continuum.potential` instead of silently
 returning one-shell numbers:
 
@@ -101,7 +101,7 @@ def _dU_min_lateral(ip, delta, along_x: bool):
 def _needs_one_shell(ip: InterfaceParams, what: str):
     if not ip.is_paper_form:
         raise ParameterError(f"{what} is a closed form of the one-shell model (Eq 3); this interface has "
-                             f"harmonics = {ip.harmonics} (or the s^16 terms): use the ribbon solver")
+                             f"harmonics = {ip.harmonics} (or terms beyond Eqs 2-4): use the ribbon solver")
 
 
 def _positive(name, value):

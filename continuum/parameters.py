@@ -55,10 +55,8 @@ class _TomlTable:
         return dataclasses.replace(self, **changes)
 
 
-#: Largest number of reciprocal-lattice shells the interface may carry (|G| = 6 G1 at shell 19).
+#: Largest number of reciprocal-lattice shells the interface may carry (shell 19 has |G| = sqrt48 G1).
 MAX_HARMONICS = 19
-#: The powers of s = z0 / (z0 + uz) in the z-dependence of the higher shells (see InterfaceParams).
-SHELL_POWERS = (4, 10, 16)
 _SHELL_KEYS = ("shell_s4_meV", "shell_s10_meV", "shell_s16_meV")
 
 

@@ -68,24 +68,18 @@ def _s(uz, p: InterfaceParams):
 
 # --- the radial functions as coefficients of s^4, s^10, s^16 (eV/nm^2) ----------
 
-def _radial_coefficients(p: InterfaceParams):
-    """(c0, c1, ck): coefficients of (s^4, s^10, s^16) of U0, U1 and U_2..U_n ((n-1, 3)), eV/nm^2."""
-    return _radial_cached(p)
-
-
 @functools.lru_cache(maxsize=64)
-def _radial_cached(p: InterfaceParams):
+def _radial_coefficients(p: InterfaceParams):
+    """(c1, ck, uses): coefficients of (s^4, s^10, s^16) of U1 (3,) and of U_2..U_n (n-1, 3) in eV/nm^2, and
+    which powers beyond Eqs (2)-(4) are in use, (s^16, s^22).  U0 has its own factored form (:func:`_U0_parts`)."""
     k = MEV_IN_EV / p.cell_area_nm2
-    g0, cu = p.gamma0_eV_per_nm2, p.curvature0_meV * k
-    # Eq (2) plus curvature0 s^4 (1 - s^6)^2 = s^4 - 2 s^10 + s^16
-    c0 = np.array([-5.0 / 3.0 * g0 + cu, 2.0 / 3.0 * g0 - 2.0 * cu, cu])
     e1 = p.epsilon1_meV * k
     c1 = np.array([-e1, p.beta * e1, p.epsilon1_s16_meV * k])  # Eq (4) plus the s^16 term
     ck = np.stack([np.asarray(p.shell_s4_meV), np.asarray(p.shell_s10_meV),
                    np.asarray(p.shell_s16_meV)], axis=1) * k if p.harmonics > 1 else np.zeros((0, 3))
     uses22 = p.anharmonicity0_meV != 0.0
-    uses16 = bool(c0[2] != 0.0 or c1[2] != 0.0 or np.any(ck[:, 2] != 0.0) or uses22)
-    return c0, c1, ck, (uses16, uses22)
+    uses16 = bool(p.curvature0_meV != 0.0 or c1[2] != 0.0 or np.any(ck[:, 2] != 0.0) or uses22)
+    return c1, ck, (uses16, uses22)
 
 
 def _radial(c, S, order, z0):
@@ -169,29 +163,29 @@ def _U0_parts(p: InterfaceParams, S, order):
 
 def U0(uz, p: InterfaceParams = _DEFAULT):
     """Eq (2): AB-stacking energy per area vs normal separation (eV/nm^2)."""
-    return _U0_parts(p, _powers(_s(uz, p), 0, _radial_coefficients(p)[3]), 0)[0]
+    return _U0_parts(p, _powers(_s(uz, p), 0, _radial_coefficients(p)[2]), 0)[0]
 
 
 def U1(uz, p: InterfaceParams = _DEFAULT):
     """Eq (4): first-shell corrugation amplitude vs normal separation (eV/nm^2)."""
-    _, c1, _, uses = _radial_coefficients(p)
+    c1, _, uses = _radial_coefficients(p)
     return _radial(c1, _powers(_s(uz, p), 0, uses), 0, p.z0_nm)[0]
 
 
 def sigma0(uz, p: InterfaceParams = _DEFAULT):
     """Eq (8): dU0/duz (eV/nm^3)."""
-    return _U0_parts(p, _powers(_s(uz, p), 1, _radial_coefficients(p)[3]), 1)[1]
+    return _U0_parts(p, _powers(_s(uz, p), 1, _radial_coefficients(p)[2]), 1)[1]
 
 
 def sigma1(uz, p: InterfaceParams = _DEFAULT):
     """Eq (9): dU1/duz (eV/nm^3)."""
-    _, c1, _, uses = _radial_coefficients(p)
+    c1, _, uses = _radial_coefficients(p)
     return _radial(c1, _powers(_s(uz, p), 1, uses), 1, p.z0_nm)[1]
 
 
 def shell_amplitudes(uz, p: InterfaceParams = _DEFAULT):
     """(..., n): U_1 .. U_n at uz (eV/nm^2)."""
-    _, c1, ck, uses = _radial_coefficients(p)
+    c1, ck, uses = _radial_coefficients(p)
     S = _powers(_s(uz, p), 0, uses)
     out = [_radial(c1, S, 0, p.z0_nm)[0]] + [_radial(c, S, 0, p.z0_nm)[0] for c in ck]
     return np.stack(out, axis=-1)
@@ -263,7 +257,7 @@ def evaluate(u, p: InterfaceParams = _DEFAULT, order: int = 2):
     """
     u = np.asarray(u, dtype=float)
     ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
-    c0, c1, ck, uses = _radial_coefficients(p)
+    c1, ck, uses = _radial_coefficients(p)
     z0 = p.z0_nm
     S = _powers(_s(uz, p), order, uses)
     V0, dV0, d2V0 = _U0_parts(p, S, order)
