@@ -70,16 +70,14 @@ def _s(uz, p: InterfaceParams):
 
 @functools.lru_cache(maxsize=64)
 def _radial_coefficients(p: InterfaceParams):
-    """(c1, ck, uses): coefficients of (s^4, s^10, s^16) of U1 (3,) and of U_2..U_n (n-1, 3) in eV/nm^2, and
-    which powers beyond Eqs (2)-(4) are in use, (s^16, s^22).  U0 has its own factored form (:func:`_U0_parts`)."""
+    """(ck, uses): coefficients of (s^4, s^10, s^16) of U_2..U_n (n-1, 3) in eV/nm^2, and which powers
+    beyond Eqs (2)-(4) are in use, (s^16, s^22).  U0 and U1 have their own forms (:func:`_U0_parts`, :func:`_U1_parts`)."""
     k = MEV_IN_EV / p.cell_area_nm2
-    e1 = p.epsilon1_meV * k
-    c1 = np.array([-e1, p.beta * e1, p.epsilon1_s16_meV * k])  # Eq (4) plus the s^16 term
     ck = np.stack([np.asarray(p.shell_s4_meV), np.asarray(p.shell_s10_meV),
                    np.asarray(p.shell_s16_meV)], axis=1) * k if p.harmonics > 1 else np.zeros((0, 3))
     uses22 = p.anharmonicity0_meV != 0.0
-    uses16 = bool(p.curvature0_meV != 0.0 or c1[2] != 0.0 or np.any(ck[:, 2] != 0.0) or uses22)
-    return c1, ck, (uses16, uses22)
+    uses16 = bool(p.curvature0_meV != 0.0 or p.epsilon1_s16_meV != 0.0 or np.any(ck[:, 2] != 0.0) or uses22)
+    return ck, (uses16, uses22)
 
 
 def _radial(c, S, order, z0):
@@ -159,35 +157,57 @@ def _U0_parts(p: InterfaceParams, S, order):
     return v, d, d2
 
 
+def _U1_parts(p: InterfaceParams, S, order):
+    """U1 and its z-derivatives, Eqs (4) and (9) written as the paper writes them (plus epsilon1_s16 s^16).
+
+    The same floating-point operations as the fused model code this replaces, so the paper's model gives
+    today's numbers to the last bit (the adaptive load stepping notices round-off).
+    """
+    c1, z0, beta = p.epsilon1_meV * 1e-3 / p.cell_area_nm2, p.z0_nm, p.beta
+    c16 = p.epsilon1_s16_meV * MEV_IN_EV / p.cell_area_nm2
+    v = c1 * (beta * S[10] - S[4])
+    if c16:
+        v = v + c16 * S[16]
+    if order < 1:
+        return v, None, None
+    d = (c1 / z0) * (4.0 * S[5] - 10.0 * beta * S[11])
+    if c16:
+        d = d - (16.0 * c16 / z0) * S[17]
+    if order < 2:
+        return v, d, None
+    d2 = -(c1 / (z0 * z0)) * (20.0 * S[6] - 110.0 * beta * S[12])
+    if c16:
+        d2 = d2 + (272.0 * c16 / z0**2) * S[18]
+    return v, d, d2
+
+
 # --- normal parts, Eqs (2), (4), (8), (9) ---------------------------------------
 
 def U0(uz, p: InterfaceParams = _DEFAULT):
     """Eq (2): AB-stacking energy per area vs normal separation (eV/nm^2)."""
-    return _U0_parts(p, _powers(_s(uz, p), 0, _radial_coefficients(p)[2]), 0)[0]
+    return _U0_parts(p, _powers(_s(uz, p), 0, _radial_coefficients(p)[1]), 0)[0]
 
 
 def U1(uz, p: InterfaceParams = _DEFAULT):
     """Eq (4): first-shell corrugation amplitude vs normal separation (eV/nm^2)."""
-    c1, _, uses = _radial_coefficients(p)
-    return _radial(c1, _powers(_s(uz, p), 0, uses), 0, p.z0_nm)[0]
+    return _U1_parts(p, _powers(_s(uz, p), 0, _radial_coefficients(p)[1]), 0)[0]
 
 
 def sigma0(uz, p: InterfaceParams = _DEFAULT):
     """Eq (8): dU0/duz (eV/nm^3)."""
-    return _U0_parts(p, _powers(_s(uz, p), 1, _radial_coefficients(p)[2]), 1)[1]
+    return _U0_parts(p, _powers(_s(uz, p), 1, _radial_coefficients(p)[1]), 1)[1]
 
 
 def sigma1(uz, p: InterfaceParams = _DEFAULT):
     """Eq (9): dU1/duz (eV/nm^3)."""
-    c1, _, uses = _radial_coefficients(p)
-    return _radial(c1, _powers(_s(uz, p), 1, uses), 1, p.z0_nm)[1]
+    return _U1_parts(p, _powers(_s(uz, p), 1, _radial_coefficients(p)[1]), 1)[1]
 
 
 def shell_amplitudes(uz, p: InterfaceParams = _DEFAULT):
     """(..., n): U_1 .. U_n at uz (eV/nm^2)."""
-    c1, ck, uses = _radial_coefficients(p)
+    ck, uses = _radial_coefficients(p)
     S = _powers(_s(uz, p), 0, uses)
-    out = [_radial(c1, S, 0, p.z0_nm)[0]] + [_radial(c, S, 0, p.z0_nm)[0] for c in ck]
+    out = [_U1_parts(p, S, 0)[0]] + [_radial(c, S, 0, p.z0_nm)[0] for c in ck]
     return np.stack(out, axis=-1)
 
 
@@ -257,11 +277,11 @@ def evaluate(u, p: InterfaceParams = _DEFAULT, order: int = 2):
     """
     u = np.asarray(u, dtype=float)
     ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
-    c1, ck, uses = _radial_coefficients(p)
+    ck, uses = _radial_coefficients(p)
     z0 = p.z0_nm
     S = _powers(_s(uz, p), order, uses)
     V0, dV0, d2V0 = _U0_parts(p, S, order)
-    V1, dV1, d2V1 = _radial(c1, S, order, z0)
+    V1, dV1, d2V1 = _U1_parts(p, S, order)
     # Eq (3) in closed form, and its derivatives
     G = p.G1_per_nm
     ph = (0.5 * G) * (uy - p.bond_nm)

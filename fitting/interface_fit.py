@@ -942,7 +942,8 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
         "W1_alternative_forms": alt_effect,
         "direct_A9_fit": direct,
         "direct_A9_fit_z0_fixed_at_kc_z0": direct_fixed,
-        "interface_toml": {"source": source, **params.to_mapping()},
+        "interface_toml": {"source": source, "z_window_A": list(window_A) if shells is None else shells["window_A"],
+                           **params.to_mapping()},
         "checks": checks,
         "checks_reference": ref_src,
         "checks_definitions": {**CHECK_DEFINITIONS, "rel_error": "model / reference - 1", "model": "the written "
