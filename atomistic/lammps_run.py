@@ -392,7 +392,12 @@ class QuasiStaticRun:
 
     # --- fixes per phase ------------------------------------------------------------
     def _set_phase(self, phase: str) -> None:
-        """phase: 'relax' (grip free), 'lift' (grip held), 'load' (the mode's grip conditions)."""
+        """phase: 'relax' (grip and ribbon free), 'lift' (grip held), 'load' (the mode's grip conditions).
+
+        The scene constraints act in 'lift' and 'load' only: relaxed under them, the start was not an
+        equilibrium of the free ribbon -- the held atoms kept the forces of the built lattice (edge
+        relaxation), and the grip read them as a reaction at zero displacement (1.9 nN lateral in the L = 5 nm
+        constrained zigzag slide with every lateral coordinate held, 0.29 nN with the midline)."""
         if phase == self.phase:
             return
         # fixes act in the order they are defined: gsum first, so its vector is the grip's raw
@@ -410,13 +415,13 @@ class QuasiStaticRun:
         else:  # slide-lifted, after the lift: height held, lateral free
             grip = ["fix gsum grip setforce 0.0 NULL 0.0", "fix gave grip aveforce NULL 0.0 NULL"]
         cons = []
-        if self.loading.lateral == "fixed":
+        if self.loading.lateral == "fixed" and phase != "relax":
             # the continuum's lateral constraint holds the centreline: hold the lateral motion of one line of
             # carbons at the centre (System.midline) and of the rigid grip, not of every atom -- freezing every
             # atom's lateral coordinate blocks the Poisson contraction and REBO's internal relaxation and
             # stiffens the ribbon from the uniaxial ~261 to ~348 N/m (zigzag; see atomistic.build)
             cons += ["fix clat midline setforce NULL 0.0 NULL", "fix clatg grip setforce NULL 0.0 NULL"]
-        if self.loading.normal == "fixed":
+        if self.loading.normal == "fixed" and phase != "relax":
             # every atom's height: a flat sheet under in-plane load has no normal contraction to block
             cons.append("fix cnorm ribbon setforce NULL NULL 0.0")
         self.sim.commands(grip + cons)
@@ -478,7 +483,9 @@ class QuasiStaticRun:
         return res
 
     def relax(self) -> StepResult:
-        """Step 0: relax the flat AB start with the grip free; it is the reference of u and energy."""
+        """Step 0: relax the flat start (AB or BA) with the grip and the ribbon free, then minimise again under
+        the mode's grip conditions and the scene constraints (see ``_set_phase``); the relaxed state is the
+        reference of u and energy, and the reaction at zero displacement is only the minimiser's residual."""
         t = time.perf_counter()
         self._set_phase("relax")
         self.ref_A = self.sim.positions_A()

@@ -289,3 +289,47 @@ def test_built_length_and_effective_width(angle, row_nm):
     sg = s.s_nm[s.grip & (s.symbols == "C")]
     assert s.info["grip_length_nm"] == pytest.approx(np.ptp(sg) + s.info["axial_spacing_nm"])
     assert s.info["grip_length_nm"] == pytest.approx(5 * math.sqrt(3) * A / 2, rel=1e-9)   # 5 rows within 0.5 nm
+
+
+def _stretch_stiffness_N_per_m(angle, lateral, hold="midline", delta_nm=0.005):
+    """Axial stiffness of a free-standing ribbon (KC out of reach) between its rigid grip and a rigid tail held
+    axially, with the engine's own 'slide' fixes; hold='every' freezes every atom's lateral coordinate instead."""
+    from atomistic.lammps_run import Loading, QuasiStaticRun, RibbonSimulation
+
+    s = build_system(2.5, 1.0, angle, edges="hydrogen", spacing_nm=2.5, cutoff_nm=1.6)
+    load = Loading("slide", delta_nm, delta_nm, lateral=lateral, normal="fixed")
+    with RibbonSimulation(s) as sim:
+        qs = QuasiStaticRun(sim, load)
+        qs.relax()
+        sim.commands(["fix tsum tail setforce 0.0 NULL NULL"]
+                     + (["fix every ribbon setforce NULL 0.0 NULL"] if hold == "every" else []))
+        sim.command("minimize 0.0 1e-6 20000 200000")
+        f0 = qs._grip_force_nN()[0]
+        sim.command(f"displace_atoms grip move {delta_nm * 10:.10f} 0 0 units box")
+        sim.command("minimize 0.0 1e-6 20000 200000")
+        return (qs._grip_force_nN()[0] - f0) / delta_nm
+
+
+@pytest.mark.lammps
+@pytest.mark.parametrize("angle", [0.0, 90.0])
+def test_lateral_fixed_keeps_the_uniaxial_stiffness(angle):
+    """'lateral = fixed' holds the midline, as the continuum holds its centreline: the ribbon keeps its uniaxial
+    stretch stiffness (measured: zigzag -0.07 %, armchair +0.1 % at L = 5 nm), where freezing every atom's
+    lateral coordinate (the old meaning) blocks the Poisson contraction: +30 % zigzag, +9 % armchair."""
+    free = _stretch_stiffness_N_per_m(angle, "free")
+    held = _stretch_stiffness_N_per_m(angle, "fixed")
+    every = _stretch_stiffness_N_per_m(angle, "fixed", hold="every")
+    assert held == pytest.approx(free, rel=0.01)
+    assert every > 1.05 * free
+
+
+@pytest.mark.lammps
+def test_constrained_start_is_an_equilibrium():
+    """Relaxed free and then constrained, the start carries no reaction (it was 1.9 nN lateral at L = 5 when the
+    constraints acted during the relaxation)."""
+    from atomistic.lammps_run import Loading, QuasiStaticRun, RibbonSimulation
+
+    s = build_system(2.5, 1.0, 0.0, edges="hydrogen")
+    with RibbonSimulation(s) as sim:
+        r0 = QuasiStaticRun(sim, Loading("slide", 0.01, 0.01, lateral="fixed", normal="fixed")).relax()
+    assert np.abs(r0.force_nN).max() < 0.01          # nN; the slide's peak at this size is ~1 nN
