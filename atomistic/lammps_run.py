@@ -38,7 +38,8 @@ import os
 import re
 import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -175,7 +176,14 @@ class Minimiser:
 
 @dataclass(frozen=True)
 class Loading:
-    """Displacement control of the grip (see the module docstring)."""
+    """Displacement control of the grip (see the module docstring).
+
+    The first ``start_steps`` load steps are ``min(start_step_nm, step_nm)`` long (0: all steps ``step_nm``):
+    the initial stiffness is the tangent at zero displacement, read from the first points of the curve
+    (validation.metrics: at most 6 points within 10 % of the first peak's displacement), and the MD's
+    force-displacement is convex there (KC), so coarse first steps measure a secant instead -- L = 5 nm
+    constrained zigzag slide: 25.6 N/m from steps of 0.0125 nm, 15.1 from steps of 0.0025 nm.
+    """
 
     mode: str
     end_displacement_nm: float
@@ -183,6 +191,8 @@ class Loading:
     lift_nm: float = 0.0
     lateral: str = "free"
     normal: str = "free"
+    start_steps: int = 0
+    start_step_nm: float = 0.0
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -196,6 +206,18 @@ class Loading:
             raise AtomisticSetupError(f"normal = 'fixed' cannot be combined with mode = {self.mode!r}")
         if self.mode == "slide-lifted" and not self.lift_nm > 0:
             raise AtomisticSetupError(f"lift_nm = {self.lift_nm!r}: slide-lifted needs lift_nm > 0")
+        if not (isinstance(self.start_steps, int) and self.start_steps >= 0):
+            raise AtomisticSetupError(f"start_steps = {self.start_steps!r}: must be an integer >= 0")
+        if not self.start_step_nm >= 0:
+            raise AtomisticSetupError(f"start_step_nm = {self.start_step_nm!r}: must be >= 0")
+
+    @property
+    def _start(self) -> tuple[int, float]:
+        """(number of refined first steps, their length nm); (0, step_nm) when they are not shorter."""
+        h = self.start_step_nm
+        if self.start_steps and 0 < h < self.step_nm:
+            return self.start_steps, h
+        return 0, self.step_nm
 
     @property
     def controlled_axis(self) -> int:
@@ -203,10 +225,22 @@ class Loading:
 
     @property
     def n_steps(self) -> int:
-        return int(math.ceil(self.end_displacement_nm / self.step_nm - 1e-9))
+        n_s, h = self._start
+        if self.end_displacement_nm <= n_s * h:
+            return int(math.ceil(self.end_displacement_nm / h - 1e-9))
+        return n_s + int(math.ceil(self.end_displacement_nm / self.step_nm - 1e-9)) - self._start_grid_index
+
+    @property
+    def _start_grid_index(self) -> int:
+        """Index j of the last point j * step_nm of the regular grid that the refined start covers."""
+        n_s, h = self._start
+        return int(math.floor(n_s * h / self.step_nm + 1e-9))
 
     def displacement_nm(self, k: int) -> float:
-        return min(k * self.step_nm, self.end_displacement_nm)
+        """After the refined start the steps rejoin the regular grid j * step_nm (the same points as without it)."""
+        n_s, h = self._start
+        d = k * h if k <= n_s else (self._start_grid_index + k - n_s) * self.step_nm
+        return min(d, self.end_displacement_nm)
 
     @property
     def n_lift_steps(self) -> int:
@@ -376,11 +410,17 @@ class QuasiStaticRun:
     """
 
     def __init__(self, sim: RibbonSimulation, loading: Loading, minimiser: Minimiser = Minimiser(), *,
-                 slip_threshold_eV: float = 0.01):
+                 slip_threshold_eV: float = 0.01, start_ftol_eV_per_nm: float | None = None):
         self.sim = sim
         self.loading = loading
         self.minimiser = minimiser
         self.slip_threshold_eV = slip_threshold_eV
+        #: force tolerance of the relaxation and of the first ``loading.start_steps`` steps (None: the
+        #: minimiser's).  The grip force is a sum over the grip, and what the tolerance leaves on the free atoms
+        #: lags coherently along the soft sliding mode: at ftol 0.01 eV/nm the first steps of the L = 5 nm
+        #: constrained zigzag slide read +10 % (0.0437 vs 0.0398 nN at 0.0025 nm) and the initial stiffness
+        #: 16.7 N/m against 15.16 at 1e-4 eV/nm; 1e-3 eV/nm gives 15.06 (-0.7 %).
+        self.start_ftol_eV_per_nm = start_ftol_eV_per_nm
         self.axis = loading.controlled_axis
         self.ref_A: np.ndarray | None = None       # (n_atoms, 3) relaxed flat start
         self.energy_ref_eV = 0.0
@@ -427,6 +467,18 @@ class QuasiStaticRun:
         self.sim.commands(grip + cons)
         self._fixes = [c.split()[1] for c in grip + cons]
         self.phase = phase
+
+    @contextmanager
+    def _start_tolerance(self, k: int):
+        """The minimiser with the start tolerance while step k (0 = the relaxation) is one of the first steps."""
+        m = self.minimiser
+        tight = self.start_ftol_eV_per_nm
+        if tight is not None and k <= self.loading.start_steps and tight < m.ftol_eV_per_nm:
+            self.minimiser = replace(m, ftol_eV_per_nm=tight)
+        try:
+            yield
+        finally:
+            self.minimiser = m
 
     # --- one minimisation --------------------------------------------------------------
     def _largest_free_force(self, f: np.ndarray) -> float:
@@ -489,7 +541,8 @@ class QuasiStaticRun:
         t = time.perf_counter()
         self._set_phase("relax")
         self.ref_A = self.sim.positions_A()
-        iters, energy, f, fmax = self._minimise(0)
+        with self._start_tolerance(0):
+            iters, energy, f, fmax = self._minimise(0)
         self.ref_A = self.sim.positions_A()
         self.energy_ref_eV = energy
         if self.loading.mode == "slide-lifted":
@@ -502,7 +555,8 @@ class QuasiStaticRun:
                 it, energy, f, fmax = self._minimise(0)
                 iters += it
         self._set_phase("load")
-        it, energy, f, fmax = self._minimise(0)
+        with self._start_tolerance(0):
+            it, energy, f, fmax = self._minimise(0)
         iters += it
         self.prev = None
         return self._result(0, 0.0, iters, energy, f, fmax, time.perf_counter() - t)
@@ -514,7 +568,8 @@ class QuasiStaticRun:
         move = [0.0, 0.0, 0.0]
         move[self.axis] = (d - d_prev) * NM
         self.sim.command(f"displace_atoms grip move {move[0]:.10f} {move[1]:.10f} {move[2]:.10f} units box")
-        iters, energy, f, fmax = self._minimise(k)
+        with self._start_tolerance(k):
+            iters, energy, f, fmax = self._minimise(k)
         return self._result(k, d, iters, energy, f, fmax, time.perf_counter() - t)
 
     # --- checkpoints ------------------------------------------------------------------------

@@ -32,6 +32,7 @@ step_nm = 0.05
 [atomistic]
 grip_nm = 0.3
 restart_every = 2
+start_steps = 0
 [output]
 fields_every = 1
 """
@@ -51,6 +52,7 @@ lateral = "fixed"
 [atomistic]
 grip_nm = 0.3
 restart_every = 2
+start_steps = 0
 """
 
 

@@ -27,6 +27,10 @@
   substrate_margin_nm 0.2    substrate beyond footprint + cutoff + travel
   bin_nm            0.0      field bin length along the axis; 0 = one lattice period
   max_step_nm       0.05     largest load step (a bigger rigid grip jump breaks REBO bonds)
+  start_steps       6        the first load steps are start_step_nm long and minimised to start_ftol_eV_per_nm:
+  start_step_nm     0.0025   the initial stiffness is the tangent at the start of a convex curve, read from its
+  start_ftol_eV_per_nm 0.001 first <= 6 points (validation.metrics); start_steps 0 or start_step_nm 0 keep
+                             step_nm, start_ftol_eV_per_nm 0 keeps ftol_eV_per_nm (the relaxation uses it too)
 
 Only MPI rank 0 writes (recorder.writer); LAMMPS itself writes its dump on rank 0.
 """
@@ -56,11 +60,13 @@ DEFAULTS = {
     "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
+    "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"),
             "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none")}
-_INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every")
-_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV")
+_INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
+_INTS_ZERO_OK = ("start_steps",)
+_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "start_step_nm", "start_ftol_eV_per_nm")
 CHECKPOINT = "lammps_checkpoint.npz"
 DUMP = "dump.lammpstrj"
 
@@ -82,8 +88,9 @@ def parse_options(table: dict) -> dict:
             if not isinstance(value, str):
                 raise SceneError(f"[atomistic] {key} = {value!r}: must be a string (a potential file name or path)")
         elif key in _INTS:
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise SceneError(f"[atomistic] {key} = {value!r}: must be an integer >= 1")
+            low = 0 if key in _INTS_ZERO_OK else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be an integer >= {low}")
         else:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise SceneError(f"[atomistic] {key} = {value!r}: must be a number")
@@ -110,9 +117,10 @@ def _minimiser(opts: dict) -> Minimiser:
 
 
 def _loading(scene) -> Loading:
-    ld, c = scene.loading, scene.constraints
+    ld, c, opts = scene.loading, scene.constraints, scene.atomistic
     return Loading(mode=ld.mode, end_displacement_nm=ld.end_displacement_nm, step_nm=ld.step_nm,
-                   lift_nm=ld.lift_nm or 0.0, lateral=c.lateral, normal=c.normal)
+                   lift_nm=ld.lift_nm or 0.0, lateral=c.lateral, normal=c.normal,
+                   start_steps=opts["start_steps"], start_step_nm=opts["start_step_nm"])
 
 
 def _travel_nm(scene) -> tuple[float, float, float]:
@@ -225,7 +233,8 @@ def run(scene, recorder, *, progress: bool = True) -> dict:
 def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start) -> dict:
     out = Path(recorder.out_dir)
     writer = bool(recorder.writer) and sim.writer
-    qs = QuasiStaticRun(sim, loading, mini, slip_threshold_eV=opts["slip_threshold_eV"])
+    qs = QuasiStaticRun(sim, loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
+                        start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None)
     bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
     carbon = (system.symbols[sim.ribbon_idx] == "C")
     ckpt, dump = out / CHECKPOINT, out / DUMP
@@ -302,6 +311,9 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
                        "taper": opts["taper"], "edges": opts["edges"],
                        "hydrogen_interlayer": opts["hydrogen_interlayer"]},
         "minimiser": {**qs.describe(), "max_net_residual_force_nN": max_net},
+        "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
+                  "ftol_eV_per_nm": opts["start_ftol_eV_per_nm"] or opts["ftol_eV_per_nm"],
+                  "why": "the initial stiffness is the tangent of a convex curve at zero displacement"},
         "grip": {"grip_nm": opts["grip_nm"], "grip_atoms": int(system.grip.sum()),
                  "grip_carbons": int((system.grip & (system.symbols == "C")).sum()),
                  "grip_length_nm": system.info["grip_length_nm"],
