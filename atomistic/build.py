@@ -104,16 +104,18 @@ def _prune_dangling(xy: np.ndarray, bond: float) -> np.ndarray:
         keep[idx[bad]] = False
 
 
-def _edge_hydrogens(xy: np.ndarray, bond: float, ch: float) -> np.ndarray:
-    """(m, 2) H positions: one on every two-coordinated C, along the outward bisector."""
+def _edge_hydrogens(xy: np.ndarray, bond: float, ch: float) -> tuple[np.ndarray, np.ndarray]:
+    """((m, 2) H positions, (m,) index of each one's carbon): one H on every two-coordinated C, along the
+    outward bisector."""
     tree = cKDTree(xy)
-    out = []
+    out, parent = [], []
     for i, nbrs in enumerate(tree.query_ball_point(xy, 1.1 * bond)):
         nbrs = [j for j in nbrs if j != i]
         if len(nbrs) == 2:
             d = 2 * xy[i] - xy[nbrs[0]] - xy[nbrs[1]]
             out.append(xy[i] + ch * d / np.linalg.norm(d))
-    return np.array(out).reshape(-1, 2)
+            parent.append(i)
+    return np.array(out).reshape(-1, 2), np.array(parent, dtype=int)
 
 
 def _ribbon_sites(L, w, es, et, R, a, c=0.0) -> np.ndarray:
@@ -251,7 +253,8 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     rib = best[1] + np.array([0.0, STACKING_SHIFT[registry] * a])
     if len(rib) < 4:
         raise AtomisticSetupError(f"ribbon {length_nm} x {width_nm} nm at {angle_deg} deg has no connected atoms")
-    hyd = _edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen" else np.zeros((0, 2))
+    hyd, h_parent = (_edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen"
+                     else (np.zeros((0, 2)), np.zeros(0, dtype=int)))
 
     # --- substrate
     rib_all = np.vstack([rib, hyd])
@@ -289,8 +292,15 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     sC = s_all[: len(rib)]
     s_ref = np.where(mol == MOL_RIBBON, s_all - sC.min(), np.nan)
     smax = sC.max() - sC.min()
-    grip = (mol == MOL_RIBBON) & (s_ref >= smax - grip_nm)
-    tail = (mol == MOL_RIBBON) & (s_ref <= grip_nm)
+    # grip / tail: the carbons within grip_nm of the last / first carbon (1e-6 nm of slack so that a row
+    # lying on the boundary does not depend on round-off), and the H atoms of those carbons -- an H follows
+    # its carbon, even where a tilted edge bisector puts it across the boundary (chiral ribbons)
+    n_c = len(rib)
+    idx_h = n_c + np.arange(len(hyd))
+    grip, tail = np.zeros(len(pos), bool), np.zeros(len(pos), bool)
+    grip[:n_c] = sC - sC.min() >= smax - grip_nm - 1e-6
+    tail[:n_c] = sC - sC.min() <= grip_nm + 1e-6
+    grip[idx_h], tail[idx_h] = grip[h_parent], tail[h_parent]
     t_all = pos[:len(rib), :2] @ et
     # The midline: one lateral line of carbons next to the ribbon's lateral centre, the carbons with
     # 0 <= t - t_c <= 0.45 a (zigzag: one sub-row of the central chain; armchair: one dimer line).  Holding

@@ -349,3 +349,16 @@ def test_start_steps_refine_the_first_load_steps():
     assert plain.n_steps == 120 and plain.displacement_nm(7) == pytest.approx(0.0175)
     with pytest.raises(AtomisticSetupError, match="start_steps"):
         Loading("slide", 0.3, 0.0125, start_steps=-1)
+
+
+@pytest.mark.parametrize("angle", [0.0, 90.0, 13.9])
+def test_grip_is_whole_carbons_with_their_hydrogens(angle):
+    """The grip: every carbon within grip_nm of the last one, and exactly the H atoms bonded to them."""
+    s = build_system(3.0, 1.0, angle, edges="hydrogen", grip_nm=0.5)
+    C, H = s.ribbon & (s.symbols == "C"), s.ribbon & (s.symbols == "H")
+    sC = s.s_nm[C]
+    assert np.array_equal(s.grip[C], sC >= sC.max() - 0.5 - 1e-6)
+    tree = cKDTree(s.positions_nm[C])
+    _, parent = tree.query(s.positions_nm[H])                        # each H's carbon (0.109 nm away)
+    assert np.array_equal(s.grip[H], s.grip[C][parent]) and np.array_equal(s.tail[H], s.tail[C][parent])
+    assert s.info["grip_length_nm"] == pytest.approx(np.ptp(sC[s.grip[C]]) + s.info["axial_spacing_nm"])
