@@ -8,9 +8,19 @@ a1 = (sqrt(3) a, 0) and a2 = (sqrt(3) a / 2, 3 a / 2) with basis sites (0, 0) an
 ``graphene_nanoribbon`` would put the ribbon in the x-z plane along z; we build
 the lattice ourselves so that this module owns (and its tests check) the frame.
 
-AB (Bernal) registry: the ribbon layer is the substrate lattice shifted by
-(0, a); then half of its atoms sit over substrate atoms and half over hexagon
-centres (the u = 0 state of Eq. (1)).  AA (shift 0) is available for tests.
+Stacking convention (shared with the continuum's Eq. (3)): in the substrate frame the
+displacement u is measured from AB and the AA stacking is at u = (0, +a), so the ribbon
+layer of the AB start is the substrate lattice shifted by (0, -a) from AA; the other
+Bernal minimum BA is the shift (0, +a).  A +y pull of an armchair ribbon then passes
+AB -> AA (a) -> BA (2a) -> SP (2.5a) -> AB (3a), the sequence of the paper's Fig. 6.  In
+both minima half of the ribbon's atoms sit over substrate atoms and half over hexagon
+centres.  The start stacking of a ribbon whose axis is at theta from x is AB when
+sin(3 theta) <= 1e-9 and BA otherwise (:func:`start_stacking`): the landscape is C3v, not
+C6, so a 60 degree rotation of the axis maps AB to BA -- with this rule the armchair
+axes 30, 90 and 150 deg all reach AA a distance a along +axial, and the zigzag axes 0, 60
+and 120 deg see the same (mirror-symmetric) path.  The continuum implements the same
+rule by evaluating its landscape at theta + 180 deg where sin(3 theta) > 0.  AA
+(shift 0) is available for tests.
 
 The ribbon frame (LAMMPS runs in it, see :func:`ribbon_rotation`): axial e_s at
 ``angle_deg`` from x (0 zigzag, 90 armchair), lateral e_t = e_z x e_s, normal z.
@@ -42,6 +52,8 @@ KC_AB_SPACING_NM = 0.337770
 #: The same minimum for every (interlayer file, cutoff nm, taper) whose value is kept here (a test recomputes
 #: each); other options are scanned on first use.
 KC_AB_SPACINGS_NM = {("CC.KC-full", 1.6, True): KC_AB_SPACING_NM, ("CH_taper.KC", 1.6, True): 0.339370}
+#: y shift of the ribbon layer from the AA stacking, in units of the bond a (paper frame)
+STACKING_SHIFT = {"AA": 0.0, "AB": -1.0, "BA": 1.0}
 MOL_RIBBON, MOL_SUBSTRATE = 1, 2
 #: LAMMPS atom types: ribbon C, ribbon H, substrate C (always all three so pair_coeff maps are fixed)
 TYPE_C, TYPE_H, TYPE_SUB = 1, 2, 3
@@ -53,6 +65,11 @@ def ribbon_rotation(angle_deg: float) -> np.ndarray:
     """(3, 3) rotation R with rows (e_s, e_t, e_z): r_ribbon = R @ r_paper."""
     c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def start_stacking(angle_deg: float) -> str:
+    """'AB' or 'BA': the Bernal minimum a ribbon at angle_deg starts in (see the module docstring)."""
+    return "AB" if math.sin(3.0 * math.radians(angle_deg)) <= 1e-9 else "BA"
 
 
 def honeycomb(xlo: float, xhi: float, ylo: float, yhi: float, bond: float, shift_y: float = 0.0) -> np.ndarray:
@@ -87,25 +104,34 @@ def _prune_dangling(xy: np.ndarray, bond: float) -> np.ndarray:
         keep[idx[bad]] = False
 
 
-def _edge_hydrogens(xy: np.ndarray, bond: float, ch: float) -> np.ndarray:
-    """(m, 2) H positions: one on every two-coordinated C, along the outward bisector."""
+def _edge_hydrogens(xy: np.ndarray, bond: float, ch: float) -> tuple[np.ndarray, np.ndarray]:
+    """((m, 2) H positions, (m,) index of each one's carbon): one H on every two-coordinated C, along the
+    outward bisector."""
     tree = cKDTree(xy)
-    out = []
+    out, parent = [], []
     for i, nbrs in enumerate(tree.query_ball_point(xy, 1.1 * bond)):
         nbrs = [j for j in nbrs if j != i]
         if len(nbrs) == 2:
             d = 2 * xy[i] - xy[nbrs[0]] - xy[nbrs[1]]
             out.append(xy[i] + ch * d / np.linalg.norm(d))
-    return np.array(out).reshape(-1, 2)
+            parent.append(i)
+    return np.array(out).reshape(-1, 2), np.array(parent, dtype=int)
 
 
-def _ribbon_sites(L, w, es, et, R, a, shift, c=0.0) -> np.ndarray:
-    """(n, 2) ribbon-layer sites in the window -L/2 <= s < L/2, c - w/2 <= t < c + w/2, dangling atoms pruned."""
+def _ribbon_sites(L, w, es, et, R, a, c=0.0) -> np.ndarray:
+    """(n, 2) sites of the AA-stacked ribbon layer in the window -L/2 <= s < L/2, c - w/2 <= t < c + w/2
+    around the hexagon centre (0, -a), dangling atoms pruned.
+
+    Why a hexagon centre: a 60 degree rotation about it maps the lattice onto itself, so the ribbons cut at
+    theta and theta +- 60 deg are congruent -- with :func:`start_stacking` the 30 and 90 deg (armchair)
+    ribbons are the same ribbon on the same landscape, not two ribbons with different edges.
+    """
     off = 1e-3 * a  # keeps lattice sites off the window edges (no ties)
-    corners = np.array([[s, t] for s in (-L / 2, L / 2) for t in (c - w / 2, c + w / 2)]) @ R
+    h = np.array([0.0, -a])
+    corners = h + np.array([[s, t] for s in (-L / 2, L / 2) for t in (c - w / 2, c + w / 2)]) @ R
     sites = honeycomb(corners[:, 0].min() - 2 * a, corners[:, 0].max() + 2 * a, corners[:, 1].min() - 2 * a,
-                      corners[:, 1].max() + 2 * a, a, shift)
-    s_, t_ = sites @ es, sites @ et
+                      corners[:, 1].max() + 2 * a, a)
+    s_, t_ = (sites - h) @ es, (sites - h) @ et
     rib = sites[(s_ >= -L / 2 + off) & (s_ < L / 2 + off) & (t_ >= c - w / 2 + off) & (t_ < c + w / 2 + off)]
     if len(rib) == 0:
         return rib
@@ -118,7 +144,7 @@ class System:
 
     positions_nm: (n, 3); symbols: (n,) 'C'/'H'; mol_id: (n,) 1 ribbon, 2 substrate;
     s_nm: (n,) reference axial coordinate (0 = tail C, NaN on the substrate);
-    ribbon, substrate, grip, tail: (n,) bool masks; periodic_nm: in-plane box lengths
+    ribbon, substrate, grip, tail, midline: (n,) bool masks; periodic_nm: in-plane box lengths
     (paper frame) of a periodic substrate, or None for the trimmed one.
     """
 
@@ -138,6 +164,7 @@ class System:
     travel_nm: tuple[float, float, float]
     periodic_nm: tuple[float, float] | None = None
     info: dict = field(default_factory=dict)
+    midline: np.ndarray | None = None      # (n,) bool: the carbons whose lateral motion 'lateral = fixed' holds
 
     @property
     def ribbon(self) -> np.ndarray:
@@ -161,14 +188,17 @@ class System:
     def groups(self) -> dict:
         """1-based atom IDs (as in the data file) of the ribbon, substrate, grip and tail groups."""
         ids = np.arange(1, len(self.symbols) + 1)
-        return {name: ids[mask].tolist() for name, mask in
-                (("ribbon", self.ribbon), ("substrate", self.substrate), ("grip", self.grip), ("tail", self.tail))}
+        masks = [("ribbon", self.ribbon), ("substrate", self.substrate), ("grip", self.grip), ("tail", self.tail)]
+        if self.midline is not None:
+            masks.append(("midline", self.midline))
+        return {name: ids[mask].tolist() for name, mask in masks}
 
     def summary(self) -> dict:
         r = self.ribbon
         return {"n_atoms": int(len(self.symbols)), "n_ribbon": int(r.sum()),
                 "n_ribbon_C": int((r & (self.symbols == "C")).sum()), "n_ribbon_H": int((r & (self.symbols == "H")).sum()),
                 "n_substrate": int(self.substrate.sum()), "n_grip": int(self.grip.sum()), "n_tail": int(self.tail.sum()),
+                "n_midline": int(self.midline.sum()) if self.midline is not None else 0,
                 "angle_deg": self.angle_deg, "spacing_nm": self.spacing_nm, "bond_nm": self.bond_nm,
                 "length_nm": self.length_nm, "width_nm": self.width_nm, "edges": self.edges,
                 "registry": self.registry, "periodic_nm": self.periodic_nm, **self.info}
@@ -177,7 +207,7 @@ class System:
 def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, edges: str = "bare",
                  spacing_nm: float = KC_AB_SPACING_NM, bond_nm: float = BOND_NM, grip_nm: float = 0.5,
                  cutoff_nm: float = 1.6, travel_nm: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 margin_nm: float = 0.2, registry: str = "AB", periodic: bool = False) -> System:
+                 margin_nm: float = 0.2, registry: str = "auto", periodic: bool = False) -> System:
     """A ribbon of the given length and width on a substrate (see the module docstring).
 
     The ribbon is the set of ribbon-layer sites in the window 0 <= s < L, |t| <= b/2
@@ -194,8 +224,10 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
             raise AtomisticSetupError(f"{name} = {v!r}: must be a finite number > 0")
     if edges not in ("bare", "hydrogen"):
         raise AtomisticSetupError(f"edges = {edges!r}: allowed 'bare', 'hydrogen'")
-    if registry not in ("AB", "AA"):
-        raise AtomisticSetupError(f"registry = {registry!r}: allowed 'AB', 'AA'")
+    if registry not in ("auto", *STACKING_SHIFT):
+        raise AtomisticSetupError(f"registry = {registry!r}: allowed 'auto', 'AB', 'BA', 'AA'")
+    if registry == "auto":
+        registry = start_stacking(angle_deg)
     a = bond_nm * NM
     L, b = length_nm * NM, width_nm * NM
     if b < 2.0 * a:
@@ -204,23 +236,25 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
         raise AtomisticSetupError(f"grip_nm = {grip_nm!r}: must be <= half the ribbon length ({length_nm / 2:g} nm)")
     R = ribbon_rotation(angle_deg)[:2, :2]
     es, et = R[0], R[1]
-    shift = a if registry == "AB" else 0.0
 
-    # --- ribbon: window in (s, t) centred at the lattice origin.  The window's width is tuned so that
-    # the ribbon's effective width N_C * A_atom / L (the width a continuum sheet of the same atom count
-    # and length has) is nearest to b: a plain |t| <= b/2 cut loses up to a row on each edge.
+    # --- ribbon: a window in (s, t) of the AA lattice (the same atoms for every stacking), then shifted by
+    # the stacking's (0, y) offset (module docstring).  The window's width is tuned so that
+    # N_C * A_atom / L (the width a continuum sheet of the same atom count and the nominal length has)
+    # is nearest to b: a plain |t| <= b/2 cut loses up to a row on each edge.  The width is quantised by
+    # rows, so the built ribbon's own effective width (recorded below) differs from b by up to half a row.
     A_atom = 3.0 * math.sqrt(3.0) / 4.0 * a * a
     best = None
     for c in (0.0, 0.5 * a, a, 1.5 * a):      # the window centre: one row step is at most 1.5 a
         for k in range(-24, 25):
-            rib_k = _ribbon_sites(L, b + k * 0.05 * a, es, et, R, a, shift, c)
+            rib_k = _ribbon_sites(L, b + k * 0.05 * a, es, et, R, a, c)
             err = abs(len(rib_k) * A_atom / L - b)
             if best is None or err < best[0] - 1e-9:
                 best = (err, rib_k)
-    rib = best[1]
+    rib = best[1] + np.array([0.0, STACKING_SHIFT[registry] * a])
     if len(rib) < 4:
         raise AtomisticSetupError(f"ribbon {length_nm} x {width_nm} nm at {angle_deg} deg has no connected atoms")
-    hyd = _edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen" else np.zeros((0, 2))
+    hyd, h_parent = (_edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen"
+                     else (np.zeros((0, 2)), np.zeros(0, dtype=int)))
 
     # --- substrate
     rib_all = np.vstack([rib, hyd])
@@ -258,15 +292,45 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     sC = s_all[: len(rib)]
     s_ref = np.where(mol == MOL_RIBBON, s_all - sC.min(), np.nan)
     smax = sC.max() - sC.min()
-    grip = (mol == MOL_RIBBON) & (s_ref >= smax - grip_nm)
-    tail = (mol == MOL_RIBBON) & (s_ref <= grip_nm)
+    # grip / tail: the carbons within grip_nm of the last / first carbon (1e-6 nm of slack so that a row
+    # lying on the boundary does not depend on round-off), and the H atoms of those carbons -- an H follows
+    # its carbon, even where a tilted edge bisector puts it across the boundary (chiral ribbons)
+    n_c = len(rib)
+    idx_h = n_c + np.arange(len(hyd))
+    grip, tail = np.zeros(len(pos), bool), np.zeros(len(pos), bool)
+    grip[:n_c] = sC - sC.min() >= smax - grip_nm - 1e-6
+    tail[:n_c] = sC - sC.min() <= grip_nm + 1e-6
+    grip[idx_h], tail[idx_h] = grip[h_parent], tail[h_parent]
     t_all = pos[:len(rib), :2] @ et
+    # The midline: one lateral line of carbons next to the ribbon's lateral centre, the carbons with
+    # 0 <= t - t_c <= 0.45 a (zigzag: one sub-row of the central chain; armchair: one dimer line).  Holding
+    # only their lateral motion fixes the ribbon's lateral rigid motion and in-plane bending, as the
+    # continuum's lateral constraint fixes its centreline, and leaves the Poisson contraction and REBO's
+    # internal relaxation free: a free-standing ribbon between rigid ends keeps its uniaxial stiffness
+    # (zigzag 260.7 N/m free, 260.7 midline held, 283 both sub-rows of the central chain, 348 every atom
+    # held; armchair 236.4, 236.7, 242.4, 262.4).
+    t_c = 0.5 * (t_all.min() + t_all.max())
+    t_rib = np.full(len(pos), np.nan)
+    t_rib[:len(rib)] = t_all
+    with np.errstate(invalid="ignore"):
+        midline = (t_rib >= t_c - 1e-9 * a) & (t_rib <= t_c + 0.45 * a / NM)
+    # The length the carbons represent: their axial extent plus one mean spacing of their distinct axial
+    # positions (each atom owns half a gap on either side).  Zigzag: sqrt(3) a / 2 = 0.123 nm (uniform);
+    # armchair: 3a / 4 = 0.107 nm (gaps a and a/2 alternate; where the window cuts the period the true end
+    # gap is a or a/2, so this is good to ~a/8 of L); chiral: the positions are dense and the spacing ~L/N_C.
+    # The effective width N_C A0 / L_built (A0 = 3 sqrt(3) a^2 / 4, one carbon's area) is the width of the
+    # continuum sheet with the same carbon count over the same length: what a matched continuum run uses.
+    levels = np.unique(np.round(sC - sC.min(), 9))
+    spacing = float(np.diff(levels).mean()) if len(levels) > 1 else 0.0
+    sg = s_ref[grip & (symbols == "C")]
     info = {"extent_s_nm": float(smax), "extent_t_nm": float(np.ptp(t_all)),
-            "effective_width_nm": float(len(rib) * A_atom / L / NM)}
+            "axial_spacing_nm": spacing, "built_length_nm": float(smax + spacing),
+            "effective_width_nm": float(len(rib) * A_atom / NM ** 2 / (smax + spacing)),
+            "grip_length_nm": float(np.ptp(sg) + spacing)}
     return System(positions_nm=pos, symbols=symbols, mol_id=mol, s_nm=s_ref, grip=grip, tail=tail,
                   angle_deg=float(angle_deg), spacing_nm=float(spacing_nm), bond_nm=float(bond_nm),
                   length_nm=float(length_nm), width_nm=float(width_nm), edges=edges, registry=registry,
-                  travel_nm=tuple(float(v) for v in travel_nm), periodic_nm=periodic_nm, info=info)
+                  travel_nm=tuple(float(v) for v in travel_nm), periodic_nm=periodic_nm, info=info, midline=midline)
 
 
 def registry_distances_nm(system: System) -> np.ndarray:

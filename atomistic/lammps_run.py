@@ -21,7 +21,8 @@ energy is minimised with
   * the grip's controlled component held (setforce 0) and, per mode, its other
     components held (peel-fixed; slide-lifted's height) or free but common to all grip
     atoms (fix aveforce: the grip moves as one rigid group);
-  * the scene constraints (lateral/normal fixed) applied to every ribbon atom.
+  * the scene constraints: lateral fixed holds the lateral motion of the grip and of one line of
+    carbons at the ribbon's centre (the continuum's centreline), normal fixed every atom's height.
 The force the grip applies to the ribbon is minus the total potential force on the grip
 atoms, read from the first setforce fix (its vector is the group's force before the fix
 acts).  Paper note: the paper's FE runs are dynamic-implicit with mass scaling (Sec. 4);
@@ -37,7 +38,8 @@ import os
 import re
 import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -185,7 +187,14 @@ class Minimiser:
 
 @dataclass(frozen=True)
 class Loading:
-    """Displacement control of the grip (see the module docstring)."""
+    """Displacement control of the grip (see the module docstring).
+
+    The first ``start_steps`` load steps are ``min(start_step_nm, step_nm)`` long (0: all steps ``step_nm``):
+    the initial stiffness is the tangent at zero displacement, read from the first points of the curve
+    (validation.metrics: at most 6 points within 10 % of the first peak's displacement), and the MD's
+    force-displacement is convex there (KC), so coarse first steps measure a secant instead -- L = 5 nm
+    constrained zigzag slide: 25.6 N/m from steps of 0.0125 nm, 15.1 from steps of 0.0025 nm.
+    """
 
     mode: str
     end_displacement_nm: float
@@ -193,6 +202,8 @@ class Loading:
     lift_nm: float = 0.0
     lateral: str = "free"
     normal: str = "free"
+    start_steps: int = 0
+    start_step_nm: float = 0.0
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -206,6 +217,18 @@ class Loading:
             raise AtomisticSetupError(f"normal = 'fixed' cannot be combined with mode = {self.mode!r}")
         if self.mode == "slide-lifted" and not self.lift_nm > 0:
             raise AtomisticSetupError(f"lift_nm = {self.lift_nm!r}: slide-lifted needs lift_nm > 0")
+        if not (isinstance(self.start_steps, int) and self.start_steps >= 0):
+            raise AtomisticSetupError(f"start_steps = {self.start_steps!r}: must be an integer >= 0")
+        if not self.start_step_nm >= 0:
+            raise AtomisticSetupError(f"start_step_nm = {self.start_step_nm!r}: must be >= 0")
+
+    @property
+    def _start(self) -> tuple[int, float]:
+        """(number of refined first steps, their length nm); (0, step_nm) when they are not shorter."""
+        h = self.start_step_nm
+        if self.start_steps and 0 < h < self.step_nm:
+            return self.start_steps, h
+        return 0, self.step_nm
 
     @property
     def controlled_axis(self) -> int:
@@ -213,10 +236,22 @@ class Loading:
 
     @property
     def n_steps(self) -> int:
-        return int(math.ceil(self.end_displacement_nm / self.step_nm - 1e-9))
+        n_s, h = self._start
+        if self.end_displacement_nm <= n_s * h:
+            return int(math.ceil(self.end_displacement_nm / h - 1e-9))
+        return n_s + int(math.ceil(self.end_displacement_nm / self.step_nm - 1e-9)) - self._start_grid_index
+
+    @property
+    def _start_grid_index(self) -> int:
+        """Index j of the last point j * step_nm of the regular grid that the refined start covers."""
+        n_s, h = self._start
+        return int(math.floor(n_s * h / self.step_nm + 1e-9))
 
     def displacement_nm(self, k: int) -> float:
-        return min(k * self.step_nm, self.end_displacement_nm)
+        """After the refined start the steps rejoin the regular grid j * step_nm (the same points as without it)."""
+        n_s, h = self._start
+        d = k * h if k <= n_s else (self._start_grid_index + k - n_s) * self.step_nm
+        return min(d, self.end_displacement_nm)
 
     @property
     def n_lift_steps(self) -> int:
@@ -338,6 +373,7 @@ class RibbonSimulation:
                 f"group substrate id {_ranges(groups['substrate'])}",
                 f"group grip id {_ranges(groups['grip'])}",
                 f"group tail id {_ranges(groups['tail'])}",
+                *([f"group midline id {_ranges(groups['midline'])}"] if groups.get("midline") else []),
                 "group free subtract ribbon grip",
                 "neighbor 2.0 bin", "neigh_modify every 1 delay 0 check yes"]
         if interactions.exclude_substrate_pairs:
@@ -447,12 +483,18 @@ class QuasiStaticRun:
     """
 
     def __init__(self, sim: RibbonSimulation, loading: Loading, minimiser: Minimiser = Minimiser(), *,
-                 slip_threshold_eV: float = 0.01, predictor: str = "quadratic",
-                 adaptive: "AdaptiveSteps | None" = None):
+                 slip_threshold_eV: float = 0.01, start_ftol_eV_per_nm: float | None = None,
+                 predictor: str = "quadratic", adaptive: "AdaptiveSteps | None" = None):
         self.sim = sim
         self.loading = loading
         self.minimiser = minimiser
         self.slip_threshold_eV = slip_threshold_eV
+        #: force tolerance of the relaxation and of the first ``loading.start_steps`` steps (None: the
+        #: minimiser's).  The grip force is a sum over the grip, and what the tolerance leaves on the free atoms
+        #: lags coherently along the soft sliding mode: at ftol 0.01 eV/nm the first steps of the L = 5 nm
+        #: constrained zigzag slide read +10 % (0.0437 vs 0.0398 nN at 0.0025 nm) and the initial stiffness
+        #: 16.7 N/m against 15.16 at 1e-4 eV/nm; 1e-3 eV/nm gives 15.06 (-0.7 %).
+        self.start_ftol_eV_per_nm = start_ftol_eV_per_nm
         if predictor not in PREDICTORS:
             raise AtomisticSetupError(f"predictor = {predictor!r}: allowed {', '.join(map(repr, PREDICTORS))}")
         # the predictor extrapolates gathered (wrapped) coordinates: only for a non-periodic box
@@ -480,7 +522,12 @@ class QuasiStaticRun:
 
     # --- fixes per phase ------------------------------------------------------------
     def _set_phase(self, phase: str) -> None:
-        """phase: 'relax' (grip free), 'lift' (grip held), 'load' (the mode's grip conditions)."""
+        """phase: 'relax' (grip and ribbon free), 'lift' (grip held), 'load' (the mode's grip conditions).
+
+        The scene constraints act in 'lift' and 'load' only: relaxed under them, the start was not an
+        equilibrium of the free ribbon -- the held atoms kept the forces of the built lattice (edge
+        relaxation), and the grip read them as a reaction at zero displacement (1.9 nN lateral in the L = 5 nm
+        constrained zigzag slide with every lateral coordinate held, 0.29 nN with the midline)."""
         if phase == self.phase:
             return
         # fixes act in the order they are defined: gsum first, so its vector is the grip's raw
@@ -498,13 +545,30 @@ class QuasiStaticRun:
         else:  # slide-lifted, after the lift: height held, lateral free
             grip = ["fix gsum grip setforce 0.0 NULL 0.0", "fix gave grip aveforce NULL 0.0 NULL"]
         cons = []
-        if self.loading.lateral == "fixed":
-            cons.append("fix clat ribbon setforce NULL 0.0 NULL")
-        if self.loading.normal == "fixed":
+        if self.loading.lateral == "fixed" and phase != "relax":
+            # the continuum's lateral constraint holds the centreline: hold the lateral motion of one line of
+            # carbons at the centre (System.midline) and of the rigid grip, not of every atom -- freezing every
+            # atom's lateral coordinate blocks the Poisson contraction and REBO's internal relaxation and
+            # stiffens the ribbon from the uniaxial ~261 to ~348 N/m (zigzag; see atomistic.build)
+            cons += ["fix clat midline setforce NULL 0.0 NULL", "fix clatg grip setforce NULL 0.0 NULL"]
+        if self.loading.normal == "fixed" and phase != "relax":
+            # every atom's height: a flat sheet under in-plane load has no normal contraction to block
             cons.append("fix cnorm ribbon setforce NULL NULL 0.0")
         self.sim.commands(grip + cons)
         self._fixes = [c.split()[1] for c in grip + cons]
         self.phase = phase
+
+    @contextmanager
+    def _start_tolerance(self, k: int):
+        """The minimiser with the start tolerance while step k (0 = the relaxation) is one of the first steps."""
+        m = self.minimiser
+        tight = self.start_ftol_eV_per_nm
+        if tight is not None and k <= self.loading.start_steps and tight < m.ftol_eV_per_nm:
+            self.minimiser = replace(m, ftol_eV_per_nm=tight)
+        try:
+            yield
+        finally:
+            self.minimiser = m
 
     # --- one minimisation --------------------------------------------------------------
     def _largest_free_force(self, f: np.ndarray) -> float:
@@ -596,11 +660,14 @@ class QuasiStaticRun:
         return res
 
     def relax(self) -> StepResult:
-        """Step 0: relax the flat AB start with the grip free; it is the reference of u and energy."""
+        """Step 0: relax the flat start (AB or BA) with the grip and the ribbon free, then minimise again under
+        the mode's grip conditions and the scene constraints (see ``_set_phase``); the relaxed state is the
+        reference of u and energy, and the reaction at zero displacement is only the minimiser's residual."""
         t = time.perf_counter()
         self._set_phase("relax")
         self.ref_A = self.sim.positions_A()
-        iters, energy, f, fmax = self._minimise(0)
+        with self._start_tolerance(0):
+            iters, energy, f, fmax = self._minimise(0)
         self.ref_A = self.sim.positions_A()
         self.energy_ref_eV = energy
         if self.loading.mode == "slide-lifted":
@@ -613,13 +680,16 @@ class QuasiStaticRun:
                 it, energy, f, fmax = self._minimise(0)
                 iters += it
         self._set_phase("load")
-        it, energy, f, fmax = self._minimise(0)
+        with self._start_tolerance(0):
+            it, energy, f, fmax = self._minimise(0)
         iters += it
         self.prev = None
         return self._result(0, 0.0, iters, energy, f, fmax, time.perf_counter() - t)
 
-    def _trial(self, k: int, d_nm: float, max_iterations: int | None, predict: bool) -> tuple[StepResult, np.ndarray]:
-        """Minimise at grip displacement d_nm from the last accepted state; nothing is committed."""
+    def _trial(self, k: int, grid_k: int, d_nm: float, max_iterations: int | None,
+               predict: bool) -> tuple[StepResult, np.ndarray]:
+        """Minimise at grip displacement d_nm (grid point grid_k) from the last accepted state; nothing is
+        committed."""
         t = time.perf_counter()
         self._set_phase("load")
         dd = d_nm - self.prev.end_displacement_nm
@@ -631,7 +701,8 @@ class QuasiStaticRun:
         g = self.sim.grip_idx
         x[g, self.axis] = x0[g, self.axis] + dd * NM          # the grip's controlled component: exact
         self.sim.set_positions_A(x)
-        iters, energy, f, fmax = self._minimise(k, max_iterations)
+        with self._start_tolerance(grid_k):
+            iters, energy, f, fmax = self._minimise(k, max_iterations)
         return self._measure(k, d_nm, iters, energy, f, fmax, time.perf_counter() - t)
 
     def _extrapolate(self, values: list, d_nm: float):
@@ -651,23 +722,24 @@ class QuasiStaticRun:
         # the history is restarted by a slip: the increment of a jump says nothing about the next branch
         return self._order > 0 and len(self._hist) >= 2
 
-    def _settle(self, k: int, d_nm: float) -> StepResult:
+    def _settle(self, k: int, grid_k: int) -> StepResult:
         """The accepted result of one step to d_nm (no cap).  A predicted step that slips is redone from
         the last equilibrium with only the grip moved: near a fold the predictor could carry the state
         into another basin while the current branch still exists, and the plain start is the one a
         fixed-step run without predictor uses, so the slip lands on the same branch end."""
+        d_nm = self.loading.displacement_nm(grid_k)
         pred = self._can_predict()
-        res, x = self._trial(k, d_nm, None, pred)
+        res, x = self._trial(k, grid_k, d_nm, None, pred)
         if pred and res.slip:
             first = res
-            res, x = self._trial(k, d_nm, None, False)
+            res, x = self._trial(k, grid_k, d_nm, None, False)
             res.iterations += first.iterations
         res.force_calls = self.sim.force_calls - self._calls_mark
         return self._commit(res, x)
 
     def step(self, k: int) -> StepResult:
         """Load step k of the scene's grid (after step k - 1 or a restore at it)."""
-        res = self._settle(k, self.loading.displacement_nm(k))
+        res = self._settle(k, k)
         self.grid_index = k
         return res
 
@@ -679,8 +751,8 @@ class QuasiStaticRun:
         """The next accepted load step: one grid step, or with ``adaptive`` m grid steps (m a power of 2).
 
         A long trial (m > 1) is rejected and halved when it does not converge within its iteration cap,
-        releases more than slip_threshold_eV, or its grip force departs from the secant extrapolation
-        of the last two accepted forces by more than ``force_tol_nN``; at m = 1 the step is taken as the
+        releases more than slip_threshold_eV, its controlled force turns inside it, or its grip force departs
+        from the secant extrapolation of the last two accepted forces by more than ``force_tol_nN``; at m = 1 the step is taken as the
         fixed-step run takes it, so a slip lands on the same grid point (within one scene step).  After a
         rejection the step does not grow; after a slip it restarts at one grid step; it doubles after
         ``grow_after`` accepted steps in a row.
@@ -692,13 +764,14 @@ class QuasiStaticRun:
         i = self.grid_index
         if ad is None:
             return self.step(i + 1)
-        m = min(self.m_try, self.loading.n_steps - i)
+        # the refined first steps (Loading.start_steps) are all kept: they carry the initial stiffness
+        m = 1 if i < self.loading._start[0] else min(self.m_try, self.loading.n_steps - i)
         iters, rejected = 0, False
         while m > 1:
             d = self.loading.displacement_nm(i + m)
             pred = self._can_predict()
             cap = max(ad.min_trial_iterations, int(ad.trial_iteration_factor * max(self.prev.iterations, 1)))
-            res, x = self._trial(k, d, cap, pred)
+            res, x = self._trial(k, i + m, d, cap, pred)
             iters += res.iterations
             ok = res.converged and not res.slip
             if ok and len(self._hist) >= 2:
@@ -717,7 +790,7 @@ class QuasiStaticRun:
             rejected = True
             m //= 2
         else:
-            res = self._settle(k, self.loading.displacement_nm(i + 1))
+            res = self._settle(k, i + 1)
             res.iterations += iters
             m = 1
         self.grid_index = i + m

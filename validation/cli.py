@@ -73,12 +73,27 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def _check_out_dir(out: str) -> None:
+    """--out must be a folder we can write (an existing one, or one we can create)."""
+    import os  # noqa: PLC0415
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"--out {out!r} is a file, not a folder")
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise UsageError(f"--out {out!r}: {str(probe)!r} is not writable")
+
+
 def cmd_run(args) -> int:
-    from .engines import adapter  # noqa: PLC0415
+    from .engines import adapter, check  # noqa: PLC0415
     from .recorder import RunRecorder  # noqa: PLC0415
     from .scene import load_scene  # noqa: PLC0415
     scene = load_scene(args.scene)
     engine = adapter(args.engine)
+    _check_out_dir(args.out)
+    check(args.engine, scene)  # the engine's own limits, before the recorder touches the output folder
     writer = _mpi_rank() == 0
     recorder = RunRecorder(args.out, scene, args.engine, resume=args.resume, writer=writer)
     t0 = time.perf_counter()
@@ -90,6 +105,18 @@ def cmd_run(args) -> int:
         print(f"{scene.name}: {args.engine} ({model.get('fidelity', '')}), {recorder.n_steps} steps in {wall:.2f} s; "
               f"peak {m['peak_force_nN']:.4g} nN, initial stiffness {m['initial_stiffness_N_per_m']} N/m "
               f"-> {Path(args.out) / 'result.json'}")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare, summary_lines  # noqa: PLC0415
+    engines = tuple(e.strip() for e in args.engines.split(",") if e.strip())
+    if args.np < 1:
+        raise UsageError(f"--np = {args.np}: must be an integer >= 1")
+    out = compare(args.scene, args.out, engines=engines, np_=args.np, progress=not args.no_progress)
+    verdict = {True: "agree within the tolerances", False: "DISAGREE", None: "ran"}[out.get("passed")]
+    print(f"{out['scene']['name']}: continuum vs MD {verdict} -> {Path(args.out) / 'compare.json'}")
+    print("\n".join(summary_lines(out)))
     return 0
 
 
@@ -114,6 +141,18 @@ def cmd_build(args) -> int:
     return 0
 
 
+def _harmonics(text: str):
+    if text == "auto":
+        return "auto"
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if not 1 <= n <= 13:
+        raise argparse.ArgumentTypeError(f"--harmonics {text!r}: allowed: auto or an integer from 1 to 13")
+    return n
+
+
 def cmd_fit(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -121,7 +160,8 @@ def cmd_fit(args) -> int:
         from fitting.interface_fit import fit_interface  # noqa: PLC0415
         summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress,
                                 lammps_rcut_A=None if args.cutoff_nm is None else 10.0 * args.cutoff_nm,
-                                lammps_taper=None if args.taper is None else bool(args.taper))
+                                lammps_taper=None if args.taper is None else bool(args.taper),
+                                harmonics=args.harmonics)
         toml_name = "interface.toml"
     else:
         from fitting.elastic import fit_elastic  # noqa: PLC0415
@@ -159,6 +199,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
 
+    c = sub.add_parser("compare", help="run a scene with the continuum and LAMMPS engines on matched terms")
+    c.add_argument("scene", metavar="SCENE.toml")
+    c.add_argument("--out", required=True, metavar="DIR")
+    c.add_argument("--engines", default="continuum,lammps", help="comma-separated (default continuum,lammps)")
+    c.add_argument("--np", type=int, default=1, help="MPI ranks for the LAMMPS run (default 1)")
+    c.add_argument("--no-progress", action="store_true")
+    c.set_defaults(func=cmd_compare)
+
     b = sub.add_parser("build", help="build the atomistic structure of a scene (extxyz + LAMMPS data)")
     b.add_argument("scene", metavar="SCENE.toml")
     b.add_argument("--out", required=True, metavar="DIR")
@@ -173,6 +221,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help="kolmogorov/crespi/full cutoff for the lammps variant and the LAMMPS references (default 1.6)")
     fi.add_argument("--taper", type=int, choices=(0, 1), default=None,
                     help="its taper flag (default 0, the pair style's; CH_taper.KC was parametrised with 1, and `gnrvdw run --engine lammps` uses 1 unless the scene says taper = false)")
+    fi.add_argument("--harmonics", type=_harmonics, default=None, metavar="auto|N",
+                    help="reciprocal-lattice shells of the written potential: 'auto' (the fewest whose checks are "
+                         "within 2 %%), or N (1-13), z-forms fitted near z0; default: the paper's one-shell "
+                         "direct A9 fit over 3-5 A")
     fi.add_argument("--out", required=True, metavar="DIR")
     fi.add_argument("--no-progress", action="store_true")
     fi.set_defaults(func=cmd_fit)
@@ -188,10 +240,17 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)
+    except BrokenPipeError:  # `gnrvdw analytic --json | head`: the reader left, nothing is wrong
+        import os  # noqa: PLC0415
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (UsageError, ParameterError, FileNotFoundError) as exc:
         print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except ValueError as exc:  # SceneError, AtomisticSetupError, FitError: set-up failures
+        print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except PermissionError as exc:  # an output folder we may not write: refused input, not a failed run
         print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

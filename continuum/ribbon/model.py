@@ -45,7 +45,6 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
-from .. import potential as _pot
 from ..potential import InterfacePotential
 
 FIELDS = ("axial", "lateral", "normal")
@@ -67,6 +66,12 @@ class RibbonSpec:
                  A free end rotation lets the armchair ribbon leave the straight path earlier: its
                  unconstrained peak drops from 0.457 to 0.411 F_y^max (paper: 0.458).  See
                  ``plan.grip_clamps_rotation_for`` for which loading modes use it.
+    grip_nm    : length of a rigid, flat grip segment at the pulled end (0: the grip holds the end node only).
+                 Every node within ``grip_nm`` of the end translates with the end node (no stretch, no bending,
+                 no rotation inside it), as the MD grip does: a rigid patch of the atoms within ``grip_nm`` of the
+                 end.  For a peel this clamps the end's slope, which changes the physics: a semi-infinite
+                 elastica on the linearised foundation (Eq 12) with a guided end and a rigid flat segment of length
+                 g has K_z = k_z b (g + lambda_z), against Eq 14's 1/2 k_z lambda_z b for the free end.
     """
 
     length_nm: float
@@ -80,6 +85,7 @@ class RibbonSpec:
     gauss_axis: int = 2
     gauss_width: int | None = None  # None: 3 with a lateral field, else 1
     grip_clamps_rotation: bool = True
+    grip_nm: float = 0.0
 
     def __post_init__(self):
         nodes = np.asarray(self.nodes_nm, dtype=float)
@@ -88,6 +94,8 @@ class RibbonSpec:
             raise ParameterError(f"length_nm = {self.length_nm!r}: must be > 0")
         if not (self.width_nm > 0):
             raise ParameterError(f"width_nm = {self.width_nm!r}: must be > 0")
+        if not (self.grip_nm >= 0 and np.isfinite(self.grip_nm)):
+            raise ParameterError(f"[continuum] grip_nm = {self.grip_nm!r}: must be >= 0")
         if nodes.ndim != 1 or nodes.size < 3 or np.any(np.diff(nodes) <= 0):
             raise ParameterError("nodes_nm: must be an increasing array of >= 3 positions")
         if abs(nodes[0]) > 1e-12 or abs(nodes[-1] - self.length_nm) > 1e-9 * self.length_nm:
@@ -139,24 +147,40 @@ class RibbonModel:
         self.EI_in = mp.youngs_2d_eV_per_nm2 * b**3 / 12.0
         self.DB = mp.bending_eV * b
         self.pot = InterfacePotential(ip, spec.angle_deg)
-        R = _pot.rotation(spec.angle_deg)
-        self._R = None if np.allclose(R, np.eye(3), atol=1e-15) else R
-        self._c1 = ip.epsilon1_meV * 1e-3 / ip.cell_area_nm2  # eps1 / A0, Eq (4)
         self.has = {f: (f in spec.fields) for f in FIELDS}
 
         # full -> reduced index map.  ``owner`` maps every full dof to the dof whose value it takes: itself,
-        # except the lateral of node n-2 when the grip clamps the end rotation (it follows the end node's).
+        # except the dofs the grip carries along with the end node: the lateral of node n-2 when the grip clamps
+        # the end rotation, and every component of the nodes inside a rigid grip segment (``grip_nm``).
         free = np.zeros((n, 3), dtype=bool)
         for f in spec.fields:
             free[:, _COMP[f]] = True
         self.pres_comp = np.array(sorted(_COMP[f] for f in spec.prescribed), dtype=int)
         free[n - 1, self.pres_comp] = False
         owner = np.arange(3 * n)
-        self._tied = bool(spec.grip_clamps_rotation and self.has["lateral"])
-        self._lat_prev, self._lat_end = 3 * (n - 2) + 1, 3 * (n - 1) + 1
+        self.grip_nodes = np.flatnonzero(s[:-1] >= spec.length_nm - spec.grip_nm - 1e-9 * spec.length_nm) \
+            if spec.grip_nm > 0 else np.zeros(0, dtype=int)
+        if self.grip_nodes.size >= n - 1:
+            raise ParameterError(f"[continuum] grip_nm = {spec.grip_nm!r}: the grip would hold the whole ribbon; "
+                                 f"must be < length_nm")
+        for i in self.grip_nodes:  # a rigid, flat segment: translates with the end node, cannot stretch or turn
+            owner[3 * i:3 * i + 3] = 3 * (n - 1) + np.arange(3)
+            free[i, :] = False
+        if self.grip_nodes.size:
+            # The curvature jumps at the junction with the rigid segment (the grip carries the moment there).  The
+            # junction node's dual cell is only its half element on the flexible side: with the usual average of
+            # both sides the turning energy is spread into the rigid part and the stiffness errs by O(h)
+            # (k_z h / 2 in the guided-end peel stiffness) instead of O(h^2).
+            j = int(self.grip_nodes[0])
+            self.hbar = self.hbar.copy()
+            self.hbar[j - 1] = 0.5 * self.h[j - 1]
+        self._tied = bool(spec.grip_clamps_rotation and self.has["lateral"] and self.grip_nodes.size == 0)
         if self._tied:
-            owner[self._lat_prev] = self._lat_end
+            owner[3 * (n - 2) + 1] = 3 * (n - 1) + 1
             free[n - 2, 1] = False
+        self._owner = owner
+        # full dofs that move with the end node, per end component (the grip's reaction sums their gradients)
+        self._grip_full = [np.flatnonzero(owner == 3 * (n - 1) + c) for c in range(3)]
         self.free_full = free  # the independent unknowns
         indep = -np.ones(3 * n, dtype=int)
         indep[free.ravel()] = np.arange(int(free.sum()))
@@ -217,8 +241,6 @@ class RibbonModel:
         self._gsel, self._hsel = gsel, hsel
         self._gidx = np.concatenate(gidx)
         self._hflat = np.concatenate(hflat)
-        # end-node full indices for reactions
-        self._end_full = 3 * (n - 1) + np.arange(3)
 
         # constant in-plane bending matrices (m, 3, 3)
         if self.use_inplane:
@@ -239,6 +261,8 @@ class RibbonModel:
         Qn[-1, self.pres_comp] = np.asarray(end, dtype=float)[self.pres_comp]
         if self._tied:
             Qn[-2, 1] = Qn[-1, 1]  # the clamped end rotation: both nodes move together laterally
+        if self.grip_nodes.size:
+            Qn[self.grip_nodes] = Qn[-1]  # the rigid grip segment translates with the end node
         return Qn
 
     def reduce(self, Q: np.ndarray) -> np.ndarray:
@@ -321,63 +345,8 @@ class RibbonModel:
         return P
 
     def _potential(self, P, order):
-        """U, gradient, Hessian in the ribbon frame at points P (..., 3).
-
-        The same Eqs (1)-(9) as :func:`continuum.potential.evaluate` (the tests compare the two), fused
-        for speed: one power chain in s = z0/(z0 + uz), three trigonometric calls, batched matmul for
-        the rotation instead of einsum.
-        """
-        R = self._R
-        u = P if R is None else P @ R.T
-        ip = self.spec.interface
-        ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
-        gap = ip.z0_nm + uz
-        if np.any(gap <= 0):
-            U = np.full(ux.shape, np.nan)
-            return U, (np.full(u.shape, np.nan) if order >= 1 else None), (np.full(u.shape + (3,), np.nan) if order >= 2 else None)
-        s1 = ip.z0_nm / gap
-        s2 = s1 * s1
-        s4 = s2 * s2
-        s5 = s4 * s1
-        s10 = s5 * s5
-        G, G0, c1, beta, z0 = ip.G1_per_nm, ip.gamma0_eV_per_nm2, self._c1, ip.beta, ip.z0_nm
-        ph = (0.5 * G) * (uy - ip.bond_nm)
-        qx = (0.5 * np.sqrt(3.0) * G) * ux
-        cp, sp = np.cos(ph), np.sin(ph)
-        cq = np.cos(qx)
-        c2p = 2.0 * cp * cp - 1.0
-        f = 1.5 + c2p + 2.0 * cp * cq
-        U1 = c1 * (beta * s10 - s4)
-        U = G0 * (2.0 / 3.0 * s10 - 5.0 / 3.0 * s4) + U1 * f
-        if order < 1:
-            return U, None, None
-        sq = np.sin(qx)
-        s2p = 2.0 * sp * cp
-        s11 = s10 * s1
-        fx = -np.sqrt(3.0) * G * cp * sq
-        fy = -G * (s2p + sp * cq)
-        sig1 = (c1 / z0) * (4.0 * s5 - 10.0 * beta * s11)
-        g = np.empty(u.shape)
-        g[..., 0] = U1 * fx
-        g[..., 1] = U1 * fy
-        g[..., 2] = (20.0 * G0 / (3.0 * z0)) * (s5 - s11) + sig1 * f
-        H = None
-        if order >= 2:
-            s6 = s5 * s1
-            s12 = s11 * s1
-            H = np.empty(u.shape + (3,))
-            H[..., 0, 0] = U1 * (-1.5 * G * G) * cp * cq
-            H[..., 1, 1] = U1 * (-0.5 * G * G) * (2.0 * c2p + cp * cq)
-            H[..., 0, 1] = H[..., 1, 0] = U1 * (0.5 * np.sqrt(3.0) * G * G) * sp * sq
-            H[..., 0, 2] = H[..., 2, 0] = sig1 * fx
-            H[..., 1, 2] = H[..., 2, 1] = sig1 * fy
-            H[..., 2, 2] = (-20.0 * G0 / (3.0 * z0 * z0)) * (5.0 * s6 - 11.0 * s12) \
-                - (c1 / (z0 * z0)) * (20.0 * s6 - 110.0 * beta * s12) * f
-        if R is not None:
-            g = g @ R
-            if H is not None:
-                H = np.matmul(np.matmul(R.T, H), R)
-        return U, g, H
+        """U, gradient, Hessian in the ribbon frame at points P (..., 3): :meth:`InterfacePotential.evaluate`."""
+        return self.pot.evaluate(P, order)
 
     def _iface(self, Q, order):
         P = self.interface_points(Q)
@@ -463,16 +432,10 @@ class RibbonModel:
         names = [nm for nm, _ in self._terms]
         gw = np.concatenate([P[nm][1][self._gsel[nm]] for nm in names])
         g = np.bincount(self._gidx, weights=gw, minlength=self.n_dofs)
-        # reaction: full gradient at the end node's three components
-        reaction = np.zeros(3)
-        for nm, idx in self._terms:
-            loc = P[nm][1]
-            m = idx[-1]  # the last stencil touches the end node
-            for a, fi in enumerate(m):
-                if fi >= self._end_full[0]:
-                    reaction[fi - self._end_full[0]] += loc[-1, a]
-            if self._tied:  # the grip holds node n-2 laterally too
-                reaction[1] += loc[idx == self._lat_prev].sum()
+        # reaction: the full gradient summed over the dofs that move with the end node's three components
+        gfull = np.bincount(np.concatenate([idx.ravel() for _, idx in self._terms]),
+                            weights=np.concatenate([P[nm][1].ravel() for nm in names]), minlength=3 * self.n_nodes)
+        reaction = np.array([gfull[j].sum() for j in self._grip_full])
         if order == 1:
             return E, g, None, reaction
         hw = np.concatenate([P[nm][2][self._hsel[nm]] for nm in names])

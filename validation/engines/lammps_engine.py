@@ -32,6 +32,10 @@
   predictor         "quadratic" | "secant" | "none"   start of each step (atomistic.lammps_run.QuasiStaticRun)
   adaptive_steps    false    steps of 1, 2, 4, ... scene steps where the curve is smooth (QuasiStaticRun.advance)
   adaptive_max_step_nm 0.02; adaptive_force_tol_nN 0.2
+  start_steps       6        the first load steps are start_step_nm long and minimised to start_ftol_eV_per_nm:
+  start_step_nm     0.0025   the initial stiffness is the tangent at the start of a convex curve, read from its
+  start_ftol_eV_per_nm 0.001 first <= 6 points (validation.metrics); start_steps 0 or start_step_nm 0 keep
+                             step_nm, start_ftol_eV_per_nm 0 keeps ftol_eV_per_nm (the relaxation uses it too)
 
 Only MPI rank 0 writes (recorder.writer); LAMMPS itself writes its dump on rank 0.
 """
@@ -61,14 +65,17 @@ DEFAULTS = {
     "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
-    "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False, "adaptive_max_step_nm": 0.02,
-    "adaptive_force_tol_nN": 0.2,
+    "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False,
+    "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2,
+    "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"),
             "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none"),
             "line_search": ("quadratic", "backtrack", "forcezero"), "predictor": ("none", "secant", "quadratic")}
-_INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every")
-_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "net_ftol_nN")
+_INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
+_INTS_ZERO_OK = ("start_steps",)
+_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "start_step_nm", "start_ftol_eV_per_nm",
+            "net_ftol_nN")
 CHECKPOINT = "lammps_checkpoint.npz"
 DUMP = "dump.lammpstrj"
 
@@ -90,8 +97,9 @@ def parse_options(table: dict) -> dict:
             if not isinstance(value, str):
                 raise SceneError(f"[atomistic] {key} = {value!r}: must be a string (a potential file name or path)")
         elif key in _INTS:
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise SceneError(f"[atomistic] {key} = {value!r}: must be an integer >= 1")
+            low = 0 if key in _INTS_ZERO_OK else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be an integer >= {low}")
         else:
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise SceneError(f"[atomistic] {key} = {value!r}: must be a number")
@@ -125,9 +133,10 @@ def _adaptive(opts: dict) -> AdaptiveSteps | None:
 
 
 def _loading(scene) -> Loading:
-    ld, c = scene.loading, scene.constraints
+    ld, c, opts = scene.loading, scene.constraints, scene.atomistic
     return Loading(mode=ld.mode, end_displacement_nm=ld.end_displacement_nm, step_nm=ld.step_nm,
-                   lift_nm=ld.lift_nm or 0.0, lateral=c.lateral, normal=c.normal)
+                   lift_nm=ld.lift_nm or 0.0, lateral=c.lateral, normal=c.normal,
+                   start_steps=opts["start_steps"], start_step_nm=opts["start_step_nm"])
 
 
 def _travel_nm(scene) -> tuple[float, float, float]:
@@ -186,6 +195,15 @@ def system_for(scene, opts: dict | None = None):
         raise SceneError(f"[atomistic] {exc}") from None
 
 
+def ribbon_record(system) -> dict:
+    """The built ribbon as a matched continuum run needs it (docs/scene.md, "The built ribbon")."""
+    i = system.info
+    return {"start_stacking": system.registry, "n_carbon": int((system.ribbon & (system.symbols == "C")).sum()),
+            "nominal_length_nm": system.length_nm, "nominal_width_nm": system.width_nm,
+            "axial_extent_nm": i["extent_s_nm"], "axial_spacing_nm": i["axial_spacing_nm"],
+            "built_length_nm": i["built_length_nm"], "effective_width_nm": i["effective_width_nm"]}
+
+
 def build(scene, out_dir) -> dict:
     """``gnrvdw build``: out_dir/structure.extxyz (paper frame), structure.data (ribbon frame), groups.json."""
     out = Path(out_dir)
@@ -235,6 +253,7 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
     out = Path(recorder.out_dir)
     writer = bool(recorder.writer) and sim.writer
     qs = QuasiStaticRun(sim, loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
+                        start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
                         predictor=opts["predictor"], adaptive=_adaptive(opts))
     bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
     carbon = (system.symbols[sim.ribbon_idx] == "C")
@@ -313,12 +332,18 @@ def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
         "lammps_version": int(sim.lmp.version()), "lammps_module": getattr(lammps_module(), "__version__", ""),
         "nprocs": sim.nprocs,
         "atoms": system.summary(),
+        "ribbon": ribbon_record(system),
         "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
                        "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
                        "taper": opts["taper"], "edges": opts["edges"],
                        "hydrogen_interlayer": opts["hydrogen_interlayer"]},
         "minimiser": {**qs.describe(), "max_net_residual_force_nN": max_net},
-        "grip": {"grip_nm": opts["grip_nm"], "n_atoms": int(system.grip.sum()),
+        "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
+                  "ftol_eV_per_nm": opts["start_ftol_eV_per_nm"] or opts["ftol_eV_per_nm"],
+                  "why": "the initial stiffness is the tangent of a convex curve at zero displacement"},
+        "grip": {"grip_nm": opts["grip_nm"], "grip_atoms": int(system.grip.sum()),
+                 "grip_carbons": int((system.grip & (system.symbols == "C")).sum()),
+                 "grip_length_nm": system.info["grip_length_nm"],
                  "conditions": {"peel": "controlled normal, in-plane free (rigid, fix aveforce)",
                                 "peel-fixed": "controlled normal, in-plane held",
                                 "slide": "controlled axial, lateral and normal free (rigid)",
