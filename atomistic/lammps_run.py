@@ -162,7 +162,8 @@ class Minimiser:
     accept_factor: float = 1.0
     line_search: str = "quadratic"
     #: the grip-force stopping rule (see QuasiStaticRun._minimise): also minimise until the net residual
-    #: force on the free ribbon atoms, the error of the grip force, is <= this; None: the per-atom rule only
+    #: force on the free ribbon atoms along the controlled direction, the error of the curve's grip force,
+    #: is <= this; None: the per-atom rule only
     net_ftol_nN: float | None = None
 
     def __post_init__(self):
@@ -484,7 +485,7 @@ class QuasiStaticRun:
 
     def __init__(self, sim: RibbonSimulation, loading: Loading, minimiser: Minimiser = Minimiser(), *,
                  slip_threshold_eV: float = 0.01, start_ftol_eV_per_nm: float | None = None,
-                 predictor: str = "quadratic", adaptive: "AdaptiveSteps | None" = None):
+                 predictor: str = "none", adaptive: "AdaptiveSteps | None" = None):
         self.sim = sim
         self.loading = loading
         self.minimiser = minimiser
@@ -512,6 +513,7 @@ class QuasiStaticRun:
         # the predictor's history on the current branch, newest last: (displacement nm, (n_atoms, 3) positions,
         # grip force nN); restarted by a slip
         self._hist: list[tuple[float, np.ndarray, np.ndarray]] = []
+        self._at_accepted = True                   # LAMMPS holds the last accepted state (no trial since)
         self._calls_mark = 0
         self.grid_index = 0                        # the last accepted displacement is loading.displacement_nm(grid_index)
         self.m_try = 1                             # adaptive: the next trial step in grid steps
@@ -594,7 +596,7 @@ class QuasiStaticRun:
             fmax = self._largest_free_force(f)
         # the grip-force rule: the grip force is read as minus the grip's potential force, which equals the
         # load the ribbon carries only when the free atoms are balanced as a whole.  Their net residual force
-        # is the error of the grip force (the soft modes -- the ribbon sliding over the weak corrugation,
+        # (along the controlled direction) is the error of the grip force (the soft modes -- the ribbon sliding over the weak corrugation,
         # its uniform stretch -- leave every per-atom force below ftol while their sum is still ~1e-2 nN on
         # a 5 nm ribbon), so minimise on with ftol / 4, / 16, ... until it is below net_ftol_nN
         rounds = 0
@@ -609,7 +611,10 @@ class QuasiStaticRun:
         return iters, energy, f, fmax
 
     def _net_free_force_nN(self, f: np.ndarray) -> float:
-        return float(np.linalg.norm(f[self.sim.free_idx].sum(axis=0))) * EV_PER_A_IN_NN
+        """Net residual force on the free atoms along the controlled direction (the error of the curve's force;
+        the other components, e.g. a ribbon drifting sideways in an unconstrained slide or peel, converge
+        very slowly and only enter the lateral reactions)."""
+        return abs(float(f[self.sim.free_idx, self.axis].sum())) * EV_PER_A_IN_NN
 
     def _grip_force_nN(self) -> tuple[float, float, float]:
         # fix setforce's vector: the grip's total potential force before the fix changed it
@@ -654,6 +659,7 @@ class QuasiStaticRun:
                 f"{res.iterations} iterations); raise [atomistic] max_iterations or ftol_eV_per_nm")
         entry = (res.end_displacement_nm, x, np.asarray(res.force_nN, float))
         self._hist = [entry] if (self.prev is None or res.step == 0 or res.slip) else (self._hist + [entry])[-3:]
+        self._at_accepted = True
         self._calls_mark = self.sim.force_calls
         self.prev = res
         self.n_accepted = res.step
@@ -694,13 +700,20 @@ class QuasiStaticRun:
         self._set_phase("load")
         dd = d_nm - self.prev.end_displacement_nm
         x0 = self._hist[-1][1]
-        x = x0.copy()
         if predict:
+            x = x0.copy()
             r = self.sim.ribbon_idx
             x[r] = self._extrapolate([h[1][r] for h in self._hist], d_nm)
-        g = self.sim.grip_idx
-        x[g, self.axis] = x0[g, self.axis] + dd * NM          # the grip's controlled component: exact
-        self.sim.set_positions_A(x)
+            g = self.sim.grip_idx
+            x[g, self.axis] = x0[g, self.axis] + dd * NM          # the grip's controlled component: exact
+            self.sim.set_positions_A(x)
+        else:     # only the grip moves (LAMMPS moves it: the plain scheme exactly as before)
+            if not self._at_accepted:       # a rejected trial left its state: back to the accepted one
+                self.sim.set_positions_A(x0)
+            move = [0.0, 0.0, 0.0]
+            move[self.axis] = dd * NM
+            self.sim.command(f"displace_atoms grip move {move[0]:.10f} {move[1]:.10f} {move[2]:.10f} units box")
+        self._at_accepted = False
         with self._start_tolerance(grid_k):
             iters, energy, f, fmax = self._minimise(k, max_iterations)
         return self._measure(k, d_nm, iters, energy, f, fmax, time.perf_counter() - t)
@@ -778,10 +791,12 @@ class QuasiStaticRun:
                 (d1, _, f1), (d2, _, f2) = self._hist[-2:]
                 expected = f2 + (f2 - f1) * ((d - d2) / (d2 - d1))      # the secant of the last two forces
                 a = self.axis
+                # a turning point of the controlled force inside the step -- the parabola through the last two
+                # forces and the trial's has slopes of opposite signs at the step's ends: refine, so that a
+                # smooth peak is recorded at the grid point a fixed-step run records it at
+                ca, cb, _ = np.polyfit([d1, d2, d], [f1[a], f2[a], res.force_nN[a]], 2)
                 ok = (float(np.abs(np.asarray(res.force_nN) - expected).max()) <= ad.force_tol_nN
-                      # a turning point of the controlled force inside the step: refine, so that a smooth
-                      # peak is recorded at the grid point a fixed-step run records it at
-                      and (res.force_nN[a] - f2[a]) * (f2[a] - f1[a]) > 0)
+                      and (2 * ca * d2 + cb) * (2 * ca * d + cb) > 0)
             if ok:
                 res.iterations = iters
                 res.force_calls = self.sim.force_calls - self._calls_mark

@@ -104,7 +104,8 @@ def test_kill_and_resume_gives_the_same_curve(tmp_path, adaptive):
     # adaptive: 10 grid steps of 0.01 nm taken in steps of up to 0.04 nm, so the checkpoint holds a
     # step size and a predictor history that the resumed run must continue from
     text = SLIDE.replace("step_nm = 0.02", "step_nm = 0.01") if adaptive else SLIDE
-    extra = {"adaptive_steps": True, "adaptive_max_step_nm": 0.04} if adaptive else {}
+    extra = ({"adaptive_steps": True, "adaptive_max_step_nm": 0.04, "predictor": "quadratic", "net_ftol_nN": 0.002}
+             if adaptive else {})
     scene = _scene(tmp_path, text, "slide", **extra)
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(full), "--no-progress"]) == 0

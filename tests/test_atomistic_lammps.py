@@ -220,7 +220,7 @@ def test_predictor_and_adaptive_steps_reproduce_the_fixed_step_curve():
     rule (net residual force on the free atoms <= 0.002 nN), which bounds each run's grip-force error; so
     the two curves agree within 2.5 x that (two such errors and a margin) wherever both have a point, the
     maximum is recorded at the same grid point, and the new way costs fewer force calls."""
-    s = build_system(2.2, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.2, 0.3, 0.5))
+    s = build_system(2.2, 1.0, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.2, 0.3, 0.5))
     loading = Loading("slide", 0.08, 0.005, lateral="fixed", normal="fixed")
     mini = Minimiser(net_ftol_nN=0.002)
     runs = {}

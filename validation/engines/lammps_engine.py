@@ -28,7 +28,8 @@
   bin_nm            0.0      field bin length along the axis; 0 = one lattice period
   max_step_nm       0.05     largest load step (a bigger rigid grip jump breaks REBO bonds)
   line_search       "quadratic" | "backtrack" | "forcezero"   CG's line search
-  net_ftol_nN       0.002    grip-force rule: minimise until the free atoms' net residual force is below (0: off)
+  net_ftol_nN       0.002    grip-force rule: minimise until the free atoms' net residual force along the
+                             controlled direction is below (0: off)
   predictor         "quadratic" | "secant" | "none"   start of each step (atomistic.lammps_run.QuasiStaticRun)
   adaptive_steps    false    steps of 1, 2, 4, ... scene steps where the curve is smooth (QuasiStaticRun.advance)
   adaptive_max_step_nm 0.02; adaptive_force_tol_nN 0.2
