@@ -596,9 +596,10 @@ class QuasiStaticRun:
             fmax = self._largest_free_force(f)
         # the grip-force rule: the grip force is read as minus the grip's potential force, which equals the
         # load the ribbon carries only when the free atoms are balanced as a whole.  Their net residual force
-        # (along the controlled direction) is the error of the grip force (the soft modes -- the ribbon sliding over the weak corrugation,
-        # its uniform stretch -- leave every per-atom force below ftol while their sum is still ~1e-2 nN on
-        # a 5 nm ribbon), so minimise on with ftol / 4, / 16, ... until it is below net_ftol_nN
+        # (along the controlled direction) is the error of the grip force (the soft modes -- the ribbon
+        # sliding over the weak corrugation, its uniform stretch -- leave every per-atom force below ftol
+        # while their sum is still ~1e-2 nN on a 5 nm ribbon), so minimise on with ftol / 4, / 16, ... until
+        # it is below net_ftol_nN
         rounds = 0
         while (m.net_ftol_nN is not None and fmax <= m.ftol_eV_per_A * m.accept_factor and rounds < 4
                and self._net_free_force_nN(f) > m.net_ftol_nN and iters < (max_iterations or m.max_iterations)):
@@ -765,8 +766,9 @@ class QuasiStaticRun:
 
         A long trial (m > 1) is rejected and halved when it does not converge within its iteration cap,
         releases more than slip_threshold_eV, its controlled force turns inside it, or its grip force departs
-        from the secant extrapolation of the last two accepted forces by more than ``force_tol_nN``; at m = 1 the step is taken as the
-        fixed-step run takes it, so a slip lands on the same grid point (within one scene step).  After a
+        from the secant extrapolation of the last two accepted forces by more than ``force_tol_nN``; at m = 1
+        the step is taken as the fixed-step run takes it, so a slip lands on the same grid point (within one
+        scene step).  After a
         rejection the step does not grow; after a slip it restarts at one grid step; it doubles after
         ``grow_after`` accepted steps in a row.
         """
