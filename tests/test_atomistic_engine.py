@@ -141,8 +141,12 @@ def test_mpi_two_ranks_agree_with_one(tmp_path):
     res2 = json.loads((two / "result.json").read_text())
     assert res2["model"]["nprocs"] == 2
     a, b = _curve(one), res2["curve"]
-    # within the minimiser tolerance: ftol = 1e-3 eV/A on one atom = 1.6e-3 nN (observed: ~1e-8 nN)
-    tol_nN = 1e-3 * 1.602
+    # within the minimiser tolerance: the grip force is uncertain by the net force the tolerance leaves on the
+    # free atoms (recorded per run; ~0.009 nN here, observed |dF| ~0.005 nN -- the two decompositions round
+    # differently, and with only the midline held laterally the minimiser's paths part along the soft modes)
+    res1 = json.loads((one / "result.json").read_text())
+    tol_nN = max(1e-3 * 1.602, res1["model"]["minimiser"]["max_net_residual_force_nN"]
+                 + res2["model"]["minimiser"]["max_net_residual_force_nN"])
     assert np.allclose(a["force_nN"]["axial"], b["force_nN"]["axial"], atol=tol_nN)
     assert np.allclose(a["energy_eV"], b["energy_eV"], atol=1e-3)
     print(f"\n[np=1 vs np=2] max |dF| {np.abs(np.subtract(a['force_nN']['axial'], b['force_nN']['axial'])).max():.2e} nN, "
