@@ -50,10 +50,14 @@ def test_matched_continuum_takes_the_md_ribbons_carbon_count_grip_and_fitted_pot
     system = le.system_for(scene)
     n_c = int((system.ribbon & (system.symbols == "C")).sum())
     assert prov["n_carbon"] == n_c
-    # the continuum ribbon carries exactly the MD ribbon's carbon atoms: b L / A0 = N_C
-    assert mapping["ribbon"]["width_nm"] * 2.5 / A0 == pytest.approx(n_c, rel=1e-12)
+    # the continuum ribbon carries exactly the MD ribbon's carbon atoms over its built length: b L / A0 = N_C
+    L = mapping["ribbon"]["length_nm"]
+    assert L == pytest.approx(system.info["built_length_nm"]) and abs(L - 2.5) < math.sqrt(3) * 0.142 / 2
+    assert mapping["ribbon"]["width_nm"] * L / A0 == pytest.approx(n_c, rel=1e-12)
     assert mapping["ribbon"]["width_nm"] > 1.0                      # a zigzag 1 nm ribbon carries more than b L / A0
-    assert mapping["continuum"]["grip_nm"] == 0.5 == prov["grip_nm"]
+    # the grip: the MD grip carbons' span plus one row spacing (zigzag: 5 rows of sqrt(3) a / 2)
+    assert mapping["continuum"]["grip_nm"] == prov["grip_nm"] == pytest.approx(system.info["grip_length_nm"])
+    assert 0.5 <= prov["grip_nm"] <= 0.5 + math.sqrt(3) * 0.142 / 2 + 1e-9
     # the fits of the MD's own potentials (REBO: Et ~ 243 N/m, nu ~ 0.40), not the paper's 345 N/m
     assert 230 < mapping["material"]["youngs_2d_N_per_m"] < 255
     assert "CC.KC-full" in prov["sources"]["interface"] and (cache / "fits").is_dir()

@@ -5,11 +5,13 @@ Matched terms (what makes the two runs the same physical scene):
 * **interface**: the continuum's interface potential is fitted to the very KC file, cutoff and taper the MD run
   uses (``fitting.interface_fit.fit_interface``, lammps variant);
 * **material**: Et, nu, D of the MD's intralayer potential (``fitting.elastic.fit_elastic``);
-* **ribbon**: the continuum's width is the MD ribbon's carbon count times the area per atom over the length,
-  ``N_C A0 / L`` (a zigzag ``width_nm = 1`` ribbon has 5 chains, 6.35 % more carbon than b L / A0), so both carry
-  the same number of interface atoms; the nominal width is kept beside it;
-* **grip**: the continuum's pulled end is a rigid flat segment of the MD grip's length (``[continuum] grip_nm``),
-  as the MD grip is a rigid, non-rotating patch of the atoms within ``[atomistic] grip_nm`` of the end.
+* **ribbon**: the continuum's length is the built ribbon's (its carbons' axial extent plus one row spacing) and its
+  width the MD ribbon's carbon count times the area per atom over that length, ``N_C A0 / L`` (a zigzag
+  ``width_nm = 1`` ribbon has 5 chains, 5.5 % more carbon than b L / A0), so both carry the same number of
+  interface atoms over the same length; the nominal sizes are kept beside them;
+* **grip**: the continuum's pulled end is a rigid flat segment (``[continuum] grip_nm``) of the MD grip's share of
+  the built length (its carbons' span plus one row spacing), as the MD grip is a rigid, non-rotating patch of the
+  atoms within ``[atomistic] grip_nm`` of the end.
 
 A scene that pins ``[interface]`` or ``[material]`` (has the table) keeps its own values for that table.
 Fits are cached by potential file content and settings (``$GNRVDW_CACHE``, default ``~/.cache/gnrvdw``); the
@@ -155,8 +157,10 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
     intra_file, kc_file = (Path(p) for p in inter.files())
     system = le.system_for(scene, opts)
     n_c = int((system.ribbon & (system.symbols == "C")).sum())
-    L = scene.ribbon.length_nm
-
+    # the length the carbons stand for (their axial extent plus one mean row spacing) and the grip's share of it:
+    # the continuum ribbon with the same carbon count over the same length, gripped over the same segment
+    L = float(system.info["built_length_nm"])
+    grip = float(system.info["grip_length_nm"])
     sources = {}
     if raw.get("interface"):
         ip, sources["interface"] = scene.interface, "pinned by the scene's [interface] table"
@@ -167,21 +171,26 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
     else:
         mp, sources["material"] = fitted_material(opts["intralayer"], intra_file, progress=progress)
     width = n_c * ip.cell_area_nm2 / L
-    sources["width_nm"] = (f"N_C A0 / L = {n_c} x {ip.cell_area_nm2:.6g} nm^2 / {L:g} nm: the MD ribbon's carbon "
+    sources["width_nm"] = (f"N_C A0 / L = {n_c} x {ip.cell_area_nm2:.6g} nm^2 / {L:.6g} nm: the MD ribbon's carbon "
                            f"count (nominal width {scene.ribbon.width_nm:g} nm)")
-    sources["grip_nm"] = f"[atomistic] grip_nm = {opts['grip_nm']:g}: the MD grip's rigid patch"
+    sources["length_nm"] = (f"the built ribbon's length {L:.6g} nm: its carbons' axial extent plus one row spacing "
+                            f"(nominal {scene.ribbon.length_nm:g} nm)")
+    sources["grip_nm"] = (f"the MD grip's share of the built length, {grip:.4g} nm: its carbons' axial span plus one "
+                          f"row spacing ([atomistic] grip_nm = {opts['grip_nm']:g})")
 
     d = scene.to_dict()
     d["name"] = f"{scene.name}_continuum_matched"
     d["ribbon"]["width_nm"] = width
+    d["ribbon"]["length_nm"] = L
     d["interface"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ip.to_mapping().items()}
     d["material"] = mp.to_mapping()
-    d["continuum"] = {**d["continuum"], "grip_nm": float(opts["grip_nm"])}
+    d["continuum"] = {**d["continuum"], "grip_nm": grip}
     d.pop("atomistic", None)
     d.pop("version", None)
     prov = {"n_carbon": n_c, "nominal_width_nm": scene.ribbon.width_nm, "matched_width_nm": width,
-            "length_nm": L, "interface": ip.to_mapping(), "material": mp.to_mapping(),
-            "grip_nm": float(opts["grip_nm"]), "sources": sources}
+            "nominal_length_nm": scene.ribbon.length_nm, "matched_length_nm": L,
+            "start_stacking": system.registry, "interface": ip.to_mapping(), "material": mp.to_mapping(),
+            "grip_nm": grip, "sources": sources}
     return d, prov
 
 
