@@ -185,6 +185,8 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
     d["interface"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ip.to_mapping().items()}
     d["material"] = mp.to_mapping()
     d["continuum"] = {**d["continuum"], "grip_nm": grip}
+    # every continuum step keeps its fields, so each MD snapshot finds its continuum profile at the same displacement
+    d["output"] = {**d.get("output", {}), "fields_every": 1}
     d.pop("atomistic", None)
     d.pop("version", None)
     prov = {"n_carbon": n_c, "nominal_width_nm": scene.ribbon.width_nm, "matched_width_nm": width,
@@ -308,10 +310,13 @@ def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene |
     panels = [(axes[0, 1], "axial strain", None), (axes[1, 0], "lateral deflection, nm", 1),
               (axes[1, 1], "normal deflection, nm", 2)]
     if fc is not None and fm is not None:
-        dm = fm["end_displacement_nm"]
-        picks = np.unique(np.linspace(0, dm.size - 1, min(4, dm.size)).round().astype(int))
-        for n, i in enumerate(picks):
-            j = int(np.argmin(np.abs(fc["end_displacement_nm"] - dm[i])))
+        dm, dc = fm["end_displacement_nm"], fc["end_displacement_nm"]
+        tol = 0.5 * scene.loading.step_nm
+        pairs = [(i, int(np.argmin(np.abs(dc - dm[i])))) for i in range(dm.size)]
+        pairs = [(i, j) for i, j in pairs if abs(dc[j] - dm[i]) <= tol + 1e-12]
+        picks = [pairs[k] for k in np.unique(np.linspace(0, len(pairs) - 1, min(4, len(pairs))).round().astype(int))] \
+            if pairs else []
+        for n, (i, j) in enumerate(picks):
             for axp, label, k in panels:
                 ym = fm["axial_strain"][i] if k is None else fm["u_nm"][i][:, k]
                 yc = fc["axial_strain"][j] if k is None else fc["u_nm"][j][:, k]
