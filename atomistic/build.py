@@ -314,6 +314,11 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     t_rib[:len(rib)] = t_all
     with np.errstate(invalid="ignore"):
         midline = (t_rib >= t_c - 1e-9 * a) & (t_rib <= t_c + 0.45 * a / NM)
+        if not midline[:n_c].any():
+            # an even number of zigzag chains puts the centre between two chains, more than 0.45 a from either
+            # sub-row: hold the carbons of the lateral line nearest to the centre instead
+            t_near = t_rib[:n_c][np.argmin(np.abs(t_rib[:n_c] - t_c))]
+            midline = np.abs(t_rib - t_near) <= 1e-6 * a / NM
     # The length the carbons represent: their axial extent plus one mean spacing of their distinct axial
     # positions (each atom owns half a gap on either side).  Zigzag: sqrt(3) a / 2 = 0.123 nm (uniform);
     # armchair: 3a / 4 = 0.107 nm (gaps a and a/2 alternate; where the window cuts the period the true end
