@@ -199,3 +199,72 @@ def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> 
         if isinstance(v, float) and not math.isfinite(v):
             out[k] = None
     return out
+
+
+def soliton_2d(xy: np.ndarray, strain: np.ndarray, node_xy: np.ndarray, node_u: np.ndarray) -> dict:
+    """Orientation, type, width and peak strain of a strain soliton in a sheet (plate runs, Fig. 14).
+
+    xy: (c, 2) cell centres (x along the pulling direction); strain: (c, 3) small strains (e_xx, e_yy, g_xy);
+    node_xy / node_u: (n, 2) / (n, >= 2) node positions and in-plane displacements (axial, lateral).
+
+    * intensity: the largest principal strain magnitude of each cell;
+    * ``soliton_angle_deg``: the band's direction from the pulling (x) direction, in (-90, 90]: the major axis
+      of the intensity-weighted second moment of the cells above half the peak;
+    * ``soliton_fwhm_nm``: FWHM of the intensity profile across the band (cells binned by their distance
+      from the band's centre line along its normal);
+    * ``soliton_type``: from the relative displacement across the band (mean displacement of the nodes
+      1-2 FWHM beyond either side): "tensile" when it is within 25 deg of the band normal, "shear" within 25 deg
+      of the band direction, "mixed" otherwise (the zigzag band of Fig. 14a: displacement at ~30 deg, band at
+      60 deg from x); ``soliton_jump_angle_deg`` is that displacement's angle from x.
+    """
+    xy, e = np.asarray(xy, float), np.asarray(strain, float)
+    exx, eyy, exy = e[:, 0], e[:, 1], 0.5 * e[:, 2]
+    mean, rad = 0.5 * (exx + eyy), np.sqrt((0.5 * (exx - eyy)) ** 2 + exy**2)
+    inten = np.maximum(np.abs(mean + rad), np.abs(mean - rad))
+    peak = float(inten.max())
+    out = {"soliton_angle_deg": None, "soliton_type": None, "soliton_fwhm_nm": None,
+           "soliton_max_strain": peak, "soliton_jump_angle_deg": None}
+    sel = inten >= 0.5 * peak
+    if peak <= 0 or sel.sum() < 3:
+        return out
+    w = inten[sel]
+    c = np.average(xy[sel], axis=0, weights=w)
+    d = xy[sel] - c
+    M = (w[:, None, None] * d[:, :, None] * d[:, None, :]).sum(axis=0) / w.sum()
+    vals, vecs = np.linalg.eigh(M)
+    t = vecs[:, 1]  # band direction
+    ang = math.degrees(math.atan2(t[1], t[0]))
+    ang = (ang + 90.0) % 180.0 - 90.0
+    if ang <= -90.0 + 1e-9:
+        ang += 180.0
+    out["soliton_angle_deg"] = float(ang)
+    nrm = np.array([-t[1], t[0]])
+    # profile across the band, near its centre (within the band's own length along t)
+    half_len = 2.0 * math.sqrt(max(vals[1], 0.0))
+    along = (xy - c) @ t
+    across = (xy - c) @ nrm
+    near = np.abs(along) <= max(half_len, 1e-9)
+    edges = np.unique(np.round(across[near], 6))
+    if edges.size >= 5:
+        span = float(np.ptp(across[near]))
+        nb = max(5, int(min(200, near.sum() ** 0.5 * 2)))
+        bins = np.linspace(across[near].min(), across[near].max() + 1e-9, nb + 1)
+        k = np.digitize(across[near], bins) - 1
+        prof = np.array([inten[near][k == i].mean() if np.any(k == i) else 0.0 for i in range(nb)])
+        mid = 0.5 * (bins[1:] + bins[:-1])
+        out["soliton_fwhm_nm"] = fwhm(mid, prof) if span > 0 else None
+    fw = out["soliton_fwhm_nm"] or 1.0
+    nxy, nu = np.asarray(node_xy, float), np.asarray(node_u, float)[:, :2]
+    na = (nxy - c) @ t
+    nn = (nxy - c) @ nrm
+    band = np.abs(na) <= max(half_len, fw)
+    side_p = band & (nn > 1.0 * fw) & (nn < 2.0 * fw)
+    side_m = band & (nn < -1.0 * fw) & (nn > -2.0 * fw)
+    if side_p.any() and side_m.any():
+        jump = nu[side_p].mean(axis=0) - nu[side_m].mean(axis=0)
+        if np.linalg.norm(jump) > 0:
+            out["soliton_jump_angle_deg"] = float(math.degrees(math.atan2(jump[1], jump[0])))
+            cosn = abs(float(jump @ nrm)) / float(np.linalg.norm(jump))
+            a_n = math.degrees(math.acos(min(1.0, cosn)))  # angle between the jump and the band normal
+            out["soliton_type"] = "tensile" if a_n <= 25.0 else ("shear" if a_n >= 65.0 else "mixed")
+    return out

@@ -109,6 +109,7 @@ class RunRecorder:
         self.resume = resume
         self.writer = writer
         self._steps: list[dict] = []
+        self.extra_metrics: dict = {}
         self.fields_dir = self.out_dir / "fields"
         if writer:
             self.out_dir.mkdir(parents=True, exist_ok=True)
@@ -212,6 +213,7 @@ class RunRecorder:
         scene = self.scene
         curve = self.curve()
         metrics = curve_metrics(curve, scene.loading.controlled, scene.loading.mode, self.slip_fields())
+        metrics.update(self.extra_metrics)  # engine-specific (the plate's soliton geometry)
         slips = [s for s in self._steps if s["slip"]]
         result = _clean({
             "schema": SCHEMA, "engine": self.engine, "scene": scene.to_dict(), "model": model,

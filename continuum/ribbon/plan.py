@@ -19,7 +19,7 @@ from .model import RibbonModel, RibbonSpec
 from .solver import LoadPath
 
 MODES = ("peel", "peel-fixed", "slide", "slide-lifted")
-FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain")
+FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
 GRIP_ROTATIONS = ("auto", "clamped", "free")
 
 #: mesh spacing as a fraction of the characteristic lengths (mesh-convergence tests: the peak forces
@@ -68,7 +68,7 @@ def fields_for(case: Case) -> tuple[tuple[str, ...], str]:
     peel = case.mode in ("peel", "peel-fixed", "slide-lifted")
     fid = case.fidelity
     want = {"rod": ["axial", "lateral", "normal"], "rod-planar": ["axial", "normal"],
-            "rod-inplane": ["axial", "lateral"], "chain": ["axial"]}
+            "rod-inplane": ["axial", "lateral"], "chain": ["axial"], "plate": ["axial", "lateral", "normal"]}
     why = []
     if fid == "auto":
         fields = ["axial", "lateral", "normal"]
@@ -154,8 +154,16 @@ def path_for(case: Case) -> LoadPath:
 
 
 def build(case: Case) -> tuple[RibbonModel, LoadPath, dict]:
-    """The model, its load path and the ``model`` record (fidelity, fields, dofs, mesh_nm, why)."""
+    """The model, its load path and the ``model`` record (fidelity, fields, dofs, mesh_nm, why).
+
+    ``fidelity = "plate"``, or "auto" for a wide ribbon, builds the 2D sheet of :mod:`continuum.plate` instead."""
+    from ..plate import plan as _plate  # noqa: PLC0415 - the plate package builds on this one's solver
+    use_plate, why_auto = _plate.auto_choice(case) if case.fidelity == "auto" else (case.fidelity == "plate", "")
     fields, why_f = fields_for(case)
+    if use_plate:
+        model, path, info = _plate.build(case, fields)
+        info["why"] = "; ".join(x for x in (why_auto, info["why"], why_f) if x)
+        return model, path, info
     nodes, h, why_m = mesh_for(case)
     pres = tuple(p for p in prescribed_for(case.mode))
     clamp, why_g = grip_clamps_rotation_for(case)
@@ -165,7 +173,7 @@ def build(case: Case) -> tuple[RibbonModel, LoadPath, dict]:
                       case.material, case.interface, grip_clamps_rotation=clamp)
     model = RibbonModel(spec)
     fid = case.fidelity if case.fidelity != "auto" else "rod"
-    why = "; ".join(x for x in (f"1D ribbon (b << L): elastica in the axial-normal plane, in-plane beam, "
+    why = "; ".join(x for x in (why_auto, f"1D ribbon (b << L): elastica in the axial-normal plane, in-plane beam, "
                                 f"interface integrated with {spec.gauss_axis} Gauss points per element x "
                                 f"{spec.gauss_width} across the width", why_f, why_m, why_g) if x)
     info = {"fidelity": fid, "fields": list(fields), "dofs": model.n_dofs, "mesh_nm": h, "why": why,

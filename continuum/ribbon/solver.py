@@ -229,17 +229,50 @@ def _is_pd(Hb):
         return None
 
 
+class BandedAlgebra:
+    """The linear algebra :func:`minimize` needs, on the rod's upper band storage.
+
+    A model can carry another one as ``model.algebra`` (the plate's sparse matrices); the methods are:
+    ``factor(H)`` -> a factorisation, or None when H is not positive definite (the stability test);
+    ``solve(f, g)`` -> H^-1 g; ``shifted(H, sigma)`` -> H + sigma I (a copy); ``lowest(H)`` -> (lambda_min, unit
+    eigenvector); ``solve_indefinite(H, g)`` (plain-Newton comparison mode only).
+    """
+
+    factor = staticmethod(_is_pd)
+    lowest = staticmethod(_lowest_eig)
+
+    @staticmethod
+    def solve(f, g):
+        return cho_solve_banded((f, False), g, check_finite=False)
+
+    @staticmethod
+    def shifted(H, sigma):
+        Hs = H.copy()
+        Hs[-1] += sigma
+        return Hs
+
+    @staticmethod
+    def solve_indefinite(H, g):
+        return _solve_indefinite(H, g)
+
+
+def _alg(model):
+    return getattr(model, "algebra", BandedAlgebra)
+
+
 def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOptions,
              max_iterations: int | None = None, abort_on_saddle: bool = False) -> MinResult:
     """Minimise E(q; end) from q0 to a stable equilibrium (gradient < gtol, Hessian positive definite)."""
     maxit = opts.max_iterations if max_iterations is None else max_iterations
     q = np.array(q0, dtype=float)
     pres = model.pres_comp
+    alg = _alg(model)
+    side = getattr(model, "side_sign", None) or (lambda d: _side_sign(model, d))
     left = 0
     E, g, Hb, reac = model.evaluate(q, end)
     for it in range(maxit + 1):
         gmax = np.abs(g).max() if g.size else 0.0
-        chol = _is_pd(Hb)
+        chol = alg.factor(Hb)
         if gmax < opts.gtol:
             if chol is not None:
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
@@ -249,38 +282,35 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
             # a saddle: leave it along the negative-curvature eigenvector
             if abort_on_saddle:
                 return MinResult(q, E, _grip(reac, pres), False, it, left, True, aborted=True)
-            lam, d = _lowest_eig(Hb)
-            d = d * _side_sign(model, d)
+            lam, d = alg.lowest(Hb)
+            d = d * side(d)
             q, E, g, Hb, reac = _escape(model, q, E, end, d, lam, opts)
             left += 1
             continue
         if it == maxit:
             break
         if chol is not None:
-            p = -cho_solve_banded((chol, False), g, check_finite=False)
+            p = -alg.solve(chol, g)
             # Newton decrement: the energy the local quadratic model can still release.  A gliding strain
             # soliton in a long ribbon sits on an almost flat landscape (forces ~1e-5 eV/nm, energy
             # differences ~1e-9 eV): such a point is an equilibrium to within etol and we stop there.
             if -0.5 * float(g @ p) < opts.etol_eV and gmax < opts.gtol_loose:
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
         elif not opts.negative_curvature:
-            p = -_solve_indefinite(Hb, g)  # plain Newton: heads for the nearest critical point, saddle or not
+            p = -alg.solve_indefinite(Hb, g)  # plain Newton: heads for the nearest critical point, saddle or not
         else:
-            lam, d = _lowest_eig(Hb)
+            lam, d = alg.lowest(Hb)
             if abort_on_saddle and opts.negative_curvature:
                 return MinResult(q, E, _grip(reac, pres), False, it, left, False, aborted=True)
             sigma = -lam * 1.5 + 1e-8 + 1e-3 * abs(lam)
-            Hs = Hb.copy()
-            Hs[-1] += sigma
-            c2 = _is_pd(Hs)
+            c2 = alg.factor(alg.shifted(Hb, sigma))
             if c2 is None:
-                Hs[-1] += 10 * sigma
-                c2 = _is_pd(Hs)
-            p = -cho_solve_banded((c2, False), g, check_finite=False)
+                c2 = alg.factor(alg.shifted(Hb, 11 * sigma))
+            p = -alg.solve(c2, g)
             gd = float(g @ d)
             if abs(gd) <= 1e-6 * np.linalg.norm(g) and opts.negative_curvature:
                 # no gradient along the unstable mode: add it, on the documented side
-                p = p + d * _side_sign(model, d) * (0.01 / max(np.abs(d).max(), 1e-300))
+                p = p + d * side(d) * (0.01 / max(np.abs(d).max(), 1e-300))
         pm = np.abs(p).max()
         if pm > opts.max_move_nm:
             p *= opts.max_move_nm / pm
@@ -310,7 +340,7 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
             print(f"  it {it} E {E:.9f} gmax {gmax:.3g} chol {chol is not None} pmax {np.abs(p).max():.3g} alpha {alpha:.3g}")
         q = qn
         E, g, Hb, reac = full if full is not None else model.evaluate(q, end)
-    return MinResult(q, E, _grip(reac, pres), _is_pd(Hb) is not None, maxit, left, False, aborted=True)
+    return MinResult(q, E, _grip(reac, pres), alg.factor(Hb) is not None, maxit, left, False, aborted=True)
 
 
 def _solve_indefinite(Hb, g):

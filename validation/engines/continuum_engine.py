@@ -4,7 +4,9 @@
 
 * ``fidelity`` : "auto" (default) | "rod" (all fields the constraints leave free) | "rod-planar"
   (axial + normal) | "rod-inplane" (axial + lateral) | "chain" (axial only, the 1D Frenkel-Kontorova
-  chain of Sec. 3.2).  "auto" is "rod", except that the 90-degree peel drops the unloaded lateral field.
+  chain of Sec. 3.2) | "plate" (the 2D sheet of ``continuum.plate``; mode ``slide`` only).  "auto" is "rod"
+  (the 90-degree peel without the unloaded lateral field), or "plate" for a slide wider than 5 nm
+  (``continuum.plate.plan.auto_choice``); ``model.why`` says which and why.
 * ``mesh_nm`` : "auto" (default: lambda_z/5 where the ribbon peels, lambda_x/5 where it slides) or a
   positive number (uniform spacing, nm).
 * ``grip_rotation`` : "auto" (default: "clamped" for ``slide`` - the end edge is displaced as a whole, as in
@@ -36,10 +38,11 @@ from continuum.ribbon import Case, PathState, SolverOptions, build, init_path, s
 from continuum.units import EV_PER_NM_IN_NN
 
 from ..scene import SceneError
+from . import plate_fields
 
 DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "checkpoint_every": 20}
 GRIP_ROTATIONS = ("auto", "clamped", "free")
-FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain")
+FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
 CHECKPOINT = "continuum_checkpoint.npz"
 
 
@@ -145,7 +148,9 @@ def run(scene, recorder, *, progress: bool = True) -> dict:
         raise SceneError(str(exc)) from None
     opts = SolverOptions(step_nm=scene.loading.step_nm)
     t_rec0 = path.lift_nm if path.kind == "lift-then-axial" else 0.0
-    info = {**info, "solver": "Newton, banded Cholesky, eigen-direction exits from saddles, adaptive steps",
+    plate = info["fidelity"] == "plate"
+    info = {**info, "solver": ("Newton, sparse LDL^T (SuperLU, symmetric mode), shift-invert Lanczos for the lowest mode"
+                               if plate else "Newton, banded Cholesky") + ", eigen-direction exits from saddles, adaptive steps",
             "step_nm": opts.step_nm}
     if path.kind == "lift-then-axial":
         info["lift_phase"] = f"lifted to {path.lift_nm:g} nm with the end in-plane fixed before step 0 (not recorded)"
@@ -203,12 +208,16 @@ def run(scene, recorder, *, progress: bool = True) -> dict:
     finally:
         if bar is not None:
             bar.close()
+    if plate:
+        recorder.extra_metrics = plate_fields.finish(model, recorder, scene.name)
     return info
 
 
 def _fields(model, path, st):
     from ..recorder import StepFields  # noqa: PLC0415
     end = path.end(st.t)
+    if hasattr(model, "grid"):  # the plate: cross-section means along the axis
+        return StepFields(*plate_fields.centreline(model, model.full(st.q, end)))
     return StepFields(model.spec.nodes_nm, model.full(st.q, end), model.axial_strain(st.q, end))
 
 
@@ -218,9 +227,15 @@ def _record(recorder, model, path, st: PathState, prev: PathState | None) -> Non
     k = recorder.n_steps
     fields = _fields(model, path, st) if recorder.wants_fields(k, st.slip) else None
     pre = _fields(model, path, prev) if (st.slip and prev is not None) else None
+    end_u, tail_u = Q[-1], Q[0]
+    if hasattr(model, "grid"):  # the plate: the 2D fields around each slip; end and tail are edge means
+        if st.slip and prev is not None:
+            plate_fields.save_snapshot(recorder, "pre", k, model.full(prev.q, path.end(prev.t)))
+            plate_fields.save_snapshot(recorder, "post", k, Q)
+        end_u, tail_u = Q[model.edge].mean(axis=0), Q[model.grid.edge(0)].mean(axis=0)
     recorder.record_step(end_displacement_nm=path.controlled(st.t),
                          force_nN=tuple(float(x) for x in st.reaction * EV_PER_NM_IN_NN),
-                         end_nm=tuple(float(x) for x in Q[-1]), tail_nm=tuple(float(x) for x in Q[0]),
+                         end_nm=tuple(float(x) for x in end_u), tail_nm=tuple(float(x) for x in tail_u),
                          energy_eV=st.energy, stable=st.stable, slip=st.slip,
                          released_eV=st.released_eV if st.slip else 0.0, iterations=st.iterations,
                          fields=fields, pre_slip_fields=pre)

@@ -1,0 +1,20 @@
+"""Continuum model of a wide graphene nanoribbon on graphene: a 2D von Karman sheet (Sec. 5.2, Figs 13-14).
+
+Laid out as the math goes: :mod:`.mesh` (structured grid) -> :mod:`.element` (membrane, bending,
+interface energies per cell, with exact derivatives) -> :mod:`.model` (assembly into E, gradient and
+sparse Hessian over the reduced unknowns) -> :mod:`.linalg` (sparse factorisation/eigen-solver for the
+rod's path following, :mod:`continuum.ribbon.solver`) -> :mod:`.plan` (case -> model, mesh, why).
+
+    from continuum.ribbon import Case, SolverOptions, solve_path
+    from continuum.plate import build
+    model, path, info = build(Case(20, 10, 0, "slide", 0.3), ("axial", "lateral", "normal"))
+    states = solve_path(model, path, SolverOptions(step_nm=0.0025))
+"""
+
+from .linalg import SparseAlgebra
+from .mesh import Grid, grid_for
+from .model import FIELDS, PlateModel, PlateSpec
+from .plan import auto_choice, build, check
+
+__all__ = ["Grid", "grid_for", "PlateModel", "PlateSpec", "FIELDS", "SparseAlgebra", "build", "check",
+           "auto_choice"]

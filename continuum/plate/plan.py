@@ -1,0 +1,105 @@
+"""Choosing the plate model for a loading case: fields, mesh, memory estimate, why.
+
+Modes: ``slide`` only (lateral and normal each free or fixed).  The peels need a large-rotation sheet
+(the detached part turns by up to 90 degrees), which von Karman kinematics do not describe; they are
+refused before any work.
+"""
+
+from __future__ import annotations
+
+
+
+from .. import closed_form as cf
+from ..errors import ParameterError
+from ..ribbon.solver import LoadPath
+from .linalg import SparseAlgebra
+from .mesh import grid_for
+from .model import PlateModel, PlateSpec
+
+MODES = ("slide",)
+#: cell size along the axis as a fraction of lambda_x (the rod's mesh, SLIDE_H_OVER_LAMBDA_X)
+H_OVER_LAMBDA_X = 1.0 / 5.0
+#: bytes per node of the sparse factor and Hessian, measured at 1e4 nodes (benchmarks/bench_plate.py:
+#: SuperLU's L + U nnz ~ 190 per dof with the minimum-degree ordering, x 3 dofs x 12 bytes) plus the cell
+#: arrays of the Hessian assembly (~18 kB per node in float64 temporaries); rounded up
+BYTES_PER_NODE = 40_000
+MEMORY_LIMIT_BYTES = 8 * 2**30
+
+
+def refuse(mode: str) -> None:
+    if mode not in MODES:
+        raise ParameterError(f"[continuum] fidelity = 'plate': mode = {mode!r} not supported; allowed: "
+                             f"{', '.join(MODES)} (the peels turn the sheet beyond von Karman's moderate rotations)")
+
+
+def grid_of(case):
+    lx = cf.lambda_x(case.interface, case.material)
+    if case.mesh_nm != "auto":
+        h = float(case.mesh_nm)
+        why = f"cells {h:.4g} nm as set by mesh_nm"
+    else:
+        h = min(H_OVER_LAMBDA_X * lx, case.length_nm / 20.0)
+        why = f"cells <= {h:.4g} nm = min(lambda_x/5, L/20) (lambda_x = {lx:.3g} nm), >= 2 across the width"
+    g = grid_for(case.length_nm, case.width_nm, h)
+    return g, why
+
+
+def memory_estimate_bytes(n_nodes: int) -> int:
+    return int(n_nodes * BYTES_PER_NODE)
+
+
+def check(case) -> None:
+    """One-line ParameterError for a case the plate cannot do, before any work."""
+    refuse(case.mode)
+    g, _ = grid_of(case)
+    need = memory_estimate_bytes(g.n_nodes)
+    if need > MEMORY_LIMIT_BYTES:
+        raise ParameterError(f"[continuum] fidelity = 'plate': {g.n_nodes} nodes ({g.nx + 1} x {g.ny + 1}) need about "
+                             f"{need / 2**30:.1f} GiB, more than the {MEMORY_LIMIT_BYTES / 2**30:.0f} GiB allowed; "
+                             f"use a coarser mesh_nm or a smaller ribbon")
+
+
+def build(case, fields: tuple[str, ...]):
+    """(model, path, info) for a slide; ``fields`` as chosen by the rod's ``fields_for``."""
+    check(case)
+    g, why_m = grid_of(case)
+    spec = PlateSpec(g, case.angle_deg, fields, ("axial",), case.material, case.interface)
+    model = PlateModel(spec, algebra=SparseAlgebra)
+    why = (f"2D sheet: Q1 cells (membrane von Karman, shear at the cell centre), finite-difference bending, "
+           f"interface {spec.gauss}x{spec.gauss} Gauss points per cell; grip: the pulled edge displaced as a whole; "
+           f"{why_m}: {g.nx} x {g.ny} cells of {g.hx:.3g} x {g.hy:.3g} nm")
+    info = {"fidelity": "plate", "fields": list(fields), "dofs": model.n_dofs, "mesh_nm": g.hx, "why": why,
+            "nodes": g.n_nodes, "cells": [g.nx, g.ny], "h_min_nm": min(g.hx, g.hy), "h_max_nm": max(g.hx, g.hy),
+            "prescribed": ["axial"], "grip_rotation": "clamped" if "lateral" in fields else None,
+            "memory_estimate_MiB": round(memory_estimate_bytes(g.n_nodes) / 2**20, 1)}
+    return model, LoadPath("axial", case.end_displacement_nm), info
+
+
+def soliton_width_nm(case) -> float:
+    """Width over which a strain soliton spreads: ~3 lambda_x (the FWHM of Fig. 4d is ~14 nm = 2.9 lambda_x)."""
+    return 3.0 * cf.lambda_x(case.interface, case.material)
+
+
+def auto_choice(case) -> tuple[bool, str]:
+    """(use the plate?, why) for fidelity = "auto".
+
+    The rod holds each cross-section straight (in-plane beam): right while the width is small against the
+    soliton's extent, so that the soliton cannot turn inside the ribbon.  The paper finds 2D (inclined)
+    solitons for b > 10 nm (Sec. 5.2.2, Fig. 14) and a rod-like ribbon for b ~ 1 nm; the ratio of the
+    in-plane bending stiffness over a soliton width to the interface's, Et b^3 / (12 w^4) against k b with
+    w = 3 lambda_x and k = Et / lambda_x^2, is (b / w)^2 * 81 / 12: it reaches 1 at b ~ 0.4 w ~ 5.6 nm
+    and the soliton can no longer bend the ribbon as a beam -- we switch at b > 5 nm.
+    """
+    if case.mode not in MODES:
+        return False, f"rod: mode {case.mode!r} is not a plate mode"
+    w = soliton_width_nm(case)
+    ratio = (case.width_nm / w) ** 2 * 81.0 / 12.0
+    if case.width_nm > 5.0:
+        return True, (f"plate: width {case.width_nm:g} nm > 5 nm (in-plane bending / interface stiffness over a soliton "
+                      f"width {w:.3g} nm = {ratio:.3g} >~ 1: the soliton is 2D)")
+    return False, (f"rod: width {case.width_nm:g} nm <= 5 nm (in-plane bending / interface stiffness over a soliton "
+                   f"width {w:.3g} nm = {ratio:.3g}: the cross-section stays straight)")
+
+
+__all__ = ["MODES", "build", "check", "auto_choice", "refuse", "grid_of", "memory_estimate_bytes"]
+
