@@ -1,0 +1,184 @@
+"""The plate model of wide ribbons (continuum.plate): exact derivatives, convergence order, the sparse linear
+algebra, agreement with the rod at b = 1 nm, and a plate scene through ``gnrvdw run``."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from continuum import ParameterError
+from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, auto_choice
+from continuum.plate import build as plate_build
+from continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, minimize, solve_path
+from continuum import closed_form as cf
+from continuum.units import N_per_m_from_eV_per_nm2
+from validation.metrics import initial_stiffness, soliton_2d
+
+ALL = ("axial", "lateral", "normal")
+
+
+@pytest.mark.parametrize("angle", [0.0, 90.0, 30.0])
+@pytest.mark.parametrize("fields", [ALL, ("axial", "normal"), ("axial", "lateral"), ("axial",)])
+def test_gradient_hessian_and_reaction_match_finite_differences(angle, fields):
+    m = PlateModel(PlateSpec(Grid(6.0, 2.0, 4, 3), angle, fields))
+    rng = np.random.default_rng(1)
+    q = rng.normal(scale=0.05, size=m.n_dofs)  # moderate rotations: |w'| ~ 0.1, strains ~ 3 %
+    end = np.array([0.07, 0.0, 0.0])
+    E, g, H, reac = m.evaluate(q, end)
+    h = 1e-6
+    eye = np.eye(m.n_dofs)
+    g_fd = np.array([(m.energy(q + h * e, end) - m.energy(q - h * e, end)) / (2 * h) for e in eye])
+    H_fd = np.array([(m.evaluate(q + h * e, end, 1)[1] - m.evaluate(q - h * e, end, 1)[1]) / (2 * h) for e in eye])
+    Hd = H.toarray()
+    assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
+    assert np.abs(H_fd - Hd).max() < 1e-7 * np.abs(Hd).max()
+    assert np.abs(Hd - Hd.T).max() < 1e-12 * np.abs(Hd).max()
+    # the grip force is dE/d(edge displacement), the edge moving as a whole
+    dE = (m.energy(q, end + [h, 0, 0]) - m.energy(q, end - [h, 0, 0])) / (2 * h)
+    assert reac[0] == pytest.approx(dE, rel=1e-7)
+
+
+def test_flat_ab_start_is_a_stable_zero_energy_equilibrium():
+    m = PlateModel(PlateSpec(Grid(5.0, 3.0, 5, 3)))
+    E, g, H, reac = m.evaluate(np.zeros(m.n_dofs), np.zeros(3))
+    assert E == 0.0 and np.abs(g).max() < 1e-10 and np.abs(reac).max() < 1e-10
+    assert SparseAlgebra.factor(H) is not None
+
+
+def test_sparse_algebra_inertia_and_lowest_mode_match_dense():
+    m = PlateModel(PlateSpec(Grid(6.0, 3.0, 6, 3)))
+    H = m.evaluate(np.zeros(m.n_dofs), np.array([0.03, 0, 0]))[2]
+    lam = np.linalg.eigvalsh(H.toarray())
+    assert lam[0] > 0 and SparseAlgebra.factor(H) is not None
+    Hs = SparseAlgebra.shifted(H, -0.5 * (lam[0] + lam[1]))  # exactly one negative eigenvalue
+    assert SparseAlgebra.factor(Hs) is None
+    lo, v = SparseAlgebra.lowest(Hs)
+    assert lo == pytest.approx(0.5 * (lam[0] - lam[1]), rel=1e-6, abs=1e-9 * abs(lam).max())
+    assert np.linalg.norm(Hs @ v - lo * v) < 1e-5 * abs(lam).max()
+
+
+def test_mesh_convergence_order_is_two():
+    # Q1 displacements with 2x2 Gauss points (membrane, interface) and second-order finite-difference curvatures:
+    # the discrete energy and the grip force converge as O(h^2) (observed 1.8-1.9 on these meshes)
+    E, F = [], []
+    for n in (1, 2, 4):
+        m = PlateModel(PlateSpec(Grid(8.0, 4.0, 8 * n, 4 * n), 0.0), algebra=SparseAlgebra)
+        r = minimize(m, np.zeros(m.n_dofs), np.array([0.05, 0, 0]), SolverOptions(step_nm=0.01))
+        E.append(r.energy)
+        F.append(r.reaction[0])
+    for X in (E, F):
+        order = math.log2(abs(X[1] - X[0]) / abs(X[2] - X[1]))
+        assert 1.6 < order < 2.4
+
+
+def _curve(model, path):
+    st = solve_path(model, path, SolverOptions(step_nm=0.0025))
+    d = np.array([s.t for s in st])
+    F = np.array([s.reaction[0] for s in st])
+    return d, F, st
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("angle,lateral,normal,end", [(0.0, "fixed", "free", 0.15), (0.0, "free", "free", 0.1),
+                                                      (90.0, "fixed", "free", 0.2), (90.0, "free", "free", 0.08)])
+def test_plate_matches_the_rod_at_b_1nm(angle, lateral, normal, end):
+    # the same physics at b = 1 nm: peak force and initial stiffness within 2 % (on a short ribbon and the same
+    # axial mesh; the L = 100 nm comparison is in docs/plate).  Lateral fixed holds u_y = 0 on the whole sheet
+    # (plane strain): stiffer by sqrt(1 / (1 - nu^2)) = 1.3 % than the rod's uniaxial stress.
+    case = Case(20.0, 1.0, angle, "slide", end, lateral=lateral, normal=normal, mesh_nm=0.5)
+    rod = _curve(*build(case)[:2])
+    plate = _curve(*plate_build(case, fields_for(case)[0])[:2])
+    assert plate[1].max() == pytest.approx(rod[1].max(), rel=0.02)
+    assert initial_stiffness(plate[0], plate[1]) == pytest.approx(initial_stiffness(rod[0], rod[1]), rel=0.02)
+    assert all(s.stable for s in plate[2])
+
+
+def test_auto_choice_and_refusals():
+    assert auto_choice(Case(100.0, 1.0))[0] is False
+    use, why = auto_choice(Case(100.0, 20.0))
+    assert use and "plate" in why and "soliton" in why
+    assert auto_choice(Case(100.0, 20.0, mode="peel"))[0] is False
+    model, path, info = build(Case(20.0, 8.0, mode="slide"))
+    assert info["fidelity"] == "plate" and "width 8 nm > 5 nm" in info["why"]
+    with pytest.raises(ParameterError, match="mode = 'peel' not supported"):
+        build(Case(20.0, 8.0, mode="peel", fidelity="plate"))
+    with pytest.raises(ParameterError, match="GiB"):
+        build(Case(2000.0, 2000.0, fidelity="plate"))
+
+
+def test_soliton_metrics_of_a_synthetic_band():
+    # a shear band at +60 deg from x: displacement jump along the band, Gaussian profile of FWHM 10 nm
+    x, y = np.meshgrid(np.linspace(0, 100, 201), np.linspace(-50, 50, 201), indexing="ij")
+    xy = np.column_stack([x.ravel(), y.ravel()])
+    t = np.array([math.cos(math.radians(60)), math.sin(math.radians(60))])
+    n = np.array([-t[1], t[0]])
+    s = (xy - [50, 0]) @ n
+    sig = 10.0 / (2 * math.sqrt(2 * math.log(2)))
+    jump = 0.246
+    g = jump * np.exp(-0.5 * (s / sig) ** 2) / (sig * math.sqrt(2 * math.pi))  # d(u.t)/ds
+    u = np.outer(0.5 * jump * (1 + np.vectorize(math.erf)(s / (sig * math.sqrt(2)))), t)
+    # strains of u = f(s) t: e_ij = (f' / 2)(t_i n_j + t_j n_i)
+    e = np.column_stack([g * t[0] * n[0], g * t[1] * n[1], g * (t[0] * n[1] + t[1] * n[0])])
+    m = soliton_2d(xy, e, xy, u)
+    assert m["soliton_angle_deg"] == pytest.approx(60.0, abs=1.0)
+    assert m["soliton_fwhm_nm"] == pytest.approx(10.0, rel=0.1)
+    assert m["soliton_type"] == "shear"
+    # the same band, tensile: the jump along the normal
+    u2 = np.outer(0.5 * jump * (1 + np.vectorize(math.erf)(s / (sig * math.sqrt(2)))), n)
+    e2 = np.column_stack([g * n[0] * n[0], g * n[1] * n[1], 2 * g * n[0] * n[1]])
+    assert soliton_2d(xy, e2, xy, u2)["soliton_type"] == "tensile"
+
+
+SCENE = """
+name = "plate_cli"
+[ribbon]
+length_nm = 10.0
+width_nm = 8.0
+orientation = "zigzag"
+[loading]
+mode = "slide"
+end_displacement_nm = 0.1
+step_nm = 0.0175
+[continuum]
+fidelity = "plate"
+"""
+
+
+def _gnrvdw():
+    exe = Path(sys.executable).parent / "gnrvdw"
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
+
+
+@pytest.mark.slow
+def test_plate_scene_through_the_console_script(tmp_path):
+    scene = tmp_path / "plate.toml"
+    scene.write_text(SCENE)
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    p = subprocess.run(_gnrvdw() + ["run", str(scene), "--engine", "continuum", "--out", str(out), "--no-progress"],
+                       capture_output=True, text=True, timeout=600, env=env)
+    assert p.returncode == 0, p.stderr
+    r = json.loads((out / "result.json").read_text())
+    assert r["model"]["fidelity"] == "plate" and r["model"]["cells"][1] >= 2
+    m = r["metrics"]
+    # the initial stiffness is the rod's, (Et b / lambda_x) tanh(L / lambda_x) (Eq 27), raised at most by the
+    # lateral restraint of the rigid grip edge (plane strain there: <= 1 / sqrt(1 - nu^2))
+    k27 = N_per_m_from_eV_per_nm2(cf.K_x(8.0, 10.0))
+    assert k27 * 0.995 < m["initial_stiffness_N_per_m"] < k27 / math.sqrt(1 - 0.16**2)
+    assert r["slips"]["end_displacement_nm"], "a slip within the first period"
+    assert m["soliton_type"] in ("tensile", "shear", "mixed") and -90 < m["soliton_angle_deg"] <= 90
+    assert (out / "plate_strain_slip1.png").stat().st_size > 5000
+    import meshio
+    mesh = meshio.read(out / "plate_slip1_post.vtu")
+    assert mesh.points.shape[0] == (r["model"]["cells"][0] + 1) * (r["model"]["cells"][1] + 1)
+    assert set(mesh.cell_data) >= {"e_xx", "e_yy", "g_xy"}
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SCENE.replace('mode = "slide"', 'mode = "peel"').replace("step_nm = 0.0175", "step_nm = 0.02"))
+    p = subprocess.run(_gnrvdw() + ["run", str(bad), "--engine", "continuum", "--out", str(tmp_path / "b"), "--no-progress"],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "plate" in p.stderr
