@@ -67,7 +67,7 @@ def test_mesh_convergence_order_is_two():
     # the discrete energy and the grip force converge as O(h^2) (observed 1.8-1.9 on these meshes)
     E, F = [], []
     for n in (1, 2, 4):
-        m = PlateModel(PlateSpec(Grid(8.0, 4.0, 8 * n, 4 * n), 0.0), algebra=SparseAlgebra)
+        m = PlateModel(PlateSpec(Grid(8.0, 4.0, 8 * n, 4 * n), 0.0))
         r = minimize(m, np.zeros(m.n_dofs), np.array([0.05, 0, 0]), SolverOptions(step_nm=0.01))
         E.append(r.energy)
         F.append(r.reaction[0])

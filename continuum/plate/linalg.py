@@ -6,11 +6,12 @@
 * ``factor(H)``: SuperLU (``scipy.sparse.linalg.splu``) in symmetric mode -- a symmetric fill-reducing
   ordering (minimum degree on H + H^T) and diagonal pivots only (``diag_pivot_thresh = 0``).  Then
   ``L U = P H P^T`` is an LDL^T in disguise: diag(U) = D, and by Sylvester's law of inertia H is positive
-  definite iff every pivot is positive.  That is the rod's Cholesky-succeeds test, at sparse cost
-  (CHOLMOD and PARDISO are not installable here: no SuiteSparse or MKL; see benchmarks/bench_plate.py for
-  the measurements behind the choice).  A pivot that is not positive -> None.  If SuperLU ever permutes
-  rows differently from columns the inertia argument fails; that is detected and the factor is rejected
-  only if a shifted Cholesky-type retry also fails (never observed).
+  definite iff every pivot is positive.  That is the rod's Cholesky-succeeds test, at sparse cost.  A pivot
+  that is not positive -> None; so is a factor whose row and column permutations differ (the inertia argument
+  needs them equal; symmetric mode keeps them so, never observed otherwise).  CHOLMOD (scikit-sparse 0.4 on
+  SuiteSparse 5) was measured on the 33k-dof Hessian of a 100 x 100 nm sheet: 1.4-1.6 s per factorisation
+  against SuperLU's 1.5-2.0 s on the loaded 2-core machine, the same fill (L nnz 5.7e6 vs 5.3e6): not worth a
+  compiled dependency; PARDISO (pypardiso) needs MKL, not available here.
 * ``lowest(H)``: the smallest eigenvalue by shift-invert Lanczos (ARPACK ``eigsh``) about a shift sigma
   below the spectrum: sigma = -s where H + s I factors as positive definite (s grown by 4 from a tiny
   value, as the rod's ``lowest_eigenpair``), so the eigenvalue nearest sigma is lambda_min.
@@ -28,6 +29,7 @@ _OPTS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(Sym
 
 
 class SparseAlgebra:
+    _last_shift = 0.0
     @staticmethod
     def factor(H):
         try:
@@ -57,7 +59,9 @@ class SparseAlgebra:
     def lowest(cls, H, tol: float = 1e-8):
         n = H.shape[0]
         scale = max(float(abs(H).max()), 1e-300)
-        s = 1e-9 * scale
+        # start from the last shift / 64 (consecutive iterates of a slip have similar spectra): each trial is a
+        # factorisation, ~1 s on a 100 x 100 nm sheet; the eigenpair itself does not depend on the start
+        s = max(1e-9 * scale, cls._last_shift / 64.0)
         for _ in range(80):
             lu = cls.factor(cls.shifted(H, s))
             if lu is not None:
@@ -65,6 +69,7 @@ class SparseAlgebra:
             s *= 4.0
         else:
             raise SolverError("could not shift the Hessian to positive definite")
+        SparseAlgebra._last_shift = s
         op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
         v0 = np.ones(n) + np.linspace(0.0, 0.5, n)  # deterministic start, as the rod's
         try:

@@ -26,6 +26,7 @@ from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
 from ..potential import InterfacePotential
 from .element import Interface, Membrane, bending_stencils
+from .linalg import SparseAlgebra
 from .mesh import Grid
 
 FIELDS = ("axial", "lateral", "normal")
@@ -54,7 +55,7 @@ class PlateSpec:
 
 
 class PlateModel:
-    def __init__(self, spec: PlateSpec, algebra=None):
+    def __init__(self, spec: PlateSpec, algebra=SparseAlgebra):
         self.spec = spec
         g = spec.grid
         self.grid = g
@@ -97,8 +98,6 @@ class PlateModel:
         self.n_dofs = k
         self.edge_dof = shared  # component -> reduced index of the edge's shared unknown
         self._fullmask = red.ravel() >= 0
-        # first full dof of each reduced dof (to gather q into Q)
-        self._dofs = np.arange(3 * n)
 
         # local -> reduced tables
         cell_full = (3 * self.cells[:, :, None] + np.arange(3)[None, None, :]).reshape(-1, 12)
@@ -134,7 +133,7 @@ class PlateModel:
             hb = self.bK[self._hsel["bend"]]
             self._Hb_const = np.bincount(inv[nb:], weights=hb, minlength=self._nnz)
             self._n_cell_entries = nb
-        self.algebra = algebra
+        self.algebra = algebra  # the linear algebra the rod's solver uses on this model's sparse Hessian
         self.E_ref = 0.0
         self.E_ref = self._energy_full(np.zeros((n, 3)))
 
@@ -147,12 +146,6 @@ class PlateModel:
         for c in self.pres_comp:
             Qn[self.edge, c] = end[c]
         return Qn
-
-    def reduce(self, Q) -> np.ndarray:
-        q = np.zeros(self.n_dofs)
-        m = self._fullmask
-        q[self.red.ravel()[m]] = np.asarray(Q, float).ravel()[m]
-        return q
 
     # ------------------------------------------------------------------ energy
     def _pieces(self, Q, order):
@@ -172,14 +165,6 @@ class PlateModel:
 
     def energy(self, q, end) -> float:
         return self._energy_full(self.full(q, end))
-
-    def energy_parts(self, q, end) -> dict:
-        Q = self.full(q, end)
-        X = Q[self.cells]
-        Z = np.zeros_like(X)
-        out = {"membrane": self.membrane(X, 0)[0], "interface": self.iface(X, 0)[0] - self.iface(Z, 0)[0]}
-        out["bending"] = self._pieces(Q, 0)["bend"][0] if self.use_bend else 0.0
-        return out
 
     def evaluate(self, q, end, order: int = 2):
         """(E, g, H (CSR, reduced), reaction (3,)) as :meth:`RibbonModel.evaluate`."""
@@ -204,9 +189,6 @@ class PlateModel:
             data = np.bincount(self._hinv, weights=hc, minlength=self._nnz)
         H = sp.csr_matrix((data, self._indices, self._indptr), shape=(self.n_dofs, self.n_dofs))
         return E, g, H, reaction
-
-    def hessian_dense(self, q, end) -> np.ndarray:
-        return self.evaluate(q, end)[2].toarray()
 
     # ------------------------------------------------------------------ solver hooks
     def side_sign(self, d) -> float:

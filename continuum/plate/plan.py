@@ -12,7 +12,6 @@ from __future__ import annotations
 from .. import closed_form as cf
 from ..errors import ParameterError
 from ..ribbon.solver import LoadPath
-from .linalg import SparseAlgebra
 from .mesh import grid_for
 from .model import PlateModel, PlateSpec
 
@@ -64,7 +63,7 @@ def build(case, fields: tuple[str, ...]):
     check(case)
     g, why_m = grid_of(case)
     spec = PlateSpec(g, case.angle_deg, fields, ("axial",), case.material, case.interface)
-    model = PlateModel(spec, algebra=SparseAlgebra)
+    model = PlateModel(spec)
     why = (f"2D sheet: Q1 cells (membrane von Karman, shear at the cell centre), finite-difference bending, "
            f"interface {spec.gauss}x{spec.gauss} Gauss points per cell; grip: the pulled edge displaced as a whole; "
            f"{why_m}: {g.nx} x {g.ny} cells of {g.hx:.3g} x {g.hy:.3g} nm")
