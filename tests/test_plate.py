@@ -104,9 +104,11 @@ def test_auto_choice_and_refusals():
     assert use and "plate" in why and "soliton" in why
     assert auto_choice(Case(100.0, 20.0, mode="peel"))[0] is False
     model, path, info = build(Case(20.0, 8.0, mode="slide"))
-    assert info["fidelity"] == "plate" and "width 8 nm > 5 nm" in info["why"]
+    assert info["fidelity"] == "plate" and "width 8 nm" in info["why"] and "> 1" in info["why"]
     with pytest.raises(ParameterError, match="mode = 'peel' not supported"):
         build(Case(20.0, 8.0, mode="peel", fidelity="plate"))
+    with pytest.raises(ParameterError, match="grip_rotation"):
+        build(Case(20.0, 8.0, fidelity="plate", grip_rotation="free"))
     with pytest.raises(ParameterError, match="GiB"):
         build(Case(2000.0, 2000.0, fidelity="plate"))
 

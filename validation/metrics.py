@@ -263,7 +263,8 @@ def soliton_2d(xy: np.ndarray, strain: np.ndarray, node_xy: np.ndarray, node_u: 
     if side_p.any() and side_m.any():
         jump = nu[side_p].mean(axis=0) - nu[side_m].mean(axis=0)
         if np.linalg.norm(jump) > 0:
-            out["soliton_jump_angle_deg"] = float(math.degrees(math.atan2(jump[1], jump[0])))
+            ja = math.degrees(math.atan2(jump[1], jump[0]))
+            out["soliton_jump_angle_deg"] = float((ja + 90.0) % 180.0 - 90.0)  # a direction: folded to [-90, 90)
             cosn = abs(float(jump @ nrm)) / float(np.linalg.norm(jump))
             a_n = math.degrees(math.acos(min(1.0, cosn)))  # angle between the jump and the band normal
             out["soliton_type"] = "tensile" if a_n <= 25.0 else ("shear" if a_n >= 65.0 else "mixed")

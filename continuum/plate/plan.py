@@ -50,6 +50,9 @@ def memory_estimate_bytes(n_nodes: int) -> int:
 def check(case) -> None:
     """One-line ParameterError for a case the plate cannot do, before any work."""
     refuse(case.mode)
+    if case.grip_rotation == "free":
+        raise ParameterError("[continuum] grip_rotation = 'free': the plate's grip is the pulled edge displaced as a "
+                             "whole (no in-plane rotation); allowed with fidelity = 'plate': 'auto', 'clamped'")
     g, _ = grid_of(case)
     need = memory_estimate_bytes(g.n_nodes)
     if need > MEMORY_LIMIT_BYTES:
@@ -87,18 +90,17 @@ def auto_choice(case) -> tuple[bool, str]:
     solitons for b > 10 nm (Sec. 5.2.2, Fig. 14) and a rod-like ribbon for b ~ 1 nm; the ratio of the
     in-plane bending stiffness over a soliton width to the interface's, Et b^3 / (12 w^4) against k b with
     w = 3 lambda_x and k = Et / lambda_x^2, is (b / w)^2 * 81 / 12: it reaches 1 at b ~ 0.4 w ~ 5.6 nm
-    and the soliton can no longer bend the ribbon as a beam -- we switch at b > 5 nm.
+    and the soliton can no longer bend the ribbon as a beam: the plate is used above 1.
     """
     if case.mode not in MODES:
         return False, f"rod: mode {case.mode!r} is not a plate mode"
     w = soliton_width_nm(case)
     ratio = (case.width_nm / w) ** 2 * 81.0 / 12.0
-    if case.width_nm > 5.0:
-        return True, (f"plate: width {case.width_nm:g} nm > 5 nm (in-plane bending / interface stiffness over a soliton "
-                      f"width {w:.3g} nm = {ratio:.3g} >~ 1: the soliton is 2D)")
-    return False, (f"rod: width {case.width_nm:g} nm <= 5 nm (in-plane bending / interface stiffness over a soliton "
-                   f"width {w:.3g} nm = {ratio:.3g}: the cross-section stays straight)")
+    says = (f"(in-plane bending / interface stiffness over a soliton width {w:.3g} nm = (b / w)^2 x 81/12 = "
+            f"{ratio:.3g}")
+    if ratio > 1.0:
+        return True, f"plate: width {case.width_nm:g} nm {says} > 1: the soliton is 2D)"
+    return False, f"rod: width {case.width_nm:g} nm {says} <= 1: the cross-section stays straight)"
 
 
 __all__ = ["MODES", "build", "check", "auto_choice", "refuse", "grid_of", "memory_estimate_bytes"]
-

@@ -43,14 +43,15 @@ def analyse(orient, npz):
         out["slips"].append(rec)
         if k <= 2:
             plate_fields._png(model, [("before slip", z[f"pre_{s}"]), ("after slip", z[f"post_{s}"])],
-                              HERE / f"fig14_{orient}_slip{k}.png",
-                              f"{orient}, b = L = 100 nm: slip {k} at {curve[s, 0]:.4g} nm")
+                              HERE / f"fig14_{orient}_b{z['b']:g}_L{z['L']:g}_slip{k}.png",
+                              f"{orient}, b = {z['b']:g} nm, L = {z['L']:g} nm: slip {k} at {curve[s, 0]:.4g} nm")
     return out
 
 
 def main(argv):
     res = [analyse(*a.split("=", 1)) for a in argv]
-    (HERE / "fig14.json").write_text(json.dumps(res, indent=1) + "\n")
+    tag = "_".join(f"{r['orientation']}_b{r['b_nm']:g}_L{r['L_nm']:g}" for r in res)
+    (HERE / f"fig14_{tag}.json").write_text(json.dumps(res, indent=1) + "\n")
     for r in res:
         print(f"{r['orientation']}: {r['dofs']} dofs, {r['steps']} steps, {r['wall_s']:.0f} s, peak {r['peak_nN']:.4g} nN")
         for s in r["slips"]:

@@ -1,6 +1,8 @@
 """Run one plate slide and save its curve and the fields around every slip (npz), for docs/make_plate_figs.py.
 
-    python docs/plate/run_case.py OUT.npz LENGTH_NM WIDTH_NM ANGLE_DEG LATERAL NORMAL END_NM [STEP_NM]
+    python docs/plate/run_case.py OUT.npz LENGTH_NM WIDTH_NM ANGLE_DEG LATERAL NORMAL END_NM [STEP_NM [MAX_SLIPS]]
+
+MAX_SLIPS: stop after that many slips (the b = L = 100 nm runs of Fig. 14 need only the first solitons).
 """
 
 import sys
@@ -15,6 +17,7 @@ from continuum.ribbon import Case, SolverOptions, fields_for, init_path, step
 def main(argv):
     out, L, b, ang, lat, nor, end = argv[:7]
     step_nm = float(argv[7]) if len(argv) > 7 else 0.0025
+    max_slips = int(argv[8]) if len(argv) > 8 else 10**9
     case = Case(float(L), float(b), float(ang), "slide", float(end), lateral=lat, normal=nor)
     model, path, info = build(case, fields_for(case)[0])
     opts = SolverOptions(step_nm=step_nm)
@@ -31,6 +34,8 @@ def main(argv):
             snaps[f"post_{k}"] = model.full(st.q, path.end(st.t))
         print(f"t {st.t:.5f} F {st.reaction[0]:.4f} slip {st.slip} its {st.iterations} "
               f"wall {time.perf_counter() - t0:.1f}", flush=True)
+        if len(snaps) // 2 >= max_slips:
+            break
     wall = time.perf_counter() - t0
     g = model.grid
     np.savez(out, curve=np.array(rows), wall_s=wall, L=g.length_nm, b=g.width_nm, nx=g.nx, ny=g.ny,

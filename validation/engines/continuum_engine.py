@@ -5,7 +5,7 @@
 * ``fidelity`` : "auto" (default) | "rod" (all fields the constraints leave free) | "rod-planar"
   (axial + normal) | "rod-inplane" (axial + lateral) | "chain" (axial only, the 1D Frenkel-Kontorova
   chain of Sec. 3.2) | "plate" (the 2D sheet of ``continuum.plate``; mode ``slide`` only).  "auto" is "rod"
-  (the 90-degree peel without the unloaded lateral field), or "plate" for a slide wider than 5 nm
+  (the 90-degree peel without the unloaded lateral field), or "plate" for a slide wider than ~5.6 nm
   (``continuum.plate.plan.auto_choice``); ``model.why`` says which and why.
 * ``mesh_nm`` : "auto" (default: lambda_z/5 where the ribbon peels, lambda_x/5 where it slides) or a
   positive number (uniform spacing, nm).
