@@ -35,8 +35,8 @@ import scipy.linalg as sla  # noqa: E402
 import scipy.sparse as sp  # noqa: E402
 import scipy.sparse.linalg as spla  # noqa: E402
 
-from continuum.plate import SparseAlgebra, build  # noqa: E402
-from continuum.ribbon import Case, SolverOptions, fields_for, init_path, step  # noqa: E402
+from continuum.plate import SparseAlgebra, build, solver_options  # noqa: E402
+from continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
 
 SIZES = (10.0, 32.0, 100.0)
 
@@ -53,7 +53,7 @@ def median_time(fn, reps):
 def setup(L):
     case = Case(L, L, 0.0, "slide", 0.3)
     model, path, info = build(case, fields_for(case)[0])
-    opts = SolverOptions(step_nm=0.0175)
+    opts = solver_options(0.0175)
     st = init_path(model, path, opts)
     while st.t < 0.035 - 1e-12:
         st = step(model, path, st, opts)
@@ -126,7 +126,7 @@ def main(argv=None):
     if args.full_curve:
         case = Case(100.0, 100.0, 0.0, "slide", 0.3)
         model, path, _ = build(case, fields_for(case)[0])
-        opts = SolverOptions(step_nm=0.0175)
+        opts = solver_options(0.0175)
         t0 = time.perf_counter()
         st = init_path(model, path, opts)
         nst, nit = 1, st.iterations

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from continuum import ParameterError
-from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, auto_choice
+from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, auto_choice, solver_options
 from continuum.plate import build as plate_build
 from continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, minimize, solve_path
 from continuum import closed_form as cf
@@ -76,8 +76,8 @@ def test_mesh_convergence_order_is_two():
         assert 1.6 < order < 2.4
 
 
-def _curve(model, path):
-    st = solve_path(model, path, SolverOptions(step_nm=0.0025))
+def _curve(model, path, opts=SolverOptions(step_nm=0.0025)):
+    st = solve_path(model, path, opts)
     d = np.array([s.t for s in st])
     F = np.array([s.reaction[0] for s in st])
     return d, F, st
@@ -92,7 +92,7 @@ def test_plate_matches_the_rod_at_b_1nm(angle, lateral, normal, end):
     # (plane strain): stiffer by sqrt(1 / (1 - nu^2)) = 1.3 % than the rod's uniaxial stress.
     case = Case(20.0, 1.0, angle, "slide", end, lateral=lateral, normal=normal, mesh_nm=0.5)
     rod = _curve(*build(case)[:2])
-    plate = _curve(*plate_build(case, fields_for(case)[0])[:2])
+    plate = _curve(*plate_build(case, fields_for(case)[0])[:2], solver_options(0.0025))
     assert plate[1].max() == pytest.approx(rod[1].max(), rel=0.02)
     assert initial_stiffness(plate[0], plate[1]) == pytest.approx(initial_stiffness(rod[0], rod[1]), rel=0.02)
     assert all(s.stable for s in plate[2])
@@ -184,3 +184,19 @@ def test_plate_scene_through_the_console_script(tmp_path):
     p = subprocess.run(_gnrvdw() + ["run", str(bad), "--engine", "continuum", "--out", str(tmp_path / "b"), "--no-progress"],
                        capture_output=True, text=True, timeout=120, env=env)
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "plate" in p.stderr
+
+
+def test_deformable_grip_edge_derivatives():
+    # edge = "axial": only the axial displacement prescribed on the pulled edge, its nodes otherwise free
+    m = PlateModel(PlateSpec(Grid(4.0, 2.0, 3, 2), 90.0, edge="axial"))
+    assert m.n_dofs == 3 * m.n_nodes - len(m.edge)
+    rng = np.random.default_rng(3)
+    q = rng.normal(scale=0.05, size=m.n_dofs)
+    end = np.array([0.05, 0.0, 0.0])
+    E, g, H, reac = m.evaluate(q, end)
+    h = 1e-6
+    eye = np.eye(m.n_dofs)
+    g_fd = np.array([(m.energy(q + h * e, end) - m.energy(q - h * e, end)) / (2 * h) for e in eye])
+    H_fd = np.array([(m.evaluate(q + h * e, end, 1)[1] - m.evaluate(q - h * e, end, 1)[1]) / (2 * h) for e in eye])
+    assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
+    assert np.abs(H_fd - H.toarray()).max() < 1e-7 * np.abs(H.toarray()).max()

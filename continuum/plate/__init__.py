@@ -5,16 +5,16 @@ interface energies per cell, with exact derivatives) -> :mod:`.model` (assembly 
 sparse Hessian over the reduced unknowns) -> :mod:`.linalg` (sparse factorisation/eigen-solver for the
 rod's path following, :mod:`continuum.ribbon.solver`) -> :mod:`.plan` (case -> model, mesh, why).
 
-    from continuum.ribbon import Case, SolverOptions, solve_path
-    from continuum.plate import build
+    from continuum.ribbon import Case, solve_path
+    from continuum.plate import build, solver_options
     model, path, info = build(Case(20, 10, 0, "slide", 0.3), ("axial", "lateral", "normal"))
-    states = solve_path(model, path, SolverOptions(step_nm=0.0025))
+    states = solve_path(model, path, solver_options(step_nm=0.0025))
 """
 
 from .linalg import SparseAlgebra
 from .mesh import Grid, grid_for
 from .model import FIELDS, PlateModel, PlateSpec
-from .plan import auto_choice, build, check
+from .plan import auto_choice, build, check, solver_options
 
 __all__ = ["Grid", "grid_for", "PlateModel", "PlateSpec", "FIELDS", "SparseAlgebra", "build", "check",
-           "auto_choice"]
+           "auto_choice", "solver_options"]

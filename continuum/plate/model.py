@@ -42,6 +42,10 @@ class PlateSpec:
     material: MaterialParams = field(default_factory=MaterialParams)
     interface: InterfaceParams = field(default_factory=InterfaceParams)
     gauss: int = 2
+    #: "rigid": the pulled edge is displaced as a whole (one shared lateral and normal unknown: the grip of the
+    #: house's rod and of the MD grip); "axial": only the axial displacement is prescribed on the edge, its
+    #: nodes' lateral and normal displacements are free each (an edge that cannot rotate in plane but can deform)
+    edge: str = "rigid"
 
     def __post_init__(self):
         for name, group in (("fields", self.fields), ("prescribed", self.prescribed)):
@@ -50,6 +54,8 @@ class PlateSpec:
                 raise ParameterError(f"{name} = {group!r}: allowed {', '.join(FIELDS)}")
         if "axial" not in self.fields:
             raise ParameterError("fields: the plate needs the axial field")
+        if self.edge not in ("rigid", "axial"):
+            raise ParameterError(f"edge = {self.edge!r}: allowed 'rigid', 'axial'")
         if self.gauss not in (1, 2, 3, 4):
             raise ParameterError(f"gauss = {self.gauss!r}: allowed 1..4")
 
@@ -86,7 +92,7 @@ class PlateModel:
             for c in range(3):
                 if not self.has[FIELDS[c]]:
                     continue
-                if is_edge[node]:
+                if is_edge[node] and (spec.edge == "rigid" or c in self.pres_comp):
                     if c in self.pres_comp:
                         continue
                     if shared[c] is None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from .. import closed_form as cf
 from ..errors import ParameterError
-from ..ribbon.solver import LoadPath
+from ..ribbon.solver import LoadPath, SolverOptions
 from .mesh import grid_for
 from .model import PlateModel, PlateSpec
 
@@ -23,6 +23,19 @@ H_OVER_LAMBDA_X = 1.0 / 5.0
 #: arrays of the Hessian assembly (~18 kB per node in float64 temporaries); rounded up
 BYTES_PER_NODE = 40_000
 MEMORY_LIMIT_BYTES = 8 * 2**30
+
+
+#: the slip test compares the grip work (trapezoid rule) with the stored energy.  An armchair sheet's force
+#: has a quadratic term at the start (the registry is not symmetric about AB in the armchair direction: toward
+#: AA it stiffens), so the trapezoid over a first step of a/64 is off by ~0.3 % of the work; above the rod's
+#: 0.2 % relative tolerance once the sheet is wide enough for the work to beat the 2e-5 eV floor (b > ~5 nm).
+#: Real slips of a sheet release tens of per cent of a step's work.
+RELEASE_REL = 1e-2
+
+
+def solver_options(step_nm: float) -> SolverOptions:
+    """The rod's path-following options with the plate's slip tolerance (see RELEASE_REL)."""
+    return SolverOptions(step_nm=step_nm, release_rel=RELEASE_REL)
 
 
 def refuse(mode: str) -> None:
@@ -103,4 +116,4 @@ def auto_choice(case) -> tuple[bool, str]:
     return False, f"rod: width {case.width_nm:g} nm {says} <= 1: the cross-section stays straight)"
 
 
-__all__ = ["MODES", "build", "check", "auto_choice", "refuse", "grid_of", "memory_estimate_bytes"]
+__all__ = ["MODES", "build", "check", "auto_choice", "refuse", "grid_of", "memory_estimate_bytes", "solver_options"]

@@ -41,6 +41,10 @@ Newton method on the banded Hessian:
 
 A path maps the load parameter t (nm) to the grip's values on the prescribed
 end components, see :class:`LoadPath`.
+
+The linear algebra above is the rod's banded one (:class:`BandedAlgebra`); a model that carries its own
+``algebra`` (and ``side_sign``) runs through the same code -- the plate of :mod:`continuum.plate`, with sparse
+matrices.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.plate import build as plate_build  # noqa: E402
+from continuum.plate import build as plate_build, solver_options  # noqa: E402
 from continuum.ribbon import Case, SolverOptions, build, fields_for, solve_path  # noqa: E402
 from continuum.units import EV_PER_NM_IN_NN  # noqa: E402
 from validation.metrics import initial_stiffness  # noqa: E402
@@ -25,9 +25,9 @@ CASES = [("zigzag", 0.0, "fixed", 0.3), ("zigzag", 0.0, "free", 0.3), ("armchair
          ("armchair", 90.0, "free", 0.45)]
 
 
-def curve(model, path, step):
+def curve(model, path, step, plate=False):
     t = time.perf_counter()
-    st = solve_path(model, path, SolverOptions(step_nm=step))
+    st = solve_path(model, path, solver_options(step) if plate else SolverOptions(step_nm=step))
     d = np.array([s.t for s in st])
     F = np.array([s.reaction[0] for s in st]) * EV_PER_NM_IN_NN
     return float(F.max()), initial_stiffness(d, F), time.perf_counter() - t
@@ -44,7 +44,7 @@ def main(argv=None):
     for orient, ang, lat, end in CASES:
         case = Case(args.length, 1.0, ang, "slide", end, lateral=lat, normal="free", mesh_nm=mesh)
         rp, rk, rt = curve(*build(case)[:2], args.step)
-        pp, pk, pt = curve(*plate_build(case, fields_for(case)[0])[:2], args.step)
+        pp, pk, pt = curve(*plate_build(case, fields_for(case)[0])[:2], args.step, plate=True)
         rows.append(dict(orientation=orient, lateral=lat, L_nm=args.length, mesh=args.mesh, rod_peak_nN=rp,
                          plate_peak_nN=pp, rod_K_N_per_m=rk, plate_K_N_per_m=pk, peak_diff=pp / rp - 1,
                          K_diff=pk / rk - 1, rod_s=rt, plate_s=pt))

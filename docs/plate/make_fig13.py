@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.plate import build as plate_build  # noqa: E402
+from continuum.plate import build as plate_build, solver_options  # noqa: E402
 from continuum.ribbon import Case, SolverOptions, build, fields_for, solve_path  # noqa: E402
 from continuum.units import EV_PER_NM_IN_NN  # noqa: E402
 from validation.metrics import initial_stiffness  # noqa: E402
@@ -31,7 +31,7 @@ def run(model_kind, b, L, orient, end, step):
     case = Case(L, b, ANGLE[orient], "slide", end, lateral="free", normal="free")
     model, path, info = build(case) if model_kind == "rod" else plate_build(case, fields_for(case)[0])
     t = time.perf_counter()
-    st = solve_path(model, path, SolverOptions(step_nm=step))
+    st = solve_path(model, path, SolverOptions(step_nm=step) if model_kind == "rod" else solver_options(step))
     wall = time.perf_counter() - t
     d = np.array([s.t for s in st])
     F = np.array([s.reaction[0] for s in st]) * EV_PER_NM_IN_NN

@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 
-from continuum.plate import build
-from continuum.ribbon import Case, SolverOptions, fields_for, init_path, step
+from continuum.plate import build, solver_options
+from continuum.ribbon import Case, fields_for, init_path, step
 
 
 def main(argv):
@@ -20,7 +20,7 @@ def main(argv):
     max_slips = int(argv[8]) if len(argv) > 8 else 10**9
     case = Case(float(L), float(b), float(ang), "slide", float(end), lateral=lat, normal=nor)
     model, path, info = build(case, fields_for(case)[0])
-    opts = SolverOptions(step_nm=step_nm)
+    opts = solver_options(step_nm)
     t0 = time.perf_counter()
     st = init_path(model, path, opts)
     rows, snaps = [(st.t, *st.reaction, st.energy, 0, st.iterations)], {}

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from continuum import ParameterError, SolverError
+from continuum.plate import solver_options as plate_solver_options
 from continuum.ribbon import Case, PathState, SolverOptions, build, init_path, step
 from continuum.units import EV_PER_NM_IN_NN
 
@@ -146,9 +147,9 @@ def run(scene, recorder, *, progress: bool = True) -> dict:
         model, path, info = build(case_of(scene))
     except ParameterError as exc:
         raise SceneError(str(exc)) from None
-    opts = SolverOptions(step_nm=scene.loading.step_nm)
-    t_rec0 = path.lift_nm if path.kind == "lift-then-axial" else 0.0
     plate = info["fidelity"] == "plate"
+    opts = plate_solver_options(scene.loading.step_nm) if plate else SolverOptions(step_nm=scene.loading.step_nm)
+    t_rec0 = path.lift_nm if path.kind == "lift-then-axial" else 0.0
     info = {**info, "solver": ("Newton, sparse LDL^T (SuperLU, symmetric mode), shift-invert Lanczos for the lowest mode"
                                if plate else "Newton, banded Cholesky") + ", eigen-direction exits from saddles, adaptive steps",
             "step_nm": opts.step_nm}
