@@ -10,7 +10,7 @@ Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 =
 assembly, the factorisation (the stability test) and the solve.  One load step = the solver's ``step`` at a
 requested increment a/8 = 0.0175 nm from the loaded state at 0.035 nm (before any slip).
 
-Solvers compared on the largest Hessian (all SPD here): SuperLU in symmetric mode with the minimum-degree
+Solvers compared on the middle size's Hessian (SPD): SuperLU in symmetric mode with the minimum-degree
 ordering on H + H^T (chosen), SuperLU with COLAMD, banded Cholesky on the natural (width-fastest) ordering
 (LAPACK pbtrf, the rod's solver), and CG with an incomplete-LU preconditioner (spilu) to 1e-8.  CHOLMOD
 (scikit-sparse) and PARDISO (pypardiso) are not installable on this machine (no SuiteSparse headers, no
@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 import os
 import platform
 import statistics
@@ -96,29 +97,32 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--full-curve", action="store_true")
+    ap.add_argument("--sizes", type=float, nargs="+", default=list(SIZES), help="L = b of the sheets (nm)")
     args = ap.parse_args(argv)
     reps = 1 if args.quick else 3
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
-    rows = []
-    for L in SIZES:
+    rows, Hs = [], []
+    for L in args.sizes:
         model, path, opts, st = setup(L)
         end = path.end(st.t + 0.0175)
         t_it, _ = median_time(lambda: newton_iteration(model, st.q, end), reps)
         t_ev, _ = median_time(lambda: model.evaluate(st.q, end), reps)
         t_step, s1 = median_time(lambda: step(model, path, st, opts), reps)
+        Hs.append(model.evaluate(st.q, end)[2])
         rows.append((L, model.n_nodes, model.n_dofs, t_ev, t_it, t_step, s1.iterations))
         print(f"L = b = {L:5.0f} nm ({L * L:7.0f} nm^2): {model.n_nodes:6d} nodes, {model.n_dofs:6d} dofs; assembly "
               f"{t_ev * 1e3:8.1f} ms, Newton iteration {t_it * 1e3:8.1f} ms, load step {t_step:7.2f} s "
               f"({s1.iterations} iterations)", flush=True)
     n = np.array([r[1] for r in rows], float)
+    warnings.simplefilter("ignore", np.exceptions.RankWarning)
     for name, col in (("assembly", 3), ("Newton iteration", 4), ("load step", 5)):
         y = np.array([r[col] for r in rows])
         k = np.polyfit(np.log(n[1:]), np.log(y[1:]), 1)[0]
         k0 = np.polyfit(np.log(n), np.log(y), 1)[0]
         print(f"growth of the {name}: t ~ N^{k:.2f} between the two larger sizes (N^{k0:.2f} over all three; "
               f"N log N would be N^{1 + 1 / math.log(n[-1]):.2f})")
-    H = model.evaluate(st.q, end)[2]
-    print(f"linear solvers on the {model.n_dofs}-dof Hessian (median of {reps}):")
+    H = Hs[min(1, len(Hs) - 1)]  # the middle size: the banded and CG solves of the largest take minutes here
+    print(f"linear solvers on the {H.shape[0]}-dof Hessian (median of {reps}):")
     for name, (t, note) in solvers(H, reps).items():
         print(f"  {name:18s} {t * 1e3:9.1f} ms  ({note})")
     t, _ = median_time(lambda: SparseAlgebra.lowest(H), 1)

@@ -34,13 +34,19 @@ def main(argv):
             snaps[f"post_{k}"] = model.full(st.q, path.end(st.t))
         print(f"t {st.t:.5f} F {st.reaction[0]:.4f} slip {st.slip} its {st.iterations} "
               f"wall {time.perf_counter() - t0:.1f}", flush=True)
+        if st.slip:  # saved after every slip, so that a run stopped later keeps them
+            _save(out, rows, time.perf_counter() - t0, model, ang, snaps)
         if len(snaps) // 2 >= max_slips:
             break
     wall = time.perf_counter() - t0
+    _save(out, rows, wall, model, ang, snaps)
+    print(f"done {out}: {model.n_dofs} dofs, {len(rows)} steps, {wall:.1f} s")
+
+
+def _save(out, rows, wall, model, ang, snaps):
     g = model.grid
     np.savez(out, curve=np.array(rows), wall_s=wall, L=g.length_nm, b=g.width_nm, nx=g.nx, ny=g.ny,
              angle=float(ang), dofs=model.n_dofs, **snaps)
-    print(f"done {out}: {model.n_dofs} dofs, {len(rows)} steps, {wall:.1f} s")
 
 
 if __name__ == "__main__":
