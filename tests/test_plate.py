@@ -14,7 +14,7 @@ import pytest
 from continuum import ParameterError
 from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, auto_choice, solver_options
 from continuum.plate import build as plate_build
-from continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, minimize, solve_path
+from continuum.ribbon import Case, SolverOptions, build, fields_for, minimize, solve_path
 from continuum import closed_form as cf
 from continuum.units import N_per_m_from_eV_per_nm2
 from validation.metrics import initial_stiffness, soliton_2d

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..metrics import soliton_2d
+
 N_SLIPS_PLOTTED = 2
 
 
@@ -83,7 +85,6 @@ def _vtu(model, Q, path: Path) -> None:
 
 def finish(model, recorder, scene_name: str) -> dict:
     """Write the PNG/VTK files of the first slips and return the soliton metrics (for result.json)."""
-    from ..metrics import soliton_2d  # noqa: PLC0415
     out_dir = Path(recorder.out_dir)
     posts = sorted(recorder.fields_dir.glob("plate_post_*.npz"))
     metrics = {}
@@ -97,13 +98,11 @@ def finish(model, recorder, scene_name: str) -> dict:
             for label, Q in snaps:
                 _vtu(model, Q, out_dir / f"plate_slip{k}_{'pre' if label.startswith('before') else 'post'}.vtu")
         if k == 1:
-            metrics = soliton_metrics(model, Qpost, soliton_2d)
+            metrics = soliton_metrics(model, Qpost)
     return metrics
 
 
-def soliton_metrics(model, Q, soliton_2d=None) -> dict:
-    if soliton_2d is None:
-        from ..metrics import soliton_2d  # noqa: PLC0415
+def soliton_metrics(model, Q) -> dict:
     st = model.strains_full(Q)
     e = np.column_stack([st["axial"], st["lateral"], st["shear"]])
     return soliton_2d(_cells_xy(model), e, model.grid.xy(), Q)
