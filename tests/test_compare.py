@@ -112,3 +112,36 @@ def test_out_naming_a_file_is_refused(tmp_path, cache):
     p = subprocess.run(_gnrvdw() + ["compare", str(_scene(tmp_path)), "--out", str(f), "--engines", "continuum"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "is a file" in p.stderr and f.read_text() == "keep me"
+
+
+TINY_ARMCHAIR = """name = "tiny_armchair_constrained"
+[ribbon]
+length_nm = 3.0
+width_nm = 1.0
+orientation = "armchair"
+[loading]
+mode = "slide"
+end_displacement_nm = 0.15
+step_nm = 0.0125
+[constraints]
+lateral = "fixed"
+normal = "fixed"
+"""
+
+
+@pytest.mark.lammps
+@pytest.mark.slow
+def test_matched_tiny_armchair_slide_agrees_with_md(tmp_path, cache):
+    """A real LAMMPS run and the matched continuum of the same 3 nm constrained armchair slide (30 load steps):
+    the peak within the compare's own 3 % (measured 0.984) and the whole curve within 6 % of the peak (measured
+    4.8 %).  The initial stiffness is not asserted: the MD ribbon's edges relax its start off the ideal AB registry
+    (the continuum has no edges), which softens the first pm of the MD curve (measured ratio 1.30 here)."""
+    out = compare(_scene(tmp_path, TINY_ARMCHAIR), tmp_path / "cmp", progress=False)
+    peak = out["metrics"]["peak_force_nN"]
+    assert peak["pass"] is True and peak["tolerance"] == 0.03, peak
+    c = json.loads((tmp_path / "cmp" / "continuum" / "result.json").read_text())["curve"]
+    m = json.loads((tmp_path / "cmp" / "lammps" / "result.json").read_text())["curve"]
+    fm = np.asarray(m["force_nN"]["axial"])
+    fc = np.interp(m["end_displacement_nm"], c["end_displacement_nm"], c["force_nN"]["axial"])
+    assert np.abs(fc - fm).max() < 0.06 * fm.max()
+    assert out["matched"]["start_stacking"] == "AB" and out["runs"]["lammps"]["wall_s"] > 0
