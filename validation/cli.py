@@ -1,7 +1,7 @@
 """The ``gnrvdw`` console script.
 
-Subcommands: ``analytic``, ``plot``, ``run``, ``build``, ``fit interface``,
-``fit elastic``.  Bad input exits with status 2 and one line on stderr; a run
+Subcommands: ``report`` (the main job), ``analytic``, ``plot``, ``run``, ``compare``, ``build``,
+``fit interface``, ``fit elastic``.  Bad input exits with status 2 and one line on stderr; a run
 that fails part-way exits with status 1 and keeps every finished step.
 """
 
@@ -93,6 +93,21 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_report(args) -> int:
+    from .report import report  # noqa: PLC0415
+    if args.workers < 1:
+        raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
+    doc = report(args.out, tier=args.tier, workers=args.workers, kc=args.kc, intralayer=args.intralayer,
+                 progress=not args.no_progress)
+    c = doc["counts"]
+    rows = [r for r in doc["sections"][0]["rows"]]
+    npass, nfail = sum(r["status"] == "pass" for r in rows), sum(r["status"] == "FAIL" for r in rows)
+    print(f"{args.tier} tier: {c['runs']} runs ({c['ran']} ran, {c['reused']} from the cache, {c['failed']} failed) "
+          f"in {doc['wall_s']:.0f} s; paper rows {npass} pass, {nfail} fail, {len(rows) - npass - nfail} without a verdict")
+    print(f"report: {(Path(args.out) / 'index.html').resolve()}")
+    return EXIT_RUN if c["failed"] else 0
+
+
 def cmd_compare(args) -> int:
     from .compare import compare, summary_lines  # noqa: PLC0415
     engines = tuple(e.strip() for e in args.engines.split(",") if e.strip())
@@ -147,6 +162,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gnrvdw", description="Peeling and sliding of graphene nanoribbons on graphene: "
                 "periodic-vdW continuum model, LAMMPS/KC reference, refits and validation.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    rp = sub.add_parser("report", help="the validation report: the paper reproduced, continuum vs MD, speed against "
+                        "error, as DIR/index.html and DIR/report.json")
+    rp.add_argument("--tier", choices=("quick", "standard", "full"), default="quick",
+                    help="quick (default, minutes), standard (+ the L = 5 nm MD compare matrix, about an hour), full")
+    rp.add_argument("--out", default="report", metavar="DIR", help="output folder (default report/); runs are "
+                    "cached in DIR/cache, so a rerun only runs what is missing")
+    rp.add_argument("--workers", type=int, default=1, help="local processes for independent runs (default 1)")
+    rp.add_argument("--kc", metavar="FILE", default=None, help="KC file of the MD scenes (default: each scene's, "
+                    "CC.KC-full)")
+    rp.add_argument("--intralayer", choices=("rebo", "airebo", "tersoff"), default=None,
+                    help="MD ribbon potential (default rebo)")
+    rp.add_argument("--no-progress", action="store_true")
+    rp.set_defaults(func=cmd_report)
 
     a = sub.add_parser("analytic", help="closed-form quantities of Secs 3 and 5, beside the paper's values")
     a.add_argument("--width-nm", type=_positive_float("--width-nm"), default=1.0, help="ribbon width b (default 1)")

@@ -1,0 +1,197 @@
+"""The runs behind ``gnrvdw report``: content-addressed, cached, run once, in parallel if asked.
+
+A job is one engine run of one scene (``kind = "run"``) or one matched comparison (``kind = "compare"``,
+:func:`validation.compare.compare`).  Its key hashes what decides the answer: the scene with every default
+filled in (its name excluded), the engine, the package version and the source of the code that computes it
+(so an edited solver reruns, an edited report does not).  A finished job lives in ``CACHE/<kind>/<key>/``;
+an unfinished one in ``CACHE/<kind>/.<key>.running/``, renamed only when it has finished, so a killed
+report keeps every finished run and a rerun redoes only what is missing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .recorder import atomic_write_text
+from .scene import dumps_scene, scene_from_mapping
+
+REPO = Path(__file__).resolve().parents[1]
+#: the code each kind of job depends on (a change there changes the key)
+SOURCES = {
+    "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py",
+                  "validation/metrics.py", "validation/scene.py"],
+    "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py",
+               "validation/metrics.py", "validation/scene.py"],
+}
+SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
+
+
+def package_version() -> str:
+    try:
+        from importlib.metadata import version  # noqa: PLC0415
+        return version("gnrvdw")
+    except Exception:  # noqa: BLE001 - not installed (a plain checkout on PYTHONPATH)
+        return "0+unknown"
+
+
+_SOURCE_HASH: dict[str, str] = {}
+
+
+def source_hash(kind: str) -> str:
+    """Hash of the .py files a job kind depends on."""
+    if kind not in _SOURCE_HASH:
+        h = hashlib.sha256()
+        for rel in SOURCES[kind]:
+            p = REPO / rel
+            files = sorted(p.rglob("*.py")) if p.is_dir() else [p]
+            for f in files:
+                if "__pycache__" not in f.parts:
+                    h.update(str(f.relative_to(REPO)).encode())
+                    h.update(f.read_bytes())
+        _SOURCE_HASH[kind] = h.hexdigest()[:16]
+    return _SOURCE_HASH[kind]
+
+
+@dataclass
+class Job:
+    """One run (scene + engine) or one compare (scene, both engines)."""
+
+    name: str
+    scene: dict          # scene mapping (as a scene file would hold it)
+    kind: str = "run"    # "run" | "compare"
+    engine: str = "continuum"
+    key: str = field(default="", init=False)
+
+    def __post_init__(self):
+        full = scene_from_mapping(self.scene).to_dict()
+        full.pop("name", None)
+        what = self.engine if self.kind == "run" else "compare"
+        payload = {"kind": self.kind, "engine": what, "scene": full, "version": package_version(),
+                   "source": source_hash(what)}
+        self.key = hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:20]
+
+    def folder(self, cache: Path) -> Path:
+        return Path(cache) / self.kind / self.key
+
+
+def finished(job: Job, cache: Path) -> dict | None:
+    """The job's stored answer (result.json or compare.json), or None."""
+    f = job.folder(cache) / ("result.json" if job.kind == "run" else "compare.json")
+    if not f.is_file():
+        return None
+    try:
+        return json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def execute(job: Job, cache: str) -> dict:
+    """Run a job to completion in this process (also the worker entry point); returns its record."""
+    cache = Path(cache)
+    final = job.folder(cache)
+    work = final.with_name(f".{final.name}.running")
+    t0 = time.perf_counter()
+    if job.kind == "run":
+        from .engines import adapter  # noqa: PLC0415
+        from .recorder import RunRecorder  # noqa: PLC0415
+        from .scene import load_scene  # noqa: PLC0415
+        shutil.rmtree(work, ignore_errors=True)
+        work.mkdir(parents=True)
+        atomic_write_text(work / "scene.toml", f"# {job.name}, written by gnrvdw report\n" + dumps_scene(job.scene))
+        scene = load_scene(work / "scene.toml")
+        rec = RunRecorder(work, scene, job.engine)
+        t_run = time.perf_counter()
+        model = adapter(job.engine).run(scene, rec, progress=False)
+        rec.finish(model=model, wall_s=time.perf_counter() - t_run)
+    else:
+        from .compare import compare  # noqa: PLC0415 - keeps the LAMMPS import out of continuum-only reports
+        work.mkdir(parents=True, exist_ok=True)   # a killed compare resumes its LAMMPS run from here
+        scene_path = work / "scene.toml"
+        if not scene_path.is_file():
+            atomic_write_text(scene_path, f"# {job.name}, written by gnrvdw report\n" + dumps_scene(job.scene))
+        compare(scene_path, work, progress=False)
+    shutil.rmtree(final, ignore_errors=True)
+    work.rename(final)
+    return {"wall_s": time.perf_counter() - t0}
+
+
+@dataclass
+class Outcome:
+    job: Job
+    answer: dict | None
+    reused: bool
+    error: str | None = None
+    job_wall_s: float | None = None
+
+
+def run_all(jobs: list[Job], cache: Path, *, workers: int = 1, progress: bool = True) -> dict[str, Outcome]:
+    """Run every job that has no stored answer; name -> Outcome.  One failure does not stop the others."""
+    cache = Path(cache)
+    by_key: dict[str, Job] = {}
+    for j in jobs:
+        by_key.setdefault(j.key, j)
+    done: dict[str, Outcome] = {}
+    todo = []
+    for key, j in by_key.items():
+        ans = finished(j, cache)
+        if ans is not None:
+            done[key] = Outcome(j, ans, True)
+        else:
+            todo.append(j)
+    bar = None
+    if progress:
+        from tqdm import tqdm  # noqa: PLC0415
+        bar = tqdm(total=len(by_key), initial=len(done), unit="run", desc="gnrvdw report", mininterval=0.5)
+
+    def _finish(j: Job, rec: dict | None, err: BaseException | None):
+        if err is not None:
+            done[j.key] = Outcome(j, None, False, error=" ".join(str(err).split()) or type(err).__name__)
+        else:
+            done[j.key] = Outcome(j, finished(j, cache), False, job_wall_s=rec["wall_s"])
+        if bar is not None:
+            bar.set_postfix_str(j.name[:40])
+            bar.update(1)
+
+    # the slow jobs first, so that the pool's last worker is not left with one long run
+    todo.sort(key=lambda j: (j.kind != "compare", -j.scene["ribbon"]["length_nm"]))
+    try:
+        if workers <= 1:
+            for j in todo:
+                try:
+                    rec = execute(j, str(cache))
+                except Exception as exc:  # noqa: BLE001 - reported in its row
+                    _finish(j, None, exc)
+                else:
+                    _finish(j, rec, None)
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futs = {pool.submit(execute, j, str(cache)): j for j in todo}
+                for fut in as_completed(futs):
+                    j = futs[fut]
+                    try:
+                        rec = fut.result()
+                    except Exception as exc:  # noqa: BLE001
+                        _finish(j, None, exc)
+                    else:
+                        _finish(j, rec, None)
+    finally:
+        if bar is not None:
+            bar.close()
+    return {j.name: done[j.key] for j in jobs}
+
+
+def clean_stale(cache: Path) -> None:
+    """Drop half-written run folders (a compare's is kept: its LAMMPS run resumes)."""
+    for p in (Path(cache) / "run").glob(".*.running"):
+        shutil.rmtree(p, ignore_errors=True)
+
+
+def cpu_count() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
