@@ -48,9 +48,9 @@ TAU_Y = nN_from_eV_per_nm(cf.tau_ym())
 # ================================================================================================ scenes
 
 def scene(name: str, L: float, orientation: str, mode: str, end: float, step: float, *, lateral="free",
-          normal="free", chiral=None, lift=None, continuum=None, atomistic=None, width=1.0, fields_every=10,
+          normal="free", chiral=None, lift=None, continuum=None, atomistic=None, width=1.0, fields_every=100,
           interface=None, material=None) -> dict:
-    """A scene mapping (what a scene file holds)."""
+    """A scene mapping (what a scene file holds); fields every 100 steps (the metrics use the slips' fields)."""
     d = {"name": name,
          "ribbon": {"length_nm": float(L), "width_nm": float(width), "orientation": orientation},
          "loading": {"mode": mode, "end_displacement_nm": float(end), "step_nm": float(step)},
@@ -171,7 +171,7 @@ def _family_jobs(fname: str, fam: dict) -> dict[str, dict]:
 
 #: the tiny LAMMPS compare of the quick tier: zigzag, constrained, L = 2.5 nm, 12 load steps
 MD_TINY = scene("md_zigzag_constrained_L2.5", 2.5, "zigzag", "slide", 0.15, 0.0125, lateral="fixed",
-                normal="fixed", atomistic={"interlayer_file": "CC.KC-full"})
+                normal="fixed", atomistic={"interlayer_file": "CC.KC-full"}, fields_every=3)
 
 
 def _bench_matrix(kc: str | None, lengths: list[float]) -> dict[str, dict]:
@@ -333,7 +333,6 @@ def _closed_form_rows() -> list[dict]:
     for key, tol, eq in spec:
         x = q[key]
         rows.append(row(f"closed:{key}", eq, x.label, x.paper, x.value, unit=x.unit, abs_=tol,
-                        note="closed form at the paper's parameters (b = 1 nm)",
                         run={"run": "closed form", "scene_file": "", "result_file": ""}))
     rows.append(row("closed:Fy_over_Fx", "Eqs 22, 32", "F_y^max / F_x^max (exactly 50 % higher)", 1.5, FY / FX,
                     rel=1e-9, run={"run": "closed form", "scene_file": "", "result_file": ""}))
@@ -388,6 +387,13 @@ def _appendix_rows() -> list[dict]:
                          f"{ovp['epsilon1_meV_direct'][0]:.3g} meV and {ovp['beta_direct'][0]:.3g}, the paper's 0.133 "
                          "and 28.7); their combination is stable; no tolerance is claimed"))
     return rows
+
+
+def _primary_spacing(d, f, frac=0.8):
+    """Distance of the first two local maxima at least frac x the largest (None with fewer than two)."""
+    i = np.flatnonzero((f[1:-1] > f[:-2]) & (f[1:-1] >= f[2:])) + 1
+    i = i[f[i] >= frac * np.nanmax(f)]
+    return float(d[i[1]] - d[i[0]]) if len(i) >= 2 else None
 
 
 def _peak_at(d, f):
@@ -475,7 +481,10 @@ def section_paper(R: Results) -> dict:
         return [row("fig6:peak", "Fig 6 / Eq 32", "constrained armchair peak / F_y^max", 1.0, fp / FY, rel=0.01,
                     run=src),
                 row("fig6:peak_at", "Fig 6", "peak position (nm), a (AA)", A, dp, unit="nm", abs_=0.006, run=src),
-                row("fig6:period", "Fig 6", "period (nm), 3a", 3 * A, m["period_nm"], unit="nm", rel=0.02, run=src)]
+                row("fig6:period", "Fig 6", "period (nm), 3a: distance of the primary peaks", 3 * A,
+                    _primary_spacing(d, f["axial"]), unit="nm", rel=0.02, run=src,
+                    note="the curve covers 1.4 periods, too few for the period_nm metric; measured as in "
+                         "test_ribbon_slide: the spacing of the local maxima >= 0.8 of the highest")]
     rows += _rows_for(R, "slide_armchair_constrained", ac_c)
     rows += _rows_for(R, "slide_armchair_constrained_normal_free", lambda: [
         row("fig6a:peak", "Fig 6a", "normal free: peak / F_y^max (~20 % lower)", 0.8,
@@ -575,10 +584,13 @@ def section_paper(R: Results) -> dict:
                    unit="deg", abs_=2.0, run=src)]
         if k is not None and k > 0 and r["metrics"]["critical_angle_deg"] is not None:
             fx_ev = float(f["axial"][k - 1]) / EV_PER_NM_IN_NN
-            out.append(row("eq44:self", "Eq 44", "critical angle by Eq 44 from our own F_x at the slip (deg)",
-                           r["metrics"]["critical_angle_deg"], cf.critical_angle_deg(fx_ev, 1.0), unit="deg", abs_=2.0,
-                           run=src, note="paper column: our measured angle; ours: Eq 44 applied to our axial force"))
-            out.append(row("eq45:self", "Eq 45", "F_z^peak by Eq 45 from our own F_x at the slip (nN)", 1.2,
+            th44 = cf.critical_angle_deg(fx_ev, 1.0)
+            out.append(row("eq44:self", "Eq 44", "critical angle by Eq 44 from our F_x at the first slip (deg)",
+                           24.0, th44, unit="deg", abs_=2.0, run=src,
+                           note=f"our measured angle {r['metrics']['critical_angle_deg']:.3g} deg is within "
+                                f"{abs(th44 - r['metrics']['critical_angle_deg']):.2g} deg of Eq 44 with our own "
+                                "force (the test allows 2 deg)"))
+            out.append(row("eq45:self", "Eq 45", "F_z^peak by Eq 45 from our F_x at the first slip (nN)", 1.2,
                            nN_from_eV_per_nm(cf.F_z_peak(fx_ev, 1.0)), unit="nN", abs_=0.1, run=src))
         return out
     rows += _rows_for(R, "peel_fixed_zigzag_L100", pf_zz)
@@ -704,9 +716,9 @@ def _err(v, ref):
 
 
 def pareto(points: list[dict]) -> list[dict]:
-    """The points no other point beats in both wall time and error."""
-    pts_ = sorted((p for p in points if p["error"] is not None and p["wall_s"] is not None),
-                  key=lambda p: (p["wall_s"], p["error"]))
+    """The points no other point beats in both time (CPU seconds) and error."""
+    pts_ = sorted((p for p in points if p["error"] is not None and p["time_s"] is not None),
+                  key=lambda p: (p["time_s"], p["error"]))
     front, best = [], math.inf
     for p in pts_:
         if p["error"] < best:
@@ -715,57 +727,82 @@ def pareto(points: list[dict]) -> list[dict]:
     return front
 
 
-def _closed_form_wall_s(fn) -> float:
+def _closed_form_s(fn) -> float:
     n, t0 = 2000, time.perf_counter()
     for _ in range(n):
         fn()
     return (time.perf_counter() - t0) / n
 
 
-def _family(R: Results, fname: str, title: str, points: list[dict], ref_label: str, note: str) -> dict:
+def _family(fname: str, title: str, points: list[dict], ref_label: str, note: str) -> dict:
+    """One family of Section 3: its points, the Pareto front, the cheapest fidelity per error goal, auto's place."""
     thresholds = (0.01, 0.03, 0.10)
     cand = [p for p in points if not p.get("reference") and p["error"] is not None]
     cheapest = []
     for t in thresholds:
         ok = [p for p in cand if p["error"] <= t]
-        best = min(ok, key=lambda p: p["wall_s"]) if ok else None
+        best = min(ok, key=lambda p: p["time_s"]) if ok else None
         cheapest.append({"threshold": t, "fidelity": best["fidelity"] if best else None,
-                         "wall_s": best["wall_s"] if best else None, "error": best["error"] if best else None})
+                         "time_s": best["time_s"] if best else None, "error": best["error"] if best else None})
     front = pareto(cand)
-    front_ids = {p["fidelity"] for p in front}
     for p in points:
-        p["on_front"] = p["fidelity"] in front_ids
+        p["on_front"] = any(p is q for q in front)
     auto = next((p for p in points if p.get("auto")), None)
     where = None
     if auto is not None and auto["error"] is not None:
         if auto["on_front"]:
-            where = (f"mesh_nm = \"auto\" is on the Pareto front (error {auto['error']:.2%} in "
-                     f"{auto['wall_s']:.3g} s).")
+            where = (f"mesh_nm = \"auto\" ({auto['fidelity']}) is on the Pareto front: error {auto['error']:.2%} in "
+                     f"{auto['time_s']:.3g} s.")
         else:
             better = [p for p in front if p["error"] <= auto["error"]]
             if better:
-                b = min(better, key=lambda p: p["wall_s"])
-                where = (f"mesh_nm = \"auto\" is off the front: error {auto['error']:.2%} in {auto['wall_s']:.3g} s; "
-                         f"{b['fidelity']} reaches {b['error']:.2%} in {b['wall_s']:.3g} s "
-                         f"({auto['wall_s'] / b['wall_s']:.2g}x faster).")
+                b = min(better, key=lambda p: p["time_s"])
+                where = (f"mesh_nm = \"auto\" is off the front: error {auto['error']:.2%} in {auto['time_s']:.3g} s; "
+                         f"{b['fidelity']} reaches {b['error']:.2%} in {b['time_s']:.3g} s "
+                         f"({auto['time_s'] / b['time_s']:.2g}x less time).")
             else:
-                where = f"mesh_nm = \"auto\": error {auto['error']:.2%} in {auto['wall_s']:.3g} s."
+                where = f"mesh_nm = \"auto\": error {auto['error']:.2%} in {auto['time_s']:.3g} s."
     series = []
-    for kind, lab in (("closed form", "closed form"), ("continuum", "continuum rod"), ("fidelity", "reduced fidelity"),
-                      ("md", "MD")):
+    for kind, lab in (("closed form", "closed form"), ("continuum", "continuum rod (mesh, step)"),
+                      ("fidelity", "reduced [continuum] fidelity"), ("md", "MD")):
         sel = [p for p in cand if p["kind"] == kind]
         if sel:
-            series.append(pts(lab, [p["wall_s"] for p in sel], [max(p["error"], 1e-6) for p in sel],
-                              names=[p["fidelity"] for p in sel]))
+            series.append(pts(lab, [p["time_s"] for p in sel], [max(p["error"], 1e-6) for p in sel]))
     if front:
-        series.append({"label": "Pareto front", "x": _list([p["wall_s"] for p in front]),
+        series.append({"label": "Pareto front", "x": _list([p["time_s"] for p in front]),
                        "y": _list([max(p["error"], 1e-6) for p in front]), "kind": "front"})
     if auto is not None and auto["error"] is not None:
-        series.append(pts('mesh_nm = "auto"', [auto["wall_s"]], [max(auto["error"], 1e-6)], marker="*"))
+        series.append(pts('mesh_nm = "auto"', [auto["time_s"]], [max(auto["error"], 1e-6)], marker="*"))
     return {"id": fname, "title": title, "reference": ref_label, "note": note, "points": points,
             "cheapest": cheapest, "auto": where,
-            "figure": fig(f"pareto_{fname}", title, "wall time (s)", "relative error", xscale="log", yscale="log",
-                          series=series, hlines=[0.01, 0.03, 0.10])}
+            "figure": fig(f"pareto_{fname}", title, "CPU time (s)", "relative error (floor 1e-6)", xscale="log",
+                          yscale="log", series=series, hlines=[0.01, 0.03, 0.10])}
+
+
+def _point(R: Results, n: str, fidelity: str, kind: str, value, ref_v, *, auto=False, reference=False) -> dict:
+    o = R.o[n]
+    r = o.answer
+    t = rr.timing(o.job, R.cache)
+    return {"fidelity": fidelity, "kind": kind, "run": n, "key": o.job.key, "time_s": t.get("cpu_s", r["wall_s"]),
+            "wall_s": r["wall_s"], "value": value, "error": 0.0 if reference else _err(value, ref_v),
+            "reference": reference, "auto": auto, "result_file": str(o.job.folder(R.cache) / "result.json")}
+
+
+def _dedup(points: list[dict]) -> list[dict]:
+    """One point per run (mesh_nm = "auto" may be the very run of a grid point): keep the first, merge the labels."""
+    out, seen = [], {}
+    for p in points:
+        k = p.get("key")
+        if k and k in seen:
+            q = seen[k]
+            q["auto"] = q["auto"] or p["auto"]
+            q["reference"] = q["reference"] or p["reference"]
+            q["fidelity"] += f" (= {p['fidelity']})"
+            continue
+        if k:
+            seen[k] = p
+        out.append(p)
+    return out
 
 
 def section_speed(R: Results, tier: str) -> dict:
@@ -782,59 +819,58 @@ def section_speed(R: Results, tier: str) -> dict:
             r = R.get(n)
             if r is None:
                 continue
-            c = r["scene"]["continuum"]
+            c, step = r["scene"]["continuum"], r["scene"]["loading"]["step_nm"]
             if n.endswith("_auto"):
-                fid, kind = f"rod, mesh auto ({r['model'].get('mesh_nm', 0):.3g} nm), step {r['scene']['loading']['step_nm']:g}", "continuum"
+                fid, kind = f"rod, mesh auto ({r['model'].get('mesh_nm', 0):.3g} nm), step {step:g}", "continuum"
             elif c.get("fidelity", "auto") != "auto":
-                fid, kind = f"{c['fidelity']}, mesh auto, step {r['scene']['loading']['step_nm']:g}", "fidelity"
+                fid, kind = f"{c['fidelity']}, mesh auto, step {step:g}", "fidelity"
             else:
-                fid, kind = f"rod, mesh {c['mesh_nm']:g}, step {r['scene']['loading']['step_nm']:g}", "continuum"
-            points.append({"fidelity": fid, "kind": kind, "run": n, "wall_s": r["wall_s"],
-                           "value": r["metrics"]["peak_force_nN"], "error": _err(r["metrics"]["peak_force_nN"], ref_v),
-                           "reference": n == ref_name, "auto": n.endswith("_auto"),
-                           "result_file": str(R.o[n].job.folder(R.cache) / "result.json")})
+                fid, kind = f"rod, mesh {c['mesh_nm']:g}, step {step:g}", "continuum"
+            points.append(_point(R, n, fid, kind, r["metrics"]["peak_force_nN"], ref_v, auto=n.endswith("_auto"),
+                                 reference=n == ref_name))
         label, value = fam["closed"]
+        t = _closed_form_s(lambda: cf.F_x_max(1.0))
         points.append({"fidelity": f"closed form: {label}", "kind": "closed form", "run": "closed form",
-                       "wall_s": _closed_form_wall_s(lambda: cf.F_x_max(1.0)), "value": value,
-                       "error": _err(value, ref_v), "reference": False, "auto": False, "result_file": ""})
-        fams.append(_family(R, fname, fam["title"], points, f"the finest continuum run ({ref_name}: "
+                       "time_s": t, "wall_s": t, "value": value, "error": _err(value, ref_v), "reference": False,
+                       "auto": False, "result_file": ""})
+        fams.append(_family(fname, fam["title"], _dedup(points), f"the finest continuum run ({ref_name}: "
                             f"{ref_v:.5g} nN)", "continuum convergence: error against the finest mesh and step"))
     # the MD-matched family: error against MD
-    md = R.get("md_zigzag_constrained_L2.5")
-    if md is not None and md.get("metrics"):
-        folder = R.o["md_zigzag_constrained_L2.5"].job.folder(R.cache)
+    name = "md_zigzag_constrained_L2.5"
+    if R.get(name) is not None and R.get(name).get("metrics"):
+        o = R.o[name]
+        folder = o.job.folder(R.cache)
         md_res = json.loads((folder / "lammps" / "result.json").read_text())
         ref_v = md_res["metrics"]["peak_force_nN"]
-        points = [{"fidelity": "MD (LAMMPS, REBO + KC)", "kind": "md", "run": "md_zigzag_constrained_L2.5",
-                   "wall_s": md_res["wall_s"], "value": ref_v, "error": 0.0, "reference": True, "auto": False,
-                   "result_file": str(folder / "lammps" / "result.json")}]
+        t = rr.timing(o.job, R.cache)
+        points = [{"fidelity": "MD (LAMMPS, REBO + KC)", "kind": "md", "run": name, "key": o.job.key,
+                   "time_s": t.get("cpu_s_engines") or md_res["wall_s"], "wall_s": md_res["wall_s"], "value": ref_v,
+                   "error": 0.0, "reference": True, "auto": False, "result_file": str(folder / "lammps" / "result.json")}]
         for n in R.o:
             if not n.startswith("mdfam_") or R.get(n) is None:
                 continue
             r = R.get(n)
             c = r["scene"]["continuum"]
             mesh = f"auto ({r['model'].get('mesh_nm', 0):.3g} nm)" if c["mesh_nm"] == "auto" else f"{c['mesh_nm']:g}"
-            points.append({"fidelity": f"rod, mesh {mesh}, step {r['scene']['loading']['step_nm']:g}",
-                           "kind": "continuum", "run": n, "wall_s": r["wall_s"],
-                           "value": r["metrics"]["peak_force_nN"], "error": _err(r["metrics"]["peak_force_nN"], ref_v),
-                           "reference": False, "auto": n == "mdfam_auto",
-                           "result_file": str(R.o[n].job.folder(R.cache) / "result.json")})
+            points.append(_point(R, n, f"rod, mesh {mesh}, step {r['scene']['loading']['step_nm']:g}", "continuum",
+                                 r["metrics"]["peak_force_nN"], ref_v, auto=n == "mdfam_auto"))
         cont = tomllib.loads((folder / "continuum_scene.toml").read_text())
         ipm = InterfaceParams.from_mapping(cont["interface"])
         b, L = cont["ribbon"]["width_nm"], cont["ribbon"]["length_nm"]
         rig = nN_from_eV_per_nm(cf.rigid_flake_peak(b, L, "constrained-zigzag", ipm))
+        t = _closed_form_s(lambda: cf.rigid_flake_peak(b, L, ip=ipm))
         points.append({"fidelity": "closed form: rigid flake tau_xm b L (matched parameters)", "kind": "closed form",
-                       "run": "closed form", "wall_s": _closed_form_wall_s(lambda: cf.rigid_flake_peak(b, L, ip=ipm)),
-                       "value": rig, "error": _err(rig, ref_v), "reference": False, "auto": False,
-                       "result_file": ""})
-        fams.append(_family(R, "md_zigzag_constrained_L2.5", "MD-matched constrained zigzag slide, L = 2.5 nm: "
-                            "peak force", points, f"MD ({ref_v:.4g} nN)",
-                            "error against MD; the continuum on the compare's matched parameters"))
+                       "run": "closed form", "time_s": t, "wall_s": t, "value": rig, "error": _err(rig, ref_v),
+                       "reference": False, "auto": False, "result_file": ""})
+        fams.append(_family(name, "MD-matched constrained zigzag slide, L = 2.5 nm: peak force", _dedup(points),
+                            f"MD ({ref_v:.4g} nN)", "error against MD; the continuum on the compare's matched "
+                            "parameters; MD time: CPU seconds of the compare's engine processes"))
     return {"id": "speed", "title": "3. Speed against error", "families": fams,
-            "intro": "Every fidelity that can answer a scene family as a point (wall time of the solve, relative "
+            "intro": "Every fidelity that can answer a scene family as a point (CPU seconds of the solve, relative "
                      "error of the family's quantity). Continuum families: error against the finest continuum run "
-                     "(its own convergence); the MD-matched family: error against MD. Wall times are single runs "
-                     "on this machine (see Section 5 for its load)."}
+                     "(its own convergence); the MD-matched family: error against MD. Times are single runs; CPU "
+                     "seconds rather than wall time, because this machine is shared (Section 5 has its load and "
+                     "every run's wall time)."}
 
 
 # ================================================================================================ Section 4
@@ -846,11 +882,14 @@ def section_hard(R: Results) -> dict:
         F = f["axial"]
         i = int(np.nanargmax(F))
         ks = [k for k in np.flatnonzero(slip) if k > 0]
-        drop = max(((F[k - 1] - F[k]) / F[k - 1] for k in ks), default=0.0)
+        # the largest drop at a slip, as a fraction of the peak (it can exceed 1: the force turns negative)
+        k_big = max(ks, key=lambda k: F[k - 1] - F[k], default=None)
+        drop = 0.0 if k_big is None else (F[k_big - 1] - F[k_big]) / F[i]
         snap = bool(ks) and drop > 0.2
         expect = ("snap: a sudden drop right after the peak (the soliton meets the free end)" if 10 <= L < 50
                   else "smooth, ~sinusoidal: slides like a rigid flake" if L <= 5 else "a soliton forms and glides")
-        seen = (f"{len(ks)} slips, largest drop {drop:.0%} of the force" if ks else "no slip: smooth")
+        seen = (f"{len(ks)} slip{'s' if len(ks) > 1 else ''}; at {d[k_big]:.3g} nm the force drops from "
+                f"{F[k_big - 1]:.3g} to {F[k_big]:.3g} nN" if ks else "no slip: smooth")
         consistent = snap if 10 <= L < 50 else (not snap if L <= 5 else None)
         rows.append({"id": f"hard:snap_L{L:g}", "case": f"constrained zigzag slide, L = {L:g} nm",
                      "expected": expect, "seen": seen + f"; peak {F[i]:.3g} nN at {d[i]:.3g} nm",
@@ -881,8 +920,8 @@ def section_hard(R: Results) -> dict:
                 continue
             pk = R.get(name)["metrics"]["peak_force_nN"]
             t = tol.get(L)
-            rows.append({"id": f"hard:rigid_{prefix[:5]}_L{L:g}", "case": f"rigid-flake slide, L = {L:g} nm "
-                         f"({'constrained' if 'constrained_L' in prefix and 'un' not in prefix else 'unconstrained'})",
+            cons = "unconstrained" if "unconstrained" in prefix else "constrained"
+            rows.append({"id": f"hard:rigid_{cons}_L{L:g}", "case": f"rigid-flake slide, L = {L:g} nm ({cons})",
                          "expected": f"peak = {lab} = {tau * L:.4g} nN" + (f" (±{t:.1%})" if t else ""),
                          "seen": f"peak {pk:.4g} nN ({pk / (tau * L) - 1:+.2%})",
                          "status": ("consistent" if abs(pk / (tau * L) - 1) <= t else "differs") if t else "-",
@@ -949,6 +988,7 @@ def report(out_dir: str | Path = "report", *, tier: str = "quick", workers: int 
     secs = [section_paper(R), section_md(R), section_speed(R, tier), section_hard(R)]
     runs = [{"run": n, "kind": o.job.kind, "engine": o.job.engine if o.job.kind == "run" else "continuum + lammps",
              "key": o.job.key, "reused": o.reused, "error": o.error,
+             "cpu_s": rr.timing(o.job, cache).get("cpu_s" if o.job.kind == "run" else "cpu_s_engines"),
              "wall_s": (o.answer or {}).get("wall_s") if o.job.kind == "run" else
              (sum(v["wall_s"] for v in (o.answer or {}).get("runs", {}).values()) if o.answer else None),
              **_src(o, cache)} for n, o in outcomes.items()]

@@ -174,24 +174,27 @@ def _md(sec: dict) -> str:
 def _speed(sec: dict) -> str:
     parts = []
     summary = [[_td(f["title"]), _td(next((c["fidelity"] for c in f["cheapest"] if c["threshold"] == 0.03), None)),
-                _td(next((c["wall_s"] for c in f["cheapest"] if c["threshold"] == 0.03), None), spec=".3g")]
+                _td(next((c["time_s"] for c in f["cheapest"] if c["threshold"] == 0.03), None), spec=".3g")]
                for f in sec["families"]]
     parts.append("<h3>Summary: the cheapest fidelity within 3 %</h3>"
-                 + _table(["family", "cheapest within 3 %", "wall time (s)"], summary))
+                 + _table(["family", "cheapest within 3 %", "CPU time (s)"], summary,
+                          ids=[f"speed:{f['id']}" for f in sec["families"]]))
     for f in sec["families"]:
         parts.append(f'<h3 id="speed-{_e(f["id"])}">{_e(f["title"])}</h3><p>{_e(f["note"])}; reference: '
                      f"{_e(f['reference'])}. {_e(f['auto'] or '')}</p>")
-        parts.append(_figure(f["figure"], "wall time against relative error; black steps: the Pareto front; dotted: "
+        parts.append(_figure(f["figure"], "CPU time against relative error; black steps: the Pareto front; dotted: "
                                           "1 %, 3 %, 10 %"))
-        cells = [[_td(c["threshold"], spec=".0%"), _td(c["fidelity"]), _td(c["wall_s"], spec=".3g"),
+        cells = [[_td(c["threshold"], spec=".0%"), _td(c["fidelity"]), _td(c["time_s"], spec=".3g"),
                   _td(c["error"], spec=".2%")] for c in f["cheapest"]]
-        parts.append(_table(["error goal", "cheapest fidelity", "wall time (s)", "its error"], cells))
-        pts = sorted(f["points"], key=lambda p: (p["wall_s"] is None, p["wall_s"] or 0))
-        cells = [[_td(p["fidelity"], "front" if p.get("on_front") else ""), _td(p["wall_s"], spec=".3g"),
-                  _td(p["value"]), _td(None if p.get("reference") else p["error"], spec=".3%"),
+        parts.append(_table(["error goal", "cheapest fidelity", "CPU time (s)", "its error"], cells))
+        pts = sorted(f["points"], key=lambda p: (p["time_s"] is None, p["time_s"] or 0))
+        cells = [[_td(p["fidelity"], "front" if p.get("on_front") else ""), _td(p["time_s"], spec=".3g"),
+                  _td(p["wall_s"], spec=".3g"), _td(p["value"]),
+                  _td(None if p.get("reference") else p["error"], spec=".3%"),
                   _td("reference" if p.get("reference") else ("yes" if p.get("on_front") else "")),
                   _td("yes" if p.get("auto") else "")] for p in pts]
-        parts.append(_table(["fidelity", "wall time (s)", "value (nN)", "error", "Pareto front", "auto"], cells))
+        parts.append(_table(["fidelity", "CPU time (s)", "wall time (s)", "value (nN)", "error", "Pareto front",
+                             "auto"], cells))
     return "".join(parts)
 
 
@@ -216,10 +219,11 @@ def _env(sec: dict, doc: dict) -> str:
     kv += [(f"package {k}", v or "not installed") for k, v in e["packages"].items()]
     out = _table(["", ""], [[_td(k), _td(v)] for k, v in kv])
     runs = sorted(sec["runs"], key=lambda r: -(r["wall_s"] or 0))
-    cells = [[_td(r["run"]), _td(r["engine"]), _td(r["wall_s"], spec=".3g"), _td("cache" if r["reused"] else "ran"),
-              _td(r["error"] or ""), _td(r["key"])] for r in runs]
-    return out + "<h3>Each run's wall time</h3>" + _table(["run", "engine", "wall time (s)", "", "error", "cache key"],
-                                                          cells, ids=[f"run:{r['run']}" for r in runs])
+    cells = [[_td(r["run"]), _td(r["engine"]), _td(r["wall_s"], spec=".3g"), _td(r.get("cpu_s"), spec=".3g"),
+              _td("cache" if r["reused"] else "ran"), _td(r["error"] or ""), _td(r["key"])] for r in runs]
+    return out + "<h3>Each run's wall time</h3>" + _table(
+        ["run", "engine", "wall time (s)", "CPU time (s)", "", "error", "cache key"], cells,
+        ids=[f"run:{r['run']}" for r in runs])
 
 
 def render(doc: dict, out_dir: Path) -> Path:

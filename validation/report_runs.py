@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import resource
 import shutil
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -98,6 +99,7 @@ def execute(job: Job, cache: str) -> dict:
     final = job.folder(cache)
     work = final.with_name(f".{final.name}.running")
     t0 = time.perf_counter()
+    timing = {}
     if job.kind == "run":
         from .engines import adapter  # noqa: PLC0415
         from .recorder import RunRecorder  # noqa: PLC0415
@@ -107,8 +109,10 @@ def execute(job: Job, cache: str) -> dict:
         atomic_write_text(work / "scene.toml", f"# {job.name}, written by gnrvdw report\n" + dumps_scene(job.scene))
         scene = load_scene(work / "scene.toml")
         rec = RunRecorder(work, scene, job.engine)
-        t_run = time.perf_counter()
+        t_run, c_run = time.perf_counter(), time.process_time()
         model = adapter(job.engine).run(scene, rec, progress=False)
+        # CPU seconds beside the wall time: on a shared machine the wall time of a 1 s run is mostly the load
+        timing["cpu_s"] = time.process_time() - c_run
         rec.finish(model=model, wall_s=time.perf_counter() - t_run)
     else:
         from .compare import compare  # noqa: PLC0415 - keeps the LAMMPS import out of continuum-only reports
@@ -116,10 +120,26 @@ def execute(job: Job, cache: str) -> dict:
         scene_path = work / "scene.toml"
         if not scene_path.is_file():
             atomic_write_text(scene_path, f"# {job.name}, written by gnrvdw report\n" + dumps_scene(job.scene))
-        compare(scene_path, work, progress=False)
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        ans = compare(scene_path, work, progress=False)
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        # the engines run as child processes: their CPU seconds together (None when both were reused)
+        ran = [e for e, r in ans["runs"].items() if not r["reused"]]
+        timing["cpu_s_engines"] = ((c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)) if ran else None
+        timing["engines_run"] = ran
+    timing["job_wall_s"] = time.perf_counter() - t0
+    atomic_write_text(work / "report_timing.json", json.dumps(timing) + "\n")
     shutil.rmtree(final, ignore_errors=True)
     work.rename(final)
     return {"wall_s": time.perf_counter() - t0}
+
+
+def timing(job: Job, cache: Path) -> dict:
+    """CPU seconds of a finished job (report_timing.json), {} if not recorded."""
+    try:
+        return json.loads((job.folder(cache) / "report_timing.json").read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 @dataclass

@@ -1,0 +1,201 @@
+"""gnrvdw report: the page and report.json agree, the page opens in a real browser with every image decoded, and a
+report killed mid-way reruns only the runs it had not finished (on the reduced "test" tier: the quick tier itself
+takes minutes)."""
+
+import html.parser
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from validation import report as rp
+from validation.report_html import fmt
+
+REPO = Path(__file__).resolve().parents[1]
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+
+
+class _Rows(html.parser.HTMLParser):
+    """data-id -> the text of the td.ours cell (or of every cell) of each table row with a data-id."""
+
+    def __init__(self):
+        super().__init__()
+        self.rows, self.imgs, self.external = {}, [], []
+        self._id, self._cls, self._buf, self._cells = None, None, None, None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "tr" and "data-id" in a:
+            self._id, self._cells = a["data-id"], []
+        elif tag == "td" and self._id is not None:
+            self._cls, self._buf = a.get("class", ""), []
+        elif tag == "img":
+            self.imgs.append(a.get("src", ""))
+        for k in ("src", "href"):
+            v = a.get(k)
+            if v and not (v.startswith("data:") or v.startswith("#")):
+                self.external.append(v)
+        if tag in ("script", "link", "iframe", "object"):
+            self.external.append(tag)
+
+    def handle_data(self, data):
+        if self._buf is not None:
+            self._buf.append(data)
+
+    def handle_endtag(self, tag):
+        if tag == "td" and self._buf is not None:
+            self._cells.append(("".join(self._buf), self._cls))
+            self._buf = None
+        elif tag == "tr" and self._id is not None:
+            self.rows[self._id] = self._cells
+            self._id = None
+
+
+def _parse(page: Path) -> _Rows:
+    p = _Rows()
+    p.feed(page.read_text(encoding="utf-8"))
+    return p
+
+
+@pytest.fixture(scope="module")
+def test_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    doc = rp.report(out, tier="test", progress=False)
+    return out, doc
+
+
+def test_page_and_report_json_hold_the_same_rows(test_report):
+    out, doc = test_report
+    saved = json.loads((out / "report.json").read_text())
+    assert saved["counts"] == doc["counts"] and saved["counts"]["failed"] == 0
+    page = _parse(out / "index.html")
+    rows = rp.all_rows(saved)
+    assert rows and {r["id"] for r in rows} <= set(page.rows)
+    for r in saved["sections"][0]["rows"]:
+        ours = [text for text, cls in page.rows[r["id"]] if "ours" in cls.split()]
+        assert ours == [fmt(r["ours"])], r["id"]
+        assert r["status"] in ("pass", "FAIL", "paper inconsistent", "not available", "note", "error", "not run")
+        if r["status"] in ("pass", "FAIL"):
+            assert r["tolerance"], r["id"]
+    # every run the page lists is in report.json, with the scene file and result it came from
+    runs = {r["run"]: r for r in saved["sections"][-1]["runs"]}
+    assert {f"run:{n}" for n in runs} <= set(page.rows)
+    for r in runs.values():
+        assert Path(r["scene_file"]).is_file() and Path(r["result_file"]).is_file()
+    # the paper's closed forms pass at the paper's parameters; the paper's own inconsistencies are flagged
+    status = {r["id"]: r["status"] for r in rows}
+    assert status["closed:F_xmax_nN"] == "pass" and status["closed:z0_inversion"] == "paper inconsistent"
+    assert status["fig5:rigid5"] == "pass"                       # a model run at the paper's parameters
+    assert status["fig13:width"] in ("not available", "not run")
+
+
+def test_page_is_self_contained(test_report):
+    out, _ = test_report
+    page = _parse(out / "index.html")
+    assert page.external == []
+    assert page.imgs and all(s.startswith("data:image/png;base64,") for s in page.imgs)
+
+
+CHECK = """<script>
+window.__errors = [];
+window.addEventListener('error', e => window.__errors.push(String(e.message || (e.target && e.target.src) || e)), true);
+const _ce = console.error; console.error = (...a) => { window.__errors.push(a.join(' ')); _ce(...a); };
+window.addEventListener('load', () => {
+  const imgs = Array.from(document.images).map(i => [i.complete, i.naturalWidth, i.naturalHeight]);
+  const pre = document.createElement('pre'); pre.id = '__check';
+  pre.textContent = JSON.stringify({imgs: imgs, errors: window.__errors});
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="needs chromium (.ci/run installs it)")
+def test_page_opens_in_headless_chromium_without_errors_and_every_image_decodes(test_report, tmp_path):
+    out, _ = test_report
+    page = (out / "index.html").read_text(encoding="utf-8")
+    check = tmp_path / "check.html"
+    check.write_text(page.replace("<head>", "<head>" + CHECK, 1), encoding="utf-8")
+    p = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=0",
+                        f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=15000", "--dump-dom",
+                        check.as_uri()], capture_output=True, text=True, timeout=120)
+    dom = p.stdout
+    assert '<pre id="__check">' in dom, p.stderr[-2000:]
+    data = json.loads(html.unescape(dom.split('<pre id="__check">', 1)[1].split("</pre>", 1)[0]))
+    assert data["errors"] == []
+    n_imgs = len(_parse(out / "index.html").imgs)
+    assert len(data["imgs"]) == n_imgs > 0
+    assert all(done and w > 0 and h > 0 for done, w, h in data["imgs"])
+    # the page's own console (chromium logs it on stderr as CONSOLE lines): nothing
+    assert [ln for ln in p.stderr.splitlines() if "CONSOLE" in ln] == []
+
+
+def _values(doc: dict) -> dict:
+    """The numbers of a report that do not depend on the clock."""
+    secs = {s["id"]: s for s in doc["sections"]}
+    rows = {r["id"]: (r.get("ours"), r.get("status"), r.get("seen")) for r in rp.all_rows(doc)}
+    pts = {(f["id"], p["fidelity"]): (p["value"], p["error"]) for f in secs["speed"]["families"]
+           for p in f["points"]}
+    return {"rows": rows, "points": pts}
+
+
+def _n_finished(folder: Path) -> int:
+    """Finished runs: their final folder (an unfinished one is ".KEY.running", renamed when it finishes)."""
+    return sum(not p.parent.name.startswith(".") for p in folder.glob("*/result.json"))
+
+
+@pytest.mark.slow
+def test_a_killed_report_reruns_only_the_missing_runs_and_gives_the_same_numbers(tmp_path):
+    out = tmp_path / "killed"
+    code = (f"from validation.report import report; report({str(out)!r}, tier='test', progress=False)")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+    proc = subprocess.Popen([sys.executable, "-c", code], env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    done_dir = out / "cache" / "run"
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if _n_finished(done_dir) >= 2:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the report finished before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert not (out / "report.json").exists()
+    finished = _n_finished(done_dir)
+    total = len({j.key for j in rp.plan("test")})
+    assert 2 <= finished < total
+    resumed = rp.report(out, tier="test", progress=False)
+    assert resumed["counts"]["ran"] == total - finished
+    assert resumed["counts"]["reused"] == finished and resumed["counts"]["failed"] == 0
+    # a report run at once gives the same numbers
+    fresh = rp.report(tmp_path / "fresh", tier="test", progress=False)
+    assert fresh["counts"]["ran"] == total
+    a, b = _values(resumed), _values(fresh)
+    assert a == b
+    # and a third run runs nothing
+    again = rp.report(out, tier="test", progress=False)
+    assert again["counts"]["ran"] == 0 and again["counts"]["reused"] == total
+
+
+def test_report_cli_bad_workers_is_a_one_line_usage_error(tmp_path):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+    p = subprocess.run([sys.executable, "-m", "validation.cli", "report", "--workers", "0", "--out", str(tmp_path)],
+                       capture_output=True, text=True, env=env)
+    assert p.returncode == 2
+    assert p.stderr.count("\n") == 1 and "--workers" in p.stderr
+
+
+def test_pareto_front_and_cheapest_fidelity():
+    pts = [{"fidelity": "a", "time_s": 1.0, "error": 0.2}, {"fidelity": "b", "time_s": 2.0, "error": 0.05},
+           {"fidelity": "c", "time_s": 3.0, "error": 0.1}, {"fidelity": "d", "time_s": 4.0, "error": 0.005}]
+    assert [p["fidelity"] for p in rp.pareto(pts)] == ["a", "b", "d"]
+    fam = rp._family("x", "x", [dict(p, kind="continuum") for p in pts], "ref", "")
+    assert [(c["threshold"], c["fidelity"]) for c in fam["cheapest"]] == [(0.01, "d"), (0.03, "d"), (0.1, "b")]
+    assert [p["on_front"] for p in fam["points"]] == [True, True, False, True]
