@@ -112,6 +112,7 @@ def cmd_report(args) -> int:
     from .report import report  # noqa: PLC0415
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
+    _check_out_dir(args.out)
     doc = report(args.out, tier=args.tier, workers=args.workers, kc=args.kc, intralayer=args.intralayer,
                  progress=not args.no_progress)
     c = doc["counts"]
