@@ -763,8 +763,8 @@ def _family(fname: str, title: str, points: list[dict], ref_label: str, note: st
             else:
                 where = f"mesh_nm = \"auto\": error {auto['error']:.2%} in {auto['time_s']:.3g} s."
     series = []
-    for kind, lab in (("closed form", "closed form"), ("continuum", "continuum rod (mesh, step)"),
-                      ("fidelity", "reduced [continuum] fidelity"), ("md", "MD")):
+    for kind, lab in (("closed form", "closed form"), ("continuum", "continuum, fidelity auto (mesh, step)"),
+                      ("fidelity", "continuum, another [continuum] fidelity"), ("md", "MD")):
         sel = [p for p in cand if p["kind"] == kind]
         if sel:
             series.append(pts(lab, [p["time_s"] for p in sel], [max(p["error"], 1e-6) for p in sel]))
@@ -820,12 +820,14 @@ def section_speed(R: Results, tier: str) -> dict:
             if r is None:
                 continue
             c, step = r["scene"]["continuum"], r["scene"]["loading"]["step_nm"]
+            used = r["model"].get("fidelity", "rod")       # what "auto" chose, or what the scene asked for
             if n.endswith("_auto"):
-                fid, kind = f"rod, mesh auto ({r['model'].get('mesh_nm', 0):.3g} nm), step {step:g}", "continuum"
+                fid, kind = (f"auto ({used}), mesh auto ({r['model'].get('mesh_nm', 0):.3g} nm), step {step:g}",
+                             "continuum")
             elif c.get("fidelity", "auto") != "auto":
                 fid, kind = f"{c['fidelity']}, mesh auto, step {step:g}", "fidelity"
             else:
-                fid, kind = f"rod, mesh {c['mesh_nm']:g}, step {step:g}", "continuum"
+                fid, kind = f"{used}, mesh {c['mesh_nm']:g}, step {step:g}", "continuum"
             points.append(_point(R, n, fid, kind, r["metrics"]["peak_force_nN"], ref_v, auto=n.endswith("_auto"),
                                  reference=n == ref_name))
         label, value = fam["closed"]
@@ -852,7 +854,8 @@ def section_speed(R: Results, tier: str) -> dict:
             r = R.get(n)
             c = r["scene"]["continuum"]
             mesh = f"auto ({r['model'].get('mesh_nm', 0):.3g} nm)" if c["mesh_nm"] == "auto" else f"{c['mesh_nm']:g}"
-            points.append(_point(R, n, f"rod, mesh {mesh}, step {r['scene']['loading']['step_nm']:g}", "continuum",
+            used = r["model"].get("fidelity", "rod")
+            points.append(_point(R, n, f"{used}, mesh {mesh}, step {r['scene']['loading']['step_nm']:g}", "continuum",
                                  r["metrics"]["peak_force_nN"], ref_v, auto=n == "mdfam_auto"))
         cont = tomllib.loads((folder / "continuum_scene.toml").read_text())
         ipm = InterfaceParams.from_mapping(cont["interface"])
@@ -882,11 +885,10 @@ def section_hard(R: Results) -> dict:
         F = f["axial"]
         i = int(np.nanargmax(F))
         ks = [k for k in np.flatnonzero(slip) if k > 0]
-        # the largest drop at a slip, as a fraction of the peak (it can exceed 1: the force turns negative)
-        k_big = max(ks, key=lambda k: F[k - 1] - F[k], default=None)
-        drop = 0.0 if k_big is None else (F[k_big - 1] - F[k_big]) / F[i]
-        snap = bool(ks) and drop > 0.2
-        expect = ("snap: a sudden drop right after the peak (the soliton meets the free end)" if 10 <= L < 50
+        k_big = max(ks, key=lambda k: F[k - 1] - F[k], default=None)   # the largest drop at a slip
+        snap = bool(ks) and F[k_big - 1] > 0.2 * F[i]
+        expect = ("snap (Sec 5.2): the soliton meets the free end before it is fully formed - a slip while the "
+                  "force is still > 20 % of the peak" if 10 <= L < 50
                   else "smooth, ~sinusoidal: slides like a rigid flake" if L <= 5 else "a soliton forms and glides")
         seen = (f"{len(ks)} slip{'s' if len(ks) > 1 else ''}; at {d[k_big]:.3g} nm the force drops from "
                 f"{F[k_big - 1]:.3g} to {F[k_big]:.3g} nN" if ks else "no slip: smooth")

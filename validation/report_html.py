@@ -31,6 +31,7 @@ tr.paper-inconsistent td.status{background:#fff1c9}tr.not-available td.status,tr
 tr.consistent td.status{background:#dff3df}tr.differs td.status{background:#f8d7d7}
 td.note{font-size:.92em;color:#444;max-width:30em}.src{font-size:.8em;color:#666;word-break:break-all}
 figure{display:inline-block;margin:.5em;vertical-align:top}figcaption{font-size:.85em;color:#444;max-width:560px}
+figure img{width:560px}figure.wide img{width:auto;max-width:100%}
 img{max-width:100%;height:auto}.summary{background:#f7f7f7;border:1px solid #ddd;padding:.6em 1em}
 .front{font-weight:bold}
 """
@@ -69,7 +70,8 @@ def _file_png(path: str) -> str | None:
 
 def draw(spec: dict) -> str:
     """A figure specification (title, axes, series of points/lines/front) as a PNG data URI."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    from matplotlib.ticker import NullFormatter  # noqa: PLC0415
+    fig, ax = plt.subplots(figsize=(5.6, 3.9))
     logx, logy = spec.get("xscale") == "log", spec.get("yscale") == "log"
     for i, s in enumerate(spec["series"]):
         xy = [(x, y) for x, y in zip(s["x"], s["y"]) if x is not None and y is not None
@@ -90,6 +92,9 @@ def draw(spec: dict) -> str:
         ax.axhline(h, color="0.6", lw=0.7, ls=":")
     ax.set_xscale(spec.get("xscale", "linear"))
     ax.set_yscale(spec.get("yscale", "linear"))
+    for axis, log in ((ax.xaxis, logx), (ax.yaxis, logy)):
+        if log:
+            axis.set_minor_formatter(NullFormatter())   # labelled minor ticks overlap on short log ranges
     ax.set_xlabel(spec["xlabel"])
     ax.set_ylabel(spec["ylabel"])
     ax.set_title(spec["title"], fontsize=10)
@@ -158,7 +163,7 @@ def _md(sec: dict) -> str:
             continue
         img = _file_png(b["image_file"])
         if img:
-            parts.append(f'<figure><img alt="compare {_e(b["name"])}" src="{img}"><figcaption>continuum (lines) and '
+            parts.append(f'<figure class="wide"><img alt="compare {_e(b["name"])}" src="{img}"><figcaption>continuum (lines) and '
                          f"MD (dots): force and profiles at matching displacements</figcaption></figure>")
         cells = [[_td(m["metric"]), _td(m["continuum"]), _td(m["md"]), _td(m["ratio"]), _td(m["difference_nm"]),
                   _td(m["tolerance"]), _td(m["status"], m["status"])] for m in b["metrics"]]
