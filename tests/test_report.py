@@ -80,7 +80,7 @@ def test_page_and_report_json_hold_the_same_rows(test_report):
     for r in saved["sections"][0]["rows"]:
         ours = [text for text, cls in page.rows[r["id"]] if "ours" in cls.split()]
         assert ours == [fmt(r["ours"])], r["id"]
-        assert r["status"] in ("pass", "FAIL", "paper inconsistent", "not available", "note", "error", "not run")
+        assert r["status"] in ("pass", "FAIL", "paper inconsistent", "not available", "note", "error")
         if r["status"] in ("pass", "FAIL"):
             assert r["tolerance"], r["id"]
     # every run the page lists is in report.json, with the scene file and result it came from
@@ -92,7 +92,8 @@ def test_page_and_report_json_hold_the_same_rows(test_report):
     status = {r["id"]: r["status"] for r in rows}
     assert status["closed:F_xmax_nN"] == "pass" and status["closed:z0_inversion"] == "paper inconsistent"
     assert status["fig5:rigid5"] == "pass"                       # a model run at the paper's parameters
-    assert status["fig13:width"] in ("not available", "not run")
+    if not rp.plate_available():
+        assert status["fig13:width"] == "not available"          # Fig 13 needs the plate model
 
 
 def test_page_is_self_contained(test_report):

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum import InterfaceParams, MaterialParams
+from continuum import InterfaceParams
 from continuum import closed_form as cf
 from continuum.units import EV_PER_NM_IN_NN, N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
@@ -35,7 +35,7 @@ from .report_runs import Job
 TIERS = ("test", "quick", "standard", "full")
 SCHEMA = "gnrvdw.report/1"
 EXAMPLES = rr.REPO / "examples"
-IP, MP = InterfaceParams(), MaterialParams()
+IP = InterfaceParams()
 A = IP.bond_nm
 Z0 = IP.z0_nm
 FX = nN_from_eV_per_nm(cf.F_x_max(1.0))      # nN, b = 1 nm
@@ -115,6 +115,29 @@ def _sweeps(tier: str) -> dict[str, dict]:
                                                           0.13, 0.0025)
         out[f"fig12_armchair_unconstrained_L{L:g}"] = scene(f"fig12_armchair_unconstrained_L{L:g}", L, "armchair",
                                                             "slide", 0.3, 0.0025)
+    return out
+
+
+def plate_available() -> bool:
+    """Whether the plate model exists (continuum.plate importable and the engine accepts fidelity = "plate")."""
+    try:
+        import continuum.plate  # noqa: F401, PLC0415
+        from .engines import continuum_engine  # noqa: PLC0415
+    except ImportError:
+        return False
+    return "plate" in getattr(continuum_engine, "FIDELITIES", ())
+
+
+WIDTHS = {"quick": [1.0, 2.0, 5.0], "full": [1.0, 2.0, 3.0, 5.0, 7.5, 10.0]}
+
+
+def _width_sweep(tier: str) -> dict[str, dict]:
+    """Fig 13: unconstrained slides of L = 100 nm ribbons of several widths on the plate model."""
+    out = {}
+    for orient, end in (("zigzag", 0.13), ("armchair", 0.3)):
+        for b in WIDTHS["full" if tier == "full" else "quick"]:
+            n = f"fig13_{orient}_b{b:g}"
+            out[n] = scene(n, 100.0, orient, "slide", end, 0.0025, width=b, continuum={"fidelity": "plate"})
     return out
 
 
@@ -200,6 +223,8 @@ def plan(tier: str = "quick", *, kc: str | None = None, intralayer: str | None =
     else:
         jobs += [Job(n, example(n)) for n in EXAMPLE_NAMES]
         jobs += [Job(n, d) for n, d in _sweeps(tier).items()]
+        if plate_available():
+            jobs += [Job(n, d) for n, d in _width_sweep(tier).items()]
     for fname, fam in _families(tier).items():
         jobs += [Job(n, d) for n, d in _family_jobs(fname, fam).items()]
     if tier != "test":
@@ -476,7 +501,7 @@ def section_paper(R: Results) -> dict:
 
     def ac_c():
         d, f, slip, r = R.curve("slide_armchair_constrained")
-        m, src = r["metrics"], R.src("slide_armchair_constrained")
+        src = R.src("slide_armchair_constrained")
         i, fp, dp = _peak_at(d, f["axial"])
         return [row("fig6:peak", "Fig 6 / Eq 32", "constrained armchair peak / F_y^max", 1.0, fp / FY, rel=0.01,
                     run=src),
@@ -494,12 +519,12 @@ def section_paper(R: Results) -> dict:
     def unc(name, fid, label, norm, paper, rel, period, prel):
         def b():
             d, f, slip, r = R.curve(name)
-            src = r["metrics"], R.src(name)
+            src = R.src(name)
             out = [row(f"{fid}:peak", fid.replace("fig", "Fig "), label, paper, float(np.nanmax(f["axial"])) / norm,
-                       rel=rel, run=src[1])]
+                       rel=rel, run=src)]
             if period is not None:
                 out.append(row(f"{fid}:period", fid.replace("fig", "Fig "), f"period (nm), {period[0]}", period[1],
-                               r["metrics"]["period_nm"], unit="nm", rel=prel, run=src[1]))
+                               r["metrics"]["period_nm"], unit="nm", rel=prel, run=src))
             return out
         return _rows_for(R, name, b)
     rows += unc("slide_zigzag_unconstrained", "fig8", "unconstrained zigzag peak / F_x^max", FX, 0.485, 0.04,
@@ -554,15 +579,7 @@ def section_paper(R: Results) -> dict:
                             rel=0.005, run=src))
 
     # --- Fig 13: needs the plate model
-    try:
-        import continuum.plate  # noqa: F401, PLC0415
-        plate = True
-    except ImportError:
-        plate = False
-    rows.append(row("fig13:width", "Fig 13", "peak vs width (unconstrained, L = 100 nm)", None, None,
-                    status="not available" if not plate else "not run",
-                    note="needs the plate model ([continuum] fidelity = \"plate\"); continuum.plate is not importable"
-                    if not plate else "the plate model exists; its width sweep is not in this report yet"))
+    rows += _fig13(R, figs)
 
     # --- Figs 15-17: peeling with the end fixed, sliding with the end lifted; Eqs 44-45
     def pf_zz():
@@ -645,6 +662,36 @@ def section_paper(R: Results) -> dict:
                      "are for b = 1 nm at the paper's parameters (eps0 41.1 meV, eps1 0.133 meV, beta 28.7, "
                      "Et 345 N/m, nu 0.16, D 1.5 eV); tolerances are those of the test suite.",
             "rows": rows, "figures": figs}
+
+
+def _fig13(R: Results, figs: list) -> list[dict]:
+    """Peak per width vs width on the plate model (Fig 13), or a row that says the plate model is missing."""
+    if not plate_available():
+        return [row("fig13:width", "Fig 13", "peak vs width (unconstrained, L = 100 nm)", None, None,
+                    status="not available", note="needs the plate model ([continuum] fidelity = \"plate\"); "
+                    "continuum.plate is not importable here")]
+    rows, series = [], []
+    for orient, paper, label in (("zigzag", 2.7, "F_x^peak / b"), ("armchair", 3.83, "F_y^peak / b")):
+        by = {}
+        for n in R.o:
+            if n.startswith(f"fig13_{orient}_b") and R.get(n) is not None:
+                by[float(n.rsplit("_b", 1)[1])] = (n, R.get(n)["metrics"]["peak_force_nN"])
+        if not by:
+            continue
+        bs = sorted(by)
+        per_b = [by[b][1] / b for b in bs]
+        series += [pts(f"{orient}, ours (nN/nm = N/m)", bs, per_b),
+                   line(f"{orient}, paper ~{paper} N/m", bs, [paper] * len(bs), dashed=True)]
+        # the paper gives "around" values and a slight rise with width (Fig S10): no tolerance is claimed
+        rows.append(row(f"fig13:{orient}", "Fig 13", f"{orient}: peak per width at b = {bs[-1]:g} nm (N/m)", paper,
+                        per_b[-1], unit="N/m", status="note", run=R.src(*(by[b][0] for b in bs)),
+                        note="the paper: ~2.7 (zigzag) and ~3.83 N/m (armchair), quasi-linear in b; "
+                             f"ours over b = {', '.join(f'{b:g}' for b in bs)} nm: "
+                             + ", ".join(f"{v:.3g}" for v in per_b)))
+    if series:
+        figs.append(fig("fig13", "Fig 13: peak force per width vs width (plate model, L = 100 nm)", "b (nm)",
+                        "peak / b (N/m)", series=series))
+    return rows
 
 
 def _sweep(R: Results, prefix: str) -> dict[float, str]:
@@ -785,7 +832,8 @@ def _point(R: Results, n: str, fidelity: str, kind: str, value, ref_v, *, auto=F
     t = rr.timing(o.job, R.cache)
     return {"fidelity": fidelity, "kind": kind, "run": n, "key": o.job.key, "time_s": t.get("cpu_s", r["wall_s"]),
             "wall_s": r["wall_s"], "value": value, "error": 0.0 if reference else _err(value, ref_v),
-            "reference": reference, "auto": auto, "result_file": str(o.job.folder(R.cache) / "result.json")}
+            "reference": reference, "auto": auto, "scene_file": str(o.job.folder(R.cache) / "scene.toml"),
+            "result_file": str(o.job.folder(R.cache) / "result.json")}
 
 
 def _dedup(points: list[dict]) -> list[dict]:
@@ -847,7 +895,8 @@ def section_speed(R: Results, tier: str) -> dict:
         t = rr.timing(o.job, R.cache)
         points = [{"fidelity": "MD (LAMMPS, REBO + KC)", "kind": "md", "run": name, "key": o.job.key,
                    "time_s": t.get("cpu_s_engines") or md_res["wall_s"], "wall_s": md_res["wall_s"], "value": ref_v,
-                   "error": 0.0, "reference": True, "auto": False, "result_file": str(folder / "lammps" / "result.json")}]
+                   "error": 0.0, "reference": True, "auto": False, "scene_file": str(folder / "scene.toml"),
+                   "result_file": str(folder / "lammps" / "result.json")}]
         for n in R.o:
             if not n.startswith("mdfam_") or R.get(n) is None:
                 continue

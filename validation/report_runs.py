@@ -94,7 +94,7 @@ def finished(job: Job, cache: Path) -> dict | None:
 
 
 def execute(job: Job, cache: str) -> dict:
-    """Run a job to completion in this process (also the worker entry point); returns its record."""
+    """Run a job to completion in this process (also the worker entry point); returns its timing record."""
     cache = Path(cache)
     final = job.folder(cache)
     work = final.with_name(f".{final.name}.running")
@@ -131,7 +131,7 @@ def execute(job: Job, cache: str) -> dict:
     atomic_write_text(work / "report_timing.json", json.dumps(timing) + "\n")
     shutil.rmtree(final, ignore_errors=True)
     work.rename(final)
-    return {"wall_s": time.perf_counter() - t0}
+    return timing
 
 
 def timing(job: Job, cache: Path) -> dict:
@@ -148,7 +148,6 @@ class Outcome:
     answer: dict | None
     reused: bool
     error: str | None = None
-    job_wall_s: float | None = None
 
 
 def run_all(jobs: list[Job], cache: Path, *, workers: int = 1, progress: bool = True) -> dict[str, Outcome]:
@@ -170,11 +169,11 @@ def run_all(jobs: list[Job], cache: Path, *, workers: int = 1, progress: bool = 
         from tqdm import tqdm  # noqa: PLC0415
         bar = tqdm(total=len(by_key), initial=len(done), unit="run", desc="gnrvdw report", mininterval=0.5)
 
-    def _finish(j: Job, rec: dict | None, err: BaseException | None):
+    def _finish(j: Job, err: BaseException | None):
         if err is not None:
             done[j.key] = Outcome(j, None, False, error=" ".join(str(err).split()) or type(err).__name__)
         else:
-            done[j.key] = Outcome(j, finished(j, cache), False, job_wall_s=rec["wall_s"])
+            done[j.key] = Outcome(j, finished(j, cache), False)
         if bar is not None:
             bar.set_postfix_str(j.name[:40])
             bar.update(1)
@@ -185,22 +184,22 @@ def run_all(jobs: list[Job], cache: Path, *, workers: int = 1, progress: bool = 
         if workers <= 1:
             for j in todo:
                 try:
-                    rec = execute(j, str(cache))
+                    execute(j, str(cache))
                 except Exception as exc:  # noqa: BLE001 - reported in its row
-                    _finish(j, None, exc)
+                    _finish(j, exc)
                 else:
-                    _finish(j, rec, None)
+                    _finish(j, None)
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
                 futs = {pool.submit(execute, j, str(cache)): j for j in todo}
                 for fut in as_completed(futs):
                     j = futs[fut]
                     try:
-                        rec = fut.result()
+                        fut.result()
                     except Exception as exc:  # noqa: BLE001
-                        _finish(j, None, exc)
+                        _finish(j, exc)
                     else:
-                        _finish(j, rec, None)
+                        _finish(j, None)
     finally:
         if bar is not None:
             bar.close()
