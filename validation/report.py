@@ -232,10 +232,20 @@ def plan(tier: str = "quick", *, kc: str | None = None, intralayer: str | None =
         if tier in ("standard", "full"):
             md.update(_bench_matrix(kc, [5.0] if tier == "standard" else [5.0, 20.0]))
         for n, d in md.items():
-            d = _with(d, name=n, atomistic={"interlayer_file": kc, "intralayer": intralayer})
-            jobs.append(Job(n, d, kind="compare"))
+            jobs.append(Job(n, _with(d, name=n, atomistic=_md_options(kc, intralayer)), kind="compare"))
         jobs += [Job(n, d) for n, d in _md_family_jobs(kc, intralayer).items()]
     return jobs
+
+
+def _md_options(kc: str | None, intralayer: str | None) -> dict:
+    """The [atomistic] keys --kc and --intralayer set (a KC file given as a path is made absolute: the scene files
+    are written in the cache)."""
+    out = {}
+    if kc:
+        out["interlayer_file"] = str(Path(kc).resolve()) if Path(kc).is_file() else kc
+    if intralayer:
+        out["intralayer"] = intralayer
+    return out
 
 
 def _md_family_jobs(kc, intralayer) -> dict[str, dict]:
@@ -253,10 +263,10 @@ def _md_family_jobs(kc, intralayer) -> dict[str, dict]:
 def _matched_base(kc, intralayer) -> dict:
     """The continuum scene matched to MD_TINY (compare's matched_continuum), from a scene file on disk."""
     from .compare import matched_continuum  # noqa: PLC0415
-    from .scene import load_scene  # noqa: PLC0415
     import tempfile  # noqa: PLC0415
-    from .scene import dumps_scene  # noqa: PLC0415
-    d = _with(MD_TINY, atomistic={"interlayer_file": kc, "intralayer": intralayer})
+
+    from .scene import dumps_scene, load_scene  # noqa: PLC0415
+    d = _with(MD_TINY, atomistic=_md_options(kc, intralayer))
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "md.toml"
         p.write_text(dumps_scene(d))
