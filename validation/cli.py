@@ -110,6 +110,9 @@ def cmd_run(args) -> int:
 
 def cmd_report(args) -> int:
     from .report import report  # noqa: PLC0415
+    from .report_runs import cpu_count  # noqa: PLC0415
+    if args.workers is None:
+        args.workers = cpu_count()
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
     _check_out_dir(args.out)
@@ -200,7 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="quick (default, minutes), standard (+ the L = 5 nm MD compare matrix, about an hour), full")
     rp.add_argument("--out", default="report", metavar="DIR", help="output folder (default report/); runs are "
                     "cached in DIR/cache, so a rerun only runs what is missing")
-    rp.add_argument("--workers", type=int, default=1, help="local processes for independent runs (default 1)")
+    rp.add_argument("--workers", type=int, default=None,
+                    help="local processes for independent runs (default: the usable cores)")
     rp.add_argument("--kc", metavar="FILE", default=None, help="KC file of the MD scenes (default: each scene's, "
                     "CC.KC-full)")
     rp.add_argument("--intralayer", choices=("rebo", "airebo", "tersoff"), default=None,
