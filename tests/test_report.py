@@ -200,3 +200,25 @@ def test_pareto_front_and_cheapest_fidelity():
     fam = rp._family("x", "x", [dict(p, kind="continuum") for p in pts], "ref", "")
     assert [(c["threshold"], c["fidelity"]) for c in fam["cheapest"]] == [(0.01, "d"), (0.03, "d"), (0.1, "b")]
     assert [p["on_front"] for p in fam["points"]] == [True, True, False, True]
+
+
+@pytest.mark.lammps
+def test_md_compare_section_from_a_real_tiny_lammps_run(tmp_path):
+    """Section 2 and the MD-matched speed family from the quick tier's tiny compare (L = 2.5 nm, 12 steps)."""
+    doc = rp.report(tmp_path, tier="quick", only=("md_zigzag_constrained_L2.5", "mdfam_mesh0.25_step0.0125"),
+                    progress=False)
+    assert doc["counts"] == {"runs": 2, "ran": 2, "reused": 0, "failed": 0}
+    secs = {s["id"]: s for s in doc["sections"]}
+    (block,) = secs["md"]["compares"]
+    assert set(block["wall_s"]) == {"continuum", "lammps"} and all(v > 0 for v in block["wall_s"].values())
+    peak = next(m for m in block["metrics"] if m["metric"] == "peak_force_nN")
+    assert peak["ratio"] == pytest.approx(peak["continuum"] / peak["md"])
+    assert peak["status"] == ("pass" if abs(peak["ratio"] - 1) <= peak["tolerance"] else "FAIL")
+    (fam,) = [f for f in secs["speed"]["families"] if f["id"] == "md_zigzag_constrained_L2.5"]
+    md = next(p for p in fam["points"] if p["kind"] == "md")
+    assert md["reference"] and md["value"] == peak["md"] and md["time_s"] > 0
+    cont = next(p for p in fam["points"] if p["run"] == "mdfam_mesh0.25_step0.0125")
+    assert cont["error"] == pytest.approx(abs(cont["value"] / peak["md"] - 1))
+    page = _parse(tmp_path / "index.html")
+    assert any(f"md:md_zigzag_constrained_L2.5:{m['metric']}" in page.rows for m in block["metrics"])
+    assert len(page.imgs) >= 2 and all(s.startswith("data:image/png;base64,") for s in page.imgs)

@@ -1034,8 +1034,12 @@ def environment(load_before) -> dict:
 # ================================================================================================ report
 
 def report(out_dir: str | Path = "report", *, tier: str = "quick", workers: int = 1, kc: str | None = None,
-           intralayer: str | None = None, cache: str | Path | None = None, progress: bool = True) -> dict:
-    """Run (what is missing of) a tier and write out_dir/index.html and out_dir/report.json."""
+           intralayer: str | None = None, cache: str | Path | None = None, progress: bool = True,
+           only: tuple[str, ...] | None = None) -> dict:
+    """Run (what is missing of) a tier and write out_dir/index.html and out_dir/report.json.
+
+    only: keep just the jobs whose name starts with one of these (for the tests: a reduced report).
+    """
     from .report_html import render  # noqa: PLC0415
     t0 = time.perf_counter()
     load0 = list(os.getloadavg())
@@ -1044,6 +1048,8 @@ def report(out_dir: str | Path = "report", *, tier: str = "quick", workers: int 
     cache = Path(cache) if cache is not None else out / "cache"
     rr.clean_stale(cache)
     jobs = plan(tier, kc=kc, intralayer=intralayer)
+    if only is not None:
+        jobs = [j for j in jobs if j.name.startswith(tuple(only))]
     outcomes = rr.run_all(jobs, cache, workers=workers, progress=progress)
     R = Results(outcomes, cache)
     secs = [section_paper(R), section_md(R), section_speed(R, tier), section_hard(R)]
@@ -1055,7 +1061,8 @@ def report(out_dir: str | Path = "report", *, tier: str = "quick", workers: int 
              **_src(o, cache)} for n, o in outcomes.items()]
     env = environment(load0)
     doc = {"schema": SCHEMA, "tier": tier, "created_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
-           "options": {"workers": workers, "kc": kc, "intralayer": intralayer, "cache": str(cache)},
+           "options": {"workers": workers, "kc": kc, "intralayer": intralayer, "cache": str(cache),
+                       "only": list(only) if only is not None else None},
            "counts": {"runs": len(runs), "ran": sum(not r["reused"] and not r["error"] for r in runs),
                       "reused": sum(r["reused"] for r in runs), "failed": sum(bool(r["error"]) for r in runs)},
            "sections": secs + [{"id": "env", "title": "5. Environment", "environment": env, "runs": runs}]}
