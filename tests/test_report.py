@@ -222,3 +222,11 @@ def test_md_compare_section_from_a_real_tiny_lammps_run(tmp_path):
     page = _parse(tmp_path / "index.html")
     assert any(f"md:md_zigzag_constrained_L2.5:{m['metric']}" in page.rows for m in block["metrics"])
     assert len(page.imgs) >= 2 and all(s.startswith("data:image/png;base64,") for s in page.imgs)
+
+
+@pytest.mark.slow
+def test_two_worker_processes_give_the_same_numbers(test_report, tmp_path):
+    _, serial = test_report
+    parallel = rp.report(tmp_path, tier="test", workers=2, progress=False)
+    assert parallel["counts"]["ran"] == serial["counts"]["ran"] and parallel["counts"]["failed"] == 0
+    assert _values(parallel) == _values(serial)

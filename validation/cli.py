@@ -119,7 +119,7 @@ def cmd_report(args) -> int:
     doc = report(args.out, tier=args.tier, workers=args.workers, kc=args.kc, intralayer=args.intralayer,
                  progress=not args.no_progress)
     c = doc["counts"]
-    rows = [r for r in doc["sections"][0]["rows"]]
+    rows = doc["sections"][0]["rows"]
     npass, nfail = sum(r["status"] == "pass" for r in rows), sum(r["status"] == "FAIL" for r in rows)
     print(f"{args.tier} tier: {c['runs']} runs ({c['ran']} ran, {c['reused']} from the cache, {c['failed']} failed) "
           f"in {doc['wall_s']:.0f} s; paper rows {npass} pass, {nfail} fail, {len(rows) - npass - nfail} without a verdict")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
 import os
 import resource
 import shutil
@@ -190,7 +191,8 @@ def run_all(jobs: list[Job], cache: Path, *, workers: int = 1, progress: bool = 
                 else:
                     _finish(j, None)
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            # spawn, not fork: the parent has threads (tqdm's monitor) and a fork can inherit a held lock
+            with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
                 futs = {pool.submit(execute, j, str(cache)): j for j in todo}
                 for fut in as_completed(futs):
                     j = futs[fut]
