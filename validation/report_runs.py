@@ -100,7 +100,7 @@ def execute(job: Job, cache: str) -> dict:
     final = job.folder(cache)
     work = final.with_name(f".{final.name}.running")
     t0 = time.perf_counter()
-    timing = {}
+    rec_t = {}
     if job.kind == "run":
         from .engines import adapter  # noqa: PLC0415
         from .recorder import RunRecorder  # noqa: PLC0415
@@ -113,7 +113,7 @@ def execute(job: Job, cache: str) -> dict:
         t_run, c_run = time.perf_counter(), time.process_time()
         model = adapter(job.engine).run(scene, rec, progress=False)
         # CPU seconds beside the wall time: on a shared machine the wall time of a 1 s run is mostly the load
-        timing["cpu_s"] = time.process_time() - c_run
+        rec_t["cpu_s"] = time.process_time() - c_run
         rec.finish(model=model, wall_s=time.perf_counter() - t_run)
     else:
         from .compare import compare  # noqa: PLC0415 - keeps the LAMMPS import out of continuum-only reports
@@ -126,13 +126,13 @@ def execute(job: Job, cache: str) -> dict:
         c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
         # the engines run as child processes: their CPU seconds together (None when both were reused)
         ran = [e for e, r in ans["runs"].items() if not r["reused"]]
-        timing["cpu_s_engines"] = ((c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)) if ran else None
-        timing["engines_run"] = ran
-    timing["job_wall_s"] = time.perf_counter() - t0
-    atomic_write_text(work / "report_timing.json", json.dumps(timing) + "\n")
+        rec_t["cpu_s_engines"] = ((c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)) if ran else None
+        rec_t["engines_run"] = ran
+    rec_t["job_wall_s"] = time.perf_counter() - t0
+    atomic_write_text(work / "report_timing.json", json.dumps(rec_t) + "\n")
     shutil.rmtree(final, ignore_errors=True)
     work.rename(final)
-    return timing
+    return rec_t
 
 
 def timing(job: Job, cache: Path) -> dict:
