@@ -569,7 +569,8 @@ def section_paper(R: Results) -> dict:
         if cmode == "constrained":
             series += [pts("K_x (N/m), ours", Ls, K),
                        line("Eq 27 K_x(L) (N/m)", Lc, [N_per_m_from_eV_per_nm2(cf.K_x(1.0, x)) for x in Lc])]
-        figs.append(fig(figid, title + " (b = 1 nm)", "L (nm)", "peak (nN) / K_x (N/m)", xscale="log",
+        figs.append(fig(figid, title + " (b = 1 nm)", "L (nm)",
+                        "peak (nN) / K_x (N/m)" if cmode == "constrained" else "peak (nN)", xscale="log",
                         yscale="log", series=series))
         by = dict(zip(Ls, P))
         src = R.src(*(sw[L] for L in Ls))
