@@ -32,6 +32,7 @@ step_nm = 0.05
 [atomistic]
 grip_nm = 0.3
 restart_every = 2
+start_steps = 0
 [output]
 fields_every = 1
 """
@@ -51,6 +52,7 @@ lateral = "fixed"
 [atomistic]
 grip_nm = 0.3
 restart_every = 2
+start_steps = 0
 """
 
 
@@ -79,6 +81,11 @@ def test_tiny_peel_end_to_end(tmp_path):
     assert abs(fz[0]) < 0.01 and np.all(fz[1:] > 0.2)          # adhesion resists the lift
     assert np.allclose(c["end_nm"]["normal"], c["end_displacement_nm"], atol=1e-9)
     assert all(c["stable"])
+    # force calls: per step in the curve, their total in the model; every minimiser iteration costs at least
+    # one energy + force evaluation, and each step at least its setup and the final evaluation
+    calls = c["force_calls"]
+    assert len(calls) == len(c["end_displacement_nm"]) and all(n >= 2 for n in calls)
+    assert result["model"]["force_calls"] == sum(calls) >= result["iterations"]["total"]
     # the dump (MDAnalysis) holds every step; the analysis sees the lifted end and the flat tail
     traj = read_dump(out / "dump.lammpstrj")
     assert list(traj.steps) == [0, 1, 2, 3]
@@ -92,8 +99,13 @@ def test_tiny_peel_end_to_end(tmp_path):
 
 
 @pytest.mark.slow
-def test_kill_and_resume_gives_the_same_curve(tmp_path):
-    scene = _scene(tmp_path, SLIDE, "slide")
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_kill_and_resume_gives_the_same_curve(tmp_path, adaptive):
+    # adaptive: 10 grid steps of 0.01 nm taken in steps of up to 0.04 nm, so the checkpoint holds a
+    # step size and a predictor history that the resumed run must continue from
+    text = SLIDE.replace("step_nm = 0.02", "step_nm = 0.01") if adaptive else SLIDE
+    extra = {"adaptive_steps": True, "adaptive_max_step_nm": 0.04} if adaptive else {}
+    scene = _scene(tmp_path, text, "slide", **extra)
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(full), "--no-progress"]) == 0
     # a real kill: the process SIGKILLs itself right after recording step 3 (checkpoint at n = 2)
@@ -121,7 +133,11 @@ def test_kill_and_resume_gives_the_same_curve(tmp_path):
     for comp in ("axial", "lateral", "normal"):
         assert np.allclose(a["force_nN"][comp], b["force_nN"][comp], atol=1e-6)
     assert np.allclose(a["energy_eV"], b["energy_eV"], atol=1e-7)
-    assert list(read_dump(cut / "dump.lammpstrj").steps) == list(range(6))
+    assert list(read_dump(cut / "dump.lammpstrj").steps) == list(range(len(a["end_displacement_nm"])))
+    if adaptive:       # long steps were taken, every point on the scene's grid
+        d = np.asarray(a["end_displacement_nm"])
+        assert len(d) < 11 and d[-1] == pytest.approx(0.1)
+        assert np.allclose(d / 0.01, np.round(d / 0.01), atol=1e-9)
 
 
 @pytest.mark.slow
@@ -139,8 +155,12 @@ def test_mpi_two_ranks_agree_with_one(tmp_path):
     res2 = json.loads((two / "result.json").read_text())
     assert res2["model"]["nprocs"] == 2
     a, b = _curve(one), res2["curve"]
-    # within the minimiser tolerance: ftol = 1e-3 eV/A on one atom = 1.6e-3 nN (observed: ~1e-8 nN)
-    tol_nN = 1e-3 * 1.602
+    # within the minimiser tolerance: the grip force is uncertain by the net force the tolerance leaves on the
+    # free atoms (recorded per run; ~0.009 nN here, observed |dF| ~0.005 nN -- the two decompositions round
+    # differently, and with only the midline held laterally the minimiser's paths part along the soft modes)
+    res1 = json.loads((one / "result.json").read_text())
+    tol_nN = max(1e-3 * 1.602, res1["model"]["minimiser"]["max_net_residual_force_nN"]
+                 + res2["model"]["minimiser"]["max_net_residual_force_nN"])
     assert np.allclose(a["force_nN"]["axial"], b["force_nN"]["axial"], atol=tol_nN)
     assert np.allclose(a["energy_eV"], b["energy_eV"], atol=1e-3)
     print(f"\n[np=1 vs np=2] max |dF| {np.abs(np.subtract(a['force_nN']['axial'], b['force_nN']['axial'])).max():.2e} nN, "
