@@ -55,9 +55,13 @@ def test_matched_continuum_takes_the_md_ribbons_carbon_count_grip_and_fitted_pot
     assert L == pytest.approx(system.info["built_length_nm"]) and abs(L - 2.5) < math.sqrt(3) * 0.142 / 2
     assert mapping["ribbon"]["width_nm"] * L / A0 == pytest.approx(n_c, rel=1e-12)
     assert mapping["ribbon"]["width_nm"] > 1.0                      # a zigzag 1 nm ribbon carries more than b L / A0
-    # the grip: the MD grip carbons' span plus one row spacing (zigzag: 5 rows of sqrt(3) a / 2)
-    assert mapping["continuum"]["grip_nm"] == prov["grip_nm"] == pytest.approx(system.info["grip_length_nm"])
-    assert 0.5 <= prov["grip_nm"] <= 0.5 + math.sqrt(3) * 0.142 / 2 + 1e-9
+    # the grip: from the ribbon's end to the MD grip's innermost carbon row (zigzag: 5 rows sqrt(3) a / 2 apart within
+    # grip_nm = 0.5 of the last one, so a span of 4 x 0.123 nm plus half a row spacing)
+    row = math.sqrt(3) * 0.142 / 2
+    assert mapping["continuum"]["grip_nm"] == prov["grip_nm"] == pytest.approx(4.5 * row, rel=1e-6)
+    assert prov["grip_nm"] == pytest.approx(system.info["grip_length_nm"] - 0.5 * system.info["axial_spacing_nm"])
+    # the continuum runs at the MD's refined start step throughout, so both read the tangent from the same points
+    assert mapping["loading"]["step_nm"] == pytest.approx(0.0025)
     # the fits of the MD's own potentials (REBO: Et ~ 243 N/m, nu ~ 0.40), not the paper's 345 N/m
     assert 230 < mapping["material"]["youngs_2d_N_per_m"] < 255
     assert "CC.KC-full" in prov["sources"]["interface"] and (cache / "fits").is_dir()

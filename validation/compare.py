@@ -9,9 +9,11 @@ Matched terms (what makes the two runs the same physical scene):
   width the MD ribbon's carbon count times the area per atom over that length, ``N_C A0 / L`` (a zigzag
   ``width_nm = 1`` ribbon has 5 chains, 5.5 % more carbon than b L / A0), so both carry the same number of
   interface atoms over the same length; the nominal sizes are kept beside them;
-* **grip**: the continuum's pulled end is a rigid flat segment (``[continuum] grip_nm``) of the MD grip's share of
-  the built length (its carbons' span plus one row spacing), as the MD grip is a rigid, non-rotating patch of the
-  atoms within ``[atomistic] grip_nm`` of the end.
+* **grip**: the continuum's pulled end is a rigid flat segment (``[continuum] grip_nm``) from the ribbon's end to
+  the MD grip's innermost row of carbons, where the rigid, non-rotating MD patch (the atoms within
+  ``[atomistic] grip_nm`` of the end) hinges;
+* **load step**: the continuum runs at the MD's refined start step throughout, so both initial stiffnesses are read
+  from the same points.
 
 A scene that pins ``[interface]`` or ``[material]`` (has the table) keeps its own values for that table.
 Fits are cached by potential file content and settings (``$GNRVDW_CACHE``, default ``~/.cache/gnrvdw``); the
@@ -160,7 +162,9 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
     # the length the carbons stand for (their axial extent plus one mean row spacing) and the grip's share of it:
     # the continuum ribbon with the same carbon count over the same length, gripped over the same segment
     L = float(system.info["built_length_nm"])
-    grip = float(system.info["grip_length_nm"])
+    # the rigid grip segment runs from the continuum's end (half a row spacing past the last carbons) to the grip's
+    # innermost row of carbons: the MD grip is rigid, but it hinges at that row, whose bonds to the free atoms bend
+    grip = float(system.info["grip_length_nm"]) - 0.5 * float(system.info["axial_spacing_nm"])
     sources = {}
     if raw.get("interface"):
         ip, sources["interface"] = scene.interface, "pinned by the scene's [interface] table"
@@ -175,8 +179,9 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
                            f"count (nominal width {scene.ribbon.width_nm:g} nm)")
     sources["length_nm"] = (f"the built ribbon's length {L:.6g} nm: its carbons' axial extent plus one row spacing "
                             f"(nominal {scene.ribbon.length_nm:g} nm)")
-    sources["grip_nm"] = (f"the MD grip's share of the built length, {grip:.4g} nm: its carbons' axial span plus one "
-                          f"row spacing ([atomistic] grip_nm = {opts['grip_nm']:g})")
+    sources["grip_nm"] = (f"the MD grip's rigid part, {grip:.4g} nm: from the ribbon's end to the grip's innermost row "
+                          f"of carbons (their axial span plus half a row spacing; [atomistic] grip_nm = "
+                          f"{opts['grip_nm']:g})")
 
     d = scene.to_dict()
     d["name"] = f"{scene.name}_continuum_matched"
@@ -187,6 +192,11 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
     d["continuum"] = {**d["continuum"], "grip_nm": grip}
     # every continuum step keeps its fields, so each MD snapshot finds its continuum profile at the same displacement
     d["output"] = {**d.get("output", {}), "fields_every": 1}
+    # the MD refines its first load steps (start_steps x start_step_nm) to read the tangent at zero displacement; the
+    # continuum, cheap, runs at that finest step throughout, so both initial-stiffness metrics read the same points
+    # (at the scene's 0.025 nm step a peel's continuum tangent read 64.5 N/m for a true 79.7)
+    if opts.get("start_steps", 0) and opts.get("start_step_nm", 0):
+        d["loading"]["step_nm"] = min(d["loading"]["step_nm"], float(opts["start_step_nm"]))
     d.pop("atomistic", None)
     d.pop("version", None)
     prov = {"n_carbon": n_c, "nominal_width_nm": scene.ribbon.width_nm, "matched_width_nm": width,
