@@ -118,19 +118,8 @@ def test_out_naming_a_file_is_refused(tmp_path, cache):
     assert p.returncode == 2 and "is a file" in p.stderr and f.read_text() == "keep me"
 
 
-TINY_ARMCHAIR = """name = "tiny_armchair_constrained"
-[ribbon]
-length_nm = 3.0
-width_nm = 1.0
-orientation = "armchair"
-[loading]
-mode = "slide"
-end_displacement_nm = 0.15
-step_nm = 0.0125
-[constraints]
-lateral = "fixed"
-normal = "fixed"
-"""
+TINY_ARMCHAIR = (SLIDE.replace('"tiny_slide"', '"tiny_armchair_constrained"').replace("length_nm = 2.5", "length_nm = 3.0")
+                 .replace('"zigzag"', '"armchair"'))
 
 
 @pytest.mark.lammps

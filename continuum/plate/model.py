@@ -25,6 +25,7 @@ import scipy.sparse as sp
 from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
 from ..potential import InterfacePotential
+from ..ribbon.model import scatter_gradient
 from .element import Interface, Membrane, bending_stencils
 from .linalg import SparseAlgebra
 from .mesh import Grid
@@ -179,12 +180,8 @@ class PlateModel:
         E = sum(p[0] for p in P.values()) - self.E_ref
         if order == 0:
             return E, None, None, None
-        names = [nm for nm, _ in self._terms]
-        gw = np.concatenate([P[nm][1][self._gsel[nm]] for nm in names])
-        g = np.bincount(self._gidx, weights=gw, minlength=self.n_dofs)
+        g, gfull = scatter_gradient(P, self._terms, self._gsel, self._gidx, self.n_dofs, 3 * self.n_nodes)
         # reaction: the full gradient summed over the edge nodes, per component
-        gfull = sum(np.bincount(idx.ravel(), weights=P[nm][1].ravel(), minlength=3 * self.n_nodes)
-                    for nm, idx in self._terms)
         reaction = gfull.reshape(-1, 3)[self.edge].sum(axis=0)
         if order == 1:
             return E, g, None, reaction

@@ -128,6 +128,20 @@ def _band_pairs(r: np.ndarray, bw: int, nred: int):
     return ok, flat
 
 
+def scatter_gradient(pieces: dict, terms, gsel: dict, gidx: np.ndarray, n_dofs: int, n_full: int):
+    """The reduced gradient (n_dofs,) and the full one (n_full,) from each term's local gradients.
+
+    pieces[name] = (E, g_local (m, k), H_local); terms = [(name, full indices (m, k))]; gsel[name] (m, k) marks the
+    local entries that are unknowns, gidx their reduced indices in the order of ``terms``.  The full gradient is what
+    the grip's reaction sums over the dofs it holds.
+    """
+    names = [nm for nm, _ in terms]
+    g = np.bincount(gidx, weights=np.concatenate([pieces[nm][1][gsel[nm]] for nm in names]), minlength=n_dofs)
+    gfull = np.bincount(np.concatenate([idx.ravel() for _, idx in terms]),
+                        weights=np.concatenate([pieces[nm][1].ravel() for nm in names]), minlength=n_full)
+    return g, gfull
+
+
 class RibbonModel:
     """The discrete energy ``E(q; end)`` with analytic gradient and banded Hessian.
 
@@ -430,11 +444,8 @@ class RibbonModel:
         if order == 0:
             return E, None, None, None
         names = [nm for nm, _ in self._terms]
-        gw = np.concatenate([P[nm][1][self._gsel[nm]] for nm in names])
-        g = np.bincount(self._gidx, weights=gw, minlength=self.n_dofs)
+        g, gfull = scatter_gradient(P, self._terms, self._gsel, self._gidx, self.n_dofs, 3 * self.n_nodes)
         # reaction: the full gradient summed over the dofs that move with the end node's three components
-        gfull = np.bincount(np.concatenate([idx.ravel() for _, idx in self._terms]),
-                            weights=np.concatenate([P[nm][1].ravel() for nm in names]), minlength=3 * self.n_nodes)
         reaction = np.array([gfull[j].sum() for j in self._grip_full])
         if order == 1:
             return E, g, None, reaction
