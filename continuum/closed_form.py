@@ -166,14 +166,18 @@ def z0_from_stiffness(gamma0: float, kz: float) -> float:
 # --- 3.2 one-dimensional sliding -------------------------------------------------
 
 def tau_xm(ip: InterfaceParams = _I) -> float:
-    """Eq (16): interface shear strength along zigzag, sqrt(3)/2 U1e G1 (eV/nm^3); n shells: max tau_x on u = (t, 0, 0)."""
+    """Eq (16): interface shear strength along zigzag, sqrt(3)/2 U1e G1 (eV/nm^3).
+
+    n shells: the largest tau_x on the zigzag line u = (t, 0, 0)."""
     if not ip.is_paper_form:
         return _line_max(lambda t: np.abs(_landscape_grad(ip, t, 0.0)[..., 0]), SQRT3 * ip.bond_nm * _ZIGZAG_T)
     return 0.5 * SQRT3 * ip.u1e_eV_per_nm2 * ip.G1_per_nm
 
 
 def k_x(ip: InterfaceParams = _I) -> float:
-    """Eq (23): initial shear stiffness sqrt(3)/2 tau_xm G1 (eV/nm^4); Eq (33) k_y is identical; n shells: Hessian at AB."""
+    """Eq (23): initial shear stiffness sqrt(3)/2 tau_xm G1 (eV/nm^4); Eq (33) k_y is identical.
+
+    n shells: the Hessian of U at AB."""
     if not ip.is_paper_form:
         return float(_landscape_hessian0(ip)[0, 0])
     return 0.5 * SQRT3 * tau_xm(ip) * ip.G1_per_nm
@@ -216,7 +220,9 @@ def F_x(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
 
 
 def F_x_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
-    """Eq (22): 4 b / (3^(3/4) a) sqrt((beta - 1) Et eps1) (eV/nm); paper: ~5.6 N/m x b; n shells: b sqrt(2 Et dU_max)."""
+    """Eq (22): 4 b / (3^(3/4) a) sqrt((beta - 1) Et eps1) (eV/nm); paper: ~5.6 N/m x b.
+
+    n shells: b sqrt(2 Et dU_max), dU_max the largest energy rise on the zigzag line."""
     if not ip.is_paper_form:
         return _positive("width_nm", b) * math.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * _dU_max_zigzag(ip))
     eps1 = ip.epsilon1_meV * 1e-3

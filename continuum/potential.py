@@ -71,7 +71,8 @@ def _s(uz, p: InterfaceParams):
 @functools.lru_cache(maxsize=64)
 def _radial_coefficients(p: InterfaceParams):
     """(ck, uses): coefficients of (s^4, s^10, s^16) of U_2..U_n (n-1, 3) in eV/nm^2, and which powers
-    beyond Eqs (2)-(4) are in use, (s^16, s^22).  U0 and U1 have their own forms (:func:`_U0_parts`, :func:`_U1_parts`)."""
+    beyond Eqs (2)-(4) are in use, (s^16, s^22).  U0 and U1 have their own forms (:func:`_U0_parts`,
+    :func:`_U1_parts`)."""
     k = MEV_IN_EV / p.cell_area_nm2
     ck = np.stack([np.asarray(p.shell_s4_meV), np.asarray(p.shell_s10_meV),
                    np.asarray(p.shell_s16_meV)], axis=1) * k if p.harmonics > 1 else np.zeros((0, 3))

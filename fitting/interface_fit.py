@@ -377,8 +377,8 @@ def sensitivity(z_A, w0_meV, w1_meV, z0_A, W: AtomMonolayer | None = None,
 
 # --- the n-shell fit (continuum.potential with harmonics = n) and its checks -----------------------------
 
-#: The scenes sample the interface within about +-0.3 A of the AB minimum (peel peak at 0.41 z0 comes later,
-#: where U -> 0 matters little); the shells' z-forms are fitted there.
+#: The slides and the attached part of a peel sample the interface within about +-0.3 A of the AB minimum (the
+#: 3-5 A window of the Appendix route missed the normal curvature there by 17 %); the z-forms are fitted there.
 SHELL_HALF_WINDOW_A = 0.3
 MAX_AUTO_HARMONICS = 13
 CHECK_TOLERANCE = 0.02
@@ -503,7 +503,8 @@ def fit_shells(W: AtomMonolayer, n_shells: int, half_window_A: float = SHELL_HAL
     U0: z0 and eps0 are the DC AB minimum and its depth, curvature0 matches the DC curvature there
     (so adhesion, z0 and the normal stiffness are exact), anharmonicity0 by least squares over the window.
     Each shell: (c4, c10, c16) of c4 s^4 + c10 s^10 + c16 s^16 (s = z0/z) by least squares over the
-    window, with the value at z0 held exact (the in-plane checks are taken at z0).  Returns a dict (meV per atom, Angstrom) with residuals.
+    window, with the value at z0 held exact (the in-plane checks are taken at z0).
+    Returns a dict (meV per atom, Angstrom) with the residuals.
     """
     from scipy.optimize import minimize_scalar  # noqa: PLC0415
 
