@@ -132,6 +132,7 @@ def cmd_compare(args) -> int:
     engines = tuple(e.strip() for e in args.engines.split(",") if e.strip())
     if args.np < 1:
         raise UsageError(f"--np = {args.np}: must be an integer >= 1")
+    _check_out_dir(args.out)
     out = compare(args.scene, args.out, engines=engines, np_=args.np, progress=not args.no_progress)
     verdict = {True: "agree within the tolerances", False: "DISAGREE", None: "ran"}[out.get("passed")]
     print(f"{out['scene']['name']}: continuum vs MD {verdict} -> {Path(args.out) / 'compare.json'}")

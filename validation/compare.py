@@ -69,13 +69,25 @@ def _sha(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
-def _code_sha(*modules: str) -> str:
-    """Hash of the source of the modules that compute a fit: a changed fitting code is a new cache entry."""
-    import importlib.util  # noqa: PLC0415
+def source_hash(rel_paths) -> str:
+    """Hash of the .py files under each repository-relative path (a file or a folder): the code that computes a
+    cached result, so that changed code is a new cache entry."""
     h = hashlib.sha256()
-    for name in modules:
-        h.update(Path(importlib.util.find_spec(name).origin).read_bytes())
-    return h.hexdigest()[:10]
+    for rel in rel_paths:
+        p = REPO / rel
+        for f in (sorted(p.rglob("*.py")) if p.is_dir() else [p]):
+            if "__pycache__" not in f.parts:
+                h.update(str(f.relative_to(REPO)).encode())
+                h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _seed(cached: Path, bundled: Path) -> None:
+    """Put a bundled docs/fits parameter file into the cache entry (atomically), noting where it came from."""
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(bundled, cached.with_suffix(".tmp"))
+    os.replace(cached.with_suffix(".tmp"), cached)
+    (cached.parent / "source.txt").write_text(f"copied from {bundled}\n")
 
 
 def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
@@ -96,26 +108,25 @@ def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
 def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: bool = False) -> tuple[InterfaceParams, str]:
     """The continuum interface fitted to a KC file as pair kolmogorov/crespi/full runs it; (params, source)."""
     settings = {"rcut_A": 10.0 * cutoff_nm, "taper": bool(taper)}
-    code = _code_sha("fitting.interface_fit", "fitting.dc", "continuum.potential", "continuum.parameters")
+    code = source_hash(["fitting/interface_fit.py", "fitting/dc.py", "continuum/potential.py",
+                        "continuum/parameters.py"])
     key = f"interface_{kc_file.name}_{_sha(kc_file)}_rc{settings['rcut_A']:g}_t{int(taper)}_{code}"
     cached = cache_dir() / "fits" / key / "interface.toml"
     if not cached.is_file():
         bundled = _bundled_interface(kc_file.name, settings)
         if bundled is not None:
-            cached.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(bundled, cached.with_suffix(".tmp"))
-            os.replace(cached.with_suffix(".tmp"), cached)
-            (cached.parent / "source.txt").write_text(f"copied from {bundled}\n")
+            _seed(cached, bundled)
         else:
             from fitting.interface_fit import fit_interface  # noqa: PLC0415 - a refit only when needed
             tmp = cached.parent.with_name(cached.parent.name + ".tmp")
             shutil.rmtree(tmp, ignore_errors=True)
             fit_interface(kc=str(kc_file), variant="lammps", out_dir=tmp, progress=progress,
-                          lammps_rcut_A=settings["rcut_A"], lammps_taper=settings["taper"])
+                          lammps_rcut_A=settings["rcut_A"], lammps_taper=settings["taper"], harmonics="auto")
             shutil.rmtree(cached.parent, ignore_errors=True)
             tmp.rename(cached.parent)
             (cached.parent / "source.txt").write_text(f"gnrvdw fit interface --kc {kc_file} --variant lammps "
-                                                      f"--cutoff-nm {cutoff_nm:g} --taper {int(taper)}\n")
+                                                      f"--cutoff-nm {cutoff_nm:g} --taper {int(taper)} "
+                                                      f"--harmonics auto\n")
     ip = load_parameter_file(cached)[0]
     return ip, f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
 
@@ -123,17 +134,16 @@ def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: 
 def fitted_material(intralayer: str, intralayer_file: Path, *, progress: bool = False) -> tuple[MaterialParams, str]:
     """Et, nu, D of the MD ribbon's intralayer potential; (params, source)."""
     key = (f"elastic_{intralayer}_{intralayer_file.name}_{_sha(intralayer_file)}_"
-           f"{_code_sha('fitting.elastic', 'atomistic.elastic_runs')}")
+           f"{source_hash(['fitting/elastic.py', 'atomistic/elastic_runs.py'])}")
     cached = cache_dir() / "fits" / key / "material.toml"
     if not cached.is_file():
+        from atomistic.elastic_runs import intralayer as fitted_potential  # noqa: PLC0415
         bundled = BUNDLED_FITS / f"elastic_{intralayer}" / "material.toml"
-        default_file = {"rebo": "CH.rebo", "airebo": "CH.airebo", "tersoff": "BNC.tersoff"}.get(intralayer)
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        if bundled.is_file() and intralayer_file.name == default_file:
-            shutil.copyfile(bundled, cached.with_suffix(".tmp"))
-            os.replace(cached.with_suffix(".tmp"), cached)
-            (cached.parent / "source.txt").write_text(f"copied from {bundled}\n")
+        # docs/fits holds the fit of the file `gnrvdw fit elastic` uses, the style's default one
+        if bundled.is_file() and intralayer_file.name == fitted_potential(intralayer).file_name:
+            _seed(cached, bundled)
         else:
+            cached.parent.mkdir(parents=True, exist_ok=True)
             from fitting.elastic import fit_elastic  # noqa: PLC0415
             fit_elastic(intralayer=intralayer, out_dir=cached.parent, progress=progress)
             (cached.parent / "source.txt").write_text(f"gnrvdw fit elastic --intralayer {intralayer}\n")

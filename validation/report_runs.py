@@ -21,10 +21,11 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .compare import REPO
+from .compare import source_hash as hash_sources
 from .recorder import atomic_write_text
 from .scene import dumps_scene, scene_from_mapping
 
-REPO = Path(__file__).resolve().parents[1]
 #: the code each kind of job depends on (a change there changes the key)
 SOURCES = {
     "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py",
@@ -49,15 +50,7 @@ _SOURCE_HASH: dict[str, str] = {}
 def source_hash(kind: str) -> str:
     """Hash of the .py files a job kind depends on."""
     if kind not in _SOURCE_HASH:
-        h = hashlib.sha256()
-        for rel in SOURCES[kind]:
-            p = REPO / rel
-            files = sorted(p.rglob("*.py")) if p.is_dir() else [p]
-            for f in files:
-                if "__pycache__" not in f.parts:
-                    h.update(str(f.relative_to(REPO)).encode())
-                    h.update(f.read_bytes())
-        _SOURCE_HASH[kind] = h.hexdigest()[:16]
+        _SOURCE_HASH[kind] = hash_sources(SOURCES[kind])
     return _SOURCE_HASH[kind]
 
 
