@@ -271,13 +271,9 @@ class RibbonModel:
         Q = np.zeros(3 * self.n_nodes)
         known = self.red >= 0
         Q[known] = np.asarray(q, dtype=float)[self.red[known]]
-        Qn = Q.reshape(self.n_nodes, 3)
-        Qn[-1, self.pres_comp] = np.asarray(end, dtype=float)[self.pres_comp]
-        if self._tied:
-            Qn[-2, 1] = Qn[-1, 1]  # the clamped end rotation: both nodes move together laterally
-        if self.grip_nodes.size:
-            Qn[self.grip_nodes] = Qn[-1]  # the rigid grip segment translates with the end node
-        return Qn
+        Q[3 * (self.n_nodes - 1) + self.pres_comp] = np.asarray(end, dtype=float)[self.pres_comp]
+        # the dofs the grip carries (the clamped end rotation, a rigid grip segment) take their owner's value
+        return Q[self._owner].reshape(self.n_nodes, 3)
 
     def reduce(self, Q: np.ndarray) -> np.ndarray:
         return np.asarray(Q, dtype=float).reshape(-1)[self.free_full.ravel()]
