@@ -50,7 +50,7 @@ from .errors import AtomisticSetupError, LammpsRunError
 from .lammps_loader import new_lammps, potential_file
 
 EV_PER_A_IN_NN = 1.602176634          # 1 eV/Angstrom = 1.602 nN
-MODES = ("peel", "peel-fixed", "slide", "slide-lifted")
+COMPONENTS = ("axial", "lateral", "normal")    # the ribbon frame's x, y, z
 INTRALAYER = {  # name -> (pair style with its arguments, default potential file, elements it has)
     "rebo": ("rebo", "CH.rebo", ("C", "H")),
     "airebo": ("airebo 3.0 1 1", "CH.airebo", ("C", "H")),
@@ -195,9 +195,15 @@ class Loading:
     (validation.metrics: at most 6 points within 10 % of the first peak's displacement), and the MD's
     force-displacement is convex there (KC), so coarse first steps measure a secant instead -- L = 5 nm
     constrained zigzag slide: 25.6 N/m from steps of 0.0125 nm, 15.1 from steps of 0.0025 nm.
+
+    controlled: the grip component under displacement control ("axial" slides, "normal" peels);
+    prescribed: the grip components held at their prescribed values (the controlled one included; default: only
+    it) -- the others are free, the grip moving rigidly along them under zero net force; lift_nm > 0: the grip is
+    first lifted to lift_nm with every component held (not recorded), then moves along ``controlled`` at that
+    height.  The scene's loading modes map onto these in ``continuum.loading`` (the validation adapter passes them).
     """
 
-    mode: str
+    controlled: str
     end_displacement_nm: float
     step_nm: float
     lift_nm: float = 0.0
@@ -205,19 +211,27 @@ class Loading:
     normal: str = "free"
     start_steps: int = 0
     start_step_nm: float = 0.0
+    prescribed: tuple = ()
 
     def __post_init__(self):
-        if self.mode not in MODES:
-            raise AtomisticSetupError(f"mode = {self.mode!r}: allowed {', '.join(map(repr, MODES))}")
+        if self.controlled not in ("axial", "normal"):
+            raise AtomisticSetupError(f"controlled = {self.controlled!r}: allowed 'axial', 'normal'")
+        pres = tuple(self.prescribed) or (self.controlled,)
+        if self.controlled not in pres or any(c not in COMPONENTS for c in pres):
+            raise AtomisticSetupError(f"prescribed = {self.prescribed!r}: components of {COMPONENTS} including "
+                                      f"the controlled {self.controlled!r}")
+        object.__setattr__(self, "prescribed", tuple(c for c in COMPONENTS if c in pres))
         if not (self.step_nm > 0 and self.end_displacement_nm >= self.step_nm):
             raise AtomisticSetupError(f"step_nm = {self.step_nm!r}: must be > 0 and <= end_displacement_nm")
         for key in ("lateral", "normal"):
             if getattr(self, key) not in ("free", "fixed"):
                 raise AtomisticSetupError(f"{key} = {getattr(self, key)!r}: allowed 'free', 'fixed'")
-        if self.mode in ("peel", "peel-fixed", "slide-lifted") and self.normal == "fixed":
-            raise AtomisticSetupError(f"normal = 'fixed' cannot be combined with mode = {self.mode!r}")
-        if self.mode == "slide-lifted" and not self.lift_nm > 0:
-            raise AtomisticSetupError(f"lift_nm = {self.lift_nm!r}: slide-lifted needs lift_nm > 0")
+        if (self.controlled == "normal" or self.lift_nm) and self.normal == "fixed":
+            raise AtomisticSetupError("normal = 'fixed' cannot be combined with a lifted grip")
+        if not self.lift_nm >= 0:
+            raise AtomisticSetupError(f"lift_nm = {self.lift_nm!r}: must be >= 0")
+        if self.lift_nm and self.controlled != "axial":
+            raise AtomisticSetupError("lift_nm > 0 needs controlled = 'axial' (lift, then slide)")
         if not (isinstance(self.start_steps, int) and self.start_steps >= 0):
             raise AtomisticSetupError(f"start_steps = {self.start_steps!r}: must be an integer >= 0")
         if not self.start_step_nm >= 0:
@@ -233,7 +247,7 @@ class Loading:
 
     @property
     def controlled_axis(self) -> int:
-        return 2 if self.mode in ("peel", "peel-fixed") else 0
+        return COMPONENTS.index(self.controlled)
 
     @property
     def n_steps(self) -> int:
@@ -256,7 +270,7 @@ class Loading:
 
     @property
     def n_lift_steps(self) -> int:
-        return int(math.ceil(self.lift_nm / self.step_nm - 1e-9)) if self.mode == "slide-lifted" else 0
+        return int(math.ceil(self.lift_nm / self.step_nm - 1e-9)) if self.lift_nm else 0
 
 
 @dataclass(frozen=True)
@@ -393,6 +407,11 @@ class RibbonSimulation:
     def commands(self, cmds) -> None:
         for c in cmds:
             self.command(c)
+
+    def barrier(self) -> None:
+        """Wait until every MPI rank gets here (a collective gather): rank 0 may still be writing files."""
+        if self.lmp is not None and self.nprocs > 1:
+            self.lmp.gather_atoms("type", 0, 1)
 
     def close(self) -> None:
         if self.lmp is not None:
@@ -535,17 +554,14 @@ class QuasiStaticRun:
         # fixes act in the order they are defined: gsum first, so its vector is the grip's raw
         # potential force; then the grip's free directions (aveforce), then the scene constraints
         self.sim.commands([f"unfix {fid}" for fid in self._fixes])
-        mode = self.loading.mode
+        held = set(self.loading.prescribed)
         if phase == "relax":
             grip = ["fix gsum grip setforce NULL NULL NULL"]
-        elif phase == "lift" or mode == "peel-fixed":
+        elif phase == "lift" or len(held) == 3:
             grip = ["fix gsum grip setforce 0.0 0.0 0.0"]
-        elif mode == "peel":
-            grip = ["fix gsum grip setforce NULL NULL 0.0", "fix gave grip aveforce 0.0 0.0 NULL"]
-        elif mode == "slide":
-            grip = ["fix gsum grip setforce 0.0 NULL NULL", "fix gave grip aveforce NULL 0.0 0.0"]
-        else:  # slide-lifted, after the lift: height held, lateral free
-            grip = ["fix gsum grip setforce 0.0 NULL 0.0", "fix gave grip aveforce NULL 0.0 NULL"]
+        else:   # prescribed components held, the others free: the rigid grip moves along them under zero net force
+            grip = ["fix gsum grip setforce " + " ".join("0.0" if c in held else "NULL" for c in COMPONENTS),
+                    "fix gave grip aveforce " + " ".join("NULL" if c in held else "0.0" for c in COMPONENTS)]
         cons = []
         if self.loading.lateral == "fixed" and phase != "relax":
             # the continuum's lateral constraint holds the centreline: hold the lateral motion of one line of
@@ -677,7 +693,7 @@ class QuasiStaticRun:
             iters, energy, f, fmax = self._minimise(0)
         self.ref_A = self.sim.positions_A()
         self.energy_ref_eV = energy
-        if self.loading.mode == "slide-lifted":
+        if self.loading.lift_nm:
             self._set_phase("lift")
             nl = self.loading.n_lift_steps
             for k in range(1, nl + 1):

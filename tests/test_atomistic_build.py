@@ -297,7 +297,7 @@ def _stretch_stiffness_N_per_m(angle, lateral, hold="midline", delta_nm=0.005):
     from atomistic.lammps_run import Loading, QuasiStaticRun, RibbonSimulation
 
     s = build_system(2.5, 1.0, angle, edges="hydrogen", spacing_nm=2.5, cutoff_nm=1.6)
-    load = Loading("slide", delta_nm, delta_nm, lateral=lateral, normal="fixed")
+    load = Loading("axial", delta_nm, delta_nm, lateral=lateral, normal="fixed")
     with RibbonSimulation(s) as sim:
         qs = QuasiStaticRun(sim, load)
         qs.relax()
@@ -331,24 +331,24 @@ def test_constrained_start_is_an_equilibrium():
 
     s = build_system(2.5, 1.0, 0.0, edges="hydrogen")
     with RibbonSimulation(s) as sim:
-        r0 = QuasiStaticRun(sim, Loading("slide", 0.01, 0.01, lateral="fixed", normal="fixed")).relax()
+        r0 = QuasiStaticRun(sim, Loading("axial", 0.01, 0.01, lateral="fixed", normal="fixed")).relax()
     assert np.abs(r0.force_nN).max() < 0.01          # nN; the slide's peak at this size is ~1 nN
 
 
 def test_start_steps_refine_the_first_load_steps():
     from atomistic.lammps_run import Loading
 
-    ld = Loading("slide", 0.3, 0.0125, start_steps=6, start_step_nm=0.0025)
+    ld = Loading("axial", 0.3, 0.0125, start_steps=6, start_step_nm=0.0025)
     d = [ld.displacement_nm(k) for k in range(ld.n_steps + 1)]
     assert np.allclose(d[:7], 0.0025 * np.arange(7))
     assert np.allclose(d[7:], 0.0125 * np.arange(2, 25))          # back on the regular grid: 0.025 ... 0.3
     assert ld.n_steps == 6 + 23 and max(np.diff(d)) <= 0.0125 + 1e-12
-    short = Loading("slide", 0.01, 0.005, start_steps=6, start_step_nm=0.0025)
+    short = Loading("axial", 0.01, 0.005, start_steps=6, start_step_nm=0.0025)
     assert [short.displacement_nm(k) for k in range(short.n_steps + 1)] == pytest.approx([0, 0.0025, 0.005, 0.0075, 0.01])
-    plain = Loading("slide", 0.3, 0.0025, start_steps=6, start_step_nm=0.0025)      # not shorter: unchanged
+    plain = Loading("axial", 0.3, 0.0025, start_steps=6, start_step_nm=0.0025)      # not shorter: unchanged
     assert plain.n_steps == 120 and plain.displacement_nm(7) == pytest.approx(0.0175)
     with pytest.raises(AtomisticSetupError, match="start_steps"):
-        Loading("slide", 0.3, 0.0125, start_steps=-1)
+        Loading("axial", 0.3, 0.0125, start_steps=-1)
 
 
 @pytest.mark.parametrize("angle", [0.0, 90.0, 13.9])

@@ -112,18 +112,16 @@ def test_kill_and_resume_gives_the_same_curve(tmp_path, adaptive):
     # a real kill: the process SIGKILLs itself right after recording step 3 (checkpoint at n = 2)
     script = textwrap.dedent(f"""
         import os, signal
-        from validation.recorder import RunRecorder
-        from validation.scene import load_scene
+        from validation import runner
         from validation.engines import lammps_engine
-        scene = load_scene({str(scene)!r})
-        rec = RunRecorder({str(cut)!r}, scene, "lammps")
-        orig = rec.record_step
-        def record_step(**kw):
-            orig(**kw)
-            if rec.n_steps == 4:
+        from validation.scene import load_scene
+        orig = lammps_engine.Session.after_record
+        def after_record(self, out_dir, k, step):
+            orig(self, out_dir, k, step)
+            if k == 3:
                 os.kill(os.getpid(), signal.SIGKILL)
-        rec.record_step = record_step
-        lammps_engine.run(scene, rec, progress=False)
+        lammps_engine.Session.after_record = after_record
+        runner.run(load_scene({str(scene)!r}), "lammps", {str(cut)!r}, progress=False)
     """)
     p = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True)
     assert p.returncode == -9, p.stderr
@@ -206,29 +204,22 @@ def test_build_writes_structure_and_groups(tmp_path):
 
 
 @pytest.mark.slow
-def test_run_failure_keeps_finished_steps(tmp_path):
+def test_run_failure_keeps_finished_steps(tmp_path, monkeypatch):
     """Lost atoms at step 2 (a box too low for the lift): one-line error, steps 0-1 and a checkpoint stay."""
-    from atomistic.lammps_run import RibbonSimulation
-    from validation.recorder import RunRecorder
+    from validation import runner
 
     scene = load_scene(_scene(tmp_path, PEEL, "peel"))
     out = tmp_path / "fail"
-    rec = RunRecorder(out, scene, "lammps")
     # travel -0.92 nm shrinks the box top to 0.08 nm above the ribbon: the grip leaves it at step 2
     system = build_system(2.5, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.0, 0.3, -0.92))
-    opts = scene.atomistic
-    sim = RibbonSimulation(system, lammps_engine._interactions(opts), workdir=out / "lammps")
-    try:
-        with pytest.raises(LammpsRunError) as exc:
-            lammps_engine._drive(scene, rec, sim, lammps_engine._loading(scene), lammps_engine._minimiser(opts),
-                                 opts, system, False, 0.0)
-    finally:
-        sim.close()
+    monkeypatch.setattr(lammps_engine, "system_for", lambda scene, opts=None: system)
+    with pytest.raises(LammpsRunError) as exc:
+        runner.run(scene, "lammps", out, progress=False)
     msg = str(exc.value)
     assert "Lost atoms" in msg and "\n" not in msg and "--resume" in msg
-    lines = (out / "progress.jsonl").read_text().splitlines()
+    work = out / runner.RUNNING
+    lines = (work / "progress.jsonl").read_text().splitlines()
     assert len(lines) == 2
-    from atomistic.lammps_run import load_checkpoint
-
-    assert load_checkpoint(out / lammps_engine.CHECKPOINT)[0] == 2
-    assert os.path.exists(out / "dump.lammpstrj")
+    assert runner.load_checkpoint(work / runner.CHECKPOINT)[0] == 2
+    assert os.path.exists(work / "dump.lammpstrj")
+    assert not (out / "result.json").exists()

@@ -85,7 +85,7 @@ def test_peel_fixed_equilibrium_and_work():
                      spacing_nm=kc_equilibrium_spacing_nm(taper=True))
     mini = Minimiser(ftol_eV_per_nm=0.002)
     with RibbonSimulation(s, inter) as sim:
-        qs = QuasiStaticRun(sim, Loading("peel-fixed", 0.15, 0.05), mini)
+        qs = QuasiStaticRun(sim, Loading("normal", 0.15, 0.05, prescribed=("axial", "lateral", "normal")), mini)
         res = [qs.relax()] + [qs.step(k) for k in (1, 2, 3)]
     _check_steps(res, mini.ftol_eV_per_A)
     assert res[0].energy_eV == pytest.approx(0.0, abs=1e-6)
@@ -102,7 +102,7 @@ def test_slide_equilibrium_and_free_directions():
     s = build_system(2.5, 0.8, 90.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.5))
     mini = Minimiser()
     with RibbonSimulation(s) as sim:
-        qs = QuasiStaticRun(sim, Loading("slide", 0.04, 0.02), mini)
+        qs = QuasiStaticRun(sim, Loading("axial", 0.04, 0.02), mini)
         res = [qs.relax(), qs.step(1), qs.step(2)]
     _check_steps(res, mini.ftol_eV_per_A)
     # lateral and normal free: the grip's reaction there is ~0; the axial one resists the pull
@@ -173,10 +173,11 @@ def test_slide_lifted_holds_the_height():
     s = build_system(2.2, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.6))
     mini = Minimiser()
     with RibbonSimulation(s) as sim:
-        qs = QuasiStaticRun(sim, Loading("slide-lifted", 0.04, 0.02, lift_nm=0.1), mini)
+        qs = QuasiStaticRun(sim, Loading("axial", 0.04, 0.02, lift_nm=0.1, prescribed=("axial", "lateral", "normal")), mini)
         res = [qs.relax(), qs.step(1), qs.step(2)]
     _check_steps(res, mini.ftol_eV_per_A)
     assert np.allclose([r.end_nm[2] for r in res], 0.1, atol=1e-9)     # lifted, then slid at that height
+    assert np.allclose([r.end_nm[1] for r in res], 0.0, atol=1e-9)     # the lifted end held laterally, as the continuum's
     assert all(r.force_nN[2] > 0.1 for r in res)                       # holding it up against adhesion
     assert res[0].energy_eV > 0.05                                      # above the flat start
     assert res[2].end_nm[0] == pytest.approx(0.04, abs=1e-9)
@@ -189,7 +190,7 @@ def test_untapered_kc_runs_at_a_looser_tolerance():
                      spacing_nm=kc_equilibrium_spacing_nm(taper=False))
     mini = Minimiser(ftol_eV_per_nm=0.02)
     with RibbonSimulation(s, inter) as sim:
-        qs = QuasiStaticRun(sim, Loading("slide", 0.02, 0.02), mini)
+        qs = QuasiStaticRun(sim, Loading("axial", 0.02, 0.02), mini)
         res = [qs.relax(), qs.step(1)]
     _check_steps(res, mini.ftol_eV_per_A)
     assert res[1].force_nN[0] > 0.05
@@ -205,7 +206,7 @@ def test_bare_edges_stretch_the_ribbon_hydrogen_edges_do_not():
         s = build_system(4.0, 1.0, 0.0, edges=edges)
         with RibbonSimulation(s) as sim:
             x0 = sim.positions_A()[sim.ribbon_idx]
-            x1 = QuasiStaticRun(sim, Loading("slide", 0.05, 0.05)).relax().positions_A
+            x1 = QuasiStaticRun(sim, Loading("axial", 0.05, 0.05)).relax().positions_A
         carbon = s.symbols[s.ribbon] == "C"
         middle = carbon & (np.abs(x0[:, 0]) < 12.0)          # away from the ribbon's two ends
         strain[edges] = np.polyfit(x0[middle, 0], x1[middle, 0], 1)[0] - 1.0
@@ -221,7 +222,7 @@ def test_predictor_and_adaptive_steps_reproduce_the_fixed_step_curve():
     the two curves agree within 2.5 x that (two such errors and a margin) wherever both have a point, the
     maximum is recorded at the same grid point, and the new way costs fewer force calls."""
     s = build_system(2.2, 1.0, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.2, 0.3, 0.5))
-    loading = Loading("slide", 0.08, 0.005, lateral="fixed", normal="fixed")
+    loading = Loading("axial", 0.08, 0.005, lateral="fixed", normal="fixed")
     mini = Minimiser(net_ftol_nN=0.002)
     runs = {}
     for name, kw in (("fixed", dict(predictor="none")),

@@ -9,8 +9,8 @@ import pytest
 
 from continuum import closed_form as cf
 from continuum.units import EV_PER_NM_IN_NN as NN
+from validation import runner
 from validation.engines import continuum_engine as ce
-from validation.recorder import RunRecorder
 from validation.scene import Constraints, Loading, Output, Ribbon, Scene, SceneError
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
@@ -60,9 +60,8 @@ def test_bad_scenes_give_one_line_scene_errors(tmp_path):
                     dict(mode="slide-lifted", end_displacement_nm=0.2, step_nm=0.0025, lift_nm=2.0)), ["lift_nm"]),
     ]
     for scene, words in cases:
-        rec = RunRecorder(tmp_path / "x", scene, "continuum")
         with pytest.raises(SceneError) as exc:
-            ce.run(scene, rec, progress=False)
+            runner.run(scene, "continuum", tmp_path / "x", progress=False)
         msg = str(exc.value)
         assert "\n" not in msg and all(w in msg for w in words), msg
     # normal fixed with a peel cannot even be built as a scene
@@ -72,11 +71,10 @@ def test_bad_scenes_give_one_line_scene_errors(tmp_path):
 
 def test_run_records_every_step_and_the_model(tmp_path):
     scene = make_scene(**PEEL, fields_every=5)
-    rec = RunRecorder(tmp_path / "peel", scene, "continuum")
-    model = ce.run(scene, rec, progress=False)
+    result = runner.run(scene, "continuum", tmp_path / "peel", progress=False)
+    model = result["model"]
     assert model["fidelity"] == "rod" and model["fields"] == ["axial", "normal"]
     assert model["dofs"] > 0 and 0 < model["mesh_nm"] < 0.1 and "lambda_z" in model["why"]
-    result = rec.finish(model=model, wall_s=0.1)
     c = result["curve"]
     d = np.array(c["end_displacement_nm"])
     assert d[0] == 0.0 and d[-1] == pytest.approx(0.5) and np.all(np.diff(d) > 0)
@@ -86,7 +84,8 @@ def test_run_records_every_step_and_the_model(tmp_path):
     assert np.allclose(c["end_nm"]["normal"], d)                      # the grip's displacement is the end's
     assert result["metrics"]["peak_force_nN"] == pytest.approx(Fz.max())
     files = {p.name for p in (tmp_path / "peel").iterdir()}
-    assert {"result.json", "curve.csv", "fields.npz", ce.CHECKPOINT} <= files
+    assert {"result.json", "curve.csv", "fields.npz", runner.CHECKPOINT, runner.MANIFEST} <= files
+    assert not (tmp_path / "peel" / runner.RUNNING).exists()
     with np.load(tmp_path / "peel" / "fields.npz") as z:
         assert any("u_nm" in k for k in z.files)
 
@@ -95,54 +94,70 @@ class _Stop(Exception):
     pass
 
 
-def test_interrupted_run_resumes_to_the_same_result(tmp_path):
+def test_interrupted_run_resumes_to_the_same_result(tmp_path, monkeypatch):
     tables = dict(ribbon=dict(length_nm=30.0, width_nm=1.0, orientation="zigzag"),
                   loading=dict(mode="slide", end_displacement_nm=0.3, step_nm=0.005),
                   constraints=dict(lateral="fixed", normal="fixed"), continuum={"checkpoint_every": 7})
     scene = make_scene(**tables)
-    ref_rec = RunRecorder(tmp_path / "ref", scene, "continuum")
-    ce.run(scene, ref_rec, progress=False)
-    ref = ref_rec.finish(model={}, wall_s=0.0)["curve"]
+    ref = runner.run(scene, "continuum", tmp_path / "ref", progress=False)["curve"]
+    previous = runner.run(make_scene(**PEEL), "continuum", tmp_path / "run", progress=False)
 
-    rec = RunRecorder(tmp_path / "run", scene, "continuum")
-    orig = rec.record_step
+    orig = ce.Session.advance
     count = {"n": 0}
 
-    def record_then_die(**kw):
-        orig(**kw)
+    def advance_then_die(self, wants):
         count["n"] += 1
         if count["n"] == 31:
-            raise _Stop  # killed after 31 steps; the last checkpoint is at 28
+            raise _Stop  # killed in the step after step 30; the last checkpoint is at 29 steps (1 + 4 x 7)
+        return orig(self, wants)
 
-    rec.record_step = record_then_die
+    monkeypatch.setattr(ce.Session, "advance", advance_then_die)
     with pytest.raises(_Stop):
-        ce.run(scene, rec, progress=False)
-    assert rec.n_steps == 31
+        runner.run(scene, "continuum", tmp_path / "run", progress=False)
+    monkeypatch.setattr(ce.Session, "advance", orig)
+    # the killed run lives in run/.running; the previous finished run is untouched
+    assert json.loads((tmp_path / "run" / "result.json").read_text())["curve"] == previous["curve"]
+    assert len((tmp_path / "run" / runner.RUNNING / "progress.jsonl").read_text().splitlines()) == 31
 
-    again = RunRecorder(tmp_path / "run", scene, "continuum", resume=True)
-    assert again.n_steps == 31
-    ce.run(scene, again, progress=False)
-    res = again.finish(model={}, wall_s=0.0)["curve"]
-    assert len(res["end_displacement_nm"]) == len(ref["end_displacement_nm"])
-    assert np.allclose(res["end_displacement_nm"], ref["end_displacement_nm"])
-    assert np.allclose(res["force_nN"]["axial"], ref["force_nN"]["axial"], rtol=1e-9, atol=1e-9)
+    res = runner.run(scene, "continuum", tmp_path / "run", resume=True, progress=False)
+    c = res["curve"]
+    assert res["model"]["resumed_from_steps"] == [29]
+    assert len(c["end_displacement_nm"]) == len(ref["end_displacement_nm"])
+    assert np.allclose(c["end_displacement_nm"], ref["end_displacement_nm"])
+    assert np.allclose(c["force_nN"]["axial"], ref["force_nN"]["axial"], rtol=1e-9, atol=1e-9)
+    assert json.loads((tmp_path / "run" / "result.json").read_text())["curve"]["end_displacement_nm"] == \
+        c["end_displacement_nm"]
+    assert not (tmp_path / "run" / runner.RUNNING).exists()
 
 
-def test_a_checkpoint_of_another_scene_is_not_used(tmp_path):
+def test_resume_refuses_a_changed_scene_and_names_the_change(tmp_path, monkeypatch):
     s1 = make_scene(**PEEL)
-    r1 = RunRecorder(tmp_path / "o", s1, "continuum")
-    ce.run(s1, r1, progress=False)
+    orig = ce.Session.advance
+
+    def die(self, wants):
+        if self.k >= 5:
+            raise _Stop
+        return orig(self, wants)
+
+    monkeypatch.setattr(ce.Session, "advance", die)
+    with pytest.raises(_Stop):
+        runner.run(s1, "continuum", tmp_path / "o", progress=False)
+    monkeypatch.setattr(ce.Session, "advance", orig)
     s2 = make_scene(PEEL["ribbon"], dict(mode="peel", end_displacement_nm=0.3, step_nm=0.005))
-    r2 = RunRecorder(tmp_path / "o", s2, "continuum", resume=True)
-    ce.run(s2, r2, progress=False)
-    d = r2.curve()["end_displacement_nm"]
-    assert d[0] == 0.0 and d[-1] == pytest.approx(0.3)
+    with pytest.raises(SceneError) as exc:
+        runner.run(s2, "continuum", tmp_path / "o", resume=True, progress=False)
+    msg = str(exc.value)
+    assert "\n" not in msg and "[loading] end_displacement_nm 0.5 -> 0.3" in msg and "step_nm" in msg, msg
+    # the output cadence is not part of the scene a resume must match
+    s3 = make_scene(**PEEL, fields_every=3)
+    d = runner.run(s3, "continuum", tmp_path / "o", resume=True, progress=False)["curve"]["end_displacement_nm"]
+    assert d[0] == 0.0 and d[-1] == pytest.approx(0.5)
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
 def test_examples_are_runnable_scenes(path):
     scene = scene_from_file(path)
-    ce._check(scene)
+    ce.check(scene)
     model, lp, info = ce.build(ce.case_of(scene))
     assert info["dofs"] == model.n_dofs > 0
     assert json.dumps(info)  # the model record is JSON-serialisable

@@ -87,24 +87,20 @@ def _check_out_dir(out: str) -> None:
 
 
 def cmd_run(args) -> int:
-    from .engines import adapter, check  # noqa: PLC0415
-    from .recorder import RunRecorder  # noqa: PLC0415
+    from .runner import check, run  # noqa: PLC0415
     from .scene import load_scene  # noqa: PLC0415
     scene = load_scene(args.scene)
-    engine = adapter(args.engine)
     _check_out_dir(args.out)
-    check(args.engine, scene)  # the engine's own limits, before the recorder touches the output folder
+    check(scene, args.engine)   # the engine's own limits, before the output folder is touched
     writer = _mpi_rank() == 0
-    recorder = RunRecorder(args.out, scene, args.engine, resume=args.resume, writer=writer)
-    t0 = time.perf_counter()
-    model = engine.run(scene, recorder, progress=not args.no_progress and writer)
-    wall = time.perf_counter() - t0
-    result = recorder.finish(model=model, wall_s=wall)
+    result = run(scene, args.engine, args.out, resume=args.resume, progress=not args.no_progress and writer,
+                 writer=writer)
     if writer:
-        m = result["metrics"]
-        print(f"{scene.name}: {args.engine} ({model.get('fidelity', '')}), {recorder.n_steps} steps in {wall:.2f} s; "
+        m, model = result["metrics"], result["model"]
+        n = len(result["curve"]["end_displacement_nm"])
+        print(f"{scene.name}: {args.engine} ({model.get('fidelity', '')}), {n} steps in {result['wall_s']:.2f} s; "
               f"peak {m['peak_force_nN']:.4g} nN, initial stiffness {m['initial_stiffness_N_per_m']} N/m "
-              f"-> {Path(args.out) / 'result.json'}")
+              f"-> {Path(args.out) / 'result.json'}", flush=True)
     return 0
 
 
@@ -196,6 +192,7 @@ def cmd_fit(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gnrvdw", description="Peeling and sliding of graphene nanoribbons on graphene: "
                 "periodic-vdW continuum model, LAMMPS/KC reference, refits and validation.")
+    p.add_argument("--debug", action="store_true", help="a traceback instead of the one-line error (for bug reports)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     rp = sub.add_parser("report", help="the validation report: the paper reproduced, continuum vs MD, speed against "
@@ -230,7 +227,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scene", metavar="SCENE.toml")
     r.add_argument("--engine", choices=("continuum", "lammps"), default="continuum")
     r.add_argument("--out", required=True, metavar="DIR")
-    r.add_argument("--resume", action="store_true", help="continue an interrupted run in DIR")
+    r.add_argument("--resume", action="store_true", help="continue the unfinished run in DIR (DIR/.running) from "
+                   "its last checkpoint; refused, naming what changed, if the scene changed")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.set_defaults(func=cmd_run)
 
@@ -272,27 +270,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Exit status 0 done, 2 refused input (one line on stderr), 1 a run that failed (one line), 130 interrupted."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv     # anywhere on the line: gnrvdw --debug run ... or gnrvdw run ... --debug
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser().parse_args([a for a in argv if a != "--debug"])
         return args.func(args)
     except BrokenPipeError:  # `gnrvdw analytic --json | head`: the reader left, nothing is wrong
         import os  # noqa: PLC0415
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except (UsageError, ParameterError, FileNotFoundError) as exc:
-        print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_USAGE
-    except ValueError as exc:  # SceneError, AtomisticSetupError, FitError: set-up failures
-        print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_USAGE
-    except PermissionError as exc:  # an output folder we may not write: refused input, not a failed run
-        print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
-        return EXIT_USAGE
     except KeyboardInterrupt:
         print("gnrvdw: interrupted; finished steps are kept (use --resume)", file=sys.stderr)
         return 130
-    except RuntimeError as exc:  # SolverError, LammpsRunError, FitConvergenceError: run failures
-        print(f"gnrvdw: run failed: {_one_line(exc)}", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - every failure becomes one line (a traceback with --debug)
+        if debug:
+            raise
+        refused = isinstance(exc, (UsageError, ParameterError, FileNotFoundError, PermissionError, ValueError))
+        # ValueError: SceneError, AtomisticSetupError, FitError (set-up); RuntimeError: SolverError,
+        # LammpsRunError, FitConvergenceError (run failures); anything else is a bug: say so, exit 1
+        if refused:
+            print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
+            return EXIT_USAGE
+        kind = "run failed" if isinstance(exc, RuntimeError) else f"internal error ({exc.__class__.__name__})"
+        hint = "" if isinstance(exc, RuntimeError) else "; rerun with --debug for the traceback"
+        print(f"gnrvdw: {kind}: {_one_line(exc)}{hint}", file=sys.stderr)
         return EXIT_RUN
 
 

@@ -23,7 +23,7 @@ Output (``DIR``): ``compare.json`` (per metric each engine's value, the ratio, t
 times; the parameters used and where they came from), ``compare.png`` (both force-displacement curves and the
 profiles at matching displacements), ``continuum_scene.toml`` (the matched scene, runnable on its own) and each
 engine's run folder ``DIR/continuum``, ``DIR/lammps``.  A run whose folder already holds a finished result of the
-same scene is reused; a new run writes into ``DIR/.<engine>.running`` and replaces the old folder only when it
+same scene is reused; a new run writes into ``DIR/<engine>/.running`` (the runner's staging folder) and replaces the old run only when it
 has finished, so a failed or killed compare loses no earlier result (rerun: the LAMMPS run resumes).
 """
 
@@ -240,29 +240,32 @@ def _finished(folder: Path, scene_dict: dict) -> dict | None:
 
 def run_engine(scene_path: Path, scene: Scene, engine: str, out_dir: Path, *, np_: int = 1,
                progress: bool = True) -> tuple[dict, bool]:
-    """(result.json of the engine's run in out_dir/engine, whether it was reused)."""
+    """(result.json of the engine's run in out_dir/engine, whether it was reused).
+
+    The run goes through ``gnrvdw run``, whose runner keeps the previous run until the new one has finished;
+    an interrupted run (``out_dir/engine/.running``) is resumed, or started over when its scene changed."""
+    from .runner import MANIFEST, RUNNING  # noqa: PLC0415
     final = out_dir / engine
     done = _finished(final, scene.to_dict())
     if done is not None:
         return done, True
-    work = out_dir / f".{engine}.running"
-    # an interrupted run resumes (the engine refuses a checkpoint of another scene and starts over)
-    resume = (work / "progress.jsonl").is_file() and any(work.glob("*_checkpoint.npz"))
-    cmd = _cli(np_, engine) + ["run", str(scene_path), "--engine", engine, "--out", str(work)]
-    cmd += ["--resume"] if resume else []
-    cmd += [] if progress else ["--no-progress"]
+    resume = (final / RUNNING / MANIFEST).is_file()
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None if progress else subprocess.PIPE, text=True, env=env)
+
+    def go(resume: bool):
+        cmd = _cli(np_, engine) + ["run", str(scene_path), "--engine", engine, "--out", str(final)]
+        cmd += ["--resume"] if resume else []
+        cmd += [] if progress else ["--no-progress"]
+        return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None if progress else subprocess.PIPE, text=True,
+                              env=env)
+    p = go(resume)
+    if p.returncode == 2 and resume:     # the unfinished run was of another scene: start over
+        p = go(False)
     if p.returncode != 0:
         msg = (p.stderr or "").strip().splitlines()[-1:] if p.stderr else []
         raise CompareError(f"{engine} run of {scene.name} failed (exit {p.returncode})"
-                           + (f": {msg[0]}" if msg else "") + f"; its steps are kept in {work}, rerun to resume")
-    old = out_dir / f".{engine}.old"
-    shutil.rmtree(old, ignore_errors=True)
-    if final.exists():
-        final.rename(old)
-    work.rename(final)
-    shutil.rmtree(old, ignore_errors=True)
+                           + (f": {msg[0]}" if msg else "") + f"; its steps are kept in {final / RUNNING}, "
+                           "rerun to resume")
     return json.loads((final / "result.json").read_text()), False
 
 
@@ -371,7 +374,7 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
     if out_dir.exists() and not out_dir.is_dir():
         raise SceneError(f"--out {str(out_dir)!r} is a file, not a folder")
     # every check before any run: both engines' own options, and the matched continuum scene
-    lammps_check = adapter("lammps")._check_scene
+    lammps_check = adapter("lammps").check
     if "lammps" in engines:
         lammps_check(scene)
     t0 = time.perf_counter()
@@ -379,7 +382,7 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
     from .scene import scene_from_mapping  # noqa: PLC0415
     cont_scene = scene_from_mapping(cont_map, source_path=None)
     if "continuum" in engines:
-        adapter("continuum")._check(cont_scene)
+        adapter("continuum").check(cont_scene)
     t_params = time.perf_counter() - t0
     out_dir.mkdir(parents=True, exist_ok=True)
     cont_path = out_dir / "continuum_scene.toml"

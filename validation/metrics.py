@@ -174,6 +174,8 @@ def force_angle_deg(f_axial: float, f_normal: float) -> float | None:
 
 def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> dict:
     """All metrics of result.json from the curve dict and the fields at the first slip (or None)."""
+    from continuum.loading import mode as loading_mode  # noqa: PLC0415
+    m = loading_mode(mode)
     d = np.asarray(curve["end_displacement_nm"], float)
     forces = {k: np.asarray(v, float) for k, v in curve["force_nN"].items()}
     f = forces[controlled]
@@ -181,7 +183,7 @@ def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> 
         "peak_force_nN": float(np.max(f)) if len(f) else None,
         "peak_nN": {k: (float(v[np.argmax(np.abs(v))]) if len(v) else None) for k, v in forces.items()},
         "initial_stiffness_N_per_m": initial_stiffness(d, f),
-        "steady_force_nN": steady_force(d, f) if mode == "peel" else None,
+        "steady_force_nN": steady_force(d, f) if m.steady_force else None,
         "period_nm": period(d, f),
         "max_strain": None, "soliton_fwhm_nm": None, "critical_angle_deg": None, "detached_line_angle_deg": None,
     }
@@ -189,10 +191,10 @@ def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> 
         s, u, eps = slip_fields.s_nm, slip_fields.u_nm, slip_fields.axial_strain
         out["max_strain"] = float(np.max(eps))
         out["soliton_fwhm_nm"] = fwhm(s, eps)
-        if mode in ("peel-fixed", "slide-lifted"):
+        if m.critical_angle:
             out["detached_line_angle_deg"] = detached_angle_deg(s, u)
     slips = np.flatnonzero(np.asarray(curve.get("slip", []), bool))
-    if mode in ("peel-fixed", "slide-lifted") and len(slips) and slips[0] >= 1:
+    if m.critical_angle and len(slips) and slips[0] >= 1:
         i = slips[0] - 1  # the last equilibrium before the first jump
         out["critical_angle_deg"] = force_angle_deg(forces["axial"][i], forces["normal"][i])
     for k, v in list(out.items()):

@@ -4,8 +4,8 @@ Every finished load step is appended to ``progress.jsonl`` (one JSON line,
 flushed and fsynced), field snapshots go to ``fields/step_NNNNNN.npz`` (temp
 file + rename), so a killed run never leaves a half-written file and keeps every
 step it finished.  ``finish`` writes ``result.json``, ``curve.csv``,
-``curve.png`` and ``fields.npz`` (each atomically).  Resuming: the engine
-adapter restores its own checkpoint holding a step count n and calls
+``curve.png`` and ``fields.npz`` (each atomically).  Resuming: the runner
+(``validation.runner``) restores a checkpoint holding a step count n and calls
 ``rewind(n)``, which keeps exactly the first n steps.  See docs/result.md.
 """
 
@@ -150,12 +150,20 @@ class RunRecorder:
             return
         atomic_write_text(self.out_dir / self.PROGRESS,
                           "".join(json.dumps(s) + "\n" for s in self._steps))
-        for path in self.fields_dir.glob("*step_*.npz"):
-            if int(path.stem.rsplit("_", 1)[1]) >= n:
+        for path in self.fields_dir.glob("*.npz"):   # step_, preslip_step_ and the plate's plate_pre_/plate_post_
+            tail = path.stem.rsplit("_", 1)[-1]
+            if tail.isdigit() and int(tail) >= n:
                 path.unlink()
 
     def wants_fields(self, step_index: int, slip: bool = False) -> bool:
         return slip or step_index % self.scene.output.fields_every == 0
+
+    def record(self, step) -> None:
+        """Record a :class:`validation.runner.Step`."""
+        self.record_step(end_displacement_nm=step.end_displacement_nm, force_nN=step.force_nN, end_nm=step.end_nm,
+                         tail_nm=step.tail_nm, energy_eV=step.energy_eV, stable=step.stable, slip=step.slip,
+                         released_eV=step.released_eV, iterations=step.iterations, force_calls=step.force_calls,
+                         fields=step.fields, pre_slip_fields=step.pre_slip_fields)
 
     def record_step(self, *, end_displacement_nm, force_nN, end_nm, tail_nm, energy_eV, stable,
                     slip=False, released_eV=0.0, iterations=0, force_calls=None,
@@ -211,8 +219,8 @@ class RunRecorder:
                 return None
         return None
 
-    def finish(self, *, model: dict, wall_s: float) -> dict:
-        """Write result.json, curve.csv, curve.png, fields.npz; return the result dict."""
+    def finish(self, *, model: dict, wall_s: float, plots: bool = True) -> dict:
+        """Write result.json, curve.csv, curve.png (unless ``plots`` is False), fields.npz; return the result."""
         scene = self.scene
         curve = self.curve()
         metrics = curve_metrics(curve, scene.loading.controlled, scene.loading.mode, self.slip_fields())
@@ -231,8 +239,9 @@ class RunRecorder:
         atomic_write_text(self.out_dir / "result.json", json.dumps(result, indent=1) + "\n")
         self._write_csv(curve)
         self._write_fields_npz()
-        from .plots import plot_curve  # noqa: PLC0415 - matplotlib only when writing plots
-        plot_curve(result, self.out_dir / "curve.png")
+        if plots:
+            from .plots import plot_curve  # noqa: PLC0415 - matplotlib only when writing plots
+            plot_curve(result, self.out_dir / "curve.png")
         return result
 
     def _write_csv(self, curve: dict) -> None:

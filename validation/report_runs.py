@@ -28,9 +28,9 @@ from .scene import dumps_scene, scene_from_mapping
 
 #: the code each kind of job depends on (a change there changes the key)
 SOURCES = {
-    "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py",
+    "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py", "validation/runner.py",
                   "validation/metrics.py", "validation/scene.py"],
-    "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py",
+    "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py", "validation/runner.py",
                "validation/metrics.py", "validation/scene.py"],
 }
 SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
@@ -95,19 +95,17 @@ def execute(job: Job, cache: str) -> dict:
     t0 = time.perf_counter()
     rec_t = {}
     if job.kind == "run":
-        from .engines import adapter  # noqa: PLC0415
-        from .recorder import RunRecorder  # noqa: PLC0415
+        from .runner import run  # noqa: PLC0415
         from .scene import load_scene  # noqa: PLC0415
         shutil.rmtree(work, ignore_errors=True)
         work.mkdir(parents=True)
         atomic_write_text(work / "scene.toml", f"# {job.name}, written by gnrvdw report\n" + dumps_scene(job.scene))
         scene = load_scene(work / "scene.toml")
-        rec = RunRecorder(work, scene, job.engine)
-        t_run, c_run = time.perf_counter(), time.process_time()
-        model = adapter(job.engine).run(scene, rec, progress=False)
+        c_run = time.process_time()
+        # no curve.png: the report draws its own figures; the cache's own swap replaces `final`
+        run(scene, job.engine, work, progress=False, staging=False, plots=False)
         # CPU seconds beside the wall time: on a shared machine the wall time of a 1 s run is mostly the load
         rec_t["cpu_s"] = time.process_time() - c_run
-        rec.finish(model=model, wall_s=time.perf_counter() - t_run)
     else:
         from .compare import compare  # noqa: PLC0415 - keeps the LAMMPS import out of continuum-only reports
         work.mkdir(parents=True, exist_ok=True)   # a killed compare resumes its LAMMPS run from here

@@ -20,11 +20,11 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+from continuum.loading import MODES as LOADING_MODES
 
 ORIENTATIONS = ("zigzag", "armchair", "chiral")
-MODES = ("peel", "peel-fixed", "slide", "slide-lifted")
+MODES = tuple(LOADING_MODES)
 CONSTRAINT_VALUES = ("free", "fixed")
-PEEL_MODES = ("peel", "peel-fixed")
 
 
 class SceneError(ValueError):
@@ -95,26 +95,28 @@ class Loading:
 
     def __post_init__(self):
         _choice("loading", "mode", self.mode, MODES)
-        peel = self.mode in PEEL_MODES
-        end = self.end_displacement_nm if self.end_displacement_nm is not None else (3.0 if peel else 1.0)
-        step = self.step_nm if self.step_nm is not None else (0.01 if peel else 0.0025)
+        m = LOADING_MODES[self.mode]
+        end = self.end_displacement_nm if self.end_displacement_nm is not None else m.default_end_nm
+        step = self.step_nm if self.step_nm is not None else m.default_step_nm
         object.__setattr__(self, "end_displacement_nm", _number("loading", "end_displacement_nm", end))
         object.__setattr__(self, "step_nm", _number("loading", "step_nm", step))
         if self.step_nm > self.end_displacement_nm:
             raise SceneError(f"[loading] step_nm = {self.step_nm!r}: must be <= end_displacement_nm "
                              f"({self.end_displacement_nm!r})")
-        if self.mode == "slide-lifted":
+        if m.lift_phase:
             lift = self.lift_nm if self.lift_nm is not None else 2.0
             object.__setattr__(self, "lift_nm", _number("loading", "lift_nm", lift))
         elif self.lift_nm is not None:
-            raise SceneError(f"[loading] lift_nm is only allowed with mode = 'slide-lifted' (mode is {self.mode!r})")
+            raise SceneError(f"[loading] lift_nm is only allowed with mode = "
+                             f"{' or '.join(repr(k) for k, v in LOADING_MODES.items() if v.lift_phase)} "
+                             f"(mode is {self.mode!r})")
         else:
             object.__setattr__(self, "lift_nm", 0.0)
 
     @property
     def controlled(self) -> str:
         """The force component under displacement control: 'normal' for peel modes, 'axial' for slides."""
-        return "normal" if self.mode in PEEL_MODES else "axial"
+        return LOADING_MODES[self.mode].controlled
 
     @property
     def n_steps(self) -> int:
@@ -155,11 +157,11 @@ class Scene:
     source_path: Path | None = None
 
     def __post_init__(self):
-        if self.loading.mode in PEEL_MODES and self.constraints.normal == "fixed":
-            raise SceneError(f"[constraints] normal = 'fixed' cannot be combined with mode = {self.loading.mode!r} "
-                             "(a peel moves the ribbon normal to the substrate)")
-        if self.loading.mode == "slide-lifted" and self.constraints.normal == "fixed":
-            raise SceneError("[constraints] normal = 'fixed' cannot be combined with mode = 'slide-lifted'")
+        m = LOADING_MODES[self.loading.mode]
+        if self.constraints.normal not in m.allowed_normal:
+            raise SceneError(f"[constraints] normal = {self.constraints.normal!r} cannot be combined with mode = "
+                             f"{self.loading.mode!r} (it lifts the ribbon off the substrate); allowed: "
+                             f"{', '.join(map(repr, m.allowed_normal))}")
 
     def to_dict(self) -> dict:
         """The scene with every default filled in (what result.json stores under "scene")."""
@@ -167,7 +169,7 @@ class Scene:
         if ribbon["chiral_angle_deg"] is None:
             del ribbon["chiral_angle_deg"]
         loading = asdict(self.loading)
-        if self.loading.mode != "slide-lifted":
+        if not LOADING_MODES[self.loading.mode].lift_phase:
             del loading["lift_nm"]
         return {
             "version": 1, "name": self.name, "ribbon": ribbon, "loading": loading,

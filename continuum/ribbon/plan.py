@@ -17,10 +17,11 @@ from .. import closed_form as cf
 from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
 from . import mesh as _mesh
+from ..loading import MODES as LOADING_MODES
 from .model import RibbonModel, RibbonSpec
 from .solver import LoadPath
 
-MODES = ("peel", "peel-fixed", "slide", "slide-lifted")
+MODES = tuple(LOADING_MODES)
 FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
 GRIP_ROTATIONS = ("auto", "clamped", "free")
 
@@ -71,14 +72,14 @@ class Case:
 
 def fields_for(case: Case) -> tuple[tuple[str, ...], str]:
     """The unknown fields and the reason."""
-    peel = case.mode in ("peel", "peel-fixed", "slide-lifted")
+    m = LOADING_MODES[case.mode]
     fid = case.fidelity
     want = {"rod": ["axial", "lateral", "normal"], "rod-planar": ["axial", "normal"],
             "rod-inplane": ["axial", "lateral"], "chain": ["axial"], "plate": ["axial", "lateral", "normal"]}
     why = []
     if fid == "auto":
         fields = ["axial", "lateral", "normal"]
-        if case.mode == "peel":
+        if m.prescribed == ("normal",):
             fields.remove("lateral")
             why.append("lateral dropped: the 90-degree peel puts no in-plane load on the ribbon (Sec. 5.1)")
     else:
@@ -90,7 +91,7 @@ def fields_for(case: Case) -> tuple[tuple[str, ...], str]:
     if case.normal == "fixed" and "normal" in fields:
         fields.remove("normal")
         why.append("normal fixed by the scene")
-    if peel and "normal" not in fields:
+    if m.leaves_substrate and "normal" not in fields:
         raise ParameterError(f"[continuum] fidelity = {fid!r} has no normal field, which mode = {case.mode!r} needs "
                              f"(allowed here: 'auto', 'rod', 'rod-planar')")
     return tuple(fields), "; ".join(why)
@@ -141,22 +142,20 @@ def grip_clamps_rotation_for(case: Case) -> tuple[bool, str]:
     """
     if case.grip_rotation != "auto":
         return case.grip_rotation == "clamped", f"grip in-plane rotation {case.grip_rotation} (set by the scene)"
-    if case.mode == "slide":
+    if not LOADING_MODES[case.mode].leaves_substrate:
         return True, "grip clamps the end's in-plane rotation (the end edge is displaced as a whole)"
     return False, "grip leaves the lifted end's in-plane rotation free (a point grip, like an AFM tip)"
 
 
 def prescribed_for(mode: str) -> tuple[str, ...]:
-    return {"peel": ("normal",), "peel-fixed": ("axial", "lateral", "normal"), "slide": ("axial",),
-            "slide-lifted": ("axial", "lateral", "normal")}[mode]
+    return LOADING_MODES[mode].prescribed
 
 
 def path_for(case: Case) -> LoadPath:
-    if case.mode in ("peel", "peel-fixed"):
-        return LoadPath("normal", case.end_displacement_nm)
-    if case.mode == "slide":
-        return LoadPath("axial", case.end_displacement_nm)
-    return LoadPath("lift-then-axial", case.lift_nm + case.end_displacement_nm, case.lift_nm)
+    m = LOADING_MODES[case.mode]
+    if m.lift_phase:
+        return LoadPath("lift-then-axial", case.lift_nm + case.end_displacement_nm, case.lift_nm)
+    return LoadPath(m.controlled, case.end_displacement_nm)
 
 
 def _with_grip_node(nodes, length_nm: float, grip_nm: float):

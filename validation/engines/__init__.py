@@ -1,13 +1,15 @@
-"""Scene adapters, one per engine.
+"""The engines the runner drives (``validation.runner`` documents the protocol), one adapter module each.
 
-Each adapter module defines ``parse_options(table) -> dict`` (its scene table,
-defaults filled, unknown keys rejected) and ``run(scene, recorder, *, progress)``
-(drives its engine and feeds the recorder); see docs/result.md.
+Each adapter module defines ``parse_options(table) -> dict`` (its scene table, defaults filled, unknown keys
+rejected), ``check(scene)`` (its own limits, before anything is touched), ``resume_key(scene)``,
+``checkpoint_every(scene)`` and ``open_session(scene, workdir, writer=...)``; see docs/result.md.
 """
 
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
+from types import ModuleType
 
 #: engine name (CLI ``--engine``) -> (adapter module, scene table it owns)
 ENGINES = {
@@ -16,17 +18,41 @@ ENGINES = {
 }
 
 
-def adapter(engine: str):
+def adapter(name: str) -> ModuleType:
     """The adapter module of an engine."""
-    if engine not in ENGINES:
-        raise ValueError(f"engine {engine!r}: allowed {', '.join(ENGINES)}")
-    return importlib.import_module(ENGINES[engine][0])
+    if name not in ENGINES:
+        raise ValueError(f"engine {name!r}: allowed {', '.join(ENGINES)}")
+    return importlib.import_module(ENGINES[name][0])
 
 
-#: the function of each adapter that checks a scene against the engine's own limits, without running anything
-_CHECKS = {"continuum": "_check", "lammps": "_check_scene"}
+@dataclass(frozen=True)
+class Engine:
+    """An engine as the runner sees it (the adapter module's protocol functions)."""
+
+    name: str
+    table: str
+    module: ModuleType
+
+    def parse_options(self, table: dict) -> dict:
+        return self.module.parse_options(table)
+
+    def check(self, scene) -> None:
+        self.module.check(scene)
+
+    def resume_key(self, scene) -> dict:
+        return self.module.resume_key(scene)
+
+    def checkpoint_every(self, scene) -> int:
+        return int(self.module.checkpoint_every(scene))
+
+    def open(self, scene, workdir, *, writer: bool = True):
+        return self.module.open_session(scene, workdir, writer=writer)
 
 
-def check(engine: str, scene) -> None:
+def engine(name: str) -> Engine:
+    return Engine(name, ENGINES[name][1] if name in ENGINES else "", adapter(name))
+
+
+def check(name: str, scene) -> None:
     """Refuse (SceneError) a scene the engine cannot run, before any output folder is touched."""
-    getattr(adapter(engine), _CHECKS[engine])(scene)
+    engine(name).check(scene)

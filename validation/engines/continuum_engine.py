@@ -17,20 +17,15 @@
   pulled end, as the MD grip (a rigid patch of the atoms within ``[atomistic] grip_nm`` of the end).
 * ``checkpoint_every`` : steps between checkpoints (default 20).
 
-``run(scene, recorder, progress=True)`` drives the quasi-static solver step by
-step, records every accepted step (refined sub-steps near instabilities
-included; step 0 is the unloaded state, or the lifted state for
-``slide-lifted``, whose lift phase is not recorded), and writes a checkpoint
-``continuum_checkpoint.npz`` atomically every few steps so that ``--resume``
-continues where the run stopped.
+``ENGINE`` is the engine of ``validation.runner``: a session drives the quasi-static solver step by step; every
+accepted step is recorded (refined sub-steps near instabilities included; step 0 is the unloaded state, or the
+lifted state for ``slide-lifted``, whose lift phase is not recorded); its checkpoint state is the solver's
+``PathState``.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +41,6 @@ from . import plate_fields
 DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "checkpoint_every": 20}
 GRIP_ROTATIONS = ("auto", "clamped", "free")
 FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
-CHECKPOINT = "continuum_checkpoint.npz"
 
 
 def parse_options(table: dict) -> dict:
@@ -99,7 +93,8 @@ def case_of(scene) -> Case:
                 grip_rotation=opts.get("grip_rotation", "auto"), grip_nm=opts.get("grip_nm", 0.0))
 
 
-def _check(scene) -> None:
+def check(scene) -> None:
+    """The continuum's own limits (SceneError), before anything runs."""
     hmax, why = max_step_nm(scene)
     if scene.loading.step_nm > hmax * (1 + 1e-12):
         raise SceneError(f"[loading] step_nm = {scene.loading.step_nm!r}: too large for the ribbon to follow; "
@@ -112,137 +107,132 @@ def _check(scene) -> None:
                          f"({scene.ribbon.length_nm / 2:.4g}) so that part of the ribbon stays on the substrate")
 
 
-def _signature(scene) -> str:
+def resume_key(scene) -> dict:
+    """What a resumed run must share with the run it continues: the scene but its name and output cadence."""
     d = scene.to_dict()
     d.pop("output", None)
     d.pop("name", None)
-    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    d.pop("atomistic", None)    # the other engine's table
+    d["continuum"] = {k: v for k, v in d["continuum"].items() if k != "checkpoint_every"}
+    return d
 
 
-def _save_checkpoint(path: Path, n: int, state: PathState, sig: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    arrays = dict(n=n, sig=np.array(sig), step=state.step, t=state.t, q=state.q, energy=state.energy,
-                  reaction=state.reaction, stable=state.stable, slip=state.slip, dt_try=state.dt_try,
-                  dt_prev=state.dt_prev,
-                  q_prev=state.q_prev if state.q_prev is not None else np.zeros(0))
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+def checkpoint_every(scene) -> int:
+    return (scene.continuum or DEFAULTS).get("checkpoint_every", 20)
 
 
-def _load_checkpoint(path: Path, sig: str, n_dofs: int):
-    try:
-        with np.load(path) as z:
-            if str(z["sig"]) != sig or z["q"].shape != (n_dofs,):
-                return None
-            qp = z["q_prev"]
-            st = PathState(int(z["step"]), float(z["t"]), z["q"].copy(), float(z["energy"]), z["reaction"].copy(),
-                           bool(z["stable"]), slip=bool(z["slip"]), dt_try=float(z["dt_try"]),
-                           q_prev=qp.copy() if qp.size else None, dt_prev=float(z["dt_prev"]))
-            return int(z["n"]), st
-    except (OSError, KeyError, ValueError):
-        return None
+def open_session(scene, workdir: Path, *, writer: bool = True) -> "Session":
+    return Session(scene, Path(workdir), writer)
 
 
-def run(scene, recorder, *, progress: bool = True) -> dict:
-    """Run the scene on the continuum ribbon model; returns the "model" dict for result.json."""
-    _check(scene)
-    try:
-        model, path, info = build(case_of(scene))
-    except ParameterError as exc:
-        raise SceneError(str(exc)) from None
-    plate = info["fidelity"] == "plate"
-    opts = plate_solver_options(scene.loading.step_nm) if plate else SolverOptions(step_nm=scene.loading.step_nm)
-    t_rec0 = path.lift_nm if path.kind == "lift-then-axial" else 0.0
-    info = {**info, "solver": ("Newton, sparse LDL^T (SuperLU, symmetric mode), shift-invert Lanczos for the lowest mode"
-                               if plate else "Newton, banded Cholesky") + ", eigen-direction exits from saddles, adaptive steps",
-            "step_nm": opts.step_nm}
-    if path.kind == "lift-then-axial":
-        info["lift_phase"] = f"lifted to {path.lift_nm:g} nm with the end in-plane fixed before step 0 (not recorded)"
-    ck = Path(recorder.out_dir) / CHECKPOINT
-    sig = _signature(scene)
-    every = (scene.continuum or DEFAULTS).get("checkpoint_every", 20)
+class Session:
+    """One continuum run of a scene (the runner's engine session; see ``validation.runner``)."""
 
-    state, n = None, 0
-    if recorder.resume and ck.exists():
-        loaded = _load_checkpoint(ck, sig, model.n_dofs)
-        if loaded is not None and loaded[0] <= recorder.n_steps:
-            n, state = loaded
-            recorder.rewind(n)
-    if state is None:
-        recorder.rewind(0)
+    def __init__(self, scene, workdir: Path, writer: bool):
+        self.scene, self.workdir, self.writer = scene, workdir, writer
+        try:
+            self.model, self.path, info = build(case_of(scene))
+        except ParameterError as exc:
+            raise SceneError(str(exc)) from None
+        self.plate = info["fidelity"] == "plate"
+        step_nm = scene.loading.step_nm
+        self.opts = plate_solver_options(step_nm) if self.plate else SolverOptions(step_nm=step_nm)
+        self.t_rec0 = self.path.lift_nm if self.path.kind == "lift-then-axial" else 0.0
+        self.info = {**info, "solver": ("Newton, sparse LDL^T (SuperLU, symmetric mode), shift-invert Lanczos for "
+                                        "the lowest mode" if self.plate else "Newton, banded Cholesky")
+                     + ", eigen-direction exits from saddles, adaptive steps", "step_nm": self.opts.step_nm}
+        if self.path.kind == "lift-then-axial":
+            self.info["lift_phase"] = (f"lifted to {self.path.lift_nm:g} nm with the end in-plane fixed before "
+                                       "step 0 (not recorded)")
+        self.state_: PathState | None = None
+        self.prev: PathState | None = None
+        self.k = 0
+
+    # --- the protocol ---------------------------------------------------------------------------------------------
+    def start(self, wants):
+        model, path, opts = self.model, self.path, self.opts
         try:
             if path.kind == "lift-then-axial":
                 st = init_path(model, path, opts)
-                while st.t < t_rec0 - 1e-12:
+                while st.t < self.t_rec0 - 1e-12:
                     st = step(model, path, st, opts, t_grid0=0.0)
-                state = PathState(0, st.t, st.q, st.energy, st.reaction, st.stable, st.iterations,
-                                  dt_try=opts.step_nm * opts.first_step_fraction)
+                st = PathState(0, st.t, st.q, st.energy, st.reaction, st.stable, st.iterations,
+                               dt_try=opts.step_nm * opts.first_step_fraction)
             else:
-                state = init_path(model, path, opts)
+                st = init_path(model, path, opts)
         except SolverError as exc:
-            raise SolverError(f"{scene.name}: {exc}") from None
-        _record(recorder, model, path, state, None)
-        n = 1
-        if recorder.writer:
-            _save_checkpoint(ck, n, state, sig)
+            raise SolverError(f"{self.scene.name}: {exc}") from None
+        self.state_, self.prev, self.k = st, None, 0
+        return self._step(st, None, 0, wants)
 
-    bar = None
-    if progress:
+    def advance(self, wants):
+        prev = self.state_
         try:
-            from tqdm import tqdm  # noqa: PLC0415
-            total = path.t_end - t_rec0
-            bar = tqdm(total=round(total, 6), unit="nm", desc=scene.name, leave=False,
-                       initial=round(state.t - t_rec0, 6), mininterval=0.5,
-                       bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} nm [{elapsed}<{remaining}]")
-        except ImportError:  # pragma: no cover - tqdm is a dependency
-            bar = None
-    try:
-        while state.t < path.t_end - 1e-12:
-            prev = state
-            try:
-                state = step(model, path, state, opts, t_grid0=t_rec0)
-            except SolverError as exc:
-                raise SolverError(f"{scene.name}: {exc}") from None
-            _record(recorder, model, path, state, prev)
-            n += 1
-            if bar is not None:
-                bar.update(round(state.t - prev.t, 6))
-            if recorder.writer and (n % every == 0 or state.t >= path.t_end - 1e-12):
-                _save_checkpoint(ck, n, state, sig)
-    finally:
-        if bar is not None:
-            bar.close()
-    if plate:
-        recorder.extra_metrics = plate_fields.finish(model, recorder, scene.name)
-    return info
+            st = step(self.model, self.path, prev, self.opts, t_grid0=self.t_rec0)
+        except SolverError as exc:
+            raise SolverError(f"{self.scene.name}: {exc}") from None
+        self.state_, self.prev = st, prev
+        self.k += 1
+        return self._step(st, prev, self.k, wants)
 
+    @property
+    def finished(self) -> bool:
+        return self.state_ is not None and self.state_.t >= self.path.t_end - 1e-12
 
-def _fields(model, path, st):
-    from ..recorder import StepFields  # noqa: PLC0415
-    end = path.end(st.t)
-    if hasattr(model, "grid"):  # the plate: cross-section means along the axis
-        return StepFields(*plate_fields.centreline(model, model.full(st.q, end)))
-    return StepFields(model.spec.nodes_nm, model.full(st.q, end), model.axial_strain(st.q, end))
+    def progress(self):
+        done = 0.0 if self.state_ is None else self.state_.t - self.t_rec0
+        return round(done, 6), round(self.path.t_end - self.t_rec0, 6), "nm"
 
+    def state(self) -> dict:
+        st = self.state_
+        return dict(step=st.step, t=st.t, q=st.q, energy=st.energy, reaction=st.reaction, stable=st.stable,
+                    slip=st.slip, dt_try=st.dt_try, dt_prev=st.dt_prev,
+                    q_prev=st.q_prev if st.q_prev is not None else np.zeros(0))
 
-def _record(recorder, model, path, st: PathState, prev: PathState | None) -> None:
-    end = path.end(st.t)
-    Q = model.full(st.q, end)
-    k = recorder.n_steps
-    fields = _fields(model, path, st) if recorder.wants_fields(k, st.slip) else None
-    pre = _fields(model, path, prev) if (st.slip and prev is not None) else None
-    end_u, tail_u = Q[-1], Q[0]
-    if hasattr(model, "grid"):  # the plate: the 2D fields around each slip; end and tail are edge means
-        if st.slip and prev is not None:
-            plate_fields.save_snapshot(recorder, "pre", k, model.full(prev.q, path.end(prev.t)))
-            plate_fields.save_snapshot(recorder, "post", k, Q)
-        end_u, tail_u = Q[model.edge].mean(axis=0), Q[model.grid.edge(0)].mean(axis=0)
-    recorder.record_step(end_displacement_nm=path.controlled(st.t),
-                         force_nN=tuple(float(x) for x in st.reaction * EV_PER_NM_IN_NN),
-                         end_nm=tuple(float(x) for x in end_u), tail_nm=tuple(float(x) for x in tail_u),
-                         energy_eV=st.energy, stable=st.stable, slip=st.slip,
-                         released_eV=st.released_eV if st.slip else 0.0, iterations=st.iterations,
-                         fields=fields, pre_slip_fields=pre)
+    def restore(self, z: dict, n_steps: int) -> None:
+        if z["q"].shape != (self.model.n_dofs,):
+            raise SceneError(f"the checkpoint holds {z['q'].shape[0]} unknowns, the model {self.model.n_dofs}; "
+                             "rerun without --resume")
+        qp = z["q_prev"]
+        self.state_ = PathState(int(z["step"]), float(z["t"]), z["q"].copy(), float(z["energy"]),
+                                z["reaction"].copy(), bool(z["stable"]), slip=bool(z["slip"]),
+                                dt_try=float(z["dt_try"]), q_prev=qp.copy() if qp.size else None,
+                                dt_prev=float(z["dt_prev"]))
+        self.prev, self.k = None, n_steps - 1
+
+    def after_record(self, out_dir: Path, k: int, st) -> None:
+        if self.plate and st.slip and self.prev is not None and self.writer:
+            # the plate's 2D fields around each slip (strain maps and VTK at the end)
+            plate_fields.save_snapshot(out_dir / "fields", "pre", k, self.model.full(self.prev.q, self.path.end(self.prev.t)))
+            plate_fields.save_snapshot(out_dir / "fields", "post", k, self.model.full(self.state_.q, self.path.end(self.state_.t)))
+
+    def finish(self, recorder):
+        extra = plate_fields.finish(self.model, recorder, self.scene.name) if self.plate else {}
+        return self.info, extra
+
+    def close(self) -> None:
+        pass
+
+    # --- fields and records ---------------------------------------------------------------------------------------
+    def _fields(self, st: PathState):
+        from ..recorder import StepFields  # noqa: PLC0415
+        model, end = self.model, self.path.end(st.t)
+        if self.plate:  # cross-section means along the axis
+            return StepFields(*plate_fields.centreline(model, model.full(st.q, end)))
+        return StepFields(model.spec.nodes_nm, model.full(st.q, end), model.axial_strain(st.q, end))
+
+    def _step(self, st: PathState, prev: PathState | None, k: int, wants):
+        from ..runner import Step  # noqa: PLC0415
+        model, path = self.model, self.path
+        Q = model.full(st.q, path.end(st.t))
+        if self.plate:  # end and tail are edge means
+            end_u, tail_u = Q[model.edge].mean(axis=0), Q[model.grid.edge(0)].mean(axis=0)
+        else:
+            end_u, tail_u = Q[-1], Q[0]
+        return Step(end_displacement_nm=path.controlled(st.t),
+                    force_nN=tuple(float(x) for x in st.reaction * EV_PER_NM_IN_NN),
+                    end_nm=tuple(float(x) for x in end_u), tail_nm=tuple(float(x) for x in tail_u),
+                    energy_eV=st.energy, stable=st.stable, slip=st.slip,
+                    released_eV=st.released_eV if st.slip else 0.0, iterations=st.iterations,
+                    fields=self._fields(st) if wants(k, st.slip) else None,
+                    pre_slip_fields=self._fields(prev) if (st.slip and prev is not None) else None)

@@ -38,13 +38,13 @@
   start_ftol_eV_per_nm 0.001 first <= 6 points (validation.metrics); start_steps 0 or start_step_nm 0 keep
                              step_nm, start_ftol_eV_per_nm 0 keeps ftol_eV_per_nm (the relaxation uses it too)
 
-Only MPI rank 0 writes (recorder.writer); LAMMPS itself writes its dump on rank 0.
+``ENGINE``'s sessions (``validation.runner``) drive ``atomistic.lammps_run.QuasiStaticRun`` step by step; the
+dump ``dump.lammpstrj`` gets a frame every ``dump_every`` steps.  Only MPI rank 0 writes (the runner's
+``writer``); LAMMPS itself writes its dump on rank 0.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import time
 from pathlib import Path
@@ -55,8 +55,9 @@ from atomistic import analysis
 from atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
 from atomistic.errors import AtomisticSetupError, LammpsRunError
 from atomistic.lammps_loader import lammps_module
-from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
-                                  kc_equilibrium_spacing_nm, load_checkpoint, save_checkpoint)
+from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
+                                  RibbonSimulation, kc_equilibrium_spacing_nm)
+from continuum.loading import mode
 from validation.scene import SceneError
 
 DEFAULTS = {
@@ -77,7 +78,6 @@ _INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "st
 _INTS_ZERO_OK = ("start_steps",)
 _ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "start_step_nm", "start_ftol_eV_per_nm",
             "net_ftol_nN")
-CHECKPOINT = "lammps_checkpoint.npz"
 DUMP = "dump.lammpstrj"
 
 
@@ -134,9 +134,12 @@ def _adaptive(opts: dict) -> AdaptiveSteps | None:
 
 
 def _loading(scene) -> Loading:
+    """The scene's loading mode (continuum.loading's table) as the atomistic engine's explicit grip control."""
     ld, c, opts = scene.loading, scene.constraints, scene.atomistic
-    return Loading(mode=ld.mode, end_displacement_nm=ld.end_displacement_nm, step_nm=ld.step_nm,
-                   lift_nm=ld.lift_nm or 0.0, lateral=c.lateral, normal=c.normal,
+    m = mode(ld.mode)
+    return Loading(controlled=m.controlled, prescribed=m.prescribed, end_displacement_nm=ld.end_displacement_nm,
+                   step_nm=ld.step_nm, lift_nm=(ld.lift_nm or 0.0) if m.lift_phase else 0.0,
+                   lateral=c.lateral, normal=c.normal,
                    start_steps=opts["start_steps"], start_step_nm=opts["start_step_nm"])
 
 
@@ -144,7 +147,7 @@ def _travel_nm(scene) -> tuple[float, float, float]:
     """Planned travel (axial, lateral, normal): sets the substrate's extent and the LAMMPS box."""
     ld = scene.loading
     lat = 0.0 if scene.constraints.lateral == "fixed" else 0.3
-    if ld.mode in ("peel", "peel-fixed"):
+    if mode(ld.mode).controlled == "normal":
         # the peeled strand rises over the ribbon's own footprint: no extra substrate along the axis
         return (0.0, lat, ld.end_displacement_nm)
     return (ld.end_displacement_nm + 0.1, lat, (ld.lift_nm or 0.0) + 0.5)
@@ -161,7 +164,8 @@ def _spacing_nm(opts: dict) -> float:
     return kc_equilibrium_spacing_nm(kc, float(opts["cutoff_nm"]), bool(opts["taper"]))
 
 
-def _check_scene(scene) -> None:
+def check(scene) -> None:
+    """The atomistic engine's own limits (SceneError), before anything runs."""
     opts = scene.atomistic
     if scene.loading.step_nm > opts["max_step_nm"]:
         raise SceneError(f"[loading] step_nm = {scene.loading.step_nm!r}: the atomistic engine needs "
@@ -216,13 +220,18 @@ def build(scene, out_dir) -> dict:
     return system.summary()
 
 
-def _fingerprint(scene) -> str:
+def resume_key(scene) -> dict:
+    """What a resumed run must share with the run it continues: the scene but its name, its output cadence and
+    the other engine's table."""
     d = scene.to_dict()
-    for k in ("output", "name"):
+    for k in ("output", "name", "continuum"):
         d.pop(k, None)
-    for k in ("dump_every", "restart_every"):
-        d["atomistic"].pop(k, None)
-    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    d["atomistic"] = {k: v for k, v in d["atomistic"].items() if k not in ("dump_every", "restart_every")}
+    return d
+
+
+def checkpoint_every(scene) -> int:
+    return scene.atomistic["restart_every"]
 
 
 def _fields(ref_c, x_c, bin_nm):
@@ -232,126 +241,122 @@ def _fields(ref_c, x_c, bin_nm):
     return StepFields(f.s_nm, f.u_nm, f.axial_strain)
 
 
-def run(scene, recorder, *, progress: bool = True) -> dict:
-    """Drive the LAMMPS engine over the scene's load steps, feeding the recorder (engine contract)."""
-    t_start = time.perf_counter()
-    _check_scene(scene)
-    opts = _resolved(scene)
-    system = system_for(scene, opts)
-    try:
-        inter, mini, loading = _interactions(opts), _minimiser(opts), _loading(scene)
-    except AtomisticSetupError as exc:
-        raise SceneError(f"[atomistic] {exc}") from None
-    out = Path(recorder.out_dir)
-    sim = RibbonSimulation(system, inter, workdir=out / "lammps")
-    try:
-        return _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start)
-    finally:
-        sim.close()
+def open_session(scene, workdir: Path, *, writer: bool = True) -> "Session":
+    return Session(scene, Path(workdir), writer)
 
 
-def _drive(scene, recorder, sim, loading, mini, opts, system, progress, t_start) -> dict:
-    out = Path(recorder.out_dir)
-    writer = bool(recorder.writer) and sim.writer
-    qs = QuasiStaticRun(sim, loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
-                        start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
-                        predictor=opts["predictor"], adaptive=_adaptive(opts))
-    bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
-    carbon = (system.symbols[sim.ribbon_idx] == "C")
-    ckpt, dump = out / CHECKPOINT, out / DUMP
-    fp = _fingerprint(scene)
-    n_grid = loading.n_steps + 1
+class Session:
+    """One LAMMPS run of a scene (the runner's engine session; see ``validation.runner``)."""
 
-    start = 0
-    prev_x = None
-    if recorder.resume and ckpt.exists():
-        n, state, extra = load_checkpoint(ckpt)
-        if str(extra.get("fingerprint", "")) != fp:
-            raise SceneError(f"{ckpt} was written for a different scene; rerun without --resume")
-        recorder.rewind(n)
-        qs.restore(state)
-        prev_x = np.asarray(state["positions_A"])
-        if writer:
-            analysis.truncate_dump(dump, n)
-        start = n
-    else:
-        recorder.rewind(0)
-        if writer:
-            dump.unlink(missing_ok=True)
-            ckpt.unlink(missing_ok=True)
+    def __init__(self, scene, workdir: Path, writer: bool):
+        self.t_start = time.perf_counter()
+        self.scene = scene
+        opts = self.opts = _resolved(scene)
+        system = self.system = system_for(scene, opts)
+        try:
+            inter, mini, self.loading = _interactions(opts), _minimiser(opts), _loading(scene)
+        except AtomisticSetupError as exc:
+            raise SceneError(f"[atomistic] {exc}") from None
+        self.sim = RibbonSimulation(system, inter, workdir=workdir / "lammps")
+        self.writer = bool(writer) and self.sim.writer
+        self.qs = QuasiStaticRun(self.sim, self.loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
+                                 start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
+                                 predictor=opts["predictor"], adaptive=_adaptive(opts))
+        self.bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
+        self.carbon = system.symbols[self.sim.ribbon_idx] == "C"
+        self.dump = workdir / DUMP
+        self.prev_x = None
+        self.started = False
+        self.ribbon_atom_steps, self.min_wall, self.max_net = 0, 0.0, 0.0
+        self.force_calls = 0
 
-    from tqdm import tqdm  # noqa: PLC0415
+    def start(self, wants):
+        if self.writer:
+            self.dump.unlink(missing_ok=True)
+        self.started = True
+        return self._step(self.qs.relax(), 0, wants, 1)
 
-    # the bar counts grid steps (adaptive steps cover several)
-    bar = tqdm(total=n_grid, initial=qs.grid_index + (1 if start else 0), disable=not (progress and writer),
-               unit="step", desc=f"lammps {scene.name}")
-    last_state = None
-    ribbon_atom_steps, min_wall, max_net = 0, 0.0, 0.0
-    k = start
-    try:
-        while k == 0 or not qs.finished:
-            g0 = qs.grid_index
-            res = qs.relax() if k == 0 else qs.advance()
-            ref_c = qs.ref_A[sim.ribbon_idx][carbon]
-            x = res.positions_A
-            fields = _fields(ref_c, x[carbon], bin_nm) if recorder.wants_fields(k, res.slip) else None
-            pre = _fields(ref_c, prev_x[carbon], bin_nm) if (res.slip and prev_x is not None) else None
-            recorder.record_step(end_displacement_nm=res.end_displacement_nm, force_nN=res.force_nN,
-                                 end_nm=res.end_nm, tail_nm=res.tail_nm, energy_eV=res.energy_eV,
-                                 stable=res.converged, slip=res.slip, released_eV=res.released_eV,
-                                 iterations=res.iterations, force_calls=res.force_calls,
-                                 fields=fields, pre_slip_fields=pre)
-            last = qs.finished
-            if k % opts["dump_every"] == 0 or last:
-                sim.write_dump(dump, k)
-            last_state = qs.state()
-            if writer and ((k + 1) % opts["restart_every"] == 0 or last):
-                save_checkpoint(ckpt, k + 1, last_state, {"fingerprint": fp})
-            prev_x = x
-            ribbon_atom_steps += len(sim.ribbon_idx) * max(qs.grid_index - g0, 1)
-            min_wall += res.wall_s
-            max_net = max(max_net, float(np.linalg.norm(res.net_force_free_eV_per_A)) * EV_PER_A_IN_NN)
-            bar.update(max(qs.grid_index - g0, 1))
-            bar.set_postfix(F=f"{res.force_nN[loading.controlled_axis]:.3g} nN", it=res.iterations,
-                            calls=res.force_calls)
-            k += 1
-    except LammpsRunError as exc:
-        if writer and last_state is not None:
-            save_checkpoint(ckpt, recorder.n_steps, last_state, {"fingerprint": fp})
-        raise LammpsRunError(f"{exc} (steps 0..{recorder.n_steps - 1} are kept in {out}; fix and rerun "
-                             "with --resume)") from None
-    finally:
-        bar.close()
+    def advance(self, wants):
+        g0 = self.qs.grid_index
+        res = self.qs.advance()
+        return self._step(res, None, wants, max(self.qs.grid_index - g0, 1))
 
-    return {
-        "fidelity": "atomistic: REBO-family ribbon on a rigid graphene substrate, Kolmogorov-Crespi between "
-                    "the layers, quasi-static energy minimisation per load step",
-        "fields": ["s_nm", "u_nm", "axial_strain"],
-        "dofs": int(3 * len(sim.ribbon_idx)),
-        "mesh_nm": float(bin_nm),
-        "why": "the atomistic reference the continuum model is checked against (issue 4)",
-        "lammps_version": int(sim.lmp.version()), "lammps_module": getattr(lammps_module(), "__version__", ""),
-        "nprocs": sim.nprocs,
-        "atoms": system.summary(),
-        "ribbon": ribbon_record(system),
-        "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
-                       "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
-                       "taper": opts["taper"], "edges": opts["edges"],
-                       "hydrogen_interlayer": opts["hydrogen_interlayer"]},
-        "minimiser": {**qs.describe(), "max_net_residual_force_nN": max_net},
-        "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
-                  "ftol_eV_per_nm": opts["start_ftol_eV_per_nm"] or opts["ftol_eV_per_nm"],
-                  "why": "the initial stiffness is the tangent of a convex curve at zero displacement"},
-        "grip": {"grip_nm": opts["grip_nm"], "grip_atoms": int(system.grip.sum()),
-                 "grip_carbons": int((system.grip & (system.symbols == "C")).sum()),
-                 "grip_length_nm": system.info["grip_length_nm"],
-                 "conditions": {"peel": "controlled normal, in-plane free (rigid, fix aveforce)",
-                                "peel-fixed": "controlled normal, in-plane held",
-                                "slide": "controlled axial, lateral and normal free (rigid)",
-                                "slide-lifted": "lifted (all held), then controlled axial at that height, lateral free"}
-                 [loading.mode]},
-        "dump": DUMP, "dump_every": opts["dump_every"], "restart_every": opts["restart_every"],
-        "ribbon_atom_steps_per_s": float(ribbon_atom_steps / min_wall) if min_wall > 0 else None,
-        "force_calls": int(sum(recorder.curve().get("force_calls") or [])),
-        "engine_wall_s": float(time.perf_counter() - t_start),
-    }
+    @property
+    def finished(self) -> bool:
+        return self.started and self.qs.finished
+
+    def progress(self):
+        return (self.qs.grid_index + (1 if self.started else 0)), self.loading.n_steps + 1, "step"
+
+    def state(self) -> dict:
+        return self.qs.state()
+
+    def restore(self, state: dict, n_steps: int) -> None:
+        self.qs.restore(state)
+        self.prev_x = np.asarray(state["positions_A"])
+        self.started = True
+        if self.writer:
+            analysis.truncate_dump(self.dump, n_steps)
+
+    def after_record(self, out_dir: Path, k: int, st) -> None:
+        if k % self.opts["dump_every"] == 0 or self.qs.finished:
+            self.sim.write_dump(self.dump, k)       # collective: every rank calls it, LAMMPS writes on rank 0
+
+    def _step(self, res, k, wants, grid_steps):
+        from validation.runner import Step  # noqa: PLC0415
+        k = res.step if k is None else k
+        ref_c = self.qs.ref_A[self.sim.ribbon_idx][self.carbon]
+        x = res.positions_A
+        fields = _fields(ref_c, x[self.carbon], self.bin_nm) if wants(k, res.slip) else None
+        pre = (_fields(ref_c, self.prev_x[self.carbon], self.bin_nm)
+               if (res.slip and self.prev_x is not None) else None)
+        self.prev_x = x
+        self.ribbon_atom_steps += len(self.sim.ribbon_idx) * grid_steps
+        self.min_wall += res.wall_s
+        self.max_net = max(self.max_net, float(np.linalg.norm(res.net_force_free_eV_per_A)) * EV_PER_A_IN_NN)
+        self.force_calls += int(res.force_calls or 0)
+        return Step(end_displacement_nm=res.end_displacement_nm, force_nN=res.force_nN, end_nm=res.end_nm,
+                    tail_nm=res.tail_nm, energy_eV=res.energy_eV, stable=res.converged, slip=res.slip,
+                    released_eV=res.released_eV, iterations=res.iterations, force_calls=res.force_calls,
+                    fields=fields, pre_slip_fields=pre)
+
+    def finish(self, recorder):
+        sim, system, opts, loading, qs = self.sim, self.system, self.opts, self.loading, self.qs
+        grip_conditions = ("controlled " + loading.controlled + "; held: " + ", ".join(loading.prescribed)
+                           + ("" if len(loading.prescribed) == 3 else "; free (rigid, fix aveforce): "
+                              + ", ".join(c for c in ("axial", "lateral", "normal") if c not in loading.prescribed))
+                           + (f"; lifted to {loading.lift_nm:g} nm (all held) first" if loading.lift_nm else ""))
+        model = {
+            "fidelity": "atomistic: REBO-family ribbon on a rigid graphene substrate, Kolmogorov-Crespi between "
+                        "the layers, quasi-static energy minimisation per load step",
+            "fields": ["s_nm", "u_nm", "axial_strain"],
+            "dofs": int(3 * len(sim.ribbon_idx)),
+            "mesh_nm": float(self.bin_nm),
+            "why": "the atomistic reference the continuum model is checked against",
+            "lammps_version": int(sim.lmp.version()), "lammps_module": getattr(lammps_module(), "__version__", ""),
+            "nprocs": sim.nprocs,
+            "atoms": system.summary(),
+            "ribbon": ribbon_record(system),
+            "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
+                           "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
+                           "taper": opts["taper"], "edges": opts["edges"],
+                           "hydrogen_interlayer": opts["hydrogen_interlayer"]},
+            "minimiser": {**qs.describe(), "max_net_residual_force_nN": self.max_net},
+            "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
+                      "ftol_eV_per_nm": opts["start_ftol_eV_per_nm"] or opts["ftol_eV_per_nm"],
+                      "why": "the initial stiffness is the tangent of a convex curve at zero displacement"},
+            "grip": {"grip_nm": opts["grip_nm"], "grip_atoms": int(system.grip.sum()),
+                     "grip_carbons": int((system.grip & (system.symbols == "C")).sum()),
+                     "grip_length_nm": system.info["grip_length_nm"], "conditions": grip_conditions},
+            "dump": DUMP, "dump_every": opts["dump_every"], "restart_every": opts["restart_every"],
+            "ribbon_atom_steps_per_s": float(self.ribbon_atom_steps / self.min_wall) if self.min_wall > 0 else None,
+            "force_calls": int(sum(recorder.curve().get("force_calls") or [])),
+            "engine_wall_s": float(time.perf_counter() - self.t_start),
+        }
+        return model, {}
+
+    def close(self) -> None:
+        # ranks other than 0 wait here until rank 0 has written the result: a rank that left early ended the
+        # job under mpirun before rank 0 wrote curve.png and printed its summary line
+        self.sim.barrier()
+        self.sim.close()

@@ -34,9 +34,8 @@ def centreline(model, Q):
     return s, u, out
 
 
-def save_snapshot(recorder, tag: str, step: int, Q) -> None:
-    if recorder.writer:
-        np.savez(recorder.fields_dir / f"plate_{tag}_{step:06d}.npz", u_nm=Q)
+def save_snapshot(fields_dir: Path, tag: str, step: int, Q) -> None:
+    np.savez(Path(fields_dir) / f"plate_{tag}_{step:06d}.npz", u_nm=Q)
 
 
 def _cells_xy(model):

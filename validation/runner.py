@@ -1,0 +1,368 @@
+"""One runner for every engine: checks, the output folder, checkpoints, resume, progress and the result.
+
+An engine (``validation.engines.ENGINES``) is an object with this narrow protocol::
+
+    name, table                      CLI name and the scene table it owns ("continuum", "atomistic")
+    parse_options(table) -> dict     its scene table, defaults filled in (SceneError on a bad key/value)
+    check(scene)                     its own limits; refuses (SceneError) before anything is touched
+    resume_key(scene) -> dict        what must not change between a run and its resume
+    checkpoint_every(scene) -> int   recorded steps between checkpoints
+    open(scene, workdir, writer) -> EngineSession
+
+and a session (one prepared run; the engine's state lives in it)::
+
+    start(wants) -> Step             step 0 (the unloaded, or lifted, equilibrium)
+    advance(wants) -> Step           the next recorded load step
+    finished -> bool
+    progress() -> (done, total, unit)
+    state() -> dict                  plain arrays / numbers: everything to continue after the last step
+    restore(state, n_steps)          continue from a checkpoint holding n_steps recorded steps
+    after_record(out_dir, k, step)   per-step engine files (the LAMMPS dump, the plate's 2D snapshots)
+    finish(recorder) -> (model, extra_metrics)
+    close()
+
+``wants(k, slip)`` says whether step k's fields are to be stored (``[output] fields_every``, every slip).
+
+The runner owns everything else, the same for every engine:
+
+* every check (scene, engine limits, memory and time estimate, the output folder) runs before the output folder
+  is touched;
+* a new run writes into ``DIR/.running/`` and replaces the previous run in ``DIR`` only when it has finished: a
+  refused, failed or killed run never costs the previous results (``DIR/run.json`` lists what a run wrote, so
+  nothing else in ``DIR`` is ever removed);
+* checkpoints ``checkpoint.npz`` (temp file + rename) every ``checkpoint_every`` steps and at a failure;
+  ``--resume`` continues ``DIR/.running`` from its checkpoint, refuses a changed scene naming what changed, and says
+  when there is nothing to resume; ``wall_s`` counts every session of a resumed run;
+* the progress bar, the recorder (``progress.jsonl``, fields, ``result.json``, ``curve.csv``, ``curve.png``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from .recorder import RunRecorder, StepFields, atomic_write_text
+from .scene import Scene, SceneError
+
+RUNNING = ".running"
+MANIFEST = "run.json"
+CHECKPOINT = "checkpoint.npz"
+
+
+@dataclass
+class Step:
+    """One recorded load step, as an engine session returns it (ribbon frame; nm, nN, eV).
+
+    force_nN, end_nm, tail_nm: (axial, lateral, normal); fields / pre_slip_fields: the profiles along the ribbon
+    at this step and at the last equilibrium before it (slips), when the runner asked for them.
+    """
+
+    end_displacement_nm: float
+    force_nN: tuple
+    end_nm: tuple
+    tail_nm: tuple
+    energy_eV: float
+    stable: bool
+    slip: bool = False
+    released_eV: float = 0.0
+    iterations: int = 0
+    force_calls: int | None = None
+    fields: StepFields | None = None
+    pre_slip_fields: StepFields | None = None
+
+
+class EngineSession(Protocol):
+    def start(self, wants: Callable[[int, bool], bool]) -> Step: ...
+    def advance(self, wants: Callable[[int, bool], bool]) -> Step: ...
+    @property
+    def finished(self) -> bool: ...
+    def progress(self) -> tuple[float, float, str]: ...
+    def state(self) -> dict: ...
+    def restore(self, state: dict, n_steps: int) -> None: ...
+    def after_record(self, out_dir: Path, k: int, step: Step) -> None: ...
+    def finish(self, recorder: RunRecorder) -> tuple[dict, dict]: ...
+    def close(self) -> None: ...
+
+
+class RunRefused(SceneError):
+    """--resume with nothing to resume, or of a changed scene (exit status 2 in the CLI)."""
+
+
+def _say(text: str) -> None:
+    print(f"gnrvdw: {text}", file=sys.stderr, flush=True)
+
+
+# --- what changed between a run and its resume ------------------------------------------------------------------
+
+def _flatten(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict):
+            out.update(_flatten(v, key))
+        else:
+            out[key] = v
+    return out
+
+
+def changes(old: dict, new: dict, limit: int = 3) -> str:
+    """'[loading] end_displacement_nm 0.3 -> 0.5; ...': the keys whose values differ (at most ``limit`` named)."""
+    a, b = _flatten(old), _flatten(new)
+    diff = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+
+    def name(k):
+        table, _, key = k.partition(".")
+        return f"[{table}] {key}" if key else k
+    parts = [f"{name(k)} {a.get(k, '(unset)')!r} -> {b.get(k, '(unset)')!r}" for k in diff[:limit]]
+    return "; ".join(parts) + (f"; and {len(diff) - limit} more" if len(diff) > limit else "")
+
+
+# --- checkpoints -------------------------------------------------------------------------------------------------
+
+def save_checkpoint(path: Path, n_steps: int, wall_s: float, state: dict) -> None:
+    """Atomic npz: the recorded step count, the wall time spent so far and the engine's state (plain arrays)."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as fh:
+        np.savez(fh, _n_steps=n_steps, _wall_s=wall_s,
+                 **{k: np.asarray(v) for k, v in state.items()})
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: Path) -> tuple[int, float, dict] | None:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+        return int(data.pop("_n_steps")), float(data.pop("_wall_s")), data
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+# --- the output folder -------------------------------------------------------------------------------------------
+
+class RunFolder:
+    """DIR and its staging folder DIR/.running (see the module docstring)."""
+
+    def __init__(self, out_dir: Path, writer: bool):
+        self.final = Path(out_dir)
+        self.work = self.final / RUNNING
+        self.writer = writer
+
+    def _say(self, text: str) -> None:
+        if self.writer:
+            _say(text)
+
+    def fresh(self, manifest: dict) -> Path:
+        if self.writer:
+            if (self.work / "progress.jsonl").exists():
+                n = sum(1 for _ in open(self.work / "progress.jsonl"))
+                self._say(f"replacing the unfinished run in {self.work} ({n} steps; --resume would have continued it)")
+            shutil.rmtree(self.work, ignore_errors=True)
+            self.work.mkdir(parents=True)
+            atomic_write_text(self.work / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+        return self.work
+
+    def resumable(self, manifest: dict):
+        """What --resume does: ("resume", work, checkpoint or None), ("finished", result) or ("fresh", None)."""
+        old = self._manifest(self.work)
+        if old is None:
+            done = self._manifest(self.final)
+            if done is None or not (self.final / "result.json").is_file():
+                self._say(f"--resume: nothing to resume in {self.final} (no unfinished run there); starting a new run")
+                return "fresh", None
+            if done.get("engine") != manifest["engine"] or done.get("key") != manifest["key"]:
+                what = (f"a {done.get('engine')!r} run" if done.get("engine") != manifest["engine"]
+                        else f"another scene ({changes(done['key'], manifest['key'])})")
+                raise RunRefused(f"--resume: nothing to resume, and the finished run in {self.final} is {what}; "
+                                 "run without --resume to replace it")
+            self._say(f"--resume: nothing to resume, {self.final} holds the finished run of this scene (result.json)")
+            return "finished", json.loads((self.final / "result.json").read_text())
+        if old.get("engine") != manifest["engine"]:
+            raise RunRefused(f"--resume: the unfinished run in {self.work} is a {old.get('engine')!r} run, not "
+                             f"{manifest['engine']!r}; run without --resume to replace it")
+        if old.get("key") != manifest["key"]:
+            raise RunRefused(f"--resume: the scene changed since the unfinished run in {self.work} "
+                             f"({changes(old['key'], manifest['key'])}); run without --resume to start over")
+        ck = load_checkpoint(self.work / CHECKPOINT)
+        if self.writer:     # settings that may change between sessions (output cadence) are the new ones
+            keep = {k: old[k] for k in ("resumed_from_steps",) if k in old}
+            atomic_write_text(self.work / MANIFEST, json.dumps({**manifest, **keep}, indent=1) + "\n")
+        return "resume", (self.work, ck)
+
+    @staticmethod
+    def _manifest(folder: Path) -> dict | None:
+        try:
+            return json.loads((folder / MANIFEST).read_text())
+        except (OSError, ValueError):
+            return None
+
+    def publish(self) -> None:
+        """Replace the previous run's files in DIR by the finished run's (each entry by a rename)."""
+        if not self.writer:
+            return
+        old = self._manifest(self.final)
+        for name in (old or {}).get("files", []):
+            p = self.final / name
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p, ignore_errors=True)
+            else:
+                p.unlink(missing_ok=True)
+        names = sorted(p.name for p in self.work.iterdir() if p.name != MANIFEST)
+        manifest = {**json.loads((self.work / MANIFEST).read_text()), "files": names + [MANIFEST]}
+        atomic_write_text(self.work / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+        for name in names:
+            dest = self.final / name
+            if dest.is_dir() and not dest.is_symlink():
+                shutil.rmtree(dest)
+            os.replace(self.work / name, dest)
+        os.replace(self.work / MANIFEST, self.final / MANIFEST)
+        shutil.rmtree(self.work, ignore_errors=True)
+
+
+# --- the run -----------------------------------------------------------------------------------------------------
+
+def check(scene: Scene, engine_name: str) -> None:
+    """Every check of a scene for an engine that needs no output folder (SceneError with one line)."""
+    from .engines import engine as get_engine  # noqa: PLC0415
+    get_engine(engine_name).check(scene)
+
+
+def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = False, progress: bool = True,
+        writer: bool = True, staging: bool = True, plots: bool = True) -> dict:
+    """Run a scene with an engine into ``out_dir``; returns the result (what result.json holds).
+
+    staging: write into ``out_dir/.running`` and replace the previous run when finished (the CLI); False writes
+    straight into ``out_dir`` (callers that own their folder swap, such as the report's run cache).
+    writer: False on MPI ranks other than 0 (they compute, rank 0 writes).
+    """
+    from .engines import engine as get_engine  # noqa: PLC0415
+    eng = get_engine(engine_name)
+    eng.check(scene)
+    manifest = {"schema": "gnrvdw.run/1", "engine": engine_name, "key": eng.resume_key(scene),
+                "scene": scene.to_dict()}
+    folder = RunFolder(out_dir, writer)
+    ck = None
+    if not staging:
+        work = Path(out_dir)
+        if resume:
+            ck = load_checkpoint(work / CHECKPOINT)
+        if writer:
+            work.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(work / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+    elif resume:
+        what, found = folder.resumable(manifest)
+        if what == "finished":
+            return found
+        if what == "resume":
+            work, ck = found
+        else:
+            resume = False
+            work = folder.fresh(manifest)
+    else:
+        work = folder.fresh(manifest)
+    recorder = RunRecorder(work, scene, engine_name, resume=resume, writer=writer)
+
+    t0 = time.perf_counter()
+    wall_before, resumed_from = 0.0, None
+    session = eng.open(scene, work, writer=writer)
+    every = eng.checkpoint_every(scene)
+    wants = recorder.wants_fields
+    ckpt = work / CHECKPOINT
+    try:
+        bar = None
+        try:
+            if ck is not None and ck[0] <= recorder.n_steps and ck[0] > 0:
+                n, wall_before, state = ck
+                recorder.rewind(n)
+                session.restore(state, n)
+                resumed_from = n
+                if writer:
+                    _say(f"resuming {Path(out_dir)} from step {n} (its last checkpoint)")
+            else:
+                if resume and writer:
+                    _say(f"resuming {Path(out_dir)}: no checkpoint yet, restarting from step 0")
+                recorder.rewind(0)
+                st = session.start(wants)
+                recorder.record(st)
+                session.after_record(work, 0, st)
+                if writer:
+                    save_checkpoint(ckpt, recorder.n_steps, time.perf_counter() - t0, session.state())
+            bar = _bar(scene.name, engine_name, session, progress and writer)
+            last_ck = recorder.n_steps
+            while not session.finished:
+                done0 = session.progress()[0]
+                st = session.advance(wants)
+                k = recorder.n_steps
+                recorder.record(st)
+                session.after_record(work, k, st)
+                if writer and (recorder.n_steps - last_ck >= every or session.finished):
+                    save_checkpoint(ckpt, recorder.n_steps, wall_before + time.perf_counter() - t0, session.state())
+                    last_ck = recorder.n_steps
+                if bar is not None:
+                    bar.update(session.progress()[0] - done0)
+                    bar.set_postfix(F=f"{_controlled_force(scene, st):.3g} nN", it=st.iterations, refresh=False)
+            model, extra = session.finish(recorder)
+        except RuntimeError as exc:      # a run that failed part-way: keep what it finished, say how to continue
+            if writer and recorder.n_steps > 0:
+                try:
+                    save_checkpoint(ckpt, recorder.n_steps, wall_before + time.perf_counter() - t0, session.state())
+                except Exception:  # noqa: BLE001 - the state may be what failed; the last checkpoint stays
+                    pass
+            where = f"{work}" if staging else str(work)
+            raise type(exc)(f"{exc} (steps 0..{recorder.n_steps - 1} are kept in {where}; fix and rerun with "
+                            "--resume)") from None
+        finally:
+            if bar is not None:
+                bar.close()
+        recorder.extra_metrics = extra
+        model = {**model, "resumed_from_steps": _resumes(work, resumed_from, writer)}
+        result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots)
+        if staging:
+            folder.publish()
+        return result
+    finally:
+        session.close()     # last, after the files are written: an MPI session's close waits for rank 0
+
+
+def _resumes(work: Path, resumed_from, writer) -> list[int]:
+    """The step counts each earlier session of this run stopped at (kept in the manifest across sessions)."""
+    path = work / MANIFEST
+    try:
+        m = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return [] if resumed_from is None else [resumed_from]
+    steps = list(m.get("resumed_from_steps", [])) + ([] if resumed_from is None else [int(resumed_from)])
+    if writer:
+        atomic_write_text(path, json.dumps({**m, "resumed_from_steps": steps}, indent=1) + "\n")
+    return steps
+
+
+def _controlled_force(scene: Scene, st: Step) -> float:
+    from continuum.loading import mode  # noqa: PLC0415
+    return float(st.force_nN[mode(scene.loading.mode).controlled_index])
+
+
+def _bar(name: str, engine_name: str, session, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm  # noqa: PLC0415
+    done, total, unit = session.progress()
+    fmt = "{l_bar}{bar}| {n:.3f}/{total:.3f} nm [{elapsed}<{remaining}{postfix}]" if unit == "nm" else None
+    return tqdm(total=total, initial=done, unit=unit, desc=f"{engine_name} {name}", leave=False, mininterval=0.5,
+                bar_format=fmt)
+
+
+def run_in_memory(scene: Scene, engine_name: str = "continuum") -> dict:
+    """Run a scene without writing anything lasting (a temporary folder); returns the result dict."""
+    import tempfile  # noqa: PLC0415
+    with tempfile.TemporaryDirectory(prefix="gnrvdw-") as tmp:
+        return run(scene, engine_name, tmp, progress=False, staging=False, plots=False)
