@@ -113,7 +113,7 @@ def test_interrupted_run_resumes_to_the_same_result(tmp_path, monkeypatch):
 
     monkeypatch.setattr(ce.Session, "advance", advance_then_die)
     with pytest.raises(_Stop):
-        runner.run(scene, "continuum", tmp_path / "run", progress=False)
+        runner.run(scene, "continuum", tmp_path / "run", progress=False, checkpoint_interval_s=0.0)
     monkeypatch.setattr(ce.Session, "advance", orig)
     # the killed run lives in run/.running; the previous finished run is untouched
     assert json.loads((tmp_path / "run" / "result.json").read_text())["curve"] == previous["curve"]

@@ -1,9 +1,12 @@
 """Writes a run as it goes and turns it into ``result.json`` (schema ``gnrvdw.result/1``).
 
 Every finished load step is appended to ``progress.jsonl`` (one JSON line,
-flushed and fsynced), field snapshots go to ``fields/step_NNNNNN.npz`` (temp
-file + rename), so a killed run never leaves a half-written file and keeps every
-step it finished.  ``finish`` writes ``result.json``, ``curve.csv``,
+flushed), field snapshots go to ``fields/step_NNNNNN.npz`` (temp file + rename),
+so a killed run never leaves a half-written file and keeps every step it
+finished; ``sync()`` (the runner calls it with each checkpoint) fsyncs them, so
+a power cut loses at most the steps since the last checkpoint, and costs one
+fsync per checkpoint instead of one per step (most of the bookkeeping time of a
+sub-second continuum run).  ``finish`` writes ``result.json``, ``curve.csv``,
 ``curve.png`` and ``fields.npz`` (each atomically).  Resuming: the runner
 (``validation.runner``) restores a checkpoint holding a step count n and calls
 ``rewind(n)``, which keeps exactly the first n steps.  See docs/result.md.
@@ -51,8 +54,9 @@ class StepFields:
             raise ValueError(f"StepFields shapes: s {self.s_nm.shape}, u {self.u_nm.shape}, "
                              f"strain {self.axial_strain.shape}; expected (m,), (m, 3), (m,)")
 
-    def save(self, path: Path) -> None:
-        _atomic_bytes(path, _npz_bytes(s_nm=self.s_nm, u_nm=self.u_nm, axial_strain=self.axial_strain))
+    def save(self, path: Path, durable: bool = True, compressed: bool = True) -> None:
+        data = _npz_bytes(compressed, s_nm=self.s_nm, u_nm=self.u_nm, axial_strain=self.axial_strain)
+        _atomic_bytes(path, data, durable)
 
     @classmethod
     def load(cls, path: Path) -> "StepFields":
@@ -60,18 +64,20 @@ class StepFields:
             return cls(z["s_nm"], z["u_nm"], z["axial_strain"])
 
 
-def _npz_bytes(**arrays) -> bytes:
+def _npz_bytes(compressed: bool = True, **arrays) -> bytes:
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    (np.savez_compressed if compressed else np.savez)(buf, **arrays)
     return buf.getvalue()
 
 
-def _atomic_bytes(path: Path, data: bytes) -> None:
+def _atomic_bytes(path: Path, data: bytes, durable: bool = True) -> None:
+    """Whole or not at all (temp file + rename); ``durable`` also fsyncs it (survives a power cut)."""
     tmp = path.with_name(f".{path.name}.tmp")
     with open(tmp, "wb") as fh:
         fh.write(data)
         fh.flush()
-        os.fsync(fh.fileno())
+        if durable:
+            os.fsync(fh.fileno())
     os.replace(tmp, path)
 
 
@@ -109,6 +115,7 @@ class RunRecorder:
         self.resume = resume
         self.writer = writer
         self._steps: list[dict] = []
+        self._progress = None       # the open progress.jsonl while steps are recorded
         self.extra_metrics: dict = {}
         self.fields_dir = self.out_dir / "fields"
         if writer:
@@ -148,6 +155,7 @@ class RunRecorder:
         self._steps = self._steps[:n]
         if not self.writer:
             return
+        self.close()
         atomic_write_text(self.out_dir / self.PROGRESS,
                           "".join(json.dumps(s) + "\n" for s in self._steps))
         for path in self.fields_dir.glob("*.npz"):   # step_, preslip_step_ and the plate's plate_pre_/plate_post_
@@ -185,13 +193,31 @@ class RunRecorder:
             return
         # fields first, then the progress line that refers to them
         if fields is not None:
-            fields.save(self.fields_dir / f"step_{step:06d}.npz")
+            # while running, snapshots are stored plain (fields.npz, written at the end, is compressed)
+            fields.save(self.fields_dir / f"step_{step:06d}.npz", durable=False, compressed=False)
         if pre_slip_fields is not None:
-            pre_slip_fields.save(self.fields_dir / f"preslip_step_{step:06d}.npz")
-        with open(self.out_dir / self.PROGRESS, "a") as fh:
-            fh.write(json.dumps(rec) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
+            pre_slip_fields.save(self.fields_dir / f"preslip_step_{step:06d}.npz", durable=False, compressed=False)
+        if self._progress is None:
+            self._progress = open(self.out_dir / self.PROGRESS, "a")
+        self._progress.write(json.dumps(rec) + "\n")
+        self._progress.flush()      # in the kernel's hands: a killed process loses nothing
+
+    def close(self) -> None:
+        if self._progress is not None:
+            self._progress.close()
+            self._progress = None
+
+    def sync(self) -> None:
+        """fsync the progress file and the fields folder (what a checkpoint refers to)."""
+        if not self.writer:
+            return
+        for path in (self.out_dir / self.PROGRESS, self.fields_dir):
+            if path.exists():
+                fd = os.open(path, os.O_RDONLY)
+                try:
+                    os.fsync(fd)
+                finally:
+                    os.close(fd)
 
     # --- the result -------------------------------------------------------------------
     def curve(self) -> dict:
@@ -221,6 +247,7 @@ class RunRecorder:
 
     def finish(self, *, model: dict, wall_s: float, plots: bool = True) -> dict:
         """Write result.json, curve.csv, curve.png (unless ``plots`` is False), fields.npz; return the result."""
+        self.close()
         scene = self.scene
         curve = self.curve()
         metrics = curve_metrics(curve, scene.loading.controlled, scene.loading.mode, self.slip_fields())

@@ -127,8 +127,11 @@ def changes(old: dict, new: dict, limit: int = 3) -> str:
 
 # --- checkpoints -------------------------------------------------------------------------------------------------
 
-def save_checkpoint(path: Path, n_steps: int, wall_s: float, state: dict) -> None:
-    """Atomic npz: the recorded step count, the wall time spent so far and the engine's state (plain arrays)."""
+def save_checkpoint(path: Path, n_steps: int, wall_s: float, state: dict, recorder: RunRecorder | None = None) -> None:
+    """Atomic npz: the recorded step count, the wall time spent so far and the engine's state (plain arrays);
+    the recorder's steps are synced first, so a checkpoint never refers to steps a power cut could lose."""
+    if recorder is not None:
+        recorder.sync()
     tmp = path.with_name(f".{path.name}.tmp")
     with open(tmp, "wb") as fh:
         np.savez(fh, _n_steps=n_steps, _wall_s=wall_s,
@@ -237,12 +240,16 @@ def check(scene: Scene, engine_name: str) -> None:
 
 
 def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = False, progress: bool = True,
-        writer: bool = True, staging: bool = True, plots: bool = True) -> dict:
+        writer: bool = True, staging: bool = True, plots: bool = True,
+        checkpoint_interval_s: float = 1.0) -> dict:
     """Run a scene with an engine into ``out_dir``; returns the result (what result.json holds).
 
     staging: write into ``out_dir/.running`` and replace the previous run when finished (the CLI); False writes
     straight into ``out_dir`` (callers that own their folder swap, such as the report's run cache).
     writer: False on MPI ranks other than 0 (they compute, rank 0 writes).
+    checkpoint_interval_s: a checkpoint is written every ``checkpoint_every`` steps but not sooner than this after
+    the previous one (and at the end): a kill costs at most about a second of a fast run, and a sub-second
+    continuum run does not spend its time in fsync.
     """
     from .engines import engine as get_engine  # noqa: PLC0415
     eng = get_engine(engine_name)
@@ -295,18 +302,21 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
                 recorder.record(st)
                 session.after_record(work, 0, st)
                 if writer:
-                    save_checkpoint(ckpt, recorder.n_steps, time.perf_counter() - t0, session.state())
+                    save_checkpoint(ckpt, recorder.n_steps, time.perf_counter() - t0, session.state(), recorder)
             bar = _bar(scene.name, engine_name, session, progress and writer)
-            last_ck = recorder.n_steps
+            last_ck, last_ck_t = recorder.n_steps, time.perf_counter()
             while not session.finished:
                 done0 = session.progress()[0]
                 st = session.advance(wants)
                 k = recorder.n_steps
                 recorder.record(st)
                 session.after_record(work, k, st)
-                if writer and (recorder.n_steps - last_ck >= every or session.finished):
-                    save_checkpoint(ckpt, recorder.n_steps, wall_before + time.perf_counter() - t0, session.state())
-                    last_ck = recorder.n_steps
+                due = (recorder.n_steps - last_ck >= every
+                       and time.perf_counter() - last_ck_t >= checkpoint_interval_s)
+                if writer and (due or session.finished):
+                    save_checkpoint(ckpt, recorder.n_steps, wall_before + time.perf_counter() - t0, session.state(),
+                                    recorder)
+                    last_ck, last_ck_t = recorder.n_steps, time.perf_counter()
                 if bar is not None:
                     bar.update(session.progress()[0] - done0)
                     bar.set_postfix(F=f"{_controlled_force(scene, st):.3g} nN", it=st.iterations, refresh=False)
@@ -314,7 +324,8 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
         except RuntimeError as exc:      # a run that failed part-way: keep what it finished, say how to continue
             if writer and recorder.n_steps > 0:
                 try:
-                    save_checkpoint(ckpt, recorder.n_steps, wall_before + time.perf_counter() - t0, session.state())
+                    save_checkpoint(ckpt, recorder.n_steps, wall_before + time.perf_counter() - t0, session.state(),
+                                    recorder)
                 except Exception:  # noqa: BLE001 - the state may be what failed; the last checkpoint stays
                     pass
             where = f"{work}" if staging else str(work)
@@ -330,6 +341,7 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
             folder.publish()
         return result
     finally:
+        recorder.close()
         session.close()     # last, after the files are written: an MPI session's close waits for rank 0
 
 
