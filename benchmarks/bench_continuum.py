@@ -1,4 +1,4 @@
-"""Speed of the continuum ribbon solver (issue 3): median wall time of several runs, Newton iterations per
+"""Speed of the continuum ribbon solver: median wall time of several runs, Newton iterations per
 step, and how the time grows with the ribbon length.
 
     python benchmarks/bench_continuum.py            # the full set (~1-2 min on 2 cores)

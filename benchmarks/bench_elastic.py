@@ -1,4 +1,4 @@
-"""Timing of the elastic-constant LAMMPS runs (issue 5, item 4).
+"""Timing of the elastic-constant LAMMPS runs.
 
 Median of several runs on this machine; how a single relaxation grows with the
 number of atoms (periodic sheet supercells, nanotubes), and the whole

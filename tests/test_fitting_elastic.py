@@ -1,4 +1,4 @@
-"""Elastic constants of the MD ribbon potential (issue 5, item 4): real tiny LAMMPS runs.
+"""Elastic constants of the MD ribbon potential: real tiny LAMMPS runs.
 
 The whole REBO measurement (flat sheet, two strain grids, two uniaxial paths,
 22 tubes of 20-208 atoms) takes ~4 s, so it runs once per module.

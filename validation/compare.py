@@ -48,7 +48,7 @@ from .recorder import atomic_write_text
 from .scene import Scene, SceneError, dumps_scene, load_scene
 
 ENGINES = ("continuum", "lammps")
-#: relative tolerances of the matched comparison (issue goals); the first slip: within two load steps
+#: relative tolerances of the matched comparison (the goals of a validation: peak 3 %, stiffness 5 %, period 2 %, steady peel 3 %); the first slip: within two load steps
 TOLERANCES = {"peak_force_nN": 0.03, "initial_stiffness_N_per_m": 0.05, "period_nm": 0.02, "steady_force_nN": 0.03}
 SLIP_STEPS = 2
 REPO = Path(__file__).resolve().parents[1]

@@ -1,4 +1,4 @@
-"""Continuum model of a narrow graphene nanoribbon on graphene (issue 3) and its quasi-static solver.
+"""Continuum model of a narrow graphene nanoribbon on graphene and its quasi-static solver.
 
 Library API::
 
