@@ -110,6 +110,12 @@ def _positive(name, value):
     return float(value)
 
 
+def _non_negative(name, value):
+    if not (value >= 0 and math.isfinite(value)):
+        raise ParameterError(f"{name} = {value!r}: must be a number >= 0")
+    return float(value)
+
+
 # --- 3.1 peeling ---------------------------------------------------------------
 
 def k_z(ip: InterfaceParams = _I) -> float:
@@ -191,8 +197,11 @@ def k_y(ip: InterfaceParams = _I) -> float:
 
 
 def lambda_x(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
-    """Eq (24): lambda_x = sqrt(Et / k_x) (nm); the paper quotes ~4.85 nm."""
-    return math.sqrt(mp.youngs_2d_eV_per_nm2 / k_x(ip))
+    """Eq (24): lambda_x = sqrt(Et / k_x) (nm); the paper quotes ~4.85 nm; inf without corrugation (eps1 = 0)."""
+    kx = k_x(ip)
+    if kx == 0.0:
+        return math.inf  # the superlubric limit: no length over which the interface takes up the strain
+    return math.sqrt(mp.youngs_2d_eV_per_nm2 / kx)
 
 
 def K_x(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
@@ -362,15 +371,22 @@ def resultant_peel_force(theta_rad, b: float, ip: InterfaceParams = _I):
 
 
 def critical_angle_deg(F_x_peak: float, b: float, ip: InterfaceParams = _I) -> float:
-    """Eq (44): cos theta_c = (1 + Gamma0 b / F_x^peak)^-1; paper: 24 deg for F_x^peak = 2.7 N/m x b."""
-    F = _positive("F_x_peak", F_x_peak)
+    """Eq (44): cos theta_c = (1 + Gamma0 b / F_x^peak)^-1; paper: 24 deg for F_x^peak = 2.7 N/m x b.
+
+    F_x^peak = 0 (no corrugation, eps1 = 0) is the limit cos theta_c = F_x^peak / (Gamma0 b) -> 0: 90 deg, the
+    ribbon peels straight up while the adhered part slides freely."""
+    F = _non_negative("F_x_peak", F_x_peak)
+    if F == 0.0:
+        return 90.0
     return math.degrees(math.acos(1.0 / (1.0 + ip.gamma0_eV_per_nm2 * b / F)))
 
 
 def F_z_peak(F_x_peak: float, b: float, ip: InterfaceParams = _I) -> float:
-    """Eq (45): Gamma0 b sqrt(1 + 2 F_x^peak / (Gamma0 b)) (eV/nm); paper: 1.2 nN for b = 1 nm."""
+    """Eq (45): Gamma0 b sqrt(1 + 2 F_x^peak / (Gamma0 b)) (eV/nm); paper: 1.2 nN for b = 1 nm.
+
+    F_x^peak = 0 (eps1 = 0) gives Gamma0 b, Eq (15)'s steady peel force."""
     G = ip.gamma0_eV_per_nm2 * _positive("width_nm", b)
-    return G * math.sqrt(1.0 + 2.0 * _positive("F_x_peak", F_x_peak) / G)
+    return G * math.sqrt(1.0 + 2.0 * _non_negative("F_x_peak", F_x_peak) / G)
 
 
 def friction_from_peel(F_z_pk: float, theta_c_deg: float, b: float) -> tuple[float, float]:

@@ -34,8 +34,76 @@ def _check_number(table: str, key: str, value: Any, *, positive: bool = True, lo
     return value
 
 
+_SHELL_KEYS = ("shell_s4_meV", "shell_s10_meV", "shell_s16_meV")
+
+
+@dataclass(frozen=True)
+class Plausible:
+    """The range a dimensioned parameter can take for any real 2D vdW interface / graphene-like sheet.
+
+    A value outside it is almost always a unit mistake; ``low`` / ``high`` name the likely one.
+    """
+
+    lo: float
+    hi: float
+    unit: str
+    low: str    # hint for a value below lo
+    high: str   # hint for a value above hi
+
+
+_ABOVE_ADHESION = "above the adhesion scale itself (eps0 <= 500 meV): ueV written into a *_meV key?"
+
+#: Plausibility ranges of the parameter-file keys (checked on input: ``from_mapping``, so parameter files,
+#: scene tables and ``gnrvdw analytic --params`` alike; a program may still build any value it likes).
+#: Each range admits the paper's values and the bundled fits (docs/fits) with a wide margin.
+PLAUSIBLE: dict[str, Plausible] = {
+    # adhesion per atom: graphite/hBN/MoS2 bilayers bind with 0.1-0.4 J/m^2, 15-60 meV per atom of area A0
+    # (paper 41.1, the KC fits 36.7-49.7); 1 meV (0.006 J/m^2) to 500 meV (3 J/m^2, beyond any vdW contact)
+    "epsilon0_meV": Plausible(1.0, 500.0, "meV",
+                              "eV written into a *_meV key is 1000x too small (41.1 meV = 0.0411 eV); "
+                              "or Gamma0 in J/m^2 instead of eps0 per atom",
+                              "above any vdW adhesion (3 J/m^2): a covalent bond energy, or ueV?"),
+    # corrugation per atom: 0 is the superlubric limit (Sec. 5.3.1); paper 0.133, the KC fits 0.53-0.96; with
+    # beta ~ 4-30, 100 meV would make AA - AB ~ 9 (beta - 1) eps1 several eV per atom, far beyond any vdW pair
+    "epsilon1_meV": Plausible(0.0, 100.0, "meV", "",
+                              "ueV written into a *_meV key is 1000x too big (0.133 meV = 133 ueV), or eps0's value?"),
+    # z0: interlayer spacing of vdW stacks, 0.30-0.34 nm (graphite, hBN) up to ~0.65 nm (MoS2 layer pitch)
+    "z0_nm": Plausible(0.2, 1.0, "nm", "metres? (0.334 nm = 3.34e-10 m)",
+                       "Angstrom written into a *_nm key is 10x too big (3.34 A = 0.334 nm)"),
+    # bond length of a honeycomb sheet: C-C 0.142 nm, B-N 0.145, up to ~0.19 nm for TMD-like lattices
+    "bond_nm": Plausible(0.1, 0.3, "nm", "metres? (0.142 nm = 1.42e-10 m)",
+                         "Angstrom written into a *_nm key is 10x too big (1.42 A = 0.142 nm)"),
+    # beta: exponent ratio of Eq (4), paper 28.7, KC fits 3.9-7.3; > 1 is required separately
+    "beta": Plausible(1.0, 200.0, "", "", "the ratio of Eq (4)'s decay rates is 4-30 for graphite"),
+    # the beyond-paper corrections (fits: -2.9..3.6 meV; shells |c| < 0.2 meV): bounded by the adhesion scale
+    **{key: Plausible(-100.0, 100.0, "meV", "", _ABOVE_ADHESION)
+       for key in ("curvature0_meV", "anharmonicity0_meV", "epsilon1_s16_meV") + _SHELL_KEYS},
+    # 2D Young's modulus Et = E t: graphene 340, REBO 243, hBN ~270, MoS2 ~180 N/m
+    "youngs_2d_N_per_m": Plausible(20.0, 800.0, "N/m",
+                                   "a 3D modulus in TPa? Et = E x thickness (1 TPa x 0.335 nm = 335 N/m)",
+                                   "a 3D modulus in GPa (1000 GPa x 0.335 nm = 335 N/m), or eV/nm^2 "
+                                   "(345 N/m = 2153 eV/nm^2)?"),
+    # bending modulus D: graphene 1.4-1.5 eV, hBN ~0.9, MoS2 ~10 eV
+    "bending_eV": Plausible(0.1, 50.0, "eV", "joules? (1.5 eV = 2.4e-19 J)",
+                            "meV written into an *_eV key is 1000x too big (1.5 eV = 1500 meV), or kT at 300 K "
+                            "(1.5 eV = 58 kT)?"),
+}
+
+
+def _plausible(table: str, key: str, value: float, index: int | None = None) -> None:
+    r = PLAUSIBLE.get(key)
+    if r is None or r.lo <= value <= r.hi:
+        return
+    hint = r.low if value < r.lo else r.high
+    name = key if index is None else f"{key}[{index}]"
+    raise ParameterError(f"[{table}] {name} = {value!r}: outside the plausible range {r.lo:g} to {r.hi:g}"
+                         f"{' ' + r.unit if r.unit else ''} "
+                         f"{'of a 2D vdW interface' if table == 'interface' else 'of a 2D sheet'}"
+                         + (f"; {hint}" if hint else ""))
+
+
 class _TomlTable:
-    """Mixin: build from a TOML table, rejecting unknown keys."""
+    """Mixin: build from a TOML table, rejecting unknown keys and implausible values (``PLAUSIBLE``)."""
 
     TABLE = ""
 
@@ -46,7 +114,14 @@ class _TomlTable:
             if key not in allowed:
                 raise ParameterError(
                     f"[{cls.TABLE}] unknown key {key!r}; allowed: {', '.join(allowed)}")
-        return cls(**dict(mapping))
+        obj = cls(**dict(mapping))
+        for key, value in obj.to_mapping().items():
+            if isinstance(value, (list, tuple)):
+                for i, v in enumerate(value):
+                    _plausible(cls.TABLE, key, v, i)
+            else:
+                _plausible(cls.TABLE, key, value)
+        return obj
 
     def to_mapping(self) -> dict[str, float]:
         return dataclasses.asdict(self)
@@ -57,7 +132,6 @@ class _TomlTable:
 
 #: Largest number of reciprocal-lattice shells the interface may carry (shell 19 has |G| = sqrt48 G1).
 MAX_HARMONICS = 19
-_SHELL_KEYS = ("shell_s4_meV", "shell_s10_meV", "shell_s16_meV")
 
 
 def _check_array(key: str, value: Any, n: int) -> tuple[float, ...]:
@@ -109,8 +183,14 @@ class InterfaceParams(_TomlTable):
     shell_s16_meV: tuple[float, ...] = ()
 
     def __post_init__(self):
-        for name in ("epsilon0_meV", "epsilon1_meV", "beta", "z0_nm", "bond_nm"):
+        for name in ("epsilon0_meV", "beta", "z0_nm", "bond_nm"):
             object.__setattr__(self, name, _check_number("interface", name, getattr(self, name)))
+        # eps1 = 0 is the superlubric limit the paper discusses (a flat landscape: F -> 0, theta_c -> 90 deg,
+        # F_z^peak -> Gamma0 b, Sec. 5.3.1); a negative eps1 would turn AB into the corrugation's maximum
+        eps1 = _check_number("interface", "epsilon1_meV", self.epsilon1_meV, positive=False)
+        if eps1 < 0:
+            raise ParameterError(f"[interface] epsilon1_meV = {eps1!r}: must be >= 0 (0: no corrugation)")
+        object.__setattr__(self, "epsilon1_meV", eps1)
         for name in ("curvature0_meV", "anharmonicity0_meV", "epsilon1_s16_meV"):
             object.__setattr__(self, name, _check_number("interface", name, getattr(self, name), positive=False))
         n = self.harmonics
@@ -177,6 +257,9 @@ class MaterialParams(_TomlTable):
     def __post_init__(self):
         object.__setattr__(self, "youngs_2d_N_per_m",
                            _check_number("material", "youngs_2d_N_per_m", self.youngs_2d_N_per_m))
+        if isinstance(self.poisson, (int, float)) and not isinstance(self.poisson, bool) and self.poisson >= 1.0:
+            raise ParameterError(f"[material] poisson = {self.poisson!r}: must be > -1 and < 0.5; a fraction, "
+                                 f"not a percentage (0.16, not 16)")
         object.__setattr__(self, "poisson",
                            _check_number("material", "poisson", self.poisson, positive=False, lo=-1.0, hi=0.5))
         object.__setattr__(self, "bending_eV", _check_number("material", "bending_eV", self.bending_eV))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from continuum import InterfaceParams, MaterialParams
@@ -45,7 +46,7 @@ def quantities(width_nm: float = 1.0, length_nm: float = 150.0, ip: InterfacePar
         Quantity("lambda_x_nm", "slide length scale lambda_x (Eq 24)", cf.lambda_x(ip, mp), "nm", 4.85),
         Quantity("K_x_N_per_m", f"slide stiffness K_x(L = {L:g} nm) (Eq 27)", N_per_m_from_eV_per_nm2(cf.K_x(b, L, ip, mp)), "N/m"),
         Quantity("tau_ym_GPa", "max armchair shear traction tau_ym = 1.76 U1e G1 (Eq 28)", GPa_from_eV_per_nm3(cf.tau_ym(ip)), "GPa"),
-        Quantity("tau_ym_over_tau_xm", "tau_ym / tau_xm (Sec 3.2: about 2)", cf.tau_ym(ip) / cf.tau_xm(ip), "", 2.0),
+        Quantity("tau_ym_over_tau_xm", "tau_ym / tau_xm (Sec 3.2: about 2)", _shear_ratio(ip), "", 2.0),
         Quantity("eps_ym", "max soliton strain, armchair (Eq 30)", cf.eps_ym(ip, mp), "", 0.024),
         Quantity("eps_ym_secondary", "secondary strain maximum eps_ym/3 (Eq 30)", cf.eps_ym(ip, mp) / 3, "", 0.008),
         Quantity("F_ymax_nN", "max pulling force, armchair (Eq 32) = 1.5 F_xmax", nN_from_eV_per_nm(cf.F_y_max(b, ip, mp)), "nN", 1.5 * 5.6, True),
@@ -60,9 +61,20 @@ def quantities(width_nm: float = 1.0, length_nm: float = 150.0, ip: InterfacePar
     return q
 
 
+def _shear_ratio(ip: InterfaceParams) -> float:
+    """tau_ym / tau_xm; without corrugation (both 0) the one-shell limit 1.7602 / (sqrt(3)/2), else n/a (NaN)."""
+    tx = cf.tau_xm(ip)
+    if tx != 0.0:
+        return cf.tau_ym(ip) / tx
+    if ip.is_paper_form:  # both are proportional to U1e (Eqs 16, 28): the ratio is a constant of Eq 3's shape
+        return cf.tau_ym(ip.replace(epsilon1_meV=1.0)) / cf.tau_xm(ip.replace(epsilon1_meV=1.0))
+    return math.nan
+
+
 def as_json(qs: list[Quantity], width_nm: float, length_nm: float) -> dict:
     out = {"width_nm": width_nm, "length_nm": length_nm}
-    out.update({q.key: q.value for q in qs})
+    # JSON has no inf/nan: lambda_x without corrugation (inf) and a ratio with no limit (nan) are null
+    out.update({q.key: q.value if math.isfinite(q.value) else None for q in qs})
     return out
 
 
@@ -74,7 +86,8 @@ def as_table(qs: list[Quantity], width_nm: float, length_nm: float, paper_defaul
         if q.paper is not None and paper_defaults and not (q.paper_at_b1_only and width_nm != 1.0):
             p = q.paper * (width_nm if q.scales_with_width else 1.0)
             paper = f"{p:9.4g}"
-        lines.append(f"{q.label:<62} {q.value:12.5g} {q.unit:<6} {paper:>9}")
+        value = f"{'n/a':>12}" if math.isnan(q.value) else f"{q.value:12.5g}"
+        lines.append(f"{q.label:<62} {value} {q.unit:<6} {paper:>9}")
     if not paper_defaults:
         lines.append("(paper values are shown only for the paper's default parameters)")
     return "\n".join(lines)

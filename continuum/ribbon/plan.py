@@ -9,6 +9,7 @@ where it slides, fine only where it peels.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -115,6 +116,9 @@ def mesh_for(case: Case) -> tuple[object, float | None, str]:
             note = "; the normal field follows the registry locally (no peel front), so lambda_x sets the mesh"
         else:
             note = ""
+        if math.isinf(lx):  # eps1 = 0: no corrugation, no slide length scale; h_slide is then L/20
+            return _mesh.uniform(L, h_slide), h_slide, (f"uniform {h_slide:.4g} nm = L/20: no corrugation "
+                                                        f"(eps1 = 0), so lambda_x is infinite")
         return _mesh.uniform(L, h_slide), h_slide, (f"uniform {h_slide:.4g} nm = lambda_x/5 (lambda_x = {lx:.3g} nm)"
                                                     + note)
     lift = case.end_displacement_nm if case.mode == "peel-fixed" else case.lift_nm

@@ -56,6 +56,7 @@ import numpy as np
 from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded, solve_banded
 
 from ..errors import SolverError
+from ..parameters import InterfaceParams
 from .model import RibbonModel
 
 _DEBUG = False  # set True to print every Newton iterate
@@ -273,11 +274,16 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
     alg = _alg(model)
     side = getattr(model, "side_sign", None) or (lambda d: _side_sign(model, d))
     left = 0
+    # the loose stop's tolerances scale with the corrugation (see _corrugation_scale): exactly the options'
+    # values for the paper's interface
+    c = _corrugation_scale(model)
+    gtol, gtol_loose, etol = opts.gtol * max(c, 1e-3), opts.gtol_loose * c, opts.etol_eV * c * c
+    factor = _neutral_factor(alg) if _flat_landscape(model) else alg.factor
     E, g, Hb, reac = model.evaluate(q, end)
     for it in range(maxit + 1):
         gmax = np.abs(g).max() if g.size else 0.0
-        chol = alg.factor(Hb)
-        if gmax < opts.gtol:
+        chol = factor(Hb)
+        if gmax < gtol:
             if chol is not None:
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
             if not opts.negative_curvature:
@@ -298,7 +304,7 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
             # Newton decrement: the energy the local quadratic model can still release.  A gliding strain
             # soliton in a long ribbon sits on an almost flat landscape (forces ~1e-5 eV/nm, energy
             # differences ~1e-9 eV): such a point is an equilibrium to within etol and we stop there.
-            if -0.5 * float(g @ p) < opts.etol_eV and gmax < opts.gtol_loose:
+            if -0.5 * float(g @ p) < etol and gmax < gtol_loose:
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
         elif not opts.negative_curvature:
             p = -alg.solve_indefinite(Hb, g)  # plain Newton: heads for the nearest critical point, saddle or not
@@ -344,7 +350,67 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
             print(f"  it {it} E {E:.9f} gmax {gmax:.3g} chol {chol is not None} pmax {np.abs(p).max():.3g} alpha {alpha:.3g}")
         q = qn
         E, g, Hb, reac = full if full is not None else model.evaluate(q, end)
-    return MinResult(q, E, _grip(reac, pres), alg.factor(Hb) is not None, maxit, left, False, aborted=True)
+    return MinResult(q, E, _grip(reac, pres), factor(Hb) is not None, maxit, left, False, aborted=True)
+
+
+def _flat_landscape(model) -> bool:
+    """True when the interface has no in-plane corrugation at all (eps1 = 0 and no other shell)."""
+    ip = getattr(getattr(model, "spec", None), "interface", None)
+    return ip is not None and ip.u1e_eV_per_nm2 == 0.0 and ip.epsilon1_s16_meV == 0.0 and not any(
+        any(getattr(ip, k)) for k in ("shell_s4_meV", "shell_s10_meV", "shell_s16_meV"))
+
+
+#: relative shift that factors a Hessian whose lowest eigenvalue is an exact zero (a neutral mode)
+NEUTRAL_SHIFT = 1e-10
+
+
+def _neutral_factor(alg):
+    """The factorisation for a landscape without corrugation (eps1 = 0): neutral modes are stable.
+
+    On a flat landscape the energy does not change under a rigid in-plane translation along any direction the
+    grip leaves free (the lateral one of a slide, the axial one of a peel): the Hessian has an exact zero
+    eigenvalue, Cholesky fails on it (or on its round-off), and the saddle logic would push along it forever.
+    Such an equilibrium is neutrally stable; H + NEUTRAL_SHIFT max|H| I gives a Levenberg step whose
+    component along the neutral mode is the round-off of the gradient there (the gradient is exactly
+    orthogonal to it), and a real instability, a clearly negative eigenvalue, still fails to factor.
+    """
+    def factor(H):
+        f = alg.factor(H)
+        if f is None:
+            f = alg.factor(alg.shifted(H, NEUTRAL_SHIFT * max(float(abs(H).max()), 1e-300)))
+        return f
+    return factor
+
+
+#: the corrugation at which the loose stop's tolerances were validated: half the paper's U1e = (beta - 1) eps1 / A0
+#: (the KC fits of docs/fits, U1e 0.7-0.85 of the paper's, keep the options' values)
+_U1E_REF_EV_PER_NM2 = 0.5 * InterfaceParams().u1e_eV_per_nm2
+
+
+def _corrugation_scale(model) -> float:
+    """The factor on the stopping tolerances: min(1, U1e / U1e_ref) for a slide, 1 where the grip lifts the end.
+
+    It multiplies the loose stop's gradient tolerance (its square the decrement's, and max(it, 1e-3) the
+    strict gtol).
+
+    The loose stop (max |g| < gtol_loose, decrement < etol) leaves a grip-force error of about sqrt(2 k etol)
+    (k the ribbon's axial stiffness Et b / L: 5e-3 eV/nm for L = 150 nm), whatever the corrugation; the force
+    itself scales as U1e (a rigid flake, Sec. 5.2) to sqrt(U1e) (Eq 22).  Absolute tolerances tuned for the
+    paper's corrugation then accept the predictor's guess unchanged when the corrugation almost vanishes
+    (eps1 = 1e-6 meV: force off dE/ddelta by a third of its range).  Scaling gtol_loose with U1e and etol with
+    U1e^2 keeps that error the same fraction of the force down to eps1 -> 0, where only the strict gtol is left
+    (the flat landscape has no gliding soliton for Newton to creep after).  Where the grip holds the end's
+    normal displacement (peel, peel-fixed, slide-lifted) the adhesion Gamma0 b sets the force scale, which does
+    not vanish with the corrugation, and the energy's round-off (terms of Gamma0 b L) would not let Newton
+    reach a tighter gradient: the options' values stay.
+    """
+    if 2 in getattr(model, "pres_comp", ()):
+        return 1.0
+    spec = getattr(model, "spec", None)
+    ip = getattr(spec, "interface", None)
+    if ip is None:
+        return 1.0
+    return min(1.0, max(ip.u1e_eV_per_nm2, 0.0) / _U1E_REF_EV_PER_NM2)
 
 
 def _solve_indefinite(Hb, g):
