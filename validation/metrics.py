@@ -12,7 +12,7 @@ LAMMPS runs are measured by one piece of code.  Definitions (docs/result.md):
   spans at least 20 % of the post-peak travel; None when there is none;
 * ``period_nm``: the smallest distance between primary force peaks (prominent,
   at least 80 % as high as the highest) by which the curve repeats itself;
-  None with fewer than two periods covered;
+  None with fewer than two periods covered or a force range below 1e-4 nN (round-off, eps1 = 0);
 * ``max_strain`` / ``soliton_fwhm_nm``: from the axial-strain profile at the
   first slip (the last equilibrium before it when the engine gives it);
 * ``critical_angle_deg``: angle of the detached part from the substrate at the
@@ -95,6 +95,12 @@ def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: 
     return float(np.median(window))
 
 
+#: a force curve whose whole range is below this (nN) is round-off, not a curve with a period: the superlubric
+#: slide (eps1 = 0) leaves ~1e-6 nN of solver noise, whose "peaks" are one load step apart; the engines
+#: resolve the grip force to ~1e-3 nN at best (LAMMPS net_ftol_nN 0.002, the rod's loose stop ~1.6e-3)
+FORCE_NOISE_NN = 1e-4
+
+
 def period(d: np.ndarray, f: np.ndarray, tol: float = 0.15) -> float | None:
     """Period (nm) of the controlled force in the controlled displacement, or None.
 
@@ -110,7 +116,7 @@ def period(d: np.ndarray, f: np.ndarray, tol: float = 0.15) -> float | None:
     if len(f) < 5:
         return None
     span = float(np.ptp(f))
-    if span <= 0:
+    if span <= FORCE_NOISE_NN:
         return None
     peaks, _ = find_peaks(np.concatenate([f, [-np.inf]]), prominence=0.2 * span)
     peaks = peaks[peaks < len(f)]

@@ -141,6 +141,30 @@ class Output:
             raise SceneError(f"[output] fields_every = {v!r}: must be an integer >= 1")
 
 
+def axial_period_nm(angle_deg: float, bond_nm: float) -> float:
+    """The lattice period along a ribbon axis at ``angle_deg`` from zigzag: sqrt(3) a (zigzag), 3 a (armchair);
+    sqrt(3) a, the lattice constant, for a chiral axis (its own period is longer, often far longer)."""
+    armchair = abs(((angle_deg - 30.0) + 30.0) % 60.0 - 30.0) < 1e-9
+    return (3.0 if armchair else math.sqrt(3.0)) * bond_nm
+
+
+def _check_sense(scene: "Scene") -> None:
+    """Values that are valid numbers but describe no ribbon (see docs/scene.md, "Bounds"); big ones are the
+    memory and time estimate's business (validation.budget)."""
+    r, a = scene.ribbon, scene.interface.bond_nm
+    if r.width_nm < 2.0 * a:
+        # two rows of atoms (2 a) is the narrowest ribbon the atomistic builder can cut, and below one row the
+        # continuum's interface integral across the width averages the registry over less than an atom
+        raise SceneError(f"[ribbon] width_nm = {r.width_nm!r}: narrower than two rows of atoms (2 a = "
+                         f"{2 * a:.3g} nm): no ribbon; must be >= {2 * a:.3g}")
+    period = axial_period_nm(r.angle_deg, a)
+    if r.length_nm < period:
+        # shorter than one lattice period the ribbon is a few atoms: the continuum's energy per area and the
+        # curve's period (the paper's soliton/slip picture) both lose their meaning
+        raise SceneError(f"[ribbon] length_nm = {r.length_nm!r}: shorter than one lattice period along the axis "
+                         f"({period:.3g} nm for {r.orientation}): no ribbon; must be >= {period:.3g}")
+
+
 @dataclass(frozen=True)
 class Scene:
     ribbon: Ribbon
@@ -155,6 +179,7 @@ class Scene:
     source_path: Path | None = None
 
     def __post_init__(self):
+        _check_sense(self)
         if self.loading.mode in PEEL_MODES and self.constraints.normal == "fixed":
             raise SceneError(f"[constraints] normal = 'fixed' cannot be combined with mode = {self.loading.mode!r} "
                              "(a peel moves the ribbon normal to the substrate)")

@@ -18,7 +18,11 @@ Newton method on the banded Hessian:
   Newton creeps along it for hundreds of iterations.  Such a soliton then stops
   where the remaining driving energy is below etol; it leaves through the tail
   when further loading pushes it (the paper's dynamic runs let it glide out at
-  once; the force at the grip is the same either way).
+  once; the force at the grip is the same either way).  The tolerances are the
+  options' for the paper's corrugation and shrink with it on a slide
+  (:func:`_corrugation_scale`), so that the grip force stays dE/d(delta) as
+  eps1 -> 0; on a flat landscape (eps1 = 0) the neutral rigid translations are
+  stable (:func:`_neutral_factor`).
 * Never stop on a saddle: a point with a small gradient whose Hessian is not
   positive definite is left along the eigenvector of the negative eigenvalue and
   minimisation continues, so every accepted step is a *stable* equilibrium

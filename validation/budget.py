@@ -1,0 +1,217 @@
+"""What a run will cost, before any work: memory and time estimates, and the check against the limits.
+
+``estimate(scene, engine)`` counts the problem's size from the scene alone -- the continuum rod's nodes from
+its length and mesh rule, the plate's grid, the LAMMPS system's atoms from the ribbon and substrate areas --
+without building a mesh or a system, so that ``length_nm = 1e9`` is refused in microseconds instead of
+allocating a billion nodes.  ``check_budget`` raises :class:`validation.scene.SceneError` with one line
+naming the estimate, the limit and the option that raises it.
+
+The numbers are order-of-magnitude estimates meant to refuse the absurd (a run of years, terabytes), not
+to predict a run to the second; each constant says what it was calibrated on.  The limits: memory half of
+this machine's RAM (the rest for the OS, the other processes and the estimate's own error), time 24 h.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+from continuum import closed_form as cf
+from continuum.plate import plan as plate_plan
+from continuum.ribbon import plan as rod_plan
+
+from .scene import Scene, SceneError
+
+ENGINES = ("continuum", "lammps")
+
+#: default time limit (h)
+DEFAULT_MAX_TIME_H = 24.0
+
+# --- continuum rod (continuum.ribbon) -------------------------------------------------------------------------
+#: Python + numpy + scipy + the package, before the model (measured: 53 MB max RSS after the imports); rounded up
+BASE_GB = 0.15
+#: bytes per unknown of the rod: banded Hessian (bandwidth ~3 fields x 2), the quadrature arrays of one
+#: evaluation (4 Gauss points x 3 across x ~20 float64 per point per node), the eigenvector iteration's copies.
+#: Measured 1.5 kB per unknown (the 15000 nm unconstrained slide: 46 456 unknowns, 71 MB above the
+#: imports); x2 for the slip searches' extra factorisations
+ROD_BYTES_PER_DOF = 3_000
+#: seconds per load step and node, on this machine's shared cores (2 cores, 2-3 other jobs): measured with
+#: the solver's init_path/step loop on the paper's parameters -- Fig 4 (constrained zigzag slide, 150 nm,
+#: 156 nodes) 3.0e-5, the unconstrained 150 nm slide 1.1e-4 (3.8 Newton iterations a step), 1500 / 15000 nm
+#: slides 2.3e-5 / 2.9e-5 (10-40 steps), peels L = 7 / 100 nm 1.6e-5 / 1.0e-5; rounded up from the median.
+#: Slip searches (dozens of iterations) are what makes the spread; the estimate is for refusing years, not hours
+ROD_S_PER_NODE_STEP = 5e-5
+#: refined sub-steps: the solver starts at step/16 and halves near instabilities (measured 1.1-1.3x the
+#: requested steps on the examples)
+SUBSTEP_FACTOR = 1.3
+#: a stored field snapshot (recorder StepFields: node positions, 3 displacements, strain), float64 per node;
+#: the plots read all stored snapshots back at the end
+FIELD_BYTES_PER_NODE = 5 * 8
+
+# --- continuum plate (continuum.plate) -------------------------------------------------------------------------
+#: s per load step and node at 1e4 nodes: docs/plate/README.md measures 5.2 s a smooth step at 11 025 nodes
+#: (4.7e-4 s) and 520 s for the first 0.114 nm (6.5 steps of a/8, three slips) of the b = L = 100 nm curve
+#: under load (7e-3 s): a curve is dominated by its slips, so the latter, rounded down
+PLATE_S_PER_NODE_STEP = 5e-3
+#: growth of the cost per node beyond 1e4 nodes (the sparse factorisation: N^1.11 measured, N^1.5 in theory)
+PLATE_GROWTH = 0.25
+
+# --- LAMMPS (atomistic) ----------------------------------------------------------------------------------------
+#: LAMMPS + its Python module + the builder, before the system (measured ~300 MB per rank)
+LAMMPS_BASE_GB = 0.3
+#: bytes per atom: KC neighbour lists at a 1.6 nm cutoff (~600 neighbours x 4 B, full lists, x2 skin), REBO's
+#: lists and per-atom arrays, the builder's numpy copies; rounded up
+LAMMPS_BYTES_PER_ATOM = 10_000
+#: energy + force evaluations per scene step: 30-390 over 28 recorded runs of the L = 2-5 nm scenes
+#: (median ~150; the minimiser's own count, model.force_calls / steps)
+FORCE_CALLS_PER_STEP = 150
+#: wall seconds per force call and atom, one rank: 6-8 us on a quiet core, 15-90 us on this shared machine
+#: (the same 28 runs: wall_s / force_calls / n_atoms); rounded to the loaded median
+LAMMPS_S_PER_ATOM_CALL = 2.5e-5
+#: area per carbon of the built lattice (nm^2): A0 = 3 sqrt(3) a^2 / 4 with the builder's a = 0.142 nm
+_A0_MD_NM2 = 3.0 * math.sqrt(3.0) / 4.0 * 0.142**2
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A run's cost: peak memory (GB), wall time (s) and what dominates each, with the sizes counted."""
+
+    engine: str
+    memory_gb: float
+    time_s: float
+    dominates: str
+    size: dict = field(default_factory=dict)
+
+    @property
+    def time_h(self) -> float:
+        return self.time_s / 3600.0
+
+
+def machine_memory_gb() -> float:
+    """Physical RAM of this machine (GB, 1e9 bytes)."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 1e9
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 8.0
+
+
+def default_max_memory_gb() -> float:
+    """Half of this machine's RAM: the rest for the OS, other jobs and the estimate's own error."""
+    return 0.5 * machine_memory_gb()
+
+
+def _case(scene: Scene):
+    """The continuum loading case of a scene (what the continuum engine builds), without building anything."""
+    from continuum.ribbon import Case  # noqa: PLC0415
+
+    opts = scene.continuum or {}
+    ld, r = scene.loading, scene.ribbon
+    return Case(length_nm=r.length_nm, width_nm=r.width_nm, angle_deg=r.angle_deg, mode=ld.mode,
+                end_displacement_nm=ld.end_displacement_nm, lift_nm=ld.lift_nm or 0.0,
+                lateral=scene.constraints.lateral, normal=scene.constraints.normal,
+                material=scene.material, interface=scene.interface,
+                fidelity=opts.get("fidelity", "auto"), mesh_nm=opts.get("mesh_nm", "auto"),
+                grip_rotation=opts.get("grip_rotation", "auto"), grip_nm=opts.get("grip_nm", 0.0))
+
+
+def _steps(scene: Scene) -> float:
+    """Load steps the solver takes: the requested ones (+ the lift phase of slide-lifted), refined sub-steps."""
+    ld = scene.loading
+    n = ld.end_displacement_nm / ld.step_nm + (ld.lift_nm or 0.0) / ld.step_nm
+    return SUBSTEP_FACTOR * n
+
+
+def _rod_nodes(case) -> tuple[float, str]:
+    """Nodes of the rod's mesh (the rules of continuum.ribbon.plan.mesh_for, counted instead of built)."""
+    L = case.length_nm
+    if case.mesh_nm != "auto":
+        h = float(case.mesh_nm)
+        return math.ceil(L / h) + 1.0, f"mesh_nm = {h:g}"
+    lz = cf.lambda_z(case.interface, case.material)
+    lx = cf.lambda_x(case.interface, case.material)
+    h_peel = rod_plan.PEEL_H_OVER_LAMBDA_Z * lz
+    h_slide = min(rod_plan.SLIDE_H_OVER_LAMBDA_X * lx, L / 20.0)
+    if case.mode == "peel":
+        h = min(h_peel, L / 20.0)
+        return math.ceil(L / h) + 1.0, f"mesh {h:.3g} nm (lambda_z/5)"
+    if case.mode == "slide":
+        return math.ceil(L / h_slide) + 1.0, f"mesh {h_slide:.3g} nm (min(lambda_x/5, L/20))"
+    lift = case.end_displacement_nm if case.mode == "peel-fixed" else case.lift_nm
+    extra = case.end_displacement_nm if case.mode == "slide-lifted" else 0.0
+    fine = min(L, rod_plan.DETACHED_PER_LIFT * lift + rod_plan.FRONT_MARGIN_NM + extra)
+    h_fine = min(h_peel, h_slide)
+    # + the x1.25 grading between the two spacings: ~log(h_slide/h_fine)/log(1.25) nodes
+    grading = math.log(max(h_slide / h_fine, 1.0)) / math.log(1.25)
+    return math.ceil(fine / h_fine + (L - fine) / h_slide + grading) + 1.0, (f"graded mesh {h_fine:.3g} nm over {fine:.3g} nm, "
+                                                                   f"{h_slide:.3g} nm elsewhere")
+
+
+def _continuum(scene: Scene) -> Estimate:
+    case = _case(scene)
+    steps = _steps(scene)
+    stored = steps / scene.output.fields_every
+    use_plate = (case.fidelity == "plate" or
+                 (case.fidelity == "auto" and plate_plan.auto_choice(case)[0]))
+    if use_plate:
+        g, _ = plate_plan.grid_of(case)
+        n = float(g.n_nodes)
+        mem = BASE_GB + (plate_plan.memory_estimate_bytes(int(n)) + stored * n * FIELD_BYTES_PER_NODE) / 1e9
+        t = steps * n * PLATE_S_PER_NODE_STEP * max(1.0, n / 1e4) ** PLATE_GROWTH
+        what = (f"plate: {n:.3g} nodes ({g.nx + 1} x {g.ny + 1}, cells {g.hx:.3g} nm) x {steps:.3g} load steps "
+                f"(step_nm = {scene.loading.step_nm:g})")
+        return Estimate("continuum", mem, t, what, {"fidelity": "plate", "nodes": n, "steps": steps})
+    n, mesh = _rod_nodes(case)
+    n_fields = len(rod_plan.fields_for(case)[0])
+    dofs = n * n_fields
+    mem = BASE_GB + (dofs * ROD_BYTES_PER_DOF + stored * n * FIELD_BYTES_PER_NODE) / 1e9
+    t = steps * n * ROD_S_PER_NODE_STEP
+    what = (f"rod: {n:.3g} nodes x {n_fields} fields ({mesh}, length_nm = {case.length_nm:g}) x {steps:.3g} "
+            f"load steps (step_nm = {scene.loading.step_nm:g})")
+    return Estimate("continuum", mem, t, what, {"fidelity": "rod", "nodes": n, "dofs": dofs, "steps": steps})
+
+
+def _lammps(scene: Scene, ranks: int) -> Estimate:
+    r, ld = scene.ribbon, scene.loading
+    opts = scene.atomistic or {}
+    cutoff = float(opts.get("cutoff_nm", 1.6))
+    margin = float(opts.get("substrate_margin_nm", 0.2))
+    # the substrate covers the footprint grown by cutoff + margin + the planned travel (atomistic.build)
+    lat = 0.0 if scene.constraints.lateral == "fixed" else 0.3
+    travel = 0.0 if ld.mode in ("peel", "peel-fixed") else ld.end_displacement_nm + 0.1
+    carbons = r.length_nm * r.width_nm / _A0_MD_NM2
+    hydrogens = 2.0 * r.length_nm / 0.2 if opts.get("edges", "hydrogen") == "hydrogen" else 0.0
+    sub = ((r.length_nm + 2 * (cutoff + margin + travel)) * (r.width_nm + 2 * (cutoff + margin + lat))
+           / _A0_MD_NM2)
+    atoms = carbons + hydrogens + sub
+    steps = ld.end_displacement_nm / ld.step_nm + (ld.lift_nm or 0.0) / ld.step_nm
+    calls = steps * FORCE_CALLS_PER_STEP
+    mem = ranks * LAMMPS_BASE_GB + atoms * LAMMPS_BYTES_PER_ATOM / 1e9
+    t = calls * atoms * LAMMPS_S_PER_ATOM_CALL / max(ranks, 1)
+    what = (f"lammps: {atoms:.3g} atoms ({carbons + hydrogens:.3g} ribbon, {sub:.3g} substrate; length_nm = "
+            f"{r.length_nm:g}, width_nm = {r.width_nm:g}) x ~{calls:.3g} force calls ({steps:.3g} steps)")
+    return Estimate("lammps", mem, t, what, {"atoms": atoms, "force_calls": calls, "steps": steps})
+
+
+def estimate(scene: Scene, engine: str = "continuum", *, ranks: int = 1) -> Estimate:
+    """Memory and time of running ``scene`` on ``engine`` ("continuum" or "lammps"; ``ranks`` MPI ranks)."""
+    if engine == "continuum":
+        return _continuum(scene)
+    if engine == "lammps":
+        return _lammps(scene, ranks)
+    raise SceneError(f"engine {engine!r}: allowed {', '.join(ENGINES)}")
+
+
+def check_budget(scene: Scene, engine: str = "continuum", *, max_memory_gb: float | None = None,
+                 max_time_h: float | None = None, ranks: int = 1) -> Estimate:
+    """The estimate, or SceneError (one line) when it exceeds a limit (defaults: half the RAM, 24 h)."""
+    est = estimate(scene, engine, ranks=ranks)
+    mem_limit = default_max_memory_gb() if max_memory_gb is None else float(max_memory_gb)
+    time_limit = DEFAULT_MAX_TIME_H if max_time_h is None else float(max_time_h)
+    if est.memory_gb > mem_limit:
+        raise SceneError(f"{scene.name}: the {engine} run needs ~{est.memory_gb:.3g} GB (limit {mem_limit:.3g} GB; "
+                         f"raise it with --max-memory-gb): {est.dominates}")
+    if est.time_h > time_limit:
+        raise SceneError(f"{scene.name}: the {engine} run needs ~{est.time_h:.3g} h (limit {time_limit:.3g} h; "
+                         f"raise it with --max-time-h): {est.dominates}")
+    return est
