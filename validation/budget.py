@@ -143,8 +143,8 @@ def _rod_nodes(case) -> tuple[float, str]:
     h_fine = min(h_peel, h_slide)
     # + the x1.25 grading between the two spacings: ~log(h_slide/h_fine)/log(1.25) nodes
     grading = math.log(max(h_slide / h_fine, 1.0)) / math.log(1.25)
-    return math.ceil(fine / h_fine + (L - fine) / h_slide + grading) + 1.0, (f"graded mesh {h_fine:.3g} nm over {fine:.3g} nm, "
-                                                                   f"{h_slide:.3g} nm elsewhere")
+    n = math.ceil(fine / h_fine + (L - fine) / h_slide + grading) + 1.0
+    return n, f"graded mesh {h_fine:.3g} nm over {fine:.3g} nm, {h_slide:.3g} nm elsewhere"
 
 
 def _continuum(scene: Scene) -> Estimate:
