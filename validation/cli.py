@@ -91,10 +91,11 @@ def cmd_run(args) -> int:
     from .scene import load_scene  # noqa: PLC0415
     scene = load_scene(args.scene)
     _check_out_dir(args.out)
-    check(scene, args.engine)   # the engine's own limits, before the output folder is touched
+    limits = {"max_memory_gb": args.max_memory_gb, "max_time_h": args.max_time_h, "ranks": _mpi_size()}
+    check(scene, args.engine, **limits)   # engine limits, memory and time, before the output folder is touched
     writer = _mpi_rank() == 0
     result = run(scene, args.engine, args.out, resume=args.resume, progress=not args.no_progress and writer,
-                 writer=writer)
+                 writer=writer, limits=limits)
     if writer:
         m, model = result["metrics"], result["model"]
         n = len(result["curve"]["end_displacement_nm"])
@@ -143,6 +144,14 @@ def _mpi_rank() -> int:
         if var in os.environ:
             return int(os.environ[var])
     return 0
+
+
+def _mpi_size() -> int:
+    import os  # noqa: PLC0415
+    for var in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE"):
+        if var in os.environ:
+            return max(1, int(os.environ[var]))
+    return 1
 
 
 def cmd_build(args) -> int:
@@ -230,6 +239,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true", help="continue the unfinished run in DIR (DIR/.running) from "
                    "its last checkpoint; refused, naming what changed, if the scene changed")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--max-memory-gb", type=_positive_float("--max-memory-gb"), default=None, metavar="GB",
+                   help="refuse a run estimated to need more memory (default: half this machine's RAM)")
+    r.add_argument("--max-time-h", type=_positive_float("--max-time-h"), default=None, metavar="H",
+                   help="refuse a run estimated to take longer (default 24 h)")
     r.set_defaults(func=cmd_run)
 
     c = sub.add_parser("compare", help="run a scene with the continuum and LAMMPS engines on matched terms")

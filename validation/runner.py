@@ -233,15 +233,20 @@ class RunFolder:
 
 # --- the run -----------------------------------------------------------------------------------------------------
 
-def check(scene: Scene, engine_name: str) -> None:
-    """Every check of a scene for an engine that needs no output folder (SceneError with one line)."""
+def check(scene: Scene, engine_name: str, *, max_memory_gb: float | None = None, max_time_h: float | None = None,
+          ranks: int = 1):
+    """Every check of a scene for an engine that needs no output folder (SceneError with one line): the engine's
+    own limits, then the memory and time estimate against its limits (``validation.budget``); returns the
+    estimate."""
+    from .budget import check_budget  # noqa: PLC0415
     from .engines import engine as get_engine  # noqa: PLC0415
     get_engine(engine_name).check(scene)
+    return check_budget(scene, engine_name, max_memory_gb=max_memory_gb, max_time_h=max_time_h, ranks=ranks)
 
 
 def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = False, progress: bool = True,
         writer: bool = True, staging: bool = True, plots: bool = True,
-        checkpoint_interval_s: float = 1.0) -> dict:
+        checkpoint_interval_s: float = 1.0, limits: dict | None = None) -> dict:
     """Run a scene with an engine into ``out_dir``; returns the result (what result.json holds).
 
     staging: write into ``out_dir/.running`` and replace the previous run when finished (the CLI); False writes
@@ -250,10 +255,11 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     checkpoint_interval_s: a checkpoint is written every ``checkpoint_every`` steps but not sooner than this after
     the previous one (and at the end): a kill costs at most about a second of a fast run, and a sub-second
     continuum run does not spend its time in fsync.
+    limits: ``max_memory_gb``, ``max_time_h``, ``ranks`` for the estimate (``check``); defaults half the RAM, 24 h.
     """
     from .engines import engine as get_engine  # noqa: PLC0415
     eng = get_engine(engine_name)
-    eng.check(scene)
+    est = check(scene, engine_name, **(limits or {}))
     manifest = {"schema": "gnrvdw.run/1", "engine": engine_name, "key": eng.resume_key(scene),
                 "scene": scene.to_dict()}
     folder = RunFolder(out_dir, writer)
@@ -335,7 +341,8 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
             if bar is not None:
                 bar.close()
         recorder.extra_metrics = extra
-        model = {**model, "resumed_from_steps": _resumes(work, resumed_from, writer)}
+        model = {**model, "resumed_from_steps": _resumes(work, resumed_from, writer),
+             "estimate": {"memory_GB": est.memory_gb, "time_s": est.time_s, "dominates": est.dominates}}
         result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots)
         if staging:
             folder.publish()
