@@ -103,16 +103,8 @@ def default_max_memory_gb() -> float:
 
 def _case(scene: Scene):
     """The continuum loading case of a scene (what the continuum engine builds), without building anything."""
-    from continuum.ribbon import Case  # noqa: PLC0415
-
-    opts = scene.continuum or {}
-    ld, r = scene.loading, scene.ribbon
-    return Case(length_nm=r.length_nm, width_nm=r.width_nm, angle_deg=r.angle_deg, mode=ld.mode,
-                end_displacement_nm=ld.end_displacement_nm, lift_nm=ld.lift_nm or 0.0,
-                lateral=scene.constraints.lateral, normal=scene.constraints.normal,
-                material=scene.material, interface=scene.interface,
-                fidelity=opts.get("fidelity", "auto"), mesh_nm=opts.get("mesh_nm", "auto"),
-                grip_rotation=opts.get("grip_rotation", "auto"), grip_nm=opts.get("grip_nm", 0.0))
+    from .engines.continuum_engine import case_of  # noqa: PLC0415
+    return case_of(scene)
 
 
 def _steps(scene: Scene) -> float:
@@ -196,7 +188,11 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
 def estimate(scene: Scene, engine: str = "continuum", *, ranks: int = 1) -> Estimate:
     """Memory and time of running ``scene`` on ``engine`` ("continuum" or "lammps"; ``ranks`` MPI ranks)."""
     if engine == "continuum":
-        return _continuum(scene)
+        from continuum import ParameterError  # noqa: PLC0415
+        try:
+            return _continuum(scene)
+        except ParameterError as exc:     # a case the continuum cannot build (e.g. a fidelity without a needed field)
+            raise SceneError(str(exc)) from None
     if engine == "lammps":
         return _lammps(scene, ranks)
     raise SceneError(f"engine {engine!r}: allowed {', '.join(ENGINES)}")
