@@ -145,6 +145,21 @@ class Interactions:
                 f"pair_coeff * * kolmogorov/crespi/full {kc_file} C {h_kc} C"] \
             + (["pair_coeff 2 3 none"] if h_kc == "NULL" else [])    # ribbon H - substrate: no sub-style acts
 
+    def intralayer_commands(self, has_hydrogen: bool) -> list[str]:
+        """The intralayer potential alone (the substrate is an external field, ``substrate_field``)."""
+        intra_file, _ = self.files()
+        style, _, elements = INTRALAYER[self.intralayer]
+        if has_hydrogen and "H" not in elements:
+            raise AtomisticSetupError(f"intralayer = {self.intralayer!r} has no hydrogen parameters; "
+                                      "use edges = 'bare' or intralayer = 'rebo'/'airebo'")
+        if has_hydrogen and self.hydrogen_interlayer:
+            raise AtomisticSetupError("hydrogen_interlayer needs the explicit substrate: the substrate field acts "
+                                      "on carbons only")
+        h = "H" if has_hydrogen else "C"
+        # substrate atoms (type 3), if any are kept, interact with nothing
+        return [f"pair_style hybrid/overlay {style}", f"pair_coeff * * {style.split()[0]} {intra_file} C {h} NULL",
+                "pair_coeff * 3 none"]
+
 
 @dataclass(frozen=True)
 class Minimiser:
@@ -355,11 +370,16 @@ class RibbonSimulation:
     """
 
     def __init__(self, system: System, interactions: Interactions = Interactions(), *,
-                 workdir: str | Path | None = None, log: str | None = None, screen: bool = False):
+                 workdir: str | Path | None = None, log: str | None = None, screen: bool = False,
+                 substrate_field=None):
+        """substrate_field: an :class:`~atomistic.substrate_field.SubstrateField` in the ribbon frame (see
+        ``substrate_field.for_system``): the substrate is that analytic field acting on the ribbon's carbons
+        instead of KC with substrate atoms (the system then normally has none; any it has feel nothing)."""
         self.system = system
         self.interactions = interactions
         has_h = bool((system.ribbon & (system.symbols == "H")).any())
-        pair = interactions.pair_commands(has_h)       # checks files before LAMMPS starts
+        # checks files before LAMMPS starts
+        pair = interactions.pair_commands(has_h) if substrate_field is None else interactions.intralayer_commands(has_h)
         self.lmp = new_lammps(screen=screen, log=log)
         self.rank = int(self.lmp.extract_setting("world_rank"))
         self.nprocs = int(self.lmp.extract_setting("world_size"))
@@ -385,7 +405,7 @@ class RibbonSimulation:
         cmds = ["units metal", "dimension 3", f"boundary {boundary}", "atom_style full",
                 "atom_modify map array sort 0 0.0", "newton on", f"read_data {data}", *pair,
                 f"group ribbon id {_ranges(groups['ribbon'])}",
-                f"group substrate id {_ranges(groups['substrate'])}",
+                (f"group substrate id {_ranges(groups['substrate'])}" if groups["substrate"] else "group substrate empty"),
                 f"group grip id {_ranges(groups['grip'])}",
                 f"group tail id {_ranges(groups['tail'])}",
                 *([f"group midline id {_ranges(groups['midline'])}"] if groups.get("midline") else []),
@@ -396,6 +416,15 @@ class RibbonSimulation:
         cmds += ["fix freeze substrate setforce 0.0 0.0 0.0",
                  "thermo_style custom step pe fnorm fmax", "thermo_modify norm no lost error"]
         self.commands(cmds)
+        self.field = None
+        if substrate_field is not None:
+            # defined before the run's fixes, so the grip's setforce reads the field's force too
+            from .substrate_field import LammpsField  # noqa: PLC0415
+
+            on = np.zeros(self.n_atoms + 1, bool)          # by atom ID: the ribbon's carbons
+            on[1:] = system.ribbon & (system.symbols == "C")
+            self.command("group dcfield type 1")
+            self.field = LammpsField(self.lmp, substrate_field, on, "dcfield")
 
     # --- plumbing -------------------------------------------------------------------
     def command(self, cmd: str) -> None:

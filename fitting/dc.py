@@ -300,3 +300,105 @@ def bilayer_shells_meV(W: AtomMonolayer, z_A, n_shells: int, grid: int = 36):
             U[iz, k] = 2.0 * C[g2 == lev].mean()
         e_ab[iz] = float(W.stacking_meV_per_atom("AB", zz))
     return e_ab, U, levels
+
+
+# --- the per-atom field as a Fourier series (atomistic.substrate_field) ---------------------------------------
+
+#: heights of the z-samples (Angstrom): dense where the ribbon sits (the repulsive wall and the minimum), coarser
+#: where W and its corrugation are smooth; the last one is the cutoff (W = 0 beyond)
+FIELD_Z_STEPS_A = ((2.2, 0.02), (6.0, 0.05), (10.0, 0.1))
+
+
+def field_heights_A(rcut_A: float) -> np.ndarray:
+    """(nz,) the sample heights of :func:`substrate_field_mapping` up to rcut_A (see FIELD_Z_STEPS_A)."""
+    edges = [z for z, _ in FIELD_Z_STEPS_A] + [rcut_A]
+    parts = []
+    for (lo, h), hi in zip(FIELD_Z_STEPS_A, edges[1:]):
+        if hi > lo:
+            n = max(int(math.ceil((hi - lo) / h - 1e-9)), 1)
+            parts.append(np.linspace(lo, hi, n + 1)[:-1])
+    return np.append(np.concatenate(parts), rcut_A)
+
+
+def _orbit_key(g: np.ndarray) -> tuple:
+    """A label of g's orbit under the sheet's point group about a hexagon centre (6-fold rotations, mirrors)."""
+    imgs = []
+    for k in range(6):
+        c, s = math.cos(k * math.pi / 3), math.sin(k * math.pi / 3)
+        for mx in (1.0, -1.0):
+            imgs.append((round(c * mx * g[0] - s * g[1], 6), round(s * mx * g[0] + c * g[1], 6)))
+    return min(imgs)
+
+
+def substrate_field_mapping(W: AtomMonolayer, grid: int = 24, tol_meV: float = 1e-6, z_check_A: float = 2.8,
+                            z_A=None) -> dict:
+    """The numbers of :class:`atomistic.substrate_field.SubstrateField` for the atom-monolayer energy W_DC.
+
+    At each height a ``grid`` x ``grid`` sampling of the primitive cell gives the Fourier coefficients c_G(z)
+    of W_DC (real: W is even about the hexagon centre at the origin); W = c_0 + sum over one of each +-G of
+    2 c_G cos(G . r).  The vectors are grouped into orbits of the point group (the shells |G|^2 = const, but
+    |G|^2 = 49 G1^2 holds two orbits); an orbit is kept when its largest contribution above z_check_A,
+    max |2 c_G| times its number of half-star vectors, exceeds tol_meV, and only orbits lying wholly inside
+    the grid's frequencies are used (24 x 24: |G|^2 <~ 90 G1^2; KC's are < 1e-6 meV beyond ~40 G1^2 at 2.8 A).
+    Returns plain lists (eV, Angstrom), the sheet's frame (x zigzag, hexagon centre at the origin).
+    """
+    if not isinstance(grid, int) or grid < 8 or grid % 2:
+        raise FitError(f"grid = {grid!r}: must be an even integer >= 8")
+    z = field_heights_A(W.variant.rcut_A) if z_A is None else np.asarray(z_A, float)
+    L = lattice_vectors_A(W.bond_A)
+    i, j = np.meshgrid(np.arange(grid), np.arange(grid), indexing="ij")
+    d = (i[..., None] * L[0] + j[..., None] * L[1]) / grid
+    E = W.energy_meV(d[..., 0][None], d[..., 1][None], z[:, None, None])      # (nz, grid, grid)
+    C = np.fft.fft2(E, axes=(1, 2)) / grid**2
+    imag = float(np.abs(C.imag).max())
+    if imag > 1e-8 * max(float(np.abs(C.real).max()), 1.0):
+        raise FitError(f"the field is not even about the hexagon centre (imaginary Fourier part {imag:.2e} meV)")
+    C = C.real
+    B = 2.0 * math.pi * np.linalg.inv(L).T            # rows b1, b2: b_k . a_l = 2 pi delta_kl
+    m = np.fft.fftfreq(grid, 1.0 / grid).round().astype(int)
+    orbits: dict = {}
+    for a in range(grid):
+        for b in range(grid):
+            if m[a] == 0 and m[b] == 0:
+                continue
+            g = m[a] * B[0] + m[b] * B[1]
+            orbits.setdefault(_orbit_key(g), []).append((a, b, g))
+    half = grid // 2
+    G1 = 4.0 * math.pi / (3.0 * W.bond_A)
+    keep = z >= z_check_A
+    shells = []
+    for key, members in orbits.items():
+        # the orbit's 6 or 12 images must all be frequencies of the grid (else the star is cut by aliasing)
+        n_img = len({(round(float(g[0]), 6), round(float(g[1]), 6)) for _, _, g in members})
+        want = len({tuple(v) for v in _orbit_images(members[0][2])})
+        if n_img != want or any(abs(m[a]) >= half or abs(m[b]) >= half for a, b, _ in members):
+            continue
+        c = np.mean([C[:, a, b] for a, b, _ in members], axis=0)       # equal over the orbit (symmetry)
+        hs = [g for _, _, g in members if g[0] > 1e-9 or (abs(g[0]) <= 1e-9 and g[1] > 0)]
+        amp = 2.0 * c
+        if float(np.abs(amp[keep]).max()) * len(hs) <= tol_meV:
+            continue
+        shells.append((float(np.dot(hs[0], hs[0])) / G1**2, amp, hs))
+    shells.sort(key=lambda t: t[0])
+    g_list, g_shell = [], []
+    for k, (_, _, hs) in enumerate(shells):
+        g_list += [list(map(float, g)) for g in hs]
+        g_shell += [k] * len(hs)
+    amp = np.column_stack([s[1] for s in shells]) if shells else np.zeros((len(z), 0))
+    v = W.variant
+    return {"format": "gnrvdw substrate field 1", "z_A": z.tolist(), "w0_eV": (1e-3 * C[:, 0, 0]).tolist(),
+            "amp_eV": (1e-3 * amp).tolist(), "g_per_A": g_list, "g_shell": g_shell, "origin_A": [0.0, 0.0],
+            "lattice_A": L.tolist(), "bond_A": W.bond_A,
+            "info": {"kc_source": W.kc.source, "variant": v.name, "rcut_A": v.rcut_A, "taper": v.taper,
+                     "grid": grid, "tol_meV": tol_meV, "z_check_A": z_check_A,
+                     "shells_G2_over_G1sq": [round(s[0], 6) for s in shells],
+                     "frame": "sheet: x zigzag, hexagon centre at the origin, sheet at z = 0"}}
+
+
+def _orbit_images(g: np.ndarray) -> np.ndarray:
+    out = []
+    for k in range(6):
+        c, s = math.cos(k * math.pi / 3), math.sin(k * math.pi / 3)
+        for mx in (1.0, -1.0):
+            out.append((round(c * mx * g[0] - s * g[1], 6), round(s * mx * g[0] + c * g[1], 6)))
+    return np.array(sorted(set(out)))

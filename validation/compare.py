@@ -131,6 +131,28 @@ def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: 
     return ip, f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
 
 
+def fitted_substrate_field(kc_file: Path, cutoff_nm: float, taper: bool) -> tuple[dict, str]:
+    """The substrate field of the atomistic-dc fidelity (``fitting.dc.substrate_field_mapping``) for a KC file as
+    pair kolmogorov/crespi/full runs it (same cutoff and taper); (the field's mapping, source).
+
+    Cached like the fits (~10 s to compute, ~150 kB of JSON); no bundled copy seeds it."""
+    rcut_A = 10.0 * cutoff_nm
+    code = source_hash(["fitting/dc.py", "fitting/kc.py"])
+    key = f"substrate_field_{kc_file.name}_{_sha(kc_file)}_rc{rcut_A:g}_t{int(bool(taper))}_{code}"
+    cached = cache_dir() / "fits" / key / "substrate_field.json"
+    if not cached.is_file():
+        from fitting.dc import AtomMonolayer, make_variant, substrate_field_mapping  # noqa: PLC0415
+        from fitting.kc import read_kc_file  # noqa: PLC0415
+
+        W = AtomMonolayer(read_kc_file(kc_file), make_variant("lammps", rcut_A=rcut_A, taper=bool(taper)))
+        mapping = substrate_field_mapping(W)
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(cached, json.dumps(mapping) + "\n")
+        (cached.parent / "source.txt").write_text(f"fitting.dc.substrate_field_mapping of {kc_file} "
+                                                  f"(lammps variant, rcut {rcut_A:g} A, taper {int(bool(taper))})\n")
+    return json.loads(cached.read_text()), f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
+
+
 def fitted_material(intralayer: str, intralayer_file: Path, *, progress: bool = False) -> tuple[MaterialParams, str]:
     """Et, nu, D of the MD ribbon's intralayer potential; (params, source)."""
     key = (f"elastic_{intralayer}_{intralayer_file.name}_{_sha(intralayer_file)}_"

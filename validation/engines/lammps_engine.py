@@ -9,6 +9,11 @@
                     passivate the edges -- KC's C-H repulsion acts only along the normals, so a tilted edge H
                     falls into the substrate (see atomistic.lammps_run.Interactions.hydrogen_interlayer)
   cutoff_nm         1.6      KC cutoff
+  substrate         "atoms" (default): the rigid substrate's atoms, KC between the layers | "dc": no substrate
+                    atoms, the ribbon's carbons in the analytic field of the flat rigid sheet (atomistic-dc:
+                    atomistic.substrate_field, its numbers from fitting.dc for the same KC file, cutoff and taper,
+                    cached like the fits); exact for a flat ribbon, it ignores the ribbon's normals in KC's
+                    repulsion; one MPI rank, no hydrogen_interlayer
   taper             true     KC Tap(r) smoothing (see atomistic.lammps_run.Interactions: off, CG
                              stalls near 1e-3 eV/A and runs are not reproducible; on, the adhesion
                              is ~15 % weaker than untapered KC at 1.6 nm)
@@ -57,12 +62,13 @@ from atomistic.errors import AtomisticSetupError, LammpsRunError
 from atomistic.lammps_loader import lammps_module
 from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
                                   RibbonSimulation, kc_equilibrium_spacing_nm)
+from atomistic.substrate_field import SubstrateField, for_system, without_substrate
 from continuum.loading import mode
 from validation.scene import SceneError
 
 DEFAULTS = {
     "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
-    "cutoff_nm": 1.6,
+    "cutoff_nm": 1.6, "substrate": "atoms",
     "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
     "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
@@ -71,7 +77,7 @@ DEFAULTS = {
     "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2,
     "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001,
 }
-_CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"),
+_CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"), "substrate": ("atoms", "dc"),
             "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none"),
             "line_search": ("quadratic", "backtrack", "forcezero"), "predictor": ("none", "secant", "quadratic")}
 _INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
@@ -170,6 +176,9 @@ def check(scene) -> None:
     if scene.loading.step_nm > opts["max_step_nm"]:
         raise SceneError(f"[loading] step_nm = {scene.loading.step_nm!r}: the atomistic engine needs "
                          f"<= [atomistic] max_step_nm = {opts['max_step_nm']!r} (a larger rigid grip jump breaks bonds)")
+    if opts["substrate"] == "dc" and opts["hydrogen_interlayer"]:
+        raise SceneError("[atomistic] substrate = 'dc' acts on the ribbon's carbons only: it needs "
+                         "hydrogen_interlayer = false")
     if opts["adaptive_steps"] and opts["adaptive_max_step_nm"] > opts["max_step_nm"]:
         raise SceneError(f"[atomistic] adaptive_max_step_nm = {opts['adaptive_max_step_nm']!r}: must be "
                          f"<= max_step_nm = {opts['max_step_nm']!r}")
@@ -241,6 +250,15 @@ def _fields(ref_c, x_c, bin_nm):
     return StepFields(f.s_nm, f.u_nm, f.axial_strain)
 
 
+def _substrate_field(opts: dict, system):
+    """(the SubstrateField in the run's ribbon frame, where its numbers came from) for substrate = 'dc'."""
+    from validation.compare import fitted_substrate_field  # noqa: PLC0415
+
+    kc = _interactions(opts).files()[1]
+    mapping, source = fitted_substrate_field(kc, float(opts["cutoff_nm"]), bool(opts["taper"]))
+    return for_system(SubstrateField.from_mapping(mapping), system.angle_deg, system.bond_nm), source
+
+
 def open_session(scene, workdir: Path, *, writer: bool = True) -> "Session":
     return Session(scene, Path(workdir), writer)
 
@@ -257,7 +275,15 @@ class Session:
             inter, mini, self.loading = _interactions(opts), _minimiser(opts), _loading(scene)
         except AtomisticSetupError as exc:
             raise SceneError(f"[atomistic] {exc}") from None
-        self.sim = RibbonSimulation(system, inter, workdir=workdir / "lammps")
+        field = None
+        self.field_source = None
+        if opts["substrate"] == "dc":
+            field, self.field_source = _substrate_field(opts, system)
+            system = self.system = without_substrate(system)
+        try:
+            self.sim = RibbonSimulation(system, inter, workdir=workdir / "lammps", substrate_field=field)
+        except AtomisticSetupError as exc:
+            raise SceneError(f"[atomistic] {exc}") from None
         self.writer = bool(writer) and self.sim.writer
         self.qs = QuasiStaticRun(self.sim, self.loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
                                  start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
@@ -326,9 +352,13 @@ class Session:
                            + ("" if len(loading.prescribed) == 3 else "; free (rigid, fix aveforce): "
                               + ", ".join(c for c in ("axial", "lateral", "normal") if c not in loading.prescribed))
                            + (f"; lifted to {loading.lift_nm:g} nm (all held) first" if loading.lift_nm else ""))
+        dc = opts["substrate"] == "dc"
         model = {
-            "fidelity": "atomistic: REBO-family ribbon on a rigid graphene substrate, Kolmogorov-Crespi between "
-                        "the layers, quasi-static energy minimisation per load step",
+            "fidelity": ("atomistic-dc: REBO-family ribbon in the analytic field of a flat rigid graphene sheet "
+                         "(Kolmogorov-Crespi summed over the sheet, Fourier series; the ribbon's normals taken "
+                         "along z), quasi-static energy minimisation per load step" if dc else
+                         "atomistic: REBO-family ribbon on a rigid graphene substrate, Kolmogorov-Crespi between "
+                         "the layers, quasi-static energy minimisation per load step"),
             "fields": ["s_nm", "u_nm", "axial_strain"],
             "dofs": int(3 * len(sim.ribbon_idx)),
             "mesh_nm": float(self.bin_nm),
@@ -340,7 +370,10 @@ class Session:
             "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
                            "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
                            "taper": opts["taper"], "edges": opts["edges"],
-                           "hydrogen_interlayer": opts["hydrogen_interlayer"]},
+                           "hydrogen_interlayer": opts["hydrogen_interlayer"], "substrate": opts["substrate"],
+                           **({"substrate_field": {"source": self.field_source, "shells": sim.field.field.n_shells,
+                                                   "vectors": int(len(sim.field.field.g_per_A)),
+                                                   "callbacks": sim.field.calls}} if dc else {})},
             "minimiser": {**qs.describe(), "max_net_residual_force_nN": self.max_net},
             "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
                       "ftol_eV_per_nm": opts["start_ftol_eV_per_nm"] or opts["ftol_eV_per_nm"],
