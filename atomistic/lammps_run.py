@@ -423,8 +423,12 @@ class RibbonSimulation:
 
             on = np.zeros(self.n_atoms + 1, bool)          # by atom ID: the ribbon's carbons
             on[1:] = system.ribbon & (system.symbols == "C")
-            self.command("group dcfield type 1")
-            self.field = LammpsField(self.lmp, substrate_field, on, "dcfield")
+            try:
+                self.command("group dcfield type 1")
+                self.field = LammpsField(self.lmp, substrate_field, on, "dcfield")
+            except Exception:
+                self.close()
+                raise
 
     # --- plumbing -------------------------------------------------------------------
     def command(self, cmd: str) -> None:

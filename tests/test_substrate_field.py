@@ -181,3 +181,24 @@ def test_tiny_slide_follows_full_kc(tmp_path, monkeypatch):
     assert abs(dc.max() - peak) / peak < 0.12
     assert np.abs(dc - full).max() / peak < 0.12
     assert np.argmax(dc) == np.argmax(full)
+
+
+def test_scene_options():
+    from validation.engines import lammps_engine
+    from validation.scene import SceneError
+
+    assert lammps_engine.parse_options({})["substrate"] == "atoms"
+    assert lammps_engine.parse_options({"substrate": "dc"})["substrate"] == "dc"
+    with pytest.raises(SceneError, match="substrate = 'field'"):
+        lammps_engine.parse_options({"substrate": "field"})
+
+
+def test_dc_needs_carbon_only_interface(tmp_path):
+    from validation.engines import lammps_engine
+    from validation.scene import SceneError, load_scene
+
+    path = tmp_path / "s.toml"
+    path.write_text(textwrap.dedent(SLIDE) + 'substrate = "dc"\nhydrogen_interlayer = true\n'
+                    'interlayer_file = "CH_taper.KC"\n')
+    with pytest.raises(SceneError, match="hydrogen_interlayer = false"):
+        lammps_engine.check(load_scene(path))

@@ -1,0 +1,143 @@
+"""Benchmark of the atomistic-dc fidelity ([atomistic] substrate = "dc") against full KC on the L = 5 nm scenes.
+
+Prints, on the same machine in one run:
+  * the cost of one force call (energy + forces, ``run 0``, np = 1, median of ``--repeat`` x 5) of the scene's
+    built system with the substrate's atoms and KC, and with the substrate field instead (no substrate atoms);
+  * per scene, both ways through the CLI (``gnrvdw run --engine lammps``, the engine's defaults otherwise): force
+    calls, wall per curve, wall per force call inside the runs, and the error of the dc curve against full KC --
+    peak force, max |dF| of the controlled force at the shared displacements, the slips.
+
+    nice -n 5 python benchmarks/bench_lammps_dc.py [--scenes zz_c,peel] [--end-nm 0.15] [--peel-end-nm 0.3]
+                                                   [--step-nm 0.0125] [--out DIR]
+
+The scenes are benchmarks/bench_lammps.py's (the examples/ files), shortened to ``--end-nm`` (``--peel-end-nm``)
+with steps of ``--step-nm``: a quick look, not the full curves.  The field itself is computed once and cached
+(GNRVDW_CACHE); the first dc run of a fresh cache spends ~10 s on it, which the wall of that run includes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import statistics
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(HERE))
+
+import bench_lammps  # noqa: E402  (the scene runner and the curve comparison)
+
+WAYS = {"full": {"substrate": "atoms"}, "dc": {"substrate": "dc"}}
+
+
+def force_call_costs(name: str, repeat: int) -> dict:
+    """Median wall of one force call of the scene's system, full KC and dc (np = 1)."""
+    from atomistic.lammps_run import RibbonSimulation
+    from atomistic.substrate_field import without_substrate
+    from validation.engines import lammps_engine
+    from validation.scene import load_scene
+
+    scene = load_scene(ROOT / "examples" / bench_lammps.SCENES[name])
+    opts = lammps_engine._resolved(scene)
+    system = lammps_engine.system_for(scene, opts)
+    inter = lammps_engine._interactions(opts)
+    field, _ = lammps_engine._substrate_field(opts, system)
+    out = {"ribbon_atoms": int(system.ribbon.sum()), "substrate_atoms": int(system.substrate.sum())}
+    for way, (sysm, fld) in (("full", (system, None)), ("dc", (without_substrate(system), field))):
+        with RibbonSimulation(sysm, inter, substrate_field=fld) as sim:
+            out[f"{way}_ms"] = 1e3 * statistics.median(sim.force_call_s(5) for _ in range(repeat))
+    out["ratio"] = out["full_ms"] / out["dc_ms"]
+    return out
+
+
+def curve_error(full: dict, dc: dict) -> dict:
+    """dc - full at the displacements both curves hold (the same grid: matched by value, so the refined start
+    steps, shorter than the scene step, count too): peak (relative), max |dF|, slips within one scene step."""
+    d_f, d_d = np.asarray(full["d_nm"]), np.asarray(dc["d_nm"])
+    f_f, f_d = np.asarray(full["force_nN"]), np.asarray(dc["force_nN"])
+    pairs = [(i, j) for j, x in enumerate(d_d) for i in np.flatnonzero(np.isclose(d_f, x, rtol=0, atol=1e-9))]
+    df = np.array([f_d[j] - f_f[i] for i, j in pairs])
+    k = int(np.argmax(np.abs(df)))
+    step = full["step_nm"]
+    sf, sd = list(full["slips_nm"]), list(dc["slips_nm"])
+    matched = (all(any(abs(a - b) <= step * (1 + 1e-6) for b in sd) for a in sf)
+               and all(any(abs(a - b) <= step * (1 + 1e-6) for a in sf) for b in sd))
+    return {"peak_rel": (dc["peak_nN"] - full["peak_nN"]) / abs(full["peak_nN"]), "max_dF_nN": float(abs(df[k])),
+            "max_dF_at_nm": float(d_d[pairs[k][1]]), "max_dF_rel_to_peak": float(abs(df[k]) / abs(full["peak_nN"])),
+            "shared_points": len(pairs), "slips_match": matched,
+            "speedup_wall": full["wall_s"] / dc["wall_s"],
+            "speedup_per_call": (full["wall_s"] / full["force_calls"]) / (dc["wall_s"] / dc["force_calls"])}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenes", default="zz_c,peel", help=f"comma list of {', '.join(bench_lammps.SCENES)}")
+    ap.add_argument("--end-nm", type=float, default=0.15, help="end displacement of the slides, nm")
+    ap.add_argument("--peel-end-nm", type=float, default=0.3, help="end displacement of the peel, nm")
+    ap.add_argument("--step-nm", type=float, default=0.0125, help="load step, nm")
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--out", default="/tmp/gnrvdw_bench_lammps_dc")
+    args = ap.parse_args()
+    names = [n for n in args.scenes.split(",") if n]
+    for n in names:
+        if n not in bench_lammps.SCENES:
+            ap.error(f"--scenes: unknown {n!r}; allowed {', '.join(bench_lammps.SCENES)}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"python {platform.python_version()}; np 1; load average {os.getloadavg()}")
+    report = {"machine": {"cores": os.cpu_count(), "platform": platform.platform()}, "args": vars(args),
+              "force_calls": {}, "runs": [], "comparisons": {}}
+    print("\none force call (run 0, median), the scene's built system:")
+    for n in names:
+        c = force_call_costs(n, args.repeat)
+        report["force_calls"][n] = c
+        print(f"{n:6} {c['ribbon_atoms']} ribbon + {c['substrate_atoms']} substrate atoms: full KC {c['full_ms']:.2f} ms, "
+              f"dc {c['dc_ms']:.2f} ms: {c['ratio']:.1f}x cheaper", flush=True)
+
+    # the bench_lammps runner with this benchmark's ways and load step
+    bench_lammps.WAYS.update(WAYS)
+    text0 = bench_lammps.scene_text
+
+    def scene_text(name, end_nm, way):
+        return re.sub(r"step_nm = [0-9.]+", f"step_nm = {args.step_nm}", text0(name, end_nm, way), count=1)
+
+    bench_lammps.scene_text = scene_text
+    print(f"\n{'scene':6} {'way':4} {'steps':>5} {'calls':>7} {'wall s':>8} {'ms/call':>8} {'load':>9} {'peak nN':>8}  slips nm")
+    for n in names:
+        rows = {}
+        for w in WAYS:
+            r = bench_lammps.run_scene(n, w, out, 1, args.peel_end_nm if n == "peel" else args.end_nm)
+            rows[w] = r
+            report["runs"].append(r)
+            load = f"{r['load_before']:.1f}/{r['load_after']:.1f}"
+            if "error" in r:
+                print(f"{n:6} {w:4} FAILED after {r['wall_s']:.0f} s: {r['error']}", flush=True)
+                continue
+            print(f"{n:6} {w:4} {r['recorded_steps'] - 1:5d} {r['force_calls']:7d} {r['wall_s']:8.1f} "
+                  f"{1e3 * r['wall_s'] / r['force_calls']:8.2f} {load:>9} {r['peak_nN']:8.4f}  "
+                  f"{bench_lammps._slips(r['slips_nm'])}", flush=True)
+        if any("error" in r for r in rows.values()):
+            continue
+        c = curve_error(rows["full"], rows["dc"])
+        report["comparisons"][n] = c
+        print(f"{n:6} dc vs full: wall {c['speedup_wall']:.1f}x less ({c['speedup_per_call']:.1f}x per force call), "
+              f"peak {100 * c['peak_rel']:+.2f} %, max |dF| {c['max_dF_nN']:.4f} nN "
+              f"({100 * c['max_dF_rel_to_peak']:.1f} % of the peak, at {c['max_dF_at_nm']:g} nm) over "
+              f"{c['shared_points']} points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}", flush=True)
+    print(f"\nload average at the end {os.getloadavg()}")
+    (out / "bench_lammps_dc.json").write_text(json.dumps(report, indent=1, default=float) + "\n")
+    print(f"-> {out / 'bench_lammps_dc.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
