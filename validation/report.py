@@ -195,6 +195,9 @@ def _family_jobs(fname: str, fam: dict) -> dict[str, dict]:
 #: the tiny LAMMPS compare of the quick tier: zigzag, constrained, L = 2.5 nm, 12 load steps
 MD_TINY = scene("md_zigzag_constrained_L2.5", 2.5, "zigzag", "slide", 0.15, 0.0125, lateral="fixed",
                 normal="fixed", atomistic={"interlayer_file": "CC.KC-full"}, fields_every=3)
+#: the same scene in the atomistic-dc fidelity (the substrate as its analytic field): a point of the MD-matched
+#: speed family, its error against full MD
+MD_DC = "md_dc_zigzag_constrained_L2.5"
 
 
 def _bench_matrix(kc: str | None, lengths: list[float]) -> dict[str, dict]:
@@ -234,6 +237,8 @@ def plan(tier: str = "quick", *, kc: str | None = None, intralayer: str | None =
         for n, d in md.items():
             jobs.append(Job(n, _with(d, name=n, atomistic=_md_options(kc, intralayer)), kind="compare"))
         jobs += [Job(n, d) for n, d in _md_family_jobs(kc, intralayer).items()]
+        jobs.append(Job(MD_DC, _with(MD_TINY, name=MD_DC, atomistic={**_md_options(kc, intralayer), "substrate": "dc"}),
+                        engine="lammps"))
     return jobs
 
 
@@ -822,7 +827,8 @@ def _family(fname: str, title: str, points: list[dict], ref_label: str, note: st
                 where = f"mesh_nm = \"auto\": error {auto['error']:.2%} in {auto['time_s']:.3g} s."
     series = []
     for kind, lab in (("closed form", "closed form"), ("continuum", "continuum, fidelity auto (mesh, step)"),
-                      ("fidelity", "continuum, another [continuum] fidelity"), ("md", "MD")):
+                      ("fidelity", "continuum, another [continuum] fidelity"), ("md", "MD"),
+                      ("md-dc", "MD-dc (substrate field)")):
         sel = [p for p in cand if p["kind"] == kind]
         if sel:
             series.append(pts(lab, [p["time_s"] for p in sel], [max(p["error"], 1e-6) for p in sel]))
@@ -908,6 +914,9 @@ def section_speed(R: Results, tier: str) -> dict:
                    "time_s": t.get("cpu_s_engines") or md_res["wall_s"], "wall_s": md_res["wall_s"], "value": ref_v,
                    "error": 0.0, "reference": True, "auto": False, "scene_file": str(folder / "scene.toml"),
                    "result_file": str(folder / "lammps" / "result.json")}]
+        if R.get(MD_DC) is not None and R.get(MD_DC).get("metrics"):
+            points.append(_point(R, MD_DC, "MD-dc (LAMMPS, REBO in the substrate's DC field)", "md-dc",
+                                 R.get(MD_DC)["metrics"]["peak_force_nN"], ref_v))
         for n in R.o:
             if not n.startswith("mdfam_") or R.get(n) is None:
                 continue
