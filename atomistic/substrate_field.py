@@ -15,9 +15,15 @@ on a z grid and interpolated by cubic splines.  The field itself does not know a
 What it leaves out (KC is anisotropic): KC's repulsion depends on the transverse distances rho_ij, rho_ji
 measured against both layers' normals.  The field takes the ribbon's normal along z -- exact for a flat ribbon
 parallel to the substrate (the configuration the field is computed for), an approximation where the ribbon
-bends or tilts (a peel's lifted strand, the rim of the contact); the benchmark
-(benchmarks/bench_lammps_dc.py) measures the consequence against full KC.  Edge hydrogens feel no field (as in
-the full runs' default, ``Interactions.hydrogen_interlayer`` off).
+bends or tilts (a peel's lifted strand, the rim of the contact, and the ~0.04 A rms ripple a relaxed ribbon
+takes over the registry).  For a flat ribbon at any registry the energy and in-plane forces are full KC's (to
+~1e-6 meV per atom, tests/test_substrate_field.py); the normal forces differ there by KC's normal terms (up to
+0.04 eV/A per atom at SP; they sum to zero).  On the L = 5 nm scenes (benchmarks/bench_lammps_dc.py) the peak
+force differs by +5.9 % (constrained zigzag slide: the corrugation, which the normals modulate, sets it),
++2.2 % (unconstrained) and -0.1 % (90-degree peel: the adhesion sets it).  The first-order correction would be a
+second field, dW/dn (the tilt derivative of the sum), contracted with each carbon's normal from its three
+neighbours -- not done.  Edge hydrogens feel no field (as in the full runs' default,
+``Interactions.hydrogen_interlayer`` off).
 
 Units: Angstrom and eV (LAMMPS metal units; the names say so).  Frame: whatever frame ``g_per_A`` and
 ``origin_A`` are given in; :meth:`placed` rotates and moves the field into another one (the ribbon frame of a

@@ -320,14 +320,14 @@ def field_heights_A(rcut_A: float) -> np.ndarray:
     return np.append(np.concatenate(parts), rcut_A)
 
 
-def _orbit_key(g: np.ndarray) -> tuple:
-    """A label of g's orbit under the sheet's point group about a hexagon centre (6-fold rotations, mirrors)."""
-    imgs = []
+def _orbit_images(g) -> set:
+    """g's orbit under the sheet's point group about a hexagon centre (6-fold rotations, mirrors), rounded."""
+    out = set()
     for k in range(6):
         c, s = math.cos(k * math.pi / 3), math.sin(k * math.pi / 3)
         for mx in (1.0, -1.0):
-            imgs.append((round(c * mx * g[0] - s * g[1], 6), round(s * mx * g[0] + c * g[1], 6)))
-    return min(imgs)
+            out.add((round(c * mx * g[0] - s * g[1], 6), round(s * mx * g[0] + c * g[1], 6)))
+    return out
 
 
 def substrate_field_mapping(W: AtomMonolayer, grid: int = 24, tol_meV: float = 1e-6, z_check_A: float = 2.8,
@@ -362,18 +362,20 @@ def substrate_field_mapping(W: AtomMonolayer, grid: int = 24, tol_meV: float = 1
             if m[a] == 0 and m[b] == 0:
                 continue
             g = m[a] * B[0] + m[b] * B[1]
-            orbits.setdefault(_orbit_key(g), []).append((a, b, g))
+            orbits.setdefault(min(_orbit_images(g)), []).append((a, b, g))
     half = grid // 2
     G1 = 4.0 * math.pi / (3.0 * W.bond_A)
     keep = z >= z_check_A
     shells = []
     for key, members in orbits.items():
         # the orbit's 6 or 12 images must all be frequencies of the grid (else the star is cut by aliasing)
-        n_img = len({(round(float(g[0]), 6), round(float(g[1]), 6)) for _, _, g in members})
-        want = len({tuple(v) for v in _orbit_images(members[0][2])})
-        if n_img != want or any(abs(m[a]) >= half or abs(m[b]) >= half for a, b, _ in members):
+        if (len(members) != len(_orbit_images(members[0][2]))
+                or any(abs(m[a]) >= half or abs(m[b]) >= half for a, b, _ in members)):
             continue
-        c = np.mean([C[:, a, b] for a, b, _ in members], axis=0)       # equal over the orbit (symmetry)
+        cs = np.array([C[:, a, b] for a, b, _ in members])
+        if np.ptp(cs, axis=0).max() > 1e-9 * max(float(np.abs(C).max()), 1.0):
+            raise FitError("the field's Fourier coefficients differ over an orbit: not six-fold symmetric")
+        c = cs.mean(axis=0)
         hs = [g for _, _, g in members if g[0] > 1e-9 or (abs(g[0]) <= 1e-9 and g[1] > 0)]
         amp = 2.0 * c
         if float(np.abs(amp[keep]).max()) * len(hs) <= tol_meV:
@@ -394,11 +396,3 @@ def substrate_field_mapping(W: AtomMonolayer, grid: int = 24, tol_meV: float = 1
                      "shells_G2_over_G1sq": [round(s[0], 6) for s in shells],
                      "frame": "sheet: x zigzag, hexagon centre at the origin, sheet at z = 0"}}
 
-
-def _orbit_images(g: np.ndarray) -> np.ndarray:
-    out = []
-    for k in range(6):
-        c, s = math.cos(k * math.pi / 3), math.sin(k * math.pi / 3)
-        for mx in (1.0, -1.0):
-            out.append((round(c * mx * g[0] - s * g[1], 6), round(s * mx * g[0] + c * g[1], 6)))
-    return np.array(sorted(set(out)))

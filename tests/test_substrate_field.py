@@ -162,7 +162,8 @@ start_steps = 0
 def test_tiny_slide_follows_full_kc(tmp_path, monkeypatch):
     """The engine's substrate = 'dc' against full KC.  The relaxed ribbon is not flat (~0.04 A rms ripple over
     the registry), and KC's repulsion depends on its tilted normals, which the field ignores: that costs ~8 %
-    of the force here (measured 0.867 vs 0.805 nN at the peak), not the series (exact for a flat ribbon)."""
+    of the force here (measured 0.867 vs 0.805 nN at the peak), not the series (exact for a flat ribbon); the
+    bound is that measurement with room, not a physical tolerance."""
     from validation.cli import main
 
     monkeypatch.setenv("GNRVDW_CACHE", str(tmp_path / "cache"))
