@@ -425,7 +425,8 @@ class RibbonSimulation:
             on[1:] = system.ribbon & (system.symbols == "C")
             try:
                 self.command("group dcfield type 1")
-                self.field = LammpsField(self.lmp, substrate_field, on, "dcfield")
+                x_by_id = np.vstack([np.zeros((1, 3)), system.ribbon_frame_nm() * NM])   # KC normals' neighbours
+                self.field = LammpsField(self.lmp, substrate_field, on, "dcfield", positions_by_id_A=x_by_id)
             except Exception:
                 self.close()
                 raise

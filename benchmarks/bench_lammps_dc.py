@@ -3,7 +3,7 @@
 Prints, on the same machine in one run:
   * the cost of one force call (energy + forces, ``run 0``, np = 1, median of ``--repeat`` x 5) of the scene's
     built system with the substrate's atoms and KC, and with the substrate field instead (no substrate atoms);
-  * per scene, both ways through the CLI (``gnrvdw run --engine lammps``, the engine's defaults otherwise): force
+  * per scene, the three ways (full KC; dc; dc without the normal term) through the CLI (``gnrvdw run --engine lammps``, the engine's defaults otherwise): force
     calls, wall per curve, wall per force call inside the runs, and the error of the dc curve against full KC --
     peak force, max |dF| of the controlled force at the shared displacements, the slips.
 
@@ -35,13 +35,14 @@ sys.path.insert(0, str(HERE))
 
 import bench_lammps  # noqa: E402  (the scene runner and the curve comparison)
 
-WAYS = {"full": {"substrate": "atoms"}, "dc": {"substrate": "dc"}}
+#: full KC; the field with the first-order normal term (the default of substrate = "dc"); the field alone
+WAYS = {"full": {"substrate": "atoms"}, "dc": {"substrate": "dc"}, "dcflat": {"substrate": "dc", "dc_normals": False}}
 
 
 def force_call_costs(name: str, repeat: int) -> dict:
     """Median wall of one force call of the scene's system, full KC and dc (np = 1)."""
     from atomistic.lammps_run import RibbonSimulation
-    from atomistic.substrate_field import without_substrate
+    from atomistic.substrate_field import SubstrateField, without_substrate
     from validation.engines import lammps_engine
     from validation.scene import load_scene
 
@@ -51,10 +52,13 @@ def force_call_costs(name: str, repeat: int) -> dict:
     inter = lammps_engine._interactions(opts)
     field, _ = lammps_engine._substrate_field(opts, system)
     out = {"ribbon_atoms": int(system.ribbon.sum()), "substrate_atoms": int(system.substrate.sum())}
-    for way, (sysm, fld) in (("full", (system, None)), ("dc", (without_substrate(system), field))):
+    flat = SubstrateField.from_mapping({k: v for k, v in field.to_mapping().items() if k != "tilt_eV"})
+    for way, (sysm, fld) in (("full", (system, None)), ("dc", (without_substrate(system), field)),
+                             ("dcflat", (without_substrate(system), flat))):
         with RibbonSimulation(sysm, inter, substrate_field=fld) as sim:
             out[f"{way}_ms"] = 1e3 * statistics.median(sim.force_call_s(5) for _ in range(repeat))
     out["ratio"] = out["full_ms"] / out["dc_ms"]
+    out["ratio_flat"] = out["full_ms"] / out["dcflat_ms"]
     return out
 
 
@@ -101,7 +105,8 @@ def main() -> int:
         c = force_call_costs(n, args.repeat)
         report["force_calls"][n] = c
         print(f"{n:6} {c['ribbon_atoms']} ribbon + {c['substrate_atoms']} substrate atoms: full KC {c['full_ms']:.2f} ms, "
-              f"dc {c['dc_ms']:.2f} ms: {c['ratio']:.1f}x cheaper", flush=True)
+              f"dc {c['dc_ms']:.2f} ms ({c['ratio']:.1f}x cheaper), dc without normals {c['dcflat_ms']:.2f} ms "
+              f"({c['ratio_flat']:.1f}x)", flush=True)
 
     # the bench_lammps runner with this benchmark's ways and load step
     bench_lammps.WAYS.update(WAYS)
@@ -127,12 +132,14 @@ def main() -> int:
                   f"{bench_lammps._slips(r['slips_nm'])}", flush=True)
         if any("error" in r for r in rows.values()):
             continue
-        c = curve_error(rows["full"], rows["dc"])
-        report["comparisons"][n] = c
-        print(f"{n:6} dc vs full: wall {c['speedup_wall']:.1f}x less ({c['speedup_per_call']:.1f}x per force call), "
-              f"peak {100 * c['peak_rel']:+.2f} %, max |dF| {c['max_dF_nN']:.4f} nN "
-              f"({100 * c['max_dF_rel_to_peak']:.1f} % of the peak, at {c['max_dF_at_nm']:g} nm) over "
-              f"{c['shared_points']} points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}", flush=True)
+        for w in ("dc", "dcflat"):
+            c = curve_error(rows["full"], rows[w])
+            report["comparisons"][f"{n} {w}"] = c
+            print(f"{n:6} {w} vs full: wall {c['speedup_wall']:.1f}x less ({c['speedup_per_call']:.1f}x per force "
+                  f"call), peak {100 * c['peak_rel']:+.2f} %, max |dF| {c['max_dF_nN']:.4f} nN "
+                  f"({100 * c['max_dF_rel_to_peak']:.1f} % of the peak, at {c['max_dF_at_nm']:g} nm) over "
+                  f"{c['shared_points']} points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}",
+                  flush=True)
     print(f"\nload average at the end {os.getloadavg()}")
     (out / "bench_lammps_dc.json").write_text(json.dumps(report, indent=1, default=float) + "\n")
     print(f"-> {out / 'bench_lammps_dc.json'}")

@@ -233,6 +233,42 @@ class AtomMonolayer:
 
     __call__ = energy_meV
 
+    def tilt_gradient_meV(self, x_A, y_A, z_A):
+        """dW/dt at t = 0 (meV per unit tilt), shape (..., 2): the derivative of the atom's energy with respect
+        to the in-plane tilt t of *its own* normal n = (t, 1)/|(t, 1)| (the sheet's normals stay along z).
+
+        KC's repulsion has f(rho_ij) with rho_ij^2 = r^2 - (r . n_i)^2; at t = 0, d(rho_ij^2)/dt = -2 z rho_vec
+        (rho_vec the in-plane vector from the sheet atom to this one), so dW/dt = sum_j w exp(-lambda (r - z0))
+        f'(rho^2) (-2 z rho_vec), w the variant's weight (the taper, the cutoff or phi).  Zero at the
+        high-symmetry sites; the energy of a tilted atom is W + t . dW/dt + O(t^2)."""
+        x, y, z = np.broadcast_arrays(np.asarray(x_A, float), np.asarray(y_A, float), np.asarray(z_A, float))
+        shape = x.shape
+        x, y, z = x.ravel(), y.ravel(), z.ravel()
+        xf, yf = fold_in_plane_A(x, y, self.bond_A)
+        p, v, n = self.kc, self.variant, self._n_near
+        ax, ay = self.atoms[:n, 0], self.atoms[:n, 1]
+        out = np.empty((x.size, 2))
+        for s in range(0, x.size, self.chunk):
+            sl = slice(s, s + self.chunk)
+            dx = xf[sl, None] - ax[None, :]
+            dy = yf[sl, None] - ay[None, :]
+            zz = z[sl, None]
+            rho2 = dx * dx + dy * dy
+            r = np.sqrt(rho2 + zz * zz)
+            t = rho2 / p.delta_A**2
+            dfdrho2 = np.exp(-t) * (p.C2_meV + 2.0 * p.C4_meV * t - p.C0_meV - t * (p.C2_meV + t * p.C4_meV)) \
+                / p.delta_A**2
+            if v.name == "paper":
+                w = smoothing_phi(np.sqrt(rho2), v.rcut_A, v.smoothing_A)
+            elif v.taper:
+                w = lammps_taper(r / v.rcut_A)
+            else:
+                w = (r < v.rcut_A).astype(float)
+            g = w * np.exp(-p.lambda_per_A * (r - p.z0_A)) * dfdrho2 * (-2.0 * zz)
+            out[sl, 0] = (g * dx).sum(axis=-1)
+            out[sl, 1] = (g * dy).sum(axis=-1)
+        return out.reshape(shape + (2,))
+
     # --- Eq A5 two-point fit ---
     def two_point_W0_W1_meV(self, z_A):
         """(W0, W1) at each z from Eq A5 at (0, 0) [= W0 + 6 W1] and (a/sqrt3, 0) [= W0]."""
@@ -386,11 +422,21 @@ def substrate_field_mapping(W: AtomMonolayer, grid: int = 24, tol_meV: float = 1
     for k, (_, _, hs) in enumerate(shells):
         g_list += [list(map(float, g)) for g in hs]
         g_shell += [k] * len(hs)
+    # the tilt derivative dW/dt (odd about the hexagon centre): sum over one of each +-G of s_G(z) sin(G . r),
+    # s_G = -2 Im(its Fourier coefficient), a vector per G (the same vectors as W's)
+    T = W.tilt_gradient_meV(d[..., 0][None], d[..., 1][None], z[:, None, None])     # (nz, grid, grid, 2)
+    CT = np.fft.fft2(T, axes=(1, 2)) / grid**2
+    index = {(round(float(g[0]), 6), round(float(g[1]), 6)): (a, b) for ms in orbits.values() for a, b, g in ms}
+    tilt = np.zeros((len(z), len(g_list), 2))
+    for k, g in enumerate(g_list):
+        a, b = index[(round(g[0], 6), round(g[1], 6))]
+        tilt[:, k, :] = -2.0 * CT[:, a, b, :].imag
     amp = np.column_stack([s[1] for s in shells]) if shells else np.zeros((len(z), 0))
     v = W.variant
     return {"format": "gnrvdw substrate field 1", "z_A": z.tolist(), "w0_eV": (1e-3 * C[:, 0, 0]).tolist(),
             "amp_eV": (1e-3 * amp).tolist(), "g_per_A": g_list, "g_shell": g_shell, "origin_A": [0.0, 0.0],
-            "lattice_A": L.tolist(), "bond_A": W.bond_A,
+            "lattice_A": L.tolist(), "bond_A": W.bond_A, "tilt_eV": (1e-3 * tilt).tolist(),
+            "normal_cutoff_A": W.kc.rcut_normal_A,
             "info": {"kc_source": W.kc.source, "variant": v.name, "rcut_A": v.rcut_A, "taper": v.taper,
                      "grid": grid, "tol_meV": tol_meV, "z_check_A": z_check_A,
                      "shells_G2_over_G1sq": [round(s[0], 6) for s in shells],

@@ -46,17 +46,46 @@ def test_series_reproduces_the_dc_energy(W, field):
     assert far[0] == 0.0 and not far[1].any()
 
 
+def test_tilt_series_reproduces_the_dc_tilt_derivative(W, field):
+    rng = np.random.default_rng(6)
+    x = np.column_stack([rng.uniform(-6, 6, 1000), rng.uniform(-6, 6, 1000), rng.uniform(2.9, 8.0, 1000)])
+    V = field.tilt_derivative(x)
+    assert np.abs(1e3 * V - W.tilt_gradient_meV(x[:, 0], x[:, 1], x[:, 2])).max() < 0.2 * TOL_MEV
+    # and that is the derivative of the tilted-normal KC sum (Eq A1 with rho_ij against the tilted n_i)
+    from fitting.dc import lammps_taper
+    from fitting.kc import kc_attractive_meV, kc_repulsive_meV
+
+    p, q = W.kc, np.array([0.4, 0.3, 3.4])
+
+    def e_tilt(t):
+        n = np.array([t[0], t[1], 1.0]) / math.sqrt(1.0 + t[0] ** 2 + t[1] ** 2)
+        d = np.column_stack([q[0] - W.atoms[:, 0], q[1] - W.atoms[:, 1], np.full(len(W.atoms), q[2])])
+        r2 = (d * d).sum(axis=1)
+        r = np.sqrt(r2)
+        rep = kc_repulsive_meV(r, r2 - (d @ n) ** 2, d[:, 0] ** 2 + d[:, 1] ** 2, p)
+        return float((lammps_taper(r / 16.0) * (rep + kc_attractive_meV(r, p))).sum())
+
+    assert e_tilt([0.0, 0.0]) == pytest.approx(float(W(*q)), abs=1e-9)
+    h = 1e-6
+    fd = [(e_tilt([h, 0]) - e_tilt([-h, 0])) / (2 * h), (e_tilt([0, h]) - e_tilt([0, -h])) / (2 * h)]
+    np.testing.assert_allclose(W.tilt_gradient_meV(*q), fd, rtol=1e-6)
+
+
 def test_forces_are_minus_the_energy_gradient(field):
     rng = np.random.default_rng(4)
     x = np.column_stack([rng.uniform(-3, 3, 40), rng.uniform(-3, 3, 40), rng.uniform(2.0, 8.0, 40)])
     x[0, 2] = 2.1              # below the first sample: the tangent continuation, still exact derivatives
-    _, f, _ = field.energy_forces(x)
+    t = rng.normal(0.0, 0.05, (40, 2))
     h = 1e-5
-    for d in range(3):
-        dx = np.zeros(3)
-        dx[d] = h
-        fd = np.array([-(field.energy_eV(p + dx) - field.energy_eV(p - dx)) / (2 * h) for p in x])
-        np.testing.assert_allclose(f[:, d], fd, atol=1e-8 * max(1.0, np.abs(fd).max()))
+    for tilt in (None, t):
+        _, f, _ = field.energy_forces(x, tilt)
+        for d in range(3):
+            dx = np.zeros(3)
+            dx[d] = h
+            fd = np.array([-(field.energy_forces((p + dx)[None], None if tilt is None else tilt[i:i + 1])[0]
+                             - field.energy_forces((p - dx)[None], None if tilt is None else tilt[i:i + 1])[0])
+                           / (2 * h) for i, p in enumerate(x)])
+            np.testing.assert_allclose(f[:, d], fd, atol=1e-8 * max(1.0, np.abs(fd).max()))
 
 
 def test_mapping_round_trip_and_placement(mapping, field):
@@ -74,6 +103,7 @@ def test_mapping_round_trip_and_placement(mapping, field):
     e2, f2, _ = moved.energy_forces(q)
     assert e2 == pytest.approx(e1, abs=1e-13)
     np.testing.assert_allclose(f2[:, :2], f1[:, :2] @ R.T, atol=1e-12)
+    np.testing.assert_allclose(moved.tilt_derivative(q), field.tilt_derivative(p) @ R.T, atol=1e-12)
     with pytest.raises(AtomisticSetupError, match="format"):
         SubstrateField.from_mapping({**mapping, "format": "x"})
     with pytest.raises(AtomisticSetupError, match="reciprocal"):
@@ -89,6 +119,11 @@ def test_without_substrate_keeps_the_ribbon():
 
 
 # --- under LAMMPS ---------------------------------------------------------------------------------------------
+
+def _flat_only(fld):
+    """The field without its tilt series (the ribbon's normals taken along z)."""
+    return SubstrateField.from_mapping({k: v for k, v in fld.to_mapping().items() if k != "tilt_eV"})
+
 
 def _sims(system, fld):
     from atomistic.lammps_run import RibbonSimulation
@@ -112,9 +147,13 @@ def test_flat_rigid_ribbon_has_the_full_kc_energy_at_every_registry(field, angle
             e2, f2 = dc.evaluate()
             r = full.ribbon_idx
             assert abs(e2 - e1) * 1e3 / n_c < TOL_MEV, name
-            # in-plane forces equal; the normal ones differ by KC's normal terms (the field has none; they sum to 0)
-            assert np.abs(f2[r, :2] - f1[r, :2]).max() < 1e-6, name
-            assert abs((f2[r, 2] - f1[r, 2]).sum()) < 1e-4, name
+            # every force equal: the normal ones through the first-order normal term (exact at zero tilt)
+            assert np.abs(f2[r] - f1[r]).max() < 1e-6, name
+    # without the tilt series the normal forces miss KC's normal terms where the registry has no symmetry
+    full, flat = _sims(shift_ribbon(base, shifts["SP"]), _flat_only(field))
+    with full, flat:
+        dz = flat.evaluate()[1][full.ribbon_idx, 2] - full.evaluate()[1][full.ribbon_idx, 2]
+        assert np.abs(dz).max() > 0.01 and abs(dz.sum()) < 1e-4
 
 
 @pytest.mark.lammps
@@ -127,7 +166,8 @@ def test_lammps_forces_are_minus_the_energy_gradient(field):
         x0 = dc.positions_A()
         _, f = dc.evaluate()
         h = 1e-4
-        for i in (0, 7, len(x0) - 1):          # carbons and an edge hydrogen (REBO only)
+        assert dc.field.normals
+        for i in (0, 7, 30, len(x0) - 1):          # carbons (inner, edge) and an edge hydrogen (REBO only)
             for d in range(3):
                 e = []
                 for sgn in (1, -1):
@@ -136,7 +176,7 @@ def test_lammps_forces_are_minus_the_energy_gradient(field):
                     dc.set_positions_A(x)
                     e.append(dc.evaluate()[0])
                 assert f[i, d] == pytest.approx(-(e[0] - e[1]) / (2 * h), abs=2e-6)
-        assert dc.field.calls >= 19
+        assert dc.field.calls >= 25
 
 
 SLIDE = """
@@ -161,27 +201,28 @@ start_steps = 0
 @pytest.mark.lammps
 def test_tiny_slide_follows_full_kc(tmp_path, monkeypatch):
     """The engine's substrate = 'dc' against full KC.  The relaxed ribbon is not flat (~0.04 A rms ripple over
-    the registry), and KC's repulsion depends on its tilted normals, which the field ignores: that costs ~8 %
-    of the force here (measured 0.867 vs 0.805 nN at the peak), not the series (exact for a flat ribbon); the
-    bound is that measurement with room, not a physical tolerance."""
+    the registry) and KC's repulsion depends on its tilted normals: with their first-order term the curve is
+    full KC's within ~2 % (peak 0.8050 vs 0.8050 nN), without it (dc_normals = false) +8 % (0.867)."""
     from validation.cli import main
 
     monkeypatch.setenv("GNRVDW_CACHE", str(tmp_path / "cache"))
     curves = {}
-    for sub in ("atoms", "dc"):
+    for sub in ("atoms", "dc", "dc-flat"):
         path = tmp_path / f"{sub}.toml"
-        path.write_text(textwrap.dedent(SLIDE) + f'substrate = "{sub}"\n')
+        path.write_text(textwrap.dedent(SLIDE) + f'substrate = "{"atoms" if sub == "atoms" else "dc"}"\n'
+                        + ("dc_normals = false\n" if sub == "dc-flat" else ""))
         assert main(["run", str(path), "--engine", "lammps", "--out", str(tmp_path / sub), "--no-progress"]) == 0
         res = json.loads((tmp_path / sub / "result.json").read_text())
         curves[sub] = np.asarray(res["curve"]["force_nN"]["axial"])
-        assert res["model"]["potentials"]["substrate"] == sub
+        assert res["model"]["potentials"]["substrate"] == ("atoms" if sub == "atoms" else "dc")
     assert res["model"]["atoms"]["n_substrate"] == 0
     assert res["model"]["potentials"]["substrate_field"]["shells"] >= 13
-    full, dc = curves["atoms"], curves["dc"]
+    full, dc, flat = curves["atoms"], curves["dc"], curves["dc-flat"]
     peak = full.max()
-    assert abs(dc.max() - peak) / peak < 0.12
-    assert np.abs(dc - full).max() / peak < 0.12
+    assert abs(dc.max() - peak) / peak < 0.01
+    assert np.abs(dc - full).max() / peak < 0.03
     assert np.argmax(dc) == np.argmax(full)
+    assert np.abs(flat - full).max() / peak > 3 * np.abs(dc - full).max() / peak
 
 
 def test_scene_options():

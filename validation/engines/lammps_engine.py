@@ -13,7 +13,9 @@
                     atoms, the ribbon's carbons in the analytic field of the flat rigid sheet (atomistic-dc:
                     atomistic.substrate_field, its numbers from fitting.dc for the same KC file, cutoff and taper,
                     cached like the fits); exact for a flat ribbon, it ignores the ribbon's normals in KC's
-                    repulsion; one MPI rank, no hydrogen_interlayer
+                    repulsion beyond first order in their tilt; one MPI rank, no hydrogen_interlayer
+  dc_normals        true     with substrate = "dc": KC's dependence on the ribbon's normals to first order in their
+                             tilt (atomistic.substrate_field.LammpsField); false: the field of a flat ribbon only
   taper             true     KC Tap(r) smoothing (see atomistic.lammps_run.Interactions: off, CG
                              stalls near 1e-3 eV/A and runs are not reproducible; on, the adhesion
                              is ~15 % weaker than untapered KC at 1.6 nm)
@@ -68,7 +70,7 @@ from validation.scene import SceneError
 
 DEFAULTS = {
     "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
-    "cutoff_nm": 1.6, "substrate": "atoms",
+    "cutoff_nm": 1.6, "substrate": "atoms", "dc_normals": True,
     "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
     "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
@@ -256,6 +258,8 @@ def _substrate_field(opts: dict, system):
 
     kc = _interactions(opts).files()[1]
     mapping, source = fitted_substrate_field(kc, float(opts["cutoff_nm"]), bool(opts["taper"]))
+    if not opts["dc_normals"]:
+        mapping = {k: v for k, v in mapping.items() if k != "tilt_eV"}
     return for_system(SubstrateField.from_mapping(mapping), system.angle_deg, system.bond_nm), source
 
 
@@ -355,8 +359,10 @@ class Session:
         dc = opts["substrate"] == "dc"
         model = {
             "fidelity": ("atomistic-dc: REBO-family ribbon in the analytic field of a flat rigid graphene sheet "
-                         "(Kolmogorov-Crespi summed over the sheet, Fourier series; the ribbon's normals taken "
-                         "along z), quasi-static energy minimisation per load step" if dc else
+                         "(Kolmogorov-Crespi summed over the sheet, Fourier series"
+                         + ("; the ribbon's normals to first order in their tilt" if opts["dc_normals"] else
+                            "; the ribbon's normals taken along z")
+                         + "), quasi-static energy minimisation per load step" if dc else
                          "atomistic: REBO-family ribbon on a rigid graphene substrate, Kolmogorov-Crespi between "
                          "the layers, quasi-static energy minimisation per load step"),
             "fields": ["s_nm", "u_nm", "axial_strain"],
@@ -373,6 +379,7 @@ class Session:
                            "hydrogen_interlayer": opts["hydrogen_interlayer"], "substrate": opts["substrate"],
                            **({"substrate_field": {"source": self.field_source, "shells": sim.field.field.n_shells,
                                                    "vectors": int(len(sim.field.field.g_per_A)),
+                                                   "normals_first_order": bool(sim.field.normals),
                                                    "callbacks": sim.field.calls}} if dc else {})},
             "minimiser": {**qs.describe(), "max_net_residual_force_nN": self.max_net},
             "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
