@@ -140,10 +140,6 @@ class SubstrateField:
     def n_shells(self) -> int:
         return int(self.amp_eV.shape[1])
 
-    @property
-    def cutoff_A(self) -> float:
-        return float(self.z_A[-1])
-
     def placed(self, rotation: np.ndarray, origin_A) -> "SubstrateField":
         """The same field in another frame: r' = rotation @ r (rotation (2, 2), about z), hexagon centre at
         origin_A (2,) of the new frame."""
@@ -155,7 +151,8 @@ class SubstrateField:
 
     # --- the energy and its exact derivatives ---------------------------------------------------
     def _z_functions(self, z: np.ndarray):
-        """((N, 1 + n_shells) values, same derivatives d/dz) at heights z (N,), with the range rules."""
+        """((N, 1 + n_shells [+ 2 n_g]) values, same derivatives d/dz) at heights z (N,), with the range rules:
+        columns W0, the A_s, then s_G (x, y) of each vector when the field has tilt_eV."""
         z0, z1 = self.z_A[0], self.z_A[-1]
         zc = np.clip(z, z0, z1)
         val = self._spline(zc)
@@ -215,9 +212,6 @@ class SubstrateField:
         """(N, 2) V(r) = dW/dt at the atoms' positions (eV per unit tilt; needs tilt_eV)."""
         x = np.asarray(positions_A, float).reshape(-1, 3)
         return self.evaluate(x, np.zeros((len(x), 2)))[3]
-
-    def energy_eV(self, positions_A) -> float:
-        return self.energy_forces(positions_A)[0]
 
 
 def for_system(fld: SubstrateField, angle_deg: float, bond_nm: float) -> SubstrateField:
