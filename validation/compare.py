@@ -135,7 +135,7 @@ def fitted_substrate_field(kc_file: Path, cutoff_nm: float, taper: bool) -> tupl
     """The substrate field of the atomistic-dc fidelity (``fitting.dc.substrate_field_mapping``) for a KC file as
     pair kolmogorov/crespi/full runs it (same cutoff and taper); (the field's mapping, source).
 
-    Cached like the fits (~10 s to compute, ~150 kB of JSON); no bundled copy seeds it."""
+    Cached like the fits (~10 s to compute, ~1.4 MB of JSON: W and its tilt series); no bundled copy seeds it."""
     rcut_A = 10.0 * cutoff_nm
     code = source_hash(["fitting/dc.py", "fitting/kc.py"])
     key = f"substrate_field_{kc_file.name}_{_sha(kc_file)}_rc{rcut_A:g}_t{int(bool(taper))}_{code}"
