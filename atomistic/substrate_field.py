@@ -304,9 +304,10 @@ class LammpsField:
                 tt = t[rows]
                 g = np.column_stack([V[rows, 0], V[rows, 1], -(V[rows] * tt).sum(axis=1)]) / N[:, 2:3]   # dE/dN
                 ga, gb = np.cross(B, g), np.cross(g, A)          # dE/dA, dE/dB for N = A x B
-                np.add.at(F, p0, -ga)
-                np.add.at(F, p1, -gb)
-                np.add.at(F, o, ga + gb)
+                n = len(F)
+                for k in range(3):       # bincount: an unbuffered scatter-add, much faster than np.add.at
+                    F[:, k] += (np.bincount(p0, -ga[:, k], n) + np.bincount(p1, -gb[:, k], n)
+                                + np.bincount(o, ga[:, k] + gb[:, k], n))
             return F
 
         return t, forces
