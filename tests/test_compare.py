@@ -138,3 +138,36 @@ def test_matched_tiny_armchair_slide_agrees_with_md(tmp_path, cache):
     fc = np.interp(m["end_displacement_nm"], c["end_displacement_nm"], c["force_nN"]["axial"])
     assert np.abs(fc - fm).max() < 0.06 * fm.max()
     assert out["matched"]["start_stacking"] == "AB" and out["runs"]["lammps"]["wall_s"] > 0
+
+
+TINY_PEEL = """name = "tiny_peel"
+[ribbon]
+length_nm = 3.0
+width_nm = 1.0
+orientation = "zigzag"
+[loading]
+mode = "peel"
+end_displacement_nm = 0.4
+step_nm = 0.04
+"""
+
+
+@pytest.mark.lammps
+@pytest.mark.slow
+def test_matched_tiny_peel_agrees_with_md(tmp_path, cache):
+    """A real LAMMPS run and the matched continuum of a 3 nm 90-degree peel lifted 0.4 nm (past the peak at ~0.4 z0
+    and into the falling branch): the peak within the compare's own 3 % (measured 1.021) and the whole curve
+    within 5 % of the peak (measured 3.4 %).  The initial stiffness is reported, not asserted (measured 1.09): the
+    rigid MD grip patch and the continuum's rigid grip segment agree on the peak to ~2 % but not on the first
+    picometres, where the grip's equivalent length matters most (the peel's sensitivity to it: docs/compare.md)."""
+    out = compare(_scene(tmp_path, TINY_PEEL), tmp_path / "cmp", progress=False)
+    peak = out["metrics"]["peak_force_nN"]
+    assert peak["pass"] is True and peak["tolerance"] == 0.03, peak
+    c = json.loads((tmp_path / "cmp" / "continuum" / "result.json").read_text())["curve"]
+    m = json.loads((tmp_path / "cmp" / "lammps" / "result.json").read_text())["curve"]
+    fm = np.asarray(m["force_nN"]["normal"])
+    fc = np.interp(m["end_displacement_nm"], c["end_displacement_nm"], c["force_nN"]["normal"])
+    assert np.abs(fc - fm).max() < 0.05 * fm.max()
+    # past the peak both ribbons are partly detached: the falling branch is the interface's adhesion, not the grip
+    late = np.asarray(m["end_displacement_nm"]) >= 0.2
+    assert np.allclose(fc[late], fm[late], rtol=0.02)
