@@ -238,11 +238,11 @@ class RibbonModel:
         bw = 0
         for _, idx in terms:
             r = red[idx]
-            rr = np.where(r >= 0, r, np.nan)
-            with np.errstate(invalid="ignore"):
-                span = np.nanmax(rr, axis=1) - np.nanmin(rr, axis=1)
-            if np.any(np.isfinite(span)):
-                bw = max(bw, int(np.nanmax(span)))
+            r = r[(r >= 0).any(axis=1)]      # rows whose dofs are all tied (a fixed field) couple nothing
+            if r.size:
+                hi = np.where(r >= 0, r, -1).max(axis=1)
+                lo = np.where(r >= 0, r, np.iinfo(r.dtype).max).min(axis=1)
+                bw = max(bw, int((hi - lo).max()))
         self.bw = bw
         gsel, gidx, hsel, hflat = {}, [], {}, []
         for name, idx in terms:
