@@ -9,8 +9,8 @@ from __future__ import annotations
 
 
 
-from .. import closed_form as cf
 from ..errors import ParameterError
+from ..ribbon.plan import lambda_x_nm, check_mesh, mesh_scale
 from ..ribbon.solver import LoadPath, SolverOptions
 from .mesh import grid_for
 from .model import PlateModel, PlateSpec
@@ -45,13 +45,20 @@ def refuse(mode: str) -> None:
 
 
 def grid_of(case):
-    lx = cf.lambda_x(case.interface, case.material)
+    """The grid and why.  A pinned mesh_nm obeys the rod's limits (``ribbon.plan.check_mesh``: the same lambda_x
+    along the axis); "auto" keeps lambda_x/5 also for the armchair bifurcation, where the rod refines to
+    lambda_x/10: in 2D that would cost 4x the cells, and the error estimate reports what it leaves (~2 %)."""
+    check_mesh(case)
+    scale = mesh_scale()
+    note = f" (x{scale:g}: the error estimate's coarse rerun)" if scale != 1.0 else ""
+    lx = lambda_x_nm(case)
     if case.mesh_nm != "auto":
-        h = float(case.mesh_nm)
-        why = f"cells {h:.4g} nm as set by mesh_nm"
+        h = float(case.mesh_nm) * scale
+        why = f"cells {h:.4g} nm as set by mesh_nm{note}"
     else:
-        h = min(H_OVER_LAMBDA_X * lx, case.length_nm / 20.0)
-        why = f"cells <= {h:.4g} nm = min(lambda_x/5, L/20) (lambda_x = {lx:.3g} nm), >= 2 across the width"
+        h = min(H_OVER_LAMBDA_X * lx, case.length_nm / 20.0) * scale
+        why = (f"cells <= {h:.4g} nm = min(lambda_x/5, L/20) (lambda_x = {lx:.3g} nm), >= 2 across the width"
+               f"{note}")
     g = grid_for(case.length_nm, case.width_nm, h)
     return g, why
 
@@ -92,7 +99,7 @@ def build(case, fields: tuple[str, ...]):
 
 def soliton_width_nm(case) -> float:
     """Width over which a strain soliton spreads: ~3 lambda_x (the FWHM of Fig. 4d is ~14 nm = 2.9 lambda_x)."""
-    return 3.0 * cf.lambda_x(case.interface, case.material)
+    return 3.0 * lambda_x_nm(case)
 
 
 def auto_choice(case) -> tuple[bool, str]:

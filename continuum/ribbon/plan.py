@@ -9,6 +9,9 @@ where it slides, fine only where it peels.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,10 +27,64 @@ MODES = ("peel", "peel-fixed", "slide", "slide-lifted")
 FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
 GRIP_ROTATIONS = ("auto", "clamped", "free")
 
-#: mesh spacing as a fraction of the characteristic lengths (mesh-convergence tests: the peak forces
-#: change < 1e-3 relative when halved)
+#: mesh spacing of mesh_nm = "auto" as a fraction of the characteristic lengths (mesh-convergence tests: the
+#: peak forces change < 1e-3 relative when halved; the armchair exception below)
 PEEL_H_OVER_LAMBDA_Z = 1.0 / 5.0
 SLIDE_H_OVER_LAMBDA_X = 1.0 / 5.0
+#: an armchair-direction slide with the lateral field free peaks where the straight path bifurcates (Fig. 10,
+#: Eq 38's two branches); that peak converges slowly (order ~1.4): on examples/slide_armchair_unconstrained.toml
+#: (L = 150 nm) against h = 0.25 nm it is +5.4 % at h = 1.94, +2.7 % at 1.2, +2.1 % at lambda_x/5 = 0.97,
+#: +0.5 % at 0.5 nm (+0.8 % against the extrapolated limit), with 123 spurious slips at 1.94 nm instead of 13-18.
+#: The chiral 45-degree slide at lambda_x/5 is within 0.4 % of h = 0.5 nm, the zigzag ones within 0.1 %.
+BIFURCATION_H_OVER_LAMBDA_X = 1.0 / 10.0
+#: ... and the coarsest a scene may pin for it: ~+1.0 % at lambda_x/8 by the order-1.4 fit of those numbers
+BIFURCATION_H_MAX_OVER_LAMBDA_X = 1.0 / 8.0
+
+#: the coarsest spacing a scene may pin (mesh_nm = x), as fractions of the length it has to resolve, such that
+#: peak force and initial stiffness are within ~1 % of the converged values.  Measured with uniform meshes
+#: (the actual spacing L / ceil(L / h) is what is checked):
+#: * peel (lambda_z), examples/peel_L7.toml at step 0.01 nm against h = 0.04 nm: initial stiffness +29.6 % at
+#:   h = 2 lambda_z, +2.74 % at lambda_z, +1.68 % at 0.87 lambda_z, +0.82 % at 0.75 lambda_z (0.24 nm), +0.18 % at
+#:   lambda_z/2, +0.011 % at lambda_z/4 (order 4); peak -4.2 %, -0.10 %, -0.03 % at 2, 1, 0.75 lambda_z; the
+#:   plateau is lost (no steady force found) at 1.5 lambda_z.  mesh_nm = 1.5 gives peak +69 %, stiffness 34 for 14
+#:   N/m and a spurious slip every node.  peel-fixed (examples/peel_fixed_zigzag_L100.toml) uniform 0.24 nm:
+#:   peak Fz -0.01 %, stiffness +0.98 % against 0.12 nm;
+#: * slide (lambda_x; the soliton's FWHM is ~3 lambda_x), against h = 0.25 nm: constrained zigzag L = 150 nm,
+#:   stiffness +0.94 % and peak -0.02 % at lambda_x/2 (2.4 nm); unconstrained zigzag: peak +0.42 %, stiffness
+#:   +0.68 % at lambda_x/2.5 (1.94 nm), +1.5 %, +1.8 % at 0.66 lambda_x, +4.9 %, +4.1 % at lambda_x (order 2);
+#:   short ribbons (L = 5 nm, unconstrained zigzag): 2 elements of 2.5 nm give peak +0.16 %, stiffness +1.5 %;
+#: * the armchair bifurcation: BIFURCATION_H_MAX_OVER_LAMBDA_X.
+PEEL_H_MAX_OVER_LAMBDA_Z = 0.75
+SLIDE_H_MAX_OVER_LAMBDA_X = 0.5
+
+#: the largest load step (the scene always pins it), measured on the same scenes at the auto mesh:
+#: * peel: the initial stiffness is read from the points below 10 % of the peak's displacement (0.041 z0,
+#:   validation.metrics.initial_stiffness) and needs four of them for its quadratic; the solver starts with
+#:   steps of 1/8, 1/4, 1/2 of step_nm, so step_nm <= 0.047 z0.  Against step 0.0025 nm (z0 = 0.334 nm):
+#:   -15.7 % at z0/10 (the previous limit), -9.9 % at 0.02 nm, -0.76 % at 0.015, -0.69 % at 0.0125, -0.94 % at
+#:   0.01 (the default), -0.20 % at 0.005 nm; peak and plateau within 0.02 % at all of them.  z0/25 = 0.0134 nm;
+#: * slide: the force has period >= sqrt(3) a / 2 (Eq 36); unconstrained zigzag at a/8 (0.0177 nm): peak -0.58 %,
+#:   stiffness -0.58 %, period 0.1239 nm (sqrt(3) a / 2 = 0.1230) against step a/114.
+PEEL_STEP_MAX_OVER_Z0 = 1.0 / 25.0
+SLIDE_STEP_MAX_OVER_A = 1.0 / 8.0
+
+#: the error estimate's coarse rerun (validation.accuracy) multiplies every spacing by this factor after the
+#: limits are checked (on what the scene asked for)
+_MESH_SCALE: contextvars.ContextVar[float] = contextvars.ContextVar("mesh_scale", default=1.0)
+
+
+@contextlib.contextmanager
+def coarsened(factor: float):
+    """Within the block every mesh built here (rod and plate) is ``factor`` times coarser (nested blocks multiply)."""
+    token = _MESH_SCALE.set(_MESH_SCALE.get() * float(factor))
+    try:
+        yield
+    finally:
+        _MESH_SCALE.reset(token)
+
+
+def mesh_scale() -> float:
+    return _MESH_SCALE.get()
 #: the detached part makes >= 20 deg with the substrate in peel-fixed / slide-lifted (theta_c ~ 24 deg,
 #: Eq 44), so it is at most delta_z / sin(20 deg) = 2.92 delta_z long; plus the ~2 nm interaction zone
 DETACHED_PER_LIFT = 2.92
@@ -96,34 +153,112 @@ def fields_for(case: Case) -> tuple[tuple[str, ...], str]:
     return tuple(fields), "; ".join(why)
 
 
+def _is_armchair(angle_deg: float) -> bool:
+    """The armchair direction modulo the lattice's 60-degree symmetry (30, 90, 150 deg from zigzag)."""
+    return abs(((angle_deg - 30.0) + 30.0) % 60.0 - 30.0) < 1e-9
+
+
+def _bifurcates(case: Case) -> bool:
+    """A slide whose peak is the armchair bifurcation (lateral field free, see BIFURCATION_H_OVER_LAMBDA_X)."""
+    return (case.mode == "slide" and case.lateral == "free" and case.fidelity not in ("chain", "rod-planar")
+            and _is_armchair(case.angle_deg))
+
+
+def mesh_limit_nm(case: Case) -> tuple[float, str]:
+    """The coarsest uniform spacing a scene may pin for this case, and the length it resolves (see the constants).
+
+    lambda_x may be infinite (no corrugation, eps1 = 0): then only lambda_z (peels) limits the mesh."""
+    lz = cf.lambda_z(case.interface, case.material)
+    lx = lambda_x_nm(case)
+    peel = (PEEL_H_MAX_OVER_LAMBDA_Z * lz, f"{PEEL_H_MAX_OVER_LAMBDA_Z:g} lambda_z (lambda_z = {lz:.3g} nm)")
+    if _bifurcates(case):
+        slide = (BIFURCATION_H_MAX_OVER_LAMBDA_X * lx, f"lambda_x/{1 / BIFURCATION_H_MAX_OVER_LAMBDA_X:g} for the armchair "
+                                                   f"bifurcation (lambda_x = {lx:.3g} nm)")
+    else:
+        slide = (SLIDE_H_MAX_OVER_LAMBDA_X * lx, f"{SLIDE_H_MAX_OVER_LAMBDA_X:g} lambda_x (lambda_x = {lx:.3g} nm)")
+    if case.mode == "peel":
+        return peel
+    if case.mode == "slide":
+        return slide
+    return min(peel, slide)  # peel-fixed, slide-lifted: a peel front and a sliding part on one uniform mesh
+
+
+def check_mesh(case: Case) -> None:
+    """One-line ParameterError for a pinned mesh_nm too coarse for the case's length scales (before any work)."""
+    if case.mesh_nm == "auto":
+        return
+    h = float(case.mesh_nm)
+    actual = case.length_nm / max(2, math.ceil(case.length_nm / h - 1e-9))  # what mesh.uniform makes of it
+    limit, what = mesh_limit_nm(case)
+    if actual > limit * (1 + 1e-9):
+        raise ParameterError(f"[continuum] mesh_nm = {case.mesh_nm!r}: too coarse for mode = {case.mode!r} "
+                             f"(spacing {actual:.4g} nm); must be <= {limit:.4g} nm = {what}, for peak force and "
+                             f"stiffness within ~1 % (or 'auto')")
+
+
+def step_limit_nm(case: Case) -> tuple[float, str]:
+    """The largest load step for this case, and why (see PEEL_STEP_MAX_OVER_Z0, SLIDE_STEP_MAX_OVER_A)."""
+    ip = case.interface
+    if case.mode in ("slide", "slide-lifted"):
+        return SLIDE_STEP_MAX_OVER_A * ip.bond_nm, "a/8: the force period is >= sqrt(3) a/2 (Eq 36)"
+    return PEEL_STEP_MAX_OVER_Z0 * ip.z0_nm, ("z0/25: the initial stiffness needs four points below 10 % of the "
+                                              "peak's displacement (0.41 z0)")
+
+
+def check_step(case: Case, step_nm: float) -> None:
+    """One-line ParameterError for a load step too large for the case (the key is [loading] step_nm)."""
+    limit, why = step_limit_nm(case)
+    if step_nm > limit * (1 + 1e-12):
+        raise ParameterError(f"[loading] step_nm = {step_nm!r}: too large for mode = {case.mode!r}; must be <= "
+                             f"{limit:.4g} nm ({why}), for peak force and stiffness within ~1 %")
+
+
+def lambda_x_nm(case: Case) -> float:
+    """lambda_x of the case (Eq 24), inf without corrugation (eps1 = 0)."""
+    try:
+        return cf.lambda_x(case.interface, case.material)
+    except ZeroDivisionError:  # no corrugation: nothing varies along the axis on the substrate
+        return math.inf
+
+
 def mesh_for(case: Case) -> tuple[object, float | None, str]:
-    """(nodes_nm, mesh_nm or None when graded, why)."""
+    """(nodes_nm, mesh_nm or None when graded, why).  A pinned mesh_nm is checked first (check_mesh)."""
+    check_mesh(case)
+    scale = mesh_scale()
+    note = f" (x{scale:g}: the error estimate's coarse rerun)" if scale != 1.0 else ""
     L = case.length_nm
     lz = cf.lambda_z(case.interface, case.material)
-    lx = cf.lambda_x(case.interface, case.material)
-    h_peel = PEEL_H_OVER_LAMBDA_Z * lz
-    h_slide = min(SLIDE_H_OVER_LAMBDA_X * lx, L / 20.0)
+    lx = lambda_x_nm(case)
+    h_peel = PEEL_H_OVER_LAMBDA_Z * lz * scale
+    h_slide = min(SLIDE_H_OVER_LAMBDA_X * lx, L / 20.0) * scale
     if case.mesh_nm != "auto":
-        h = float(case.mesh_nm)
-        return _mesh.uniform(L, h), h, f"uniform {h:.4g} nm as set by mesh_nm"
+        h = float(case.mesh_nm) * scale
+        return _mesh.uniform(L, h), h, f"uniform {h:.4g} nm as set by mesh_nm{note}"
     if case.mode == "peel":
-        h = min(h_peel, L / 20.0)
+        h = min(PEEL_H_OVER_LAMBDA_Z * lz, L / 20.0) * scale
         return _mesh.uniform(L, h), h, (f"uniform {h:.4g} nm = lambda_z/5 (lambda_z = {lz:.3g} nm): the peel front "
-                                        f"travels the whole ribbon")
+                                        f"travels the whole ribbon{note}")
     if case.mode == "slide":
+        if _bifurcates(case):
+            h = min(BIFURCATION_H_OVER_LAMBDA_X * lx, L / 20.0) * scale
+            return _mesh.uniform(L, h), h, (
+                f"uniform {h:.4g} nm = lambda_x/10 (lambda_x = {lx:.3g} nm), refined from lambda_x/5: the peak of "
+                f"an armchair slide with the lateral field free is the bifurcation of the straight path, +2 % at "
+                f"lambda_x/5, +0.8 % at lambda_x/10{note}")
         if case.normal == "free" and case.fidelity not in ("chain", "rod-inplane"):
-            note = "; the normal field follows the registry locally (no peel front), so lambda_x sets the mesh"
+            why_n = "; the normal field follows the registry locally (no peel front), so lambda_x sets the mesh"
         else:
-            note = ""
-        return _mesh.uniform(L, h_slide), h_slide, (f"uniform {h_slide:.4g} nm = lambda_x/5 (lambda_x = {lx:.3g} nm)"
-                                                    + note)
+            why_n = ""
+        return _mesh.uniform(L, h_slide), h_slide, (f"uniform {h_slide:.4g} nm = min(lambda_x/5, L/20) (lambda_x = "
+                                                    f"{lx:.3g} nm){why_n}{note}")
     lift = case.end_displacement_nm if case.mode == "peel-fixed" else case.lift_nm
     extra = case.end_displacement_nm if case.mode == "slide-lifted" else 0.0
     fine_len = min(L, DETACHED_PER_LIFT * lift + FRONT_MARGIN_NM + extra)
     nodes = _mesh.graded(L, h_slide, min(h_peel, h_slide), L - fine_len)
     return nodes, None, (f"graded: {min(h_peel, h_slide):.4g} nm (lambda_z/5) over the last {fine_len:.3g} nm where the "
                          f"ribbon peels (detached length <= 2.92 x {lift:.3g} nm at >= 20 deg, + 3 nm front"
-                         f"{' + slide distance' if extra else ''}), growing x1.25 to {h_slide:.4g} nm (lambda_x/5)")
+                         f"{' + slide distance' if extra else ''}), growing x1.25 to {h_slide:.4g} nm (lambda_x/5)"
+                         f"{note}")
 
 
 def grip_clamps_rotation_for(case: Case) -> tuple[bool, str]:
