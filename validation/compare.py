@@ -314,7 +314,7 @@ def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene |
     for eng, res in results.items():
         c = res["curve"]
         ax.plot(c["end_displacement_nm"], c["force_nN"][name], label=f"{eng} ({res['wall_s']:.3g} s)", **styles[eng])
-    if cont_scene is not None and scene.ribbon.length_nm >= 20.0:  # the long-ribbon closed forms only
+    if cont_scene is not None:  # the closed form that applies (rigid flake when short, long ribbon, or none)
         from .predictions import force_curve  # noqa: PLC0415
         d = np.linspace(0.0, scene.loading.end_displacement_nm, 400)
         cf = force_curve(cont_scene, d)

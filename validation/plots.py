@@ -24,7 +24,8 @@ def _save(fig, path: Path) -> None:
 
 
 def plot_curve(result: dict, path: Path) -> None:
-    """Force vs end displacement of a run, all three components, the closed form overlaid where one exists."""
+    """Force vs end displacement of a run, all three components, and the closed form that applies to the scene
+    (``predictions.force_curve``: rigid flake or long ribbon, named with its equation) or a note that none does."""
     from .predictions import force_curve  # noqa: PLC0415
     from .scene import scene_from_mapping  # noqa: PLC0415
 
@@ -46,6 +47,8 @@ def plot_curve(result: dict, path: Path) -> None:
         ylim = ax.get_ylim()
         ax.plot(dd, f, ":", color="k", lw=1.2, label=f"closed form, {label}")
         ax.set_ylim(min(ylim[0], 0), max(ylim[1], 1.05 * float(np.nanmax(f)) if "linear" not in label else ylim[1]))
+    else:  # say so rather than draw a closed form that does not apply (a chiral direction, the lifted modes)
+        ax.plot([], [], " ", label="no closed form applies")
     mode = result["scene"]["loading"]["mode"]
     ax.set_xlabel("end displacement (nm)" + (" [normal]" if mode.startswith("peel") else " [axial]"))
     ax.set_ylabel("force on the ribbon (nN)")

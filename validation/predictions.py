@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from continuum import ParameterError, potential
 from continuum import closed_form as cf
 from continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
@@ -19,28 +20,73 @@ def _is(angle: float, target: float) -> bool:
     return abs(((angle - target) + 30.0) % 60.0 - 30.0) < 1e-9
 
 
-def force_curve(scene: Scene, d_nm: np.ndarray):
-    """(label, force_nN) of the closed form along the controlled direction, or None."""
-    ip, mp, b, L = scene.interface, scene.material, scene.ribbon.width_nm, scene.ribbon.length_nm
-    mode, angle = scene.loading.mode, scene.ribbon.angle_deg
+def direction(angle_deg: float) -> str | None:
+    """"zigzag", "armchair" or None (a chiral direction: the paper derives no closed form, Fig. 11 is numerical).
+
+    The AB landscape (Eq 3) has only 3-fold symmetry: from AB a pull at 30 degrees meets BA first, one at 90
+    degrees AA.  Both engines start a ribbon whose sin(3 theta) > 0 in BA (``continuum.start_stacking``), so that
+    every armchair angle (30, 90, 150, ...) meets AB -> AA -> BA -> SP as Fig. 6 does: the armchair closed forms
+    apply at 30 degrees as at 90, in phase."""
+    if _is(angle_deg, 0.0):
+        return "zigzag"
+    if _is(angle_deg, 30.0):
+        return "armchair"
+    return None
+
+
+def _long_ribbon(scene: Scene, dirn: str, d: np.ndarray):
+    """(label, F eV/nm) of the semi-infinite ribbon (Eqs 21, 31, 36, 41)."""
+    ip, mp, b = scene.interface, scene.material, scene.ribbon.width_nm
     lateral_fixed = scene.constraints.lateral == "fixed"
-    normal_fixed = scene.constraints.normal == "fixed"
+    nf = "" if scene.constraints.normal == "fixed" else " (normal fixed in theory)"
+    if dirn == "zigzag":
+        if lateral_fixed:
+            return "long ribbon, Eq (21)" + nf, cf.F_x(d, b, ip, mp)
+        return "long ribbon, Eq (36)", cf.F_x_unconstrained(d, b, ip, mp)
+    if lateral_fixed:
+        return "long ribbon, Eq (31)" + nf, cf.F_y(d, b, ip, mp)
+    return "long ribbon, Eq (41)", cf.F_y_unconstrained(d, b, ip, mp)
+
+
+def _rigid_flake(scene: Scene, dirn: str, d: np.ndarray):
+    """(label, F eV/nm) of a rigid flake sliding uniformly: b L times the traction on its path (Sec. 5.2)."""
+    ip, bl = scene.interface, scene.ribbon.width_nm * scene.ribbon.length_nm
+    zero = np.zeros_like(d)
+    if scene.constraints.lateral == "fixed":  # the straight line: Eq (16) along x, Eq (28) along y
+        u = np.stack([d, zero, zero] if dirn == "zigzag" else [zero, d, zero], axis=-1)
+        _, tx, ty = potential.tractions(u, ip)
+        eq = ("Eq (16)" if dirn == "zigzag" else "Eq (28)") if ip.is_paper_form else "n-shell landscape"
+        return f"rigid flake b L tau_{'x' if dirn == 'zigzag' else 'y'}, {eq}", bl * (tx if dirn == "zigzag" else ty)
+    if dirn == "zigzag":
+        return "rigid flake b L tau_x, Eq (35)", bl * cf.tau_x_unconstrained(d, ip)
+    return "rigid flake b L tau_y, Eq (38)", bl * cf.tau_y_unconstrained(d, ip)
+
+
+def force_curve(scene: Scene, d_nm: np.ndarray):
+    """(label, force_nN) of the closed form that applies to the scene along the controlled direction, or None.
+
+    Slides: a ribbon whose rigid-flake peak (tau b L) is below the long ribbon's (Eqs 22, 32, 36, 41) cannot hold
+    the soliton those assume (its width ~3 lambda_x does not fit: L < ~2 lambda_x for the constrained zigzag), and
+    slides as a flake: the rigid-flake curve applies; otherwise the semi-infinite ribbon's.  The peak of the
+    actual ribbon lies below both (at L = 5 nm both engines give 2.7-2.9 nN, the rigid flake 2.88, Eq 22 5.58)."""
+    ip, mp, b, L = scene.interface, scene.material, scene.ribbon.width_nm, scene.ribbon.length_nm
+    mode = scene.loading.mode
     d = np.asarray(d_nm, float)
     if mode == "peel":
         return "Eq (14) linear", nN_from_eV_per_nm(cf.K_z(b, L, ip, mp) * d)
     if mode != "slide":
         return None
-    if _is(angle, 0.0):
-        if lateral_fixed:
-            label = "Eq (21)" + ("" if normal_fixed else " (normal fixed in theory)")
-            return label, nN_from_eV_per_nm(cf.F_x(d, b, ip, mp))
-        return "Eq (36)", nN_from_eV_per_nm(cf.F_x_unconstrained(d, b, ip, mp))
-    if _is(angle, 30.0):
-        if lateral_fixed:
-            label = "Eq (31)" + ("" if normal_fixed else " (normal fixed in theory)")
-            return label, nN_from_eV_per_nm(cf.F_y(d, b, ip, mp))
-        return "Eq (41)", nN_from_eV_per_nm(cf.F_y_unconstrained(d, b, ip, mp))
-    return None
+    dirn = direction(scene.ribbon.angle_deg)
+    if dirn is None:
+        return None
+    try:
+        probe = np.linspace(0.0, cf.SQRT3 * ip.bond_nm if dirn == "zigzag" else 3.0 * ip.bond_nm, 2001)  # a period
+        long_peak = float(np.max(_long_ribbon(scene, dirn, probe)[1]))
+        rigid_peak = float(np.max(_rigid_flake(scene, dirn, probe)[1]))
+        label, f = (_rigid_flake if rigid_peak < long_peak else _long_ribbon)(scene, dirn, d)
+    except ParameterError:  # an n-shell potential: Eqs 35 and 38 have no generalisation here
+        return None
+    return label, nN_from_eV_per_nm(f)
 
 
 def reference_values(scene: Scene) -> dict:
