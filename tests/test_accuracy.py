@@ -33,7 +33,7 @@ def _run(scene, scale=1.0):
     rec = RunRecorder("unused", scene, "continuum", writer=False)
     with plan.coarsened(scale):
         continuum_engine.run(scene, rec, progress=False)
-    return scene, curve_metrics(rec.curve(), scene.loading.controlled, scene.loading.mode, None)
+    return scene, curve_metrics(rec.curve(), scene.loading.controlled, scene.loading.mode, None), rec.curve()
 
 
 # --- mesh and step guards ----------------------------------------------------------------------------------
@@ -122,12 +122,14 @@ def test_the_estimate_brackets_the_true_error_and_shrinks_at_its_order(case, key
     # Measured: slide peak 1.17, stiffness 0.99 x the true error; peel stiffness 0.92 (its peak changes by < 1e-4,
     # the solver's tolerance, and is not tested).  Halving mesh and step shrinks the estimates 4.5x, 4.4x, 3.4x.
     scene = _scene(case["mode"], case["L"], case["end"], case["step"])
-    _, ref = _run(scene, 0.25)
-    _, m1 = _run(scene, 1.0)
-    half, m2 = _run(scene, 0.5)
-    e1 = error_estimate(scene, m1)
+    _, ref, _ = _run(scene, 0.25)
+    _, m1, c1 = _run(scene, 1.0)
+    half, m2, c2 = _run(scene, 0.5)
+    e1 = error_estimate(scene, m1, c1)  # the rerun stops past the first peak, the run's curve is cut there too
+    assert error_estimate(scene, m1)["metrics"][keys[0]]["abs"] == pytest.approx(e1["metrics"][keys[0]]["abs"],
+                                                                               rel=0.3)  # the whole path: the same
     with plan.coarsened(0.5):
-        e2 = error_estimate(half, m2)
+        e2 = error_estimate(half, m2, c2)
     for k in keys:
         true = abs(m1[k] - ref[k])
         est = e1["metrics"][k]
@@ -138,12 +140,13 @@ def test_the_estimate_brackets_the_true_error_and_shrinks_at_its_order(case, key
         assert 2.5 <= ratio <= 7.0, (k, ratio)  # 2^2 = 4 expected
     run = e1["coarse_run"]
     assert run["mesh_factor"] == 2.0 and run["step_factor"] == 2.0 and run["wall_s"] > 0
+    assert run["end_displacement_nm"] < scene.loading.end_displacement_nm
 
 
 def test_the_period_error_is_at_least_a_load_step():
     scene = _scene("slide", 150.0, 0.3, 0.005)
-    _, m = _run(scene)
-    e = error_estimate(scene, m)["metrics"]["period_nm"]
+    _, m, c = _run(scene)
+    e = error_estimate(scene, m, c)["metrics"]["period_nm"]
     assert m["period_nm"] is not None and e["abs"] >= 0.005 and e["method"].startswith("sampling")
     # Eq (36): period sqrt(3) a / 2; the estimate covers the difference
     assert abs(m["period_nm"] - math.sqrt(3.0) * InterfaceParams().bond_nm / 2.0) <= 1.5 * e["abs"]

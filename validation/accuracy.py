@@ -36,36 +36,74 @@ ORDERS = {"peak_force_nN": 2.0, "initial_stiffness_N_per_m": 2.0, "steady_force_
 PERIOD = "period_nm"
 HEADLINE = ("peak_force_nN", "initial_stiffness_N_per_m", PERIOD, "steady_force_nN")
 FACTOR = 2.0
+PEAK_REL = 5e-3
+PLATEAU_FRACTION = 0.3
 
 
-def coarse_scene(scene):
-    """(the scene with the load step doubled - capped at the engine's limit and the end displacement -, factor)."""
+def coarse_scene(scene, end_nm: float | None = None):
+    """(the scene with the load step doubled - capped at the engine's limit -, its step factor), run to end_nm
+    (default: the scene's end displacement)."""
     from .engines.continuum_engine import max_step_nm  # noqa: PLC0415 - the engine imports the scene module
 
     ld = scene.loading
-    cap = min(max_step_nm(scene)[0], ld.end_displacement_nm)
+    end = ld.end_displacement_nm if end_nm is None else min(ld.end_displacement_nm, end_nm)
     step2 = FACTOR * ld.step_nm
-    if step2 > cap * (1 + 1e-12):
+    if step2 > min(max_step_nm(scene)[0], end) * (1 + 1e-12):
         step2 = ld.step_nm  # at the limit already: only the mesh is coarsened
-    loading = dataclasses.replace(ld, step_nm=step2, lift_nm=ld.lift_nm if ld.mode == "slide-lifted" else None)
+    end = max(end, step2)
+    loading = dataclasses.replace(ld, step_nm=step2, end_displacement_nm=end,
+                                  lift_nm=ld.lift_nm if ld.mode == "slide-lifted" else None)
     return dataclasses.replace(scene, loading=loading), step2 / ld.step_nm
 
 
-def coarse_metrics(scene) -> tuple[dict, dict]:
-    """The metrics of the coarse rerun and what it was (mesh factor, step, wall time); no file is written."""
+def needed_end_nm(scene, metrics: dict, curve: dict | None) -> float | None:
+    """Where both curves are cut for the comparison (the rerun stops there), or None for the whole path.
+
+    The stiffness is read at the start; the peak at the first primary peak (the first within 0.5 % of the
+    highest: stick-slip repeats its peaks, and each has the discretisation error of the highest), plus a margin
+    of 10 % of the travel and four steps; a peel's plateau over the next 30 % of the post-peak travel (it spans
+    >= 20 % of what the cut curve has after its peak).  The period is bounded by the sampling (one load step)
+    and compared only where the cut curves define it."""
+    if curve is None:
+        return None
+    d, f = curve["end_displacement_nm"], curve["force_nN"][scene.loading.controlled]
+    known = [k for k in range(len(f)) if f[k] is not None]
+    if not known:
+        return None
+    top = max(f[k] for k in known)
+    first = next(k for k in known if f[k] >= top - PEAK_REL * abs(top))
+    end = d[-1] - d[0]
+    cut = d[first] - d[0] + 0.1 * end + 4.0 * scene.loading.step_nm
+    if metrics.get("steady_force_nN") is not None:
+        cut = max(cut, d[first] - d[0] + PLATEAU_FRACTION * (end - d[first] + d[0]))
+    return cut if cut < end else None
+
+
+def _cut(curve: dict, end_nm: float) -> dict:
+    """The curve up to end_nm of displacement from its start (every per-step list cut alike)."""
+    d = curve["end_displacement_nm"]
+    n = sum(1 for x in d if x - d[0] <= end_nm + 1e-12)
+
+    def cut(v):
+        return {k: cut(x) for k, x in v.items()} if isinstance(v, dict) else list(v)[:n]
+    return cut(curve)
+
+
+def coarse_metrics(scene, end_nm: float | None = None) -> tuple[dict, dict]:
+    """The metrics of the coarse rerun (to end_nm, default the whole path) and what it was; no file is written."""
     from .engines import continuum_engine  # noqa: PLC0415
     from .metrics import curve_metrics  # noqa: PLC0415
     from .recorder import RunRecorder  # noqa: PLC0415
 
-    scene2, step_factor = coarse_scene(scene)
+    scene2, step_factor = coarse_scene(scene, end_nm)
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp, coarsened(FACTOR):
         rec = RunRecorder(tmp, scene2, "continuum", writer=False)
         model = continuum_engine.run(scene2, rec, progress=False)
         metrics = curve_metrics(rec.curve(), scene2.loading.controlled, scene2.loading.mode, None)
     run = {"mesh_factor": FACTOR, "step_factor": step_factor, "step_nm": scene2.loading.step_nm,
-           "mesh_nm": model.get("mesh_nm"), "h_max_nm": model.get("h_max_nm"),
-           "wall_s": time.perf_counter() - t0}
+           "end_displacement_nm": scene2.loading.end_displacement_nm, "mesh_nm": model.get("mesh_nm"),
+           "h_max_nm": model.get("h_max_nm"), "wall_s": time.perf_counter() - t0}
     return metrics, run
 
 
@@ -77,7 +115,10 @@ def estimate(metrics: dict, coarse: dict, step_nm: float) -> dict:
         if v is None:
             continue
         entry = {"value": v, "coarse": c, "abs": None, "rel": None, "order": None}
-        if c is None:
+        if key == PERIOD and c is None:  # not covered by the (shortened) rerun
+            entry["abs"] = step_nm
+            entry["method"] = "sampling: read between recorded peaks, one load step"
+        elif c is None:
             entry["method"] = "none: the coarse rerun does not define it"
         elif key == PERIOD:
             entry["abs"] = max(abs(v - c), step_nm)
@@ -93,22 +134,40 @@ def estimate(metrics: dict, coarse: dict, step_nm: float) -> dict:
     return out
 
 
-def error_estimate(scene, metrics: dict) -> dict:
+def error_estimate(scene, metrics: dict, curve: dict | None = None) -> dict:
     """``result.json["error_estimate"]``: {"metrics": {key: {...}}, "coarse_run": {...}} (docs/result.md).
 
-    Never fails the run: a coarse rerun that is refused or fails gives each metric ``abs = None`` and says why."""
+    With the run's ``curve`` the rerun stops where ``needed_end_nm`` says and the run's metrics are compared on
+    its curve cut at the same displacement (``value`` stays the run's own).  Never fails the run: a coarse rerun
+    that is refused or fails gives each metric ``abs = None`` and says why."""
+    from .metrics import curve_metrics  # noqa: PLC0415
+
+    end = needed_end_nm(scene, metrics, curve)
     try:
-        coarse, run = coarse_metrics(scene)
+        coarse, run = coarse_metrics(scene, end)
     except (SolverError, ParameterError, ValueError) as exc:
         why = f"none: the coarse rerun failed ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
         return {"metrics": {k: {"value": metrics.get(k), "coarse": None, "abs": None, "rel": None, "order": None,
                                 "method": why} for k in HEADLINE if metrics.get(k) is not None},
                 "coarse_run": None}
-    est = estimate(metrics, coarse, scene.loading.step_nm)
+    if end is None:
+        est = estimate(metrics, coarse, scene.loading.step_nm)
+    else:  # like with like: the run's curve cut where the rerun stopped
+        cut = curve_metrics(_cut(curve, run["end_displacement_nm"]), scene.loading.controlled, scene.loading.mode)
+        est = estimate({k: (cut.get(k) if metrics.get(k) is not None else None) for k in HEADLINE}, coarse,
+                       scene.loading.step_nm)
+        for k, e in est.items():
+            e["value"], e["cut_value"] = metrics[k], e["value"]
+        for k in HEADLINE:  # defined by the whole run only (a period beyond the cut): the sampling bound
+            if metrics.get(k) is not None and k not in est:
+                est[k] = estimate({k: metrics[k]}, {}, scene.loading.step_nm)[k]
     for e in est.values():
+        if e["abs"] is not None and e["value"]:
+            e["rel"] = e["abs"] / abs(e["value"])
         if e["rel"] is not None and not math.isfinite(e["rel"]):
             e["rel"] = None
     return {"metrics": est, "coarse_run": run}
 
 
-__all__ = ["error_estimate", "estimate", "coarse_metrics", "coarse_scene", "ORDERS", "HEADLINE"]
+__all__ = ["error_estimate", "estimate", "coarse_metrics", "coarse_scene", "needed_end_nm", "ORDERS",
+           "HEADLINE"]
