@@ -79,7 +79,8 @@ def test_page_and_report_json_hold_the_same_rows(test_report):
     assert rows and {r["id"] for r in rows} <= set(page.rows)
     for r in saved["sections"][0]["rows"]:
         ours = [text for text, cls in page.rows[r["id"]] if "ours" in cls.split()]
-        assert ours == [fmt(r["ours"])], r["id"]
+        shown = fmt(r["ours"]) + ("" if r.get("ours_err") is None else f" ± {fmt(r['ours_err'], '.2g')}")
+        assert ours == [shown], r["id"]
         assert r["status"] in ("pass", "FAIL", "paper inconsistent", "not available", "note", "error")
         if r["status"] in ("pass", "FAIL"):
             assert r["tolerance"], r["id"]
@@ -191,6 +192,16 @@ def test_report_cli_bad_workers_is_a_one_line_usage_error(tmp_path):
                        capture_output=True, text=True, env=env)
     assert p.returncode == 2
     assert p.stderr.count("\n") == 1 and "--workers" in p.stderr
+
+
+def test_a_continuum_value_is_shown_with_its_run_s_error_estimate():
+    from validation.report_html import _paper
+    result = {"error_estimate": {"metrics": {"peak_force_nN": {"abs": 0.004}, "period_nm": {"abs": None}}}}
+    assert rp.est(result, "peak_force_nN", 2.0) == pytest.approx(0.002)
+    assert rp.est(result, "period_nm") is None and rp.est({}, "peak_force_nN") is None
+    r = rp.row("x:peak", "Fig 4", "peak / F_x^max", 1.0, 0.998, rel=0.01, err=rp.est(result, "peak_force_nN", 5.0))
+    page = _paper({"rows": [r], "figures": []})
+    assert "0.998 ± 0.0008" in page and r["status"] == "pass"
 
 
 def test_pareto_front_and_cheapest_fidelity():

@@ -19,6 +19,11 @@ Measured orders (examples/*.toml, metrics at scales 2, 1, 1/2, 1/4 of the auto m
   the auto mesh): order 1.9.  At the default step 0.01 nm the coarse step 0.02 nm leaves too few points for the
   quadratic of metrics.initial_stiffness (13.05 N/m), so the estimate there (3 %) is ~3x the error (0.9 %);
   from step 0.005 nm on it is within the asymptotic range.  Peak and plateau change < 1e-4: p = 2 is assumed.
+
+Cost (benchmarks/bench_accuracy.py, median of 5): the rerun's Newton iterations barely drop with the mesh (a
+ribbon of 50-500 unknowns costs per iteration, not per unknown) nor with the step (fewer, longer steps), so it
+stops past the first primary peak: 0.05-0.27 of the run for slides and peels, 0.58 for peel-fixed (its highest
+peak comes late); the whole path would cost 0.3-1.1.
 """
 
 from __future__ import annotations

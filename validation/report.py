@@ -150,13 +150,14 @@ def _families(tier: str) -> dict[str, dict]:
             title="90-degree peel, L = 5 nm: peak force",
             base=scene("conv_peel_L5", 5.0, "zigzag", "peel", 0.3, 0.005),
             meshes=[0.2, 0.1, 0.05] + ([0.0125] if fine else [0.025]),
-            steps=[0.02, 0.01, 0.005] + ([0.00125] if fine else [0.0025]),
+            # steps within the peel's limit z0/25 (continuum.ribbon.plan.PEEL_STEP_MAX_OVER_Z0)
+            steps=[0.012, 0.006, 0.003] + ([0.00075] if fine else [0.0015]),
             fidelities=["rod"], closed=("2 Gamma0 b (Sec 5.1)", 2 * G0B)),
         "zigzag_constrained_L20": dict(
             title="constrained zigzag slide, L = 20 nm: peak force",
             base=scene("conv_zz_constrained_L20", 20.0, "zigzag", "slide", 0.25, 0.0025, lateral="fixed",
                        normal="fixed"),
-            meshes=[4.0, 2.0, 1.0] + ([0.125] if fine else [0.25]),
+            meshes=[2.0, 1.0, 0.5] + ([0.125] if fine else [0.25]),  # within lambda_x / 2 (plan.check_mesh)
             steps=[0.01, 0.005, 0.0025] + ([0.000625] if fine else [0.00125]),
             fidelities=["chain"], closed=("Eq 22: F_x^max", FX)),
         "zigzag_unconstrained_L20": dict(
@@ -281,9 +282,15 @@ def _status(ok: bool | None) -> str:
     return "not available" if ok is None else ("pass" if ok else "FAIL")
 
 
+def est(result: dict, key: str, scale: float = 1.0) -> float | None:
+    """The run's estimated abs error of a metric (result.json "error_estimate", validation.accuracy) / scale."""
+    e = ((result.get("error_estimate") or {}).get("metrics") or {}).get(key) or {}
+    return None if e.get("abs") is None else e["abs"] / scale
+
+
 def row(rid: str, figure: str, quantity: str, paper, ours, *, unit: str = "", rel=None, abs_=None, lo=None,
-        hi=None, below=None, note: str = "", status: str | None = None, run=None) -> dict:
-    """One row of Section 1: the paper's value, ours, the tolerance and the verdict."""
+        hi=None, below=None, note: str = "", status: str | None = None, run=None, err=None) -> dict:
+    """One row of Section 1: the paper's value, ours (± err, the run's own error estimate), tolerance, verdict."""
     tol, ok = "", None
     if ours is not None and not (isinstance(ours, float) and math.isnan(ours)):
         if rel is not None:
@@ -294,8 +301,8 @@ def row(rid: str, figure: str, quantity: str, paper, ours, *, unit: str = "", re
             tol, ok = f"in [{lo:g}, {hi:g}]", lo <= ours <= hi
         elif below is not None:
             tol, ok = f"< {below:g}", ours < below
-    out = {"id": rid, "figure": figure, "quantity": quantity, "paper": paper, "ours": ours, "unit": unit,
-           "tolerance": tol, "status": status or _status(ok), "note": note}
+    out = {"id": rid, "figure": figure, "quantity": quantity, "paper": paper, "ours": ours, "ours_err": err,
+           "unit": unit, "tolerance": tol, "status": status or _status(ok), "note": note}
     if run is not None:
         out.update(run)
     return out
@@ -445,11 +452,14 @@ def section_paper(R: Results) -> dict:
         m, src = r["metrics"], R.src("peel_L7")
         i, fp, dp = _peak_at(d, f["normal"])
         return [row("fig3:K0", "Fig 3 / Eq 14", "initial peel stiffness K_z (L = 7 nm)", 14.4,
-                    m["initial_stiffness_N_per_m"], unit="N/m", rel=0.03, run=src),
-                row("fig3:peak", "Fig 3", "peak peel force / Gamma0 b", 2.0, fp / G0B, rel=0.05, run=src),
+                    m["initial_stiffness_N_per_m"], unit="N/m", rel=0.03, run=src,
+                    err=est(r, "initial_stiffness_N_per_m")),
+                row("fig3:peak", "Fig 3", "peak peel force / Gamma0 b", 2.0, fp / G0B, rel=0.05, run=src,
+                    err=est(r, "peak_force_nN", G0B)),
                 row("fig3:peak_at", "Fig 3", "peak position / z0", 0.41, dp / Z0, rel=0.10, run=src),
                 row("fig3:plateau", "Fig 3 / Eq 15", "steady peel force / Gamma0 b (Rivlin)", 1.0,
-                    None if m["steady_force_nN"] is None else m["steady_force_nN"] / G0B, rel=0.03, run=src)]
+                    None if m["steady_force_nN"] is None else m["steady_force_nN"] / G0B, rel=0.03, run=src,
+                    err=est(r, "steady_force_nN", G0B))]
     rows += _rows_for(R, "peel_L7", peel_L7)
 
     def complete():
@@ -491,11 +501,11 @@ def section_paper(R: Results) -> dict:
         m, src = r["metrics"], R.src("slide_zigzag_constrained")
         i, fp, dp = _peak_at(d, f["axial"])
         return [row("fig4:peak", "Fig 4 / Eq 22", "constrained zigzag peak / F_x^max (L = 150 nm)", 1.0, fp / FX,
-                    rel=0.01, run=src),
+                    rel=0.01, run=src, err=est(r, "peak_force_nN", FX)),
                 row("fig4:peak_at", "Fig 4", "peak position (nm), sqrt(3) a / 2", math.sqrt(3) * A / 2, dp,
                     unit="nm", abs_=0.005, run=src),
                 row("fig4:period", "Fig 4", "period (nm), sqrt(3) a", math.sqrt(3) * A, m["period_nm"], unit="nm",
-                    rel=0.02, run=src)]
+                    rel=0.02, run=src, err=est(r, "period_nm"))]
     rows += _rows_for(R, "slide_zigzag_constrained", zz_c)
 
     def zz_nf():
@@ -514,7 +524,7 @@ def section_paper(R: Results) -> dict:
         src = R.src("slide_armchair_constrained")
         i, fp, dp = _peak_at(d, f["axial"])
         return [row("fig6:peak", "Fig 6 / Eq 32", "constrained armchair peak / F_y^max", 1.0, fp / FY, rel=0.01,
-                    run=src),
+                    run=src, err=est(r, "peak_force_nN", FY)),
                 row("fig6:peak_at", "Fig 6", "peak position (nm), a (AA)", A, dp, unit="nm", abs_=0.006, run=src),
                 row("fig6:period", "Fig 6", "period (nm), 3a: distance of the primary peaks", 3 * A,
                     _primary_spacing(d, f["axial"]), unit="nm", rel=0.02, run=src,
@@ -531,10 +541,10 @@ def section_paper(R: Results) -> dict:
             d, f, slip, r = R.curve(name)
             src = R.src(name)
             out = [row(f"{fid}:peak", fid.replace("fig", "Fig "), label, paper, float(np.nanmax(f["axial"])) / norm,
-                       rel=rel, run=src)]
+                       rel=rel, run=src, err=est(r, "peak_force_nN", norm))]
             if period is not None:
                 out.append(row(f"{fid}:period", fid.replace("fig", "Fig "), f"period (nm), {period[0]}", period[1],
-                               r["metrics"]["period_nm"], unit="nm", rel=prel, run=src))
+                               r["metrics"]["period_nm"], unit="nm", rel=prel, run=src, err=est(r, "period_nm")))
             return out
         return _rows_for(R, name, b)
     rows += unc("slide_zigzag_unconstrained", "fig8", "unconstrained zigzag peak / F_x^max", FX, 0.485, 0.04,
@@ -733,6 +743,13 @@ def line(label, x, y, dashed=False, **kw) -> dict:
 
 # ================================================================================================ Section 2
 
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+
+
 def section_md(R: Results) -> dict:
     from .compare import TOLERANCES  # noqa: PLC0415
     blocks = []
@@ -745,8 +762,10 @@ def section_md(R: Results) -> dict:
             blocks.append({"name": name, "error": o.error, **src})
             continue
         metrics = []
+        cont = _read_json(Path(ans["runs"].get("continuum", {}).get("folder", "")) / "result.json")
         for key, m in (ans.get("metrics") or {}).items():
             metrics.append({"metric": key, "continuum": m.get("continuum"), "md": m.get("lammps"),
+                            "continuum_err": est(cont, key) if cont else None,
                             "ratio": m.get("ratio"), "difference_nm": m.get("difference_nm"),
                             "tolerance": m.get("tolerance", m.get("tolerance_nm")),
                             "status": {True: "pass", False: "FAIL", None: "n/a"}[m.get("pass")]})

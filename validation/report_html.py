@@ -126,6 +126,14 @@ def _td(v, cls: str = "", spec: str = ".4g") -> str:
     return f'<td{f" class={chr(34)}{c}{chr(34)}" if c else ""}>{_e(fmt(v, spec))}</td>'
 
 
+def _pm(v, err, cls: str = "") -> str:
+    """A value with the continuum run's own error estimate: "x ± e" (validation.accuracy), or just x."""
+    if err is None or not isinstance(v, (int, float)) or isinstance(v, bool):
+        return _td(v, cls)
+    c = " ".join(x for x in (cls, "num") if x)
+    return f'<td class="{c}">{_e(fmt(v, ".4g"))} ± {_e(fmt(err, ".2g"))}</td>'
+
+
 def _src(r: dict) -> str:
     if not r.get("run"):
         return "<td></td>"
@@ -143,7 +151,8 @@ def _status_cls(s: str) -> str:
 
 def _paper(sec: dict) -> str:
     rows = sec["rows"]
-    cells = [[_td(r["figure"]), _td(r["quantity"]), _td(r["paper"]), _td(r["ours"], "ours"), _td(r["unit"]),
+    cells = [[_td(r["figure"]), _td(r["quantity"]), _td(r["paper"]), _pm(r["ours"], r.get("ours_err"), "ours"),
+              _td(r["unit"]),
               _td(r["tolerance"]), _td(r["status"], "status"), f'<td class="note">{_e(r["note"])}</td>', _src(r)]
              for r in rows]
     out = _table(["figure / eq", "quantity", "paper", "ours", "unit", "tolerance", "verdict", "note", "from"], cells,
@@ -165,7 +174,8 @@ def _md(sec: dict) -> str:
         if img:
             parts.append(f'<figure class="wide"><img alt="compare {_e(b["name"])}" src="{img}"><figcaption>continuum (lines) and '
                          f"MD (dots): force and profiles at matching displacements</figcaption></figure>")
-        cells = [[_td(m["metric"]), _td(m["continuum"]), _td(m["md"]), _td(m["ratio"]), _td(m["difference_nm"]),
+        cells = [[_td(m["metric"]), _pm(m["continuum"], m.get("continuum_err")), _td(m["md"]), _td(m["ratio"]),
+                  _td(m["difference_nm"]),
                   _td(m["tolerance"]), _td(m["status"], m["status"])] for m in b["metrics"]]
         parts.append(_table(["metric", "continuum", "MD", "ratio C/MD", "difference (nm)", "tolerance", "verdict"],
                             cells, ids=[f"md:{b['name']}:{m['metric']}" for m in b["metrics"]]))
