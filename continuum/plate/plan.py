@@ -10,7 +10,7 @@ from __future__ import annotations
 
 
 from ..errors import ParameterError
-from ..ribbon.plan import lambda_x_nm, check_mesh, mesh_scale
+from ..ribbon.plan import check_mesh, lambda_x_nm, mesh_scale
 from ..ribbon.solver import LoadPath, SolverOptions
 from .mesh import grid_for
 from .model import PlateModel, PlateSpec

@@ -4,7 +4,9 @@ Only what the case needs: a ``fixed`` constraint removes its field; the 90-degre
 peel (mode ``peel``) drops the lateral field because nothing loads it (no
 in-plane force on the ribbon, the adhered part stays in AB registry, Sec. 5.1);
 the mesh resolves lambda_z ~ 0.32 nm where the ribbon peels and lambda_x ~ 4.85 nm
-where it slides, fine only where it peels.
+where it slides, fine only where it peels.  A pinned ``mesh_nm`` or load step too coarse
+for those lengths is refused before any work (``check_mesh``, ``check_step``; the limits
+are measured, see PEEL_H_MAX_OVER_LAMBDA_Z and PEEL_STEP_MAX_OVER_Z0).
 """
 
 from __future__ import annotations
@@ -84,7 +86,10 @@ def coarsened(factor: float):
 
 
 def mesh_scale() -> float:
+    """The factor of the enclosing ``coarsened`` blocks (1 outside them)."""
     return _MESH_SCALE.get()
+
+
 #: the detached part makes >= 20 deg with the substrate in peel-fixed / slide-lifted (theta_c ~ 24 deg,
 #: Eq 44), so it is at most delta_z / sin(20 deg) = 2.92 delta_z long; plus the ~2 nm interaction zone
 DETACHED_PER_LIFT = 2.92
