@@ -1,8 +1,9 @@
 """Error estimate of a continuum run's headline metrics: one coarser rerun in memory and Richardson.
 
-``error_estimate(scene, metrics)`` reruns the scene with every mesh spacing and the load step doubled
-(``continuum.ribbon.plan.coarsened`` for the mesh, "auto" or pinned alike; the step capped at the engine's
-limit, then only the mesh is coarsened) and estimates the error of each metric m of the run as
+``error_estimate(scene, metrics, curve)`` reruns the scene with every mesh spacing and the load step doubled
+(``continuum.ribbon.plan.coarsened`` for the mesh, "auto" or pinned alike; where a doubled step would pass the
+engine's limit only the mesh is coarsened), past the first primary peak only when the run's curve is given
+(``needed_end_nm``), and estimates the error of each metric m of the run as
 
     |m - m_coarse| / (2^p - 1)
 
@@ -13,7 +14,7 @@ period is read between recorded peaks, so its error is at least one load step.  
 Measured orders (examples/*.toml, metrics at scales 2, 1, 1/2, 1/4 of the auto mesh and default step):
 * slides (unconstrained zigzag, L = 150 nm; mesh 1.94 / 0.97 / 0.48 nm, step 0.005 / 0.0025 / 0.00125 nm):
   peak 2.7329, 2.7247, 2.7224 nN, against 2.7215 at h = 0.25 nm: order 1.9; stiffness 71.79, 71.38, 71.29 N/m
-  (71.26): order 2.3.  At the default the estimate is 0.10 % (peak) and 0.19 % (stiffness) for true 0.12 %, 0.16 %;
+  (71.26): order 2.2.  At the default the estimate is 0.10 % (peak) and 0.19 % (stiffness) for true 0.12 %, 0.16 %;
 * peels (L = 7 nm; mesh 0.13 / 0.064 / 0.032 / 0.016 nm, step 0.02 / 0.01 / 0.005 / 0.0025 nm): the stiffness
   (14.34, 14.44, 14.47 N/m at scales 1, 1/2, 1/4) is set by the step (the mesh part is order 4 and 1e-4 at
   the auto mesh): order 1.9.  At the default step 0.01 nm the coarse step 0.02 nm leaves too few points for the
