@@ -53,9 +53,9 @@ def test_the_engine_refuses_a_too_coarse_mesh_as_a_scene_error():
 
 
 @pytest.mark.parametrize("mode,angle,lateral,limit", [
-    ("slide", 0.0, "free", 0.5 * LX), ("slide", 0.0, "fixed", 0.5 * LX),
+    ("slide", 0.0, "free", 0.45 * LX), ("slide", 0.0, "fixed", 0.45 * LX),
     ("slide", 90.0, "free", LX / 8.0),  # the armchair bifurcation converges slowly
-    ("slide", 45.0, "free", 0.5 * LX), ("peel-fixed", 0.0, "free", 0.75 * LZ), ("slide-lifted", 90.0, "free", 0.75 * LZ)])
+    ("slide", 45.0, "free", 0.45 * LX), ("peel-fixed", 0.0, "free", 0.75 * LZ), ("slide-lifted", 90.0, "free", 0.75 * LZ)])
 def test_the_mesh_limit_follows_the_length_the_mode_resolves(mode, angle, lateral, limit):
     case = Case(100.0, 1.0, angle, mode, 0.5, lift_nm=1.0 if mode == "slide-lifted" else 0.0, lateral=lateral)
     assert plan.mesh_limit_nm(case)[0] == pytest.approx(limit)
@@ -65,10 +65,10 @@ def test_the_mesh_limit_follows_the_length_the_mode_resolves(mode, angle, latera
 
 
 def test_the_actual_spacing_is_checked_not_the_requested_one():
-    # the limit is lambda_x / 2 = 2.42 nm: mesh_nm = 2.45 makes 3 elements of 1.67 nm on L = 5 nm, 2 of 2.4 nm on
-    # L = 4.8 nm (both allowed); mesh_nm = 2.5 on L = 20 nm makes 8 of 2.5 nm (refused)
+    # the limit is 0.45 lambda_x = 2.18 nm: mesh_nm = 2.45 makes 3 elements of 1.67 nm on L = 5 nm, 2 of 2.15 nm on
+    # L = 4.3 nm (both allowed); mesh_nm = 2.5 on L = 20 nm makes 8 of 2.5 nm (refused)
     plan.check_mesh(Case(5.0, 1.0, 0.0, "slide", 0.1, mesh_nm=2.45))
-    plan.check_mesh(Case(4.8, 1.0, 0.0, "slide", 0.1, mesh_nm=2.45))
+    plan.check_mesh(Case(4.3, 1.0, 0.0, "slide", 0.1, mesh_nm=2.45))
     with pytest.raises(ParameterError):
         plan.check_mesh(Case(20.0, 1.0, 0.0, "slide", 0.1, mesh_nm=2.5))
 

@@ -157,7 +157,7 @@ def _families(tier: str) -> dict[str, dict]:
             title="constrained zigzag slide, L = 20 nm: peak force",
             base=scene("conv_zz_constrained_L20", 20.0, "zigzag", "slide", 0.25, 0.0025, lateral="fixed",
                        normal="fixed"),
-            meshes=[2.0, 1.0, 0.5] + ([0.125] if fine else [0.25]),  # within lambda_x / 2 (plan.check_mesh)
+            meshes=[2.0, 1.0, 0.5] + ([0.125] if fine else [0.25]),  # within 0.45 lambda_x (plan.check_mesh)
             steps=[0.01, 0.005, 0.0025] + ([0.000625] if fine else [0.00125]),
             fidelities=["chain"], closed=("Eq 22: F_x^max", FX)),
         "zigzag_unconstrained_L20": dict(

@@ -54,10 +54,12 @@ BIFURCATION_H_MAX_OVER_LAMBDA_X = 1.0 / 8.0
 #: * slide (lambda_x; the soliton's FWHM is ~3 lambda_x), against h = 0.25 nm: constrained zigzag L = 150 nm,
 #:   stiffness +0.94 % and peak -0.02 % at lambda_x/2 (2.4 nm); unconstrained zigzag: peak +0.42 %, stiffness
 #:   +0.68 % at lambda_x/2.5 (1.94 nm), +1.5 %, +1.8 % at 0.66 lambda_x, +4.9 %, +4.1 % at lambda_x (order 2);
+#:   +0.46 %, +0.74 % at 2.0 nm, +0.55 %, +0.87 % at 2.2 nm; at 2.4 nm the unconstrained solve fails (no stable
+#:   equilibrium at 0.59 nm), hence 0.45 lambda_x (2.18 nm);
 #:   short ribbons (L = 5 nm, unconstrained zigzag): 2 elements of 2.5 nm give peak +0.16 %, stiffness +1.5 %;
 #: * the armchair bifurcation: BIFURCATION_H_MAX_OVER_LAMBDA_X.
 PEEL_H_MAX_OVER_LAMBDA_Z = 0.75
-SLIDE_H_MAX_OVER_LAMBDA_X = 0.5
+SLIDE_H_MAX_OVER_LAMBDA_X = 0.45
 
 #: the largest load step (the scene always pins it), measured on the same scenes at the auto mesh:
 #: * peel: the initial stiffness is read from the points below 10 % of the peak's displacement (0.041 z0,
