@@ -79,3 +79,13 @@ def test_the_peel_is_drawn_against_eq_14_and_the_lifted_modes_against_none():
     label, f = force_curve(_scene(7.0, mode="peel", lateral="free", end=1.0), D)
     assert label == "Eq (14) linear"
     assert force_curve(_scene(100.0, mode="peel-fixed", lateral="free", end=1.0), D) is None
+
+
+def test_the_reference_peak_is_that_of_the_closed_form_drawn():
+    from validation.predictions import reference_values
+    short, long_ = _scene(5.0), _scene(100.0, "armchair", lateral="free", normal="free")
+    assert reference_values(short)["peak_force_nN"] == pytest.approx(
+        nN_from_eV_per_nm(cf.rigid_flake_peak(1.0, 5.0, "constrained-zigzag")), rel=1e-4)
+    assert reference_values(long_)["peak_force_nN"] == pytest.approx(nN_from_eV_per_nm(cf.F_y_max(1.0)) / 3.0,
+                                                                     rel=1e-4)
+    assert "peak_force_nN" not in reference_values(_scene(100.0, "chiral", 45.0, lateral="free"))

@@ -104,9 +104,14 @@ def reference_values(scene: Scene) -> dict:
             out["peak_force_nN"] = nN_from_eV_per_nm(cf.F_z_peak(fx, b, ip))
         return out
     out["initial_stiffness_N_per_m"] = N_per_m_from_eV_per_nm2(cf.K_x(b, L, ip, mp))
-    free = scene.constraints.lateral == "free"
-    if _is(angle, 0.0):
-        out["peak_force_nN"] = nN_from_eV_per_nm(cf.F_x_max(b, ip, mp) * (0.5 if free else 1.0))
-    elif _is(angle, 30.0):
-        out["peak_force_nN"] = nN_from_eV_per_nm(cf.F_y_max(b, ip, mp) / (3.0 if free else 1.0))
+    dirn, period = direction(angle), np.linspace(0.0, 3.0 * ip.bond_nm, 4001)
+    if mode == "slide" and dirn is not None:  # the peak of the closed form that applies (force_curve)
+        pred = force_curve(scene, period)
+        if pred is not None:
+            out["peak_force_nN"] = float(np.max(pred[1]))
+    elif dirn is not None:  # slide-lifted: the peaks are those of the unconstrained long ribbon (Fig. 17)
+        try:
+            out["peak_force_nN"] = float(nN_from_eV_per_nm(np.max(_long_ribbon(scene, dirn, period)[1])))
+        except ParameterError:
+            pass
     return out
