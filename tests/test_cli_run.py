@@ -94,16 +94,18 @@ def test_cli_errors_are_one_line_with_exit_status_2(tmp_path, args, words):
 
 
 def test_a_refused_run_keeps_the_previous_results(tmp_path):
-    """The engine's own limits are checked before the output folder is touched."""
+    """The engine's own limits are checked before the output folder is touched; a run that fails or is killed
+    writes beside the previous one (DIR/.running), so it costs nothing either."""
     scene = tmp_path / "s.toml"
     scene.write_text((ROOT / "examples" / "slide_zigzag_constrained_L5.toml").read_text())
     out = tmp_path / "out"
     cmd = _gnrvdw() + ["run", str(scene), "--engine", "continuum", "--out", str(out), "--no-progress"]
     assert subprocess.run(cmd, capture_output=True, timeout=300).returncode == 0
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
-    scene.write_text(scene.read_text().replace("step_nm = 0.0025", "step_nm = 0.05"))  # > a/8: refused
+    # two elements of 2.5 nm > 0.45 lambda_x = 2.18 nm: too coarse for the slide, refused
+    scene.write_text(scene.read_text().replace('mesh_nm = "auto"', "mesh_nm = 3.0"))
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert p.returncode == 2 and "step_nm" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert p.returncode == 2 and "mesh_nm" in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert {q.name: q.read_bytes() for q in out.iterdir() if q.is_file()} == before
 
 

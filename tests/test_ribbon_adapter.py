@@ -51,9 +51,7 @@ def test_parse_options_defaults_and_errors():
 
 def test_bad_scenes_give_one_line_scene_errors(tmp_path):
     cases = [
-        (make_scene(PEEL["ribbon"], dict(mode="peel", end_displacement_nm=2.0, step_nm=0.2)), ["step_nm", "too large"]),
-        (make_scene(dict(length_nm=50.0, width_nm=1.0, orientation="zigzag"),
-                    dict(mode="slide", end_displacement_nm=0.5, step_nm=0.05)), ["step_nm", "too large"]),
+        (make_scene(PEEL["ribbon"], PEEL["loading"], continuum={"mesh_nm": 1.5}), ["mesh_nm", "too coarse"]),
         (make_scene(PEEL["ribbon"], PEEL["loading"], continuum={"fidelity": "chain"}), ["fidelity", "normal"]),
         (make_scene(PEEL["ribbon"], PEEL["loading"], continuum={"fidelity": "rod-inplane"}), ["fidelity", "normal"]),
         (make_scene(dict(length_nm=3.0, width_nm=1.0, orientation="zigzag"),
@@ -67,6 +65,15 @@ def test_bad_scenes_give_one_line_scene_errors(tmp_path):
     # normal fixed with a peel cannot even be built as a scene
     with pytest.raises(SceneError):
         make_scene(PEEL["ribbon"], PEEL["loading"], constraints={"normal": "fixed"})
+
+
+def test_a_step_too_large_is_refined_and_said(tmp_path):
+    scene = make_scene(dict(length_nm=20.0, width_nm=1.0, orientation="zigzag"),
+                       dict(mode="slide", end_displacement_nm=0.2, step_nm=0.05))
+    res = runner.run(scene, "continuum", tmp_path / "s", progress=False)
+    d = np.asarray(res["curve"]["end_displacement_nm"])
+    assert "refined from step_nm = 0.05" in res["model"]["why"] and res["model"]["step_nm"] <= 0.142 / 8
+    assert np.diff(d).max() <= 0.142 / 8 + 1e-12 and d[-1] == pytest.approx(0.2)
 
 
 def test_run_records_every_step_and_the_model(tmp_path):

@@ -32,7 +32,7 @@ import numpy as np
 
 from continuum import ParameterError, SolverError
 from continuum.plate import solver_options as plate_solver_options
-from continuum.ribbon import Case, PathState, SolverOptions, build, init_path, step
+from continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
 from continuum.units import EV_PER_NM_IN_NN
 
 from ..scene import SceneError
@@ -70,16 +70,18 @@ def parse_options(table: dict) -> dict:
     return out
 
 
-def max_step_nm(scene) -> tuple[float, str]:
-    """The largest load step the ribbon can follow, and why.
-
-    Slides: the force varies with period >= sqrt(3) a / 2 (Eq 36); a / 8 gives >= 7 steps a period.
-    Peels: the peak sits at 0.41 z0 (Fig. 3); z0 / 10 gives >= 4 steps to it.
-    """
-    ip = scene.interface
-    if scene.loading.mode in ("slide", "slide-lifted"):
-        return ip.bond_nm / 8.0, "a/8: the force period is >= sqrt(3) a/2"
-    return ip.z0_nm / 10.0, "z0/10: the peel peak is at 0.41 z0"
+def step_for(scene) -> tuple[float, str]:
+    """The load step the continuum takes and a note when it refined the scene's: at most
+    ``continuum.ribbon.plan.step_limit_nm`` (a/8 for slides, z0/25 for peels: peak and stiffness within ~1 %), times
+    the error estimate's coarsening factor inside ``plan.coarsened``.  A load step is refined, never refused: the
+    curve gets more points than asked for, none of its answers change for the worse."""
+    limit, why = plan.step_limit_nm(case_of(scene))
+    limit *= plan.mesh_scale()
+    step_nm = scene.loading.step_nm
+    if step_nm <= limit * (1 + 1e-12):
+        return step_nm, ""
+    return limit, (f"; load step refined from step_nm = {step_nm:g} to {limit:.4g} nm ({why}; peak and stiffness "
+                   "within ~1 %)")
 
 
 def case_of(scene) -> Case:
@@ -94,11 +96,12 @@ def case_of(scene) -> Case:
 
 
 def check(scene) -> None:
-    """The continuum's own limits (SceneError), before anything runs."""
-    hmax, why = max_step_nm(scene)
-    if scene.loading.step_nm > hmax * (1 + 1e-12):
-        raise SceneError(f"[loading] step_nm = {scene.loading.step_nm!r}: too large for the ribbon to follow; "
-                         f"must be <= {hmax:.4g} nm ({why})")
+    """The continuum's own limits (SceneError), before anything runs: a pinned mesh too coarse for the scene's
+    length scales (``plan.check_mesh``), constraints the mode cannot have, a lift longer than half the ribbon."""
+    try:
+        plan.check_mesh(case_of(scene))
+    except ParameterError as exc:
+        raise SceneError(str(exc)) from None
     if scene.loading.mode in ("peel", "peel-fixed", "slide-lifted") and scene.constraints.normal == "fixed":
         raise SceneError(f"[constraints] normal = 'fixed': mode = {scene.loading.mode!r} moves the ribbon off the "
                          "substrate; allowed: 'free'")
@@ -115,6 +118,12 @@ def resume_key(scene) -> dict:
     d.pop("atomistic", None)    # the other engine's table
     d["continuum"] = {k: v for k, v in d["continuum"].items() if k != "checkpoint_every"}
     return d
+
+
+def error_estimate(scene, metrics: dict, curve: dict) -> dict:
+    """result.json's ``error_estimate``: a coarser rerun in memory and Richardson (``validation.accuracy``)."""
+    from ..accuracy import error_estimate as estimate  # noqa: PLC0415
+    return estimate(scene, metrics, curve)
 
 
 def checkpoint_every(scene) -> int:
@@ -135,7 +144,8 @@ class Session:
         except ParameterError as exc:
             raise SceneError(str(exc)) from None
         self.plate = info["fidelity"] == "plate"
-        step_nm = scene.loading.step_nm
+        step_nm, refined = step_for(scene)
+        info = {**info, "why": info["why"] + refined}
         self.opts = plate_solver_options(step_nm) if self.plate else SolverOptions(step_nm=step_nm)
         self.t_rec0 = self.path.lift_nm if self.path.kind == "lift-then-axial" else 0.0
         self.info = {**info, "solver": ("Newton, sparse LDL^T (SuperLU, symmetric mode), shift-invert Lanczos for "
