@@ -17,7 +17,6 @@ import math
 import os
 from dataclasses import dataclass, field
 
-from continuum import closed_form as cf
 from continuum.plate import plan as plate_plan
 from continuum.ribbon import plan as rod_plan
 
@@ -115,28 +114,9 @@ def _steps(scene: Scene) -> float:
 
 
 def _rod_nodes(case) -> tuple[float, str]:
-    """Nodes of the rod's mesh (the rules of continuum.ribbon.plan.mesh_for, counted instead of built)."""
-    L = case.length_nm
-    if case.mesh_nm != "auto":
-        h = float(case.mesh_nm)
-        return math.ceil(L / h) + 1.0, f"mesh_nm = {h:g}"
-    lz = cf.lambda_z(case.interface, case.material)
-    lx = cf.lambda_x(case.interface, case.material)
-    h_peel = rod_plan.PEEL_H_OVER_LAMBDA_Z * lz
-    h_slide = min(rod_plan.SLIDE_H_OVER_LAMBDA_X * lx, L / 20.0)
-    if case.mode == "peel":
-        h = min(h_peel, L / 20.0)
-        return math.ceil(L / h) + 1.0, f"mesh {h:.3g} nm (lambda_z/5)"
-    if case.mode == "slide":
-        return math.ceil(L / h_slide) + 1.0, f"mesh {h_slide:.3g} nm (min(lambda_x/5, L/20))"
-    lift = case.end_displacement_nm if case.mode == "peel-fixed" else case.lift_nm
-    extra = case.end_displacement_nm if case.mode == "slide-lifted" else 0.0
-    fine = min(L, rod_plan.DETACHED_PER_LIFT * lift + rod_plan.FRONT_MARGIN_NM + extra)
-    h_fine = min(h_peel, h_slide)
-    # + the x1.25 grading between the two spacings: ~log(h_slide/h_fine)/log(1.25) nodes
-    grading = math.log(max(h_slide / h_fine, 1.0)) / math.log(1.25)
-    n = math.ceil(fine / h_fine + (L - fine) / h_slide + grading) + 1.0
-    return n, f"graded mesh {h_fine:.3g} nm over {fine:.3g} nm, {h_slide:.3g} nm elsewhere"
+    """Nodes of the rod's mesh: continuum.ribbon.plan's own mesh rules, counted instead of built."""
+    mp = rod_plan.mesh_plan(case)
+    return mp.n_nodes(), "mesh " + mp.why.split(":")[0].split(";")[0]
 
 
 def _continuum(scene: Scene) -> Estimate:

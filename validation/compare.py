@@ -309,7 +309,6 @@ def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene |
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    comp = {"axial": 0, "lateral": 1, "normal": 2}[scene.loading.controlled]
     name = scene.loading.controlled
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
     ax = axes[0, 0]

@@ -21,7 +21,6 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .compare import REPO
 from .compare import source_hash as hash_sources
 from .recorder import atomic_write_text
 from .scene import dumps_scene, scene_from_mapping

@@ -345,12 +345,10 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
         recorder.extra_metrics = extra
         model = {**model, "resumed_from_steps": _resumes(work, resumed_from, writer),
              "estimate": {"memory_GB": est.memory_gb, "time_s": est.time_s, "dominates": est.dominates}}
-        annotate = None
-        if error_estimate and eng.estimates_error and writer:
-            def annotate(res):
-                return {"error_estimate": eng.error_estimate(scene, res["metrics"], res["curve"])}
+        def annotate(res):
+            return {"error_estimate": eng.error_estimate(scene, res["metrics"], res["curve"])}
         result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots,
-                                 annotate=annotate)
+                                 annotate=annotate if error_estimate and eng.estimates_error and writer else None)
         if staging:
             folder.publish()
         return result

@@ -222,47 +222,83 @@ def lambda_x_nm(case: Case) -> float:
         return math.inf
 
 
-def mesh_for(case: Case) -> tuple[object, float | None, str]:
-    """(nodes_nm, mesh_nm or None when graded, why).  A pinned mesh_nm is checked first (check_mesh)."""
+@dataclass(frozen=True)
+class MeshPlan:
+    """The rod's mesh as numbers, before any node exists: uniform at ``h_nm`` (graded: ``h_fine_nm`` over the last
+    ``length_nm - fine_from_nm``, growing x1.25 to ``h_nm`` toward the tail), and why.  ``nodes()`` builds it;
+    ``n_nodes()`` counts it without building (what a memory estimate of a 1e9 nm ribbon needs)."""
+
+    length_nm: float
+    h_nm: float
+    why: str
+    h_fine_nm: float | None = None
+    fine_from_nm: float = 0.0
+
+    @property
+    def graded(self) -> bool:
+        return self.h_fine_nm is not None
+
+    def nodes(self) -> np.ndarray:
+        if self.graded:
+            return _mesh.graded(self.length_nm, self.h_nm, self.h_fine_nm, self.fine_from_nm)
+        return _mesh.uniform(self.length_nm, self.h_nm)
+
+    def n_nodes(self) -> float:
+        def uniform(length, h):
+            return max(2.0, math.ceil(length / h - 1e-9)) + 1.0
+        if not self.graded or self.h_fine_nm >= self.h_nm or self.fine_from_nm <= 0:
+            return uniform(self.length_nm, min(self.h_nm, self.h_fine_nm or self.h_nm))
+        fine = self.length_nm - self.fine_from_nm
+        grading = math.log(self.h_nm / self.h_fine_nm) / math.log(1.25)   # the x1.25 steps between the spacings
+        return uniform(fine, self.h_fine_nm) + grading + self.fine_from_nm / self.h_nm
+
+
+def mesh_plan(case: Case) -> MeshPlan:
+    """The mesh of a case (rules and their measurements above).  A pinned mesh_nm is checked first (check_mesh)."""
     check_mesh(case)
     scale = mesh_scale()
     note = f" (x{scale:g}: the error estimate's coarse rerun)" if scale != 1.0 else ""
     L = case.length_nm
     lz = cf.lambda_z(case.interface, case.material)
     lx = lambda_x_nm(case)
+    m = LOADING_MODES[case.mode]
     h_peel = PEEL_H_OVER_LAMBDA_Z * lz * scale
     h_slide = min(SLIDE_H_OVER_LAMBDA_X * lx, L / 20.0) * scale
     if case.mesh_nm != "auto":
         h = float(case.mesh_nm) * scale
-        return _mesh.uniform(L, h), h, f"uniform {h:.4g} nm as set by mesh_nm{note}"
-    if case.mode == "peel":
+        return MeshPlan(L, h, f"uniform {h:.4g} nm as set by mesh_nm{note}")
+    if m.steady_force:      # the peel front travels the whole ribbon
         h = min(PEEL_H_OVER_LAMBDA_Z * lz, L / 20.0) * scale
-        return _mesh.uniform(L, h), h, (f"uniform {h:.4g} nm = lambda_z/5 (lambda_z = {lz:.3g} nm): the peel front "
-                                        f"travels the whole ribbon{note}")
-    if case.mode == "slide":
+        return MeshPlan(L, h, f"uniform {h:.4g} nm = lambda_z/5 (lambda_z = {lz:.3g} nm): the peel front travels "
+                              f"the whole ribbon{note}")
+    if not m.leaves_substrate:  # a slide: lambda_x everywhere
         if _bifurcates(case):
             h = min(BIFURCATION_H_OVER_LAMBDA_X * lx, L / 20.0) * scale
-            return _mesh.uniform(L, h), h, (
-                f"uniform {h:.4g} nm = lambda_x/10 (lambda_x = {lx:.3g} nm), refined from lambda_x/5: the peak of "
-                f"an armchair slide with the lateral field free is the bifurcation of the straight path, +2 % at "
-                f"lambda_x/5, +0.8 % at lambda_x/10{note}")
-        if case.normal == "free" and case.fidelity not in ("chain", "rod-inplane"):
-            why_n = "; the normal field follows the registry locally (no peel front), so lambda_x sets the mesh"
-        else:
-            why_n = ""
+            return MeshPlan(L, h, f"uniform {h:.4g} nm = lambda_x/10 (lambda_x = {lx:.3g} nm), refined from "
+                                  f"lambda_x/5: the peak of an armchair slide with the lateral field free is the "
+                                  f"bifurcation of the straight path, +2 % at lambda_x/5, +0.8 % at lambda_x/10{note}")
         if math.isinf(lx):  # eps1 = 0: no corrugation, no slide length scale; h_slide is then L/20
-            return _mesh.uniform(L, h_slide), h_slide, (f"uniform {h_slide:.4g} nm = L/20: no corrugation "
-                                                        f"(eps1 = 0), so lambda_x is infinite")
-        return _mesh.uniform(L, h_slide), h_slide, (f"uniform {h_slide:.4g} nm = min(lambda_x/5, L/20) (lambda_x = "
-                                                    f"{lx:.3g} nm){why_n}{note}")
-    lift = case.end_displacement_nm if case.mode == "peel-fixed" else case.lift_nm
-    extra = case.end_displacement_nm if case.mode == "slide-lifted" else 0.0
+            return MeshPlan(L, h_slide, f"uniform {h_slide:.4g} nm = L/20: no corrugation (eps1 = 0), so lambda_x "
+                                        "is infinite")
+        why_n = ("; the normal field follows the registry locally (no peel front), so lambda_x sets the mesh"
+                 if case.normal == "free" and case.fidelity not in ("chain", "rod-inplane") else "")
+        return MeshPlan(L, h_slide, f"uniform {h_slide:.4g} nm = min(lambda_x/5, L/20) (lambda_x = {lx:.3g} nm)"
+                                    f"{why_n}{note}")
+    # only the lifted end peels (peel-fixed, slide-lifted): fine there, lambda_x elsewhere
+    lift = case.end_displacement_nm if m.controlled == "normal" else case.lift_nm
+    extra = case.end_displacement_nm if m.lift_phase else 0.0
     fine_len = min(L, DETACHED_PER_LIFT * lift + FRONT_MARGIN_NM + extra)
-    nodes = _mesh.graded(L, h_slide, min(h_peel, h_slide), L - fine_len)
-    return nodes, None, (f"graded: {min(h_peel, h_slide):.4g} nm (lambda_z/5) over the last {fine_len:.3g} nm where the "
-                         f"ribbon peels (detached length <= 2.92 x {lift:.3g} nm at >= 20 deg, + 3 nm front"
-                         f"{' + slide distance' if extra else ''}), growing x1.25 to {h_slide:.4g} nm (lambda_x/5)"
-                         f"{note}")
+    h_fine = min(h_peel, h_slide)
+    return MeshPlan(L, h_slide, f"graded: {h_fine:.4g} nm (lambda_z/5) over the last {fine_len:.3g} nm where the "
+                                f"ribbon peels (detached length <= 2.92 x {lift:.3g} nm at >= 20 deg, + 3 nm front"
+                                f"{' + slide distance' if extra else ''}), growing x1.25 to {h_slide:.4g} nm "
+                                f"(lambda_x/5){note}", h_fine_nm=h_fine, fine_from_nm=L - fine_len)
+
+
+def mesh_for(case: Case) -> tuple[object, float | None, str]:
+    """(nodes_nm, mesh_nm or None when graded, why): ``mesh_plan(case)`` built."""
+    mp = mesh_plan(case)
+    return mp.nodes(), (None if mp.graded else mp.h_nm), mp.why
 
 
 def grip_clamps_rotation_for(case: Case) -> tuple[bool, str]:

@@ -53,7 +53,7 @@ import numpy as np
 
 from atomistic import analysis
 from atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
-from atomistic.errors import AtomisticSetupError, LammpsRunError
+from atomistic.errors import AtomisticSetupError
 from atomistic.lammps_loader import lammps_module
 from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
                                   RibbonSimulation, kc_equilibrium_spacing_nm)
