@@ -21,6 +21,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .compare import REPO  # noqa: F401 - the report reads it from here
 from .compare import source_hash as hash_sources
 from .recorder import atomic_write_text
 from .scene import dumps_scene, scene_from_mapping
