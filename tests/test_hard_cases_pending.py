@@ -1,0 +1,239 @@
+"""Hard cases that fail today because a feature is still being built; each says which.  They belong in
+tests/test_hard_cases.py once the feature lands (then drop the module-level xfail below).
+
+* np = 2 summary line and curve.png: the runner that owns the summary and the plots for every rank layout.
+* epsilon1_meV = 0 and the force = dE/ddelta at vanishing corrugation: the superlubric limit.
+* a mesh too coarse for lambda_z: the accuracy guards (refine with a note in model.why, or refuse).
+* a refused or failed run keeps the previous result: the runner that writes beside the old result.
+* length_nm = 1e9 refused from a memory estimate, quickly, without a traceback: the input sense checks.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from continuum import closed_form as cf
+from continuum.units import EV_PER_NM_IN_NN as NN
+
+ROOT = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.xfail(reason="needs a feature that is being built (see the module docstring)", strict=False)
+
+
+def _env():
+    return {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+
+
+def _gnrvdw():
+    exe = Path(sys.executable).parent / "gnrvdw"
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
+
+
+def _scene(tmp_path: Path, name: str, text: str) -> Path:
+    p = tmp_path / f"{name}.toml"
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+def _run(args, timeout=300, **kw):
+    return subprocess.run(_gnrvdw() + args, capture_output=True, text=True, timeout=timeout, env=_env(), **kw)
+
+
+def _one_line(stderr: str) -> str:
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr[-3000:]
+    return lines[0]
+
+
+LSLIDE = """
+name = "tiny_slide"
+[ribbon]
+length_nm = 2.2
+width_nm = 0.8
+orientation = "armchair"
+[loading]
+mode = "slide"
+end_displacement_nm = 0.04
+step_nm = 0.02
+[constraints]
+lateral = "fixed"
+[atomistic]
+grip_nm = 0.3
+start_steps = 0
+"""
+
+
+@pytest.mark.lammps
+@pytest.mark.slow
+def test_np1_vs_np2_same_curve_summary_line_and_plot(tmp_path):
+    """mpirun -np 2 gnrvdw run --engine lammps: LAMMPS's domain decomposition changes only the round-off and
+    the minimiser's path along soft modes.  Expected: the same curve within the minimiser tolerance (the net
+    residual force of both runs); and the run reports like np = 1: rank 0 prints the summary line and writes
+    curve.png.  Fails today: under np = 2 nothing is printed and no curve.png is written."""
+    mpirun = Path(sys.executable).parent / "mpirun"
+    if not mpirun.exists():
+        pytest.skip("no mpirun next to the interpreter")
+    scene = _scene(tmp_path, "slide", LSLIDE)
+    one, two = tmp_path / "np1", tmp_path / "np2"
+    p1 = _run(["run", str(scene), "--engine", "lammps", "--out", str(one), "--no-progress"])
+    assert p1.returncode == 0, p1.stderr
+    p2 = subprocess.run([str(mpirun), "-np", "2", sys.executable, "-m", "validation.cli", "run", str(scene),
+                         "--engine", "lammps", "--out", str(two), "--no-progress"],
+                        capture_output=True, text=True, timeout=300, env=_env())
+    assert p2.returncode == 0, p2.stderr[-2000:]
+    r1, r2 = (json.loads((d / "result.json").read_text()) for d in (one, two))
+    assert r2["model"]["nprocs"] == 2
+    tol = max(1e-3, r1["model"]["minimiser"]["max_net_residual_force_nN"]
+              + r2["model"]["minimiser"]["max_net_residual_force_nN"])
+    dF = np.abs(np.subtract(r1["curve"]["force_nN"]["axial"], r2["curve"]["force_nN"]["axial"])).max()
+    print(f"\n[hard] np=1 vs np=2: max |dF| {dF:.2e} nN (tolerance {tol:.2e})")
+    assert dF <= tol
+    summary = [ln for ln in p2.stdout.splitlines() if "result.json" in ln]
+    assert len(summary) == 1 and "tiny_slide" in summary[0], p2.stdout
+    assert (two / "curve.png").exists() and (two / "curve.png").stat().st_size > 1000
+
+
+SUPERLUBRIC = """
+name = "superlubric"
+[ribbon]
+length_nm = 10.0
+width_nm = 1.0
+orientation = "zigzag"
+[loading]
+mode = "slide"
+end_displacement_nm = 0.3
+step_nm = 0.0025
+[interface]
+epsilon1_meV = {eps1}
+"""
+
+
+def test_superlubric_limit_epsilon1_zero(tmp_path):
+    """epsilon1 = 0: the interface has no corrugation (Sec. 6's superlubric limit).  Expected: accepted; the
+    sliding force vanishes (no registry energy to climb, |F| < 1e-9 nN) and nothing slips.  Fails today:
+    '[interface] epsilon1_meV = 0.0: must be > 0' (exit 2)."""
+    scene = _scene(tmp_path, "s", SUPERLUBRIC.format(eps1="0.0"))
+    p = _run(["run", str(scene), "--out", str(tmp_path / "o"), "--no-progress"])
+    assert p.returncode == 0, p.stderr
+    c = json.loads((tmp_path / "o" / "result.json").read_text())["curve"]
+    assert np.abs(c["force_nN"]["axial"]).max() < 1e-9 and not any(c["slip"])
+
+
+def test_superlubric_peel_fixed_limit(tmp_path):
+    """epsilon1 = 0 in peel-fixed: with no friction the adhered part slides freely, so theta_c -> 90 deg and
+    F_z^peak -> Gamma0 b (Eqs 44-45 with F_x^peak -> 0).  Fails today: epsilon1_meV = 0 is refused."""
+    scene = _scene(tmp_path, "pf", """
+        name = "pf0"
+        [ribbon]
+        length_nm = 20.0
+        width_nm = 1.0
+        orientation = "zigzag"
+        [loading]
+        mode = "peel-fixed"
+        end_displacement_nm = 1.5
+        step_nm = 0.01
+        [interface]
+        epsilon1_meV = 0.0
+        """)
+    p = _run(["run", str(scene), "--out", str(tmp_path / "o"), "--no-progress"])
+    assert p.returncode == 0, p.stderr
+    r = json.loads((tmp_path / "o" / "result.json").read_text())
+    c = r["curve"]
+    fz = np.array(c["force_nN"]["normal"])
+    fx = np.array(c["force_nN"]["axial"])
+    late = np.array(c["end_displacement_nm"]) > 1.0
+    assert np.median(fz[late]) == pytest.approx(cf.F_z_steady(1.0) * NN, rel=0.05)
+    assert np.abs(fx[late]).max() < 0.05 * np.median(fz[late])      # the force is vertical: theta -> 90 deg
+
+
+def test_force_is_dE_ddelta_at_vanishing_corrugation(tmp_path):
+    """epsilon1 = 1e-6 meV: the force must stay the derivative of the energy however weak the corrugation.
+    Expected: |F - dE/ddelta| (midpoint of each step vs the energy difference) < 1 % of the force range.
+    Fails today: 0.8x the range (7.1e-5 nN against a range of 8.7e-5 nN): most steps take no Newton iteration,
+    the solver's tolerances being absolute."""
+    scene = _scene(tmp_path, "s", SUPERLUBRIC.format(eps1="1e-6"))
+    p = _run(["run", str(scene), "--out", str(tmp_path / "o"), "--no-progress"])
+    assert p.returncode == 0, p.stderr
+    c = json.loads((tmp_path / "o" / "result.json").read_text())["curve"]
+    d, F, E = (np.array(x) for x in (c["end_displacement_nm"], c["force_nN"]["axial"], c["energy_eV"]))
+    dEdd = np.diff(E) / np.diff(d) * NN
+    mismatch = np.abs(0.5 * (F[1:] + F[:-1]) - dEdd).max()
+    assert mismatch < 0.01 * (F.max() - F.min())
+
+
+def test_a_mesh_too_coarse_for_the_peel_front_is_refined_or_refused(tmp_path):
+    """mesh_nm = 1.5 on a peel: lambda_z = 0.32 nm is not resolved (the front spans one element).  Expected:
+    refused with one line naming mesh_nm (exit 2), or refined with a note in model.why and the auto mesh's
+    peak (2 %).  Fails today: it runs and reports a peak 71 % too high (0.86 nN against 0.50)."""
+    text = """
+        name = "coarse_peel"
+        [ribbon]
+        length_nm = 7.0
+        width_nm = 1.0
+        orientation = "zigzag"
+        [loading]
+        mode = "peel"
+        end_displacement_nm = 1.0
+        step_nm = 0.01
+        """
+    fine = _scene(tmp_path, "fine", text)
+    coarse = _scene(tmp_path, "coarse", text + "[continuum]\nmesh_nm = 1.5\n")
+    assert _run(["run", str(fine), "--out", str(tmp_path / "f"), "--no-progress"]).returncode == 0
+    p = _run(["run", str(coarse), "--out", str(tmp_path / "c"), "--no-progress"])
+    if p.returncode == 2:
+        assert "mesh_nm" in _one_line(p.stderr)
+        return
+    assert p.returncode == 0
+    rf, rc = (json.loads((tmp_path / d / "result.json").read_text()) for d in ("f", "c"))
+    assert "mesh" in rc["model"]["why"] and rc["model"]["mesh_nm"] < 1.5
+    assert rc["metrics"]["peak_force_nN"] == pytest.approx(rf["metrics"]["peak_force_nN"], rel=0.02)
+
+
+@pytest.mark.lammps
+def test_a_run_that_fails_before_its_first_step_keeps_the_previous_result(tmp_path):
+    """A tiny LAMMPS run, then the same --out with max_iterations = 1 (fails at step 0, exit 1).  Expected:
+    the earlier result.json, curve.csv, curve.png, progress.jsonl unchanged (a new run replaces the old one only
+    once it has its first step).  Fails today: the recorder empties the folder before the engine starts."""
+    good = _scene(tmp_path, "good", LSLIDE)
+    out = tmp_path / "out"
+    assert _run(["run", str(good), "--engine", "lammps", "--out", str(out), "--no-progress"]).returncode == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    bad = _scene(tmp_path, "bad", LSLIDE.replace("start_steps = 0", "start_steps = 0\nmax_iterations = 1"))
+    p = _run(["run", str(bad), "--engine", "lammps", "--out", str(out), "--no-progress"])
+    assert p.returncode == 1
+    _one_line(p.stderr)
+    assert {q.name: q.read_bytes() for q in out.iterdir() if q.is_file()} == before
+
+
+def _limit_memory():  # pragma: no cover - runs in the child
+    resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+
+
+def test_an_absurd_length_is_refused_quickly_with_an_estimate(tmp_path):
+    """length_nm = 1e9 (a metre): the mesh alone would need ~1e9 nodes.  Expected: refused before any work,
+    exit 2, one line naming length_nm (and the estimate), well within the timeout, in 3 GiB of address space.
+    Fails today: it starts allocating (8 GB in 88 s when unbounded; here a MemoryError traceback, exit 1)."""
+    scene = _scene(tmp_path, "huge", """
+        name = "huge"
+        [ribbon]
+        length_nm = 1e9
+        width_nm = 1.0
+        orientation = "zigzag"
+        [loading]
+        mode = "slide"
+        end_displacement_nm = 0.01
+        step_nm = 0.0025
+        """)
+    p = _run(["run", str(scene), "--out", str(tmp_path / "o"), "--no-progress"], timeout=60,
+             preexec_fn=_limit_memory)
+    assert p.returncode == 2
+    assert "length_nm" in _one_line(p.stderr)
