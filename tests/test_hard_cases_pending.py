@@ -237,3 +237,51 @@ def test_an_absurd_length_is_refused_quickly_with_an_estimate(tmp_path):
              preexec_fn=_limit_memory)
     assert p.returncode == 2
     assert "length_nm" in _one_line(p.stderr)
+
+
+# ------------------------------------------------------------------ scene files that break the property today
+
+from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from test_scene_properties import check_one, mutation, previous_result, tiny_scene  # noqa: E402,F401
+
+_TINY = {"name": "x", "ribbon": {"length_nm": 2.0, "width_nm": 1.0, "orientation": "zigzag"},
+         "loading": {"mode": "slide", "end_displacement_nm": 0.01, "step_nm": 0.0025}}
+
+#: found by hypothesis (the generator of tests/test_scene_properties.py with any_fidelity / wild_costs) or by hand;
+#: (table, key, value) set on the tiny slide, then what happens today
+KNOWN_BAD = [
+    # refused (exit 2, one line) but only inside the engine's run, after the recorder emptied --out: the earlier
+    # result.json, curve.csv, curve.png, progress and fields are gone (only the new checkpoint is left)
+    ("fidelity chain + peel", [("loading", "mode", "peel"), ("continuum", "fidelity", "chain")]),
+    ("fidelity rod-inplane + slide-lifted", [("loading", "mode", "slide-lifted"), ("loading", "lift_nm", 0.2),
+                                             ("continuum", "fidelity", "rod-inplane")]),
+    ("fidelity plate + peel-fixed", [("loading", "mode", "peel-fixed"), ("continuum", "fidelity", "plate")]),
+    ("grip_nm >= length_nm", [("continuum", "grip_nm", 5.0)]),
+    ("plate over 8 GiB (width 1e6)", [("ribbon", "width_nm", 1e6)]),
+    # ... and with a message that names nothing: 'gnrvdw: error: Maximum allowed size exceeded'
+    ("length_nm = 1e20", [("ribbon", "length_nm", 1e20)]),
+    # MemoryError escapes main: a traceback and exit 1 (here under a 3 GiB cap; without one it allocates for minutes)
+    ("length_nm = 1e7", [("ribbon", "length_nm", 1e7)]),
+    ("mesh_nm = 1e-9", [("continuum", "mesh_nm", 1e-9)]),
+    # accepted and runs for hours: 1e5 load steps (no time estimate yet)
+    ("step_nm = 1e-7", [("loading", "step_nm", 1e-7)]),
+]
+
+
+@pytest.mark.parametrize("what,sets", KNOWN_BAD, ids=[k[0] for k in KNOWN_BAD])
+def test_known_bad_scene_runs_or_is_refused_keeping_the_earlier_result(what, sets, previous_result, tmp_path):
+    """Each runs (exit 0) or is refused before anything is touched (exit 2, one line, earlier result kept)."""
+    muts = [("set", t, k, v) for t, k, v in sets]
+    check_one(json.loads(json.dumps(_TINY)), muts, previous_result, tmp_path)
+
+
+@settings(max_examples=150, deadline=None, phases=[Phase.generate], database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                 HealthCheck.function_scoped_fixture])
+@given(scene=tiny_scene(any_fidelity=True), muts=st.lists(mutation(wild_costs=True), max_size=3))
+def test_every_scene_even_an_expensive_one_runs_or_is_refused(scene, muts, previous_result, tmp_path):
+    """The property of tests/test_scene_properties.py over every fidelity-mode pair and over valid but huge
+    values of the keys that set a run's cost: needs the memory and time estimate and the checks of the
+    engines' own limits before the output folder is touched.  (No shrinking: the first failure is enough.)"""
+    check_one(scene, muts, previous_result, tmp_path)
