@@ -243,7 +243,8 @@ def test_an_absurd_length_is_refused_quickly_with_an_estimate(tmp_path):
 
 from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
-from test_scene_properties import check_one, mutation, previous_result, tiny_scene  # noqa: E402,F401
+from test_scene_properties import (IMPLAUSIBLE_PARAM_FILES, check_one, mutation, previous_result,  # noqa: E402,F401
+                                   tiny_scene)
 
 _TINY = {"name": "x", "ribbon": {"length_nm": 2.0, "width_nm": 1.0, "orientation": "zigzag"},
          "loading": {"mode": "slide", "end_displacement_nm": 0.01, "step_nm": 0.0025}}
@@ -266,14 +267,19 @@ KNOWN_BAD = [
     ("mesh_nm = 1e-9", [("continuum", "mesh_nm", 1e-9)]),
     # accepted and runs for hours: 1e5 load steps (no time estimate yet)
     ("step_nm = 1e-7", [("loading", "step_nm", 1e-7)]),
+    # accepted (no plausibility range on parameter files yet), then the run fails: exit 1
+    # 'no stable equilibrium found at load 0.0039648 nm after 4000 iterations'
+    ("youngs_2d_N_per_m = 1e12 in a file, peel-fixed",
+     [("loading", "mode", "peel-fixed"), ("loading", "end_displacement_nm", 0.0634), ("loading", "step_nm", 0.0317),
+      ("continuum", "fidelity", "rod-planar"), ("material", "file", IMPLAUSIBLE_PARAM_FILES[0][1])]),
 ]
 
 
 @pytest.mark.parametrize("what,sets", KNOWN_BAD, ids=[k[0] for k in KNOWN_BAD])
 def test_known_bad_scene_runs_or_is_refused_keeping_the_earlier_result(what, sets, previous_result, tmp_path):
     """Each runs (exit 0) or is refused before anything is touched (exit 2, one line, earlier result kept)."""
-    muts = [("set", t, k, v) for t, k, v in sets]
-    check_one(json.loads(json.dumps(_TINY)), muts, previous_result, tmp_path)
+    muts = [("param_file", t, v) if k == "file" else ("set", t, k, v) for t, k, v in sets]
+    check_one(json.loads(json.dumps(_TINY)), muts, previous_result, tmp_path, in_hypothesis=False)
 
 
 @settings(max_examples=150, deadline=None, phases=[Phase.generate], database=None,

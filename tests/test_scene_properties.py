@@ -163,7 +163,7 @@ WILD = st.one_of(
                                                                                   st.integers(), max_size=2),
     st.datetimes(min_value=datetime.datetime(1900, 1, 1), max_value=datetime.datetime(2100, 1, 1)))
 
-#: parameter files: wrong units (eV in *_meV, Angstrom in *_nm, N/m as GPa), garbage, a missing or wrong table
+#: parameter files: wrong units (eV in *_meV, Angstrom in *_nm), wrong types and keys, garbage, a missing table
 PARAM_FILES = [
     ("interface", '[interface]\nepsilon0_meV = 0.0411\nepsilon1_meV = 0.000133\n'),     # eV written as meV
     ("interface", '[interface]\nz0_nm = 3.34\nbond_nm = 1.42\n'),                        # Angstrom written as nm
@@ -173,10 +173,15 @@ PARAM_FILES = [
     ("interface", 'not = [valid toml\n'),
     ("interface", '[interface]\nharmonics = 3\nshell_s4_meV = [1.0]\n'),
     ("interface", ''),
-    ("material", '[material]\nyoungs_2d_N_per_m = 1.0e12\n'),
     ("material", '[material]\npoisson = 0.7\n'),
     ("material", '[material]\nbending_eV = -1.5\n'),
     ("material", '\x00\xff'),
+]
+
+
+#: accepted today (no plausibility range yet) and then the run fails: the pending test uses them
+IMPLAUSIBLE_PARAM_FILES = [
+    ("material", '[material]\nyoungs_2d_N_per_m = 1.0e12\n'),   # peel-fixed: 'no stable equilibrium found', exit 1
 ]
 
 
@@ -198,7 +203,7 @@ def mutation(draw, wild_costs: bool):
                                    st.floats(max_value=0.0, allow_nan=False)))
         return (kind, table, key, value)
     if kind == "param_file":
-        return (kind, *draw(st.sampled_from(PARAM_FILES)))
+        return (kind, *draw(st.sampled_from(PARAM_FILES + (IMPLAUSIBLE_PARAM_FILES if wild_costs else []))))
     if kind == "broken":
         return (kind, draw(st.sampled_from(["[ribbon\n", "length_nm = = 1\n", "= 3\n", "[ribbon]\n[ribbon]\n",
                                             "\x00", "a = 1\na = 2\n", "[[loading]]\n"])), None)
@@ -309,7 +314,9 @@ def previous_result(tmp_path_factory) -> Path:
     return out
 
 
-def check_one(scene: dict, muts, previous: Path, work: Path) -> None:
+def check_one(scene: dict, muts, previous: Path, work: Path, *, in_hypothesis: bool = True) -> None:
+    """Write the mutated scene, run it into a copy of `previous`, assert the property."""
+    say = note if in_hypothesis else print
     case = work / uuid.uuid4().hex[:10]
     case.mkdir()
     raw = None
@@ -322,11 +329,12 @@ def check_one(scene: dict, muts, previous: Path, work: Path) -> None:
     out = case / "out"
     shutil.copytree(previous, out)
     before = snapshot(out)
-    note(f"scene file:\n{text}")
+    say(f"scene file:\n{text}")
     rc, stdout, stderr = run_cli(path, out)
-    note(f"exit {rc!r}; stderr: {stderr!r}")
-    event(f"exit {rc if isinstance(rc, int) else 'other'}")
-    if rc == 2:
+    say(f"exit {rc!r}; stderr: {stderr!r}")
+    if in_hypothesis:
+        event(f"exit {rc if isinstance(rc, int) else 'other'}")
+    if in_hypothesis and rc == 2:
         event("refused: " + stderr.split(":")[2].strip()[:30] if stderr.count(":") >= 2 else "refused")
     assert "Traceback" not in stderr
     assert rc in (0, 2), f"exit {rc!r}: {stderr.strip()[-500:]}"
