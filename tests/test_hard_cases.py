@@ -464,3 +464,24 @@ def test_kill_9_and_resume_lammps(tmp_path):
     assert np.allclose(ca["energy_eV"], cb["energy_eV"], atol=1e-4)
     report("kill -9 + resume, lammps", "resumed curve = uninterrupted within the minimiser tolerance",
            f"killed at {done}/{n} steps, max |dF| {dF:.1e} nN (tolerance {tol:.1e} nN)")
+
+
+# ------------------------------------------------------------------ a load step as coarse as the engine allows
+
+@pytest.mark.parametrize("case,comp", [(Case(7.0, 1.0, 0.0, "peel", 1.0), 2),
+                                       (Case(20.0, 1.0, 0.0, "slide", 0.3, lateral="fixed", normal="fixed"), 0)],
+                         ids=["peel", "constrained-slide"])
+def test_the_coarsest_allowed_step_keeps_the_peak(case, comp):
+    """The continuum engine accepts steps up to z0 / 10 (peels) and a / 8 (slides)
+    (validation.engines.continuum_engine.max_step_nm).  At that limit the solver still finds the peak: it starts
+    a path with step / 16 and halves any step that needs many iterations or releases energy, so a smooth peak
+    and a single snap are resolved.  Expected: peak within 0.1 % of a run at step 0.0025 nm, the same slips.
+    (The unconstrained armchair slide is not: tests/test_hard_cases_pending.py.)"""
+    limit = 0.334 / 10 if case.mode == "peel" else A / 8
+    *_, sf, df, Rf, _ = run(case, 0.0025)
+    *_, sc, dc, Rc, _ = run(case, limit)
+    assert Rc[:, comp].max() == pytest.approx(Rf[:, comp].max(), rel=1e-3)
+    assert sum(s.slip for s in sc) == sum(s.slip for s in sf)
+    report(f"step at the limit ({limit:.4g} nm), {case.mode}", "peak as with 0.0025 nm steps (0.1 %)",
+           f"peak {Rc[:, comp].max() / Rf[:, comp].max() - 1:+.1e} relative, {len(sc)} vs {len(sf)} steps, "
+           f"{sum(s.slip for s in sc)} slip(s) in both")

@@ -3,9 +3,14 @@ tests/test_hard_cases.py once the feature lands (then drop the module-level xfai
 
 * np = 2 summary line and curve.png: the runner that owns the summary and the plots for every rank layout.
 * epsilon1_meV = 0 and the force = dE/ddelta at vanishing corrugation: the superlubric limit.
-* a mesh too coarse for lambda_z: the accuracy guards (refine with a note in model.why, or refuse).
-* a refused or failed run keeps the previous result: the runner that writes beside the old result.
-* length_nm = 1e9 refused from a memory estimate, quickly, without a traceback: the input sense checks.
+* a mesh too coarse for lambda_z, and the coarsest allowed step on the unconstrained armchair slide: the
+  accuracy guards (refine with a note in model.why, or refuse).
+* a refused or failed run keeps the previous result: the runner that writes beside the old result and runs
+  every check (the engines' own included) before touching the output folder.
+* length_nm = 1e9 (and the other inputs of KNOWN_BAD) refused from a memory and time estimate, quickly, without
+  a traceback; implausible parameter files refused: the input sense checks.
+* the scene-file property (tests/test_scene_properties.py) over every fidelity-mode pair and over valid but
+  huge values: all of the above.
 """
 
 from __future__ import annotations
@@ -291,3 +296,18 @@ def test_every_scene_even_an_expensive_one_runs_or_is_refused(scene, muts, previ
     values of the keys that set a run's cost: needs the memory and time estimate and the checks of the
     engines' own limits before the output folder is touched.  (No shrinking: the first failure is enough.)"""
     check_one(scene, muts, previous_result, tmp_path)
+
+
+def test_the_coarsest_allowed_step_on_the_unconstrained_armchair_slide():
+    """Unconstrained armchair slide (L = 30 nm) at the engine's step limit a / 8 = 0.01775 nm: the lateral jumps
+    (Sec. 5.2.2) come every ~0.2 nm and each is a fold the step has to land near.  Expected: the curve of a fine
+    step -- peak within 1 % of a run at 0.0025 nm and the same number of slips -- or the step refined with a
+    note in model.why, or refused.  Fails today: peak 3.5 % low and 9 slips instead of 5, with no notice."""
+    from continuum.ribbon import Case, SolverOptions, build, solve_path  # noqa: PLC0415
+
+    def go(step):
+        m, p, _ = build(Case(30.0, 1.0, 90.0, "slide", 0.3))
+        st = solve_path(m, p, SolverOptions(step_nm=step))
+        return max(s.reaction[0] for s in st), sum(s.slip for s in st)
+    fine, coarse = go(0.0025), go(0.142 / 8)
+    assert coarse[0] == pytest.approx(fine[0], rel=0.01) and coarse[1] == fine[1]
