@@ -354,3 +354,23 @@ def check_one(scene: dict, muts, previous: Path, work: Path, *, in_hypothesis: b
 @given(scene=tiny_scene(), muts=st.lists(mutation(wild_costs=False), max_size=3))
 def test_every_scene_runs_or_is_refused_in_one_line(scene, muts, previous_result, tmp_path):
     check_one(scene, muts, previous_result, tmp_path)
+
+
+@pytest.mark.skipif(not Path("/proc/self/mem").exists(), reason="needs Linux's /proc/self/mem")
+@pytest.mark.parametrize("where", ["scene", "interface", "material"])
+def test_a_file_that_exists_but_cannot_be_read_is_refused(where, previous_result, tmp_path):
+    """/proc/self/mem is a regular file whose read fails (EIO): as a scene or a parameter file it is refused in
+    one line (exit 2), not a traceback (an OSError escaped load_scene before)."""
+    out = tmp_path / "out"
+    shutil.copytree(previous_result, out)
+    before = snapshot(out)
+    scene = tmp_path / "s.toml"
+    if where == "scene":
+        scene = Path("/proc/self/mem")
+    else:
+        scene.write_text(to_toml({"ribbon": {"length_nm": 2.0, "width_nm": 1.0, "orientation": "zigzag"},
+                                  "loading": {"mode": "slide", "end_displacement_nm": 0.01},
+                                  where: {"file": "/proc/self/mem"}}))
+    rc, _, err = run_cli(scene, out)
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "cannot be read" in err, err
+    assert snapshot(out) == before

@@ -196,7 +196,10 @@ def _param_table(table: dict, cls, name: str, base: Path):
             if not isinstance(ref, str):
                 raise SceneError(f"[{name}] file = {ref!r}: must be a path string")
             path = (base / ref) if not Path(ref).is_absolute() else Path(ref)
-            loaded = load_parameter_file(path)[0 if name == "interface" else 1]
+            try:
+                loaded = load_parameter_file(path)[0 if name == "interface" else 1]
+            except OSError as exc:  # a file that exists but cannot be read (permissions, /proc/self/mem, I/O error)
+                raise SceneError(f"[{name}] file = {ref!r}: cannot be read ({exc.strerror or exc})") from None
             if loaded is None:
                 raise SceneError(f"[{name}] file = {ref!r}: that file has no [{name}] table")
             merged = {**loaded.to_mapping(), **table}
@@ -269,4 +272,6 @@ def load_scene(path: str | Path) -> Scene:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SceneError(f"scene file {str(path)!r} is not valid TOML: {exc}") from None
+    except OSError as exc:  # exists but cannot be read (permissions, an I/O error): refused input, not a crash
+        raise SceneError(f"scene file {str(path)!r} cannot be read ({exc.strerror or exc})") from None
     return scene_from_mapping(data, source_path=path.resolve())
