@@ -299,7 +299,7 @@ def _kill_and_resume(tmp_path: Path, scene: Path, engine: str, kill_after: int, 
     p = subprocess.run(cmd + [str(full)], capture_output=True, text=True, timeout=timeout, env=_env())
     assert p.returncode == 0, p.stderr
     n_full = _progress_lines(full)
-    proc = subprocess.Popen(cmd + [str(cut)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=_env())
+    proc = subprocess.Popen(cmd + [str(cut)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_env())
     t0 = time.time()
     while _progress_lines(cut) < kill_after and proc.poll() is None and time.time() - t0 < timeout:
         time.sleep(0.01)
@@ -485,3 +485,36 @@ def test_the_coarsest_allowed_step_keeps_the_peak(case, comp):
     report(f"step at the limit ({limit:.4g} nm), {case.mode}", "peak as with 0.0025 nm steps (0.1 %)",
            f"peak {Rc[:, comp].max() / Rf[:, comp].max() - 1:+.1e} relative, {len(sc)} vs {len(sf)} steps, "
            f"{sum(s.slip for s in sc)} slip(s) in both")
+
+
+@pytest.mark.lammps
+@pytest.mark.slow
+def test_lammps_zigzag_at_0_and_60_degrees_slides_alike(tmp_path):
+    """The MD side of the lattice symmetry: the ribbons at 0 and 60 deg are cut around a hexagon centre, about
+    which a 60 deg turn maps the lattice onto itself, so they are the same atoms up to a lattice vector
+    (docs/scene.md, "The built ribbon") over the same substrate registry.  Expected: the same built ribbon, the
+    same axial curve within the minimiser's tolerance (net residual force of both runs), the same energy
+    (1e-3 eV), and lateral reactions of opposite sign (the lateral axis is mirrored).  The lateral reactions
+    only agree in size to ~15 %: the grip-force rule converges the controlled direction only."""
+    results = []
+    for angle in (0.0, 60.0):
+        text = (LSLIDE.replace('orientation = "armchair"', f'orientation = "chiral"\nchiral_angle_deg = {angle}')
+                .replace("length_nm = 2.2", "length_nm = 2.0").replace("end_displacement_nm = 0.1",
+                                                                       "end_displacement_nm = 0.06"))
+        scene = _scene(tmp_path, f"z{angle:g}", text)
+        out = tmp_path / f"o{angle:g}"
+        p = subprocess.run(_gnrvdw() + ["run", str(scene), "--engine", "lammps", "--out", str(out), "--no-progress"],
+                           capture_output=True, text=True, timeout=300, env=_env())
+        assert p.returncode == 0, p.stderr
+        results.append(json.loads((out / "result.json").read_text()))
+    a, b = results
+    assert a["model"]["ribbon"] == b["model"]["ribbon"]
+    tol = (a["model"]["minimiser"]["max_net_residual_force_nN"] + b["model"]["minimiser"]["max_net_residual_force_nN"])
+    fa, fb = (np.array(r["curve"]["force_nN"]["axial"]) for r in results)
+    assert np.abs(fa - fb).max() <= tol
+    assert np.allclose(a["curve"]["energy_eV"], b["curve"]["energy_eV"], atol=1e-3)
+    la, lb = (np.array(r["curve"]["force_nN"]["lateral"][1:]) for r in results)
+    assert np.all(la * lb < 0)
+    report("LAMMPS zigzag 0 vs 60 deg, L = 2 nm", "same axial curve (minimiser tolerance), mirrored lateral",
+           f"max |dF_axial| {np.abs(fa - fb).max():.1e} nN (tolerance {tol:.1e}), peak {fa.max():.4f} nN, "
+           f"lateral {la[-1]:+.3f} / {lb[-1]:+.3f} nN")
