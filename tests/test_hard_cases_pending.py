@@ -25,6 +25,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+# the generator and the harness of the scene-file property (tests/ is on sys.path: pytest's rootdir import mode)
+from test_scene_properties import (IMPLAUSIBLE_PARAM_FILES, check_one, mutation, previous_result,  # noqa: F401
+                                   tiny_scene)
 
 from continuum import closed_form as cf
 from continuum.units import EV_PER_NM_IN_NN as NN
@@ -245,11 +250,6 @@ def test_an_absurd_length_is_refused_quickly_with_an_estimate(tmp_path):
 
 
 # ------------------------------------------------------------------ scene files that break the property today
-
-from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-from test_scene_properties import (IMPLAUSIBLE_PARAM_FILES, check_one, mutation, previous_result,  # noqa: E402,F401
-                                   tiny_scene)
 
 _TINY = {"name": "x", "ribbon": {"length_nm": 2.0, "width_nm": 1.0, "orientation": "zigzag"},
          "loading": {"mode": "slide", "end_displacement_nm": 0.01, "step_nm": 0.0025}}
