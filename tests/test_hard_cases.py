@@ -518,3 +518,23 @@ def test_lammps_zigzag_at_0_and_60_degrees_slides_alike(tmp_path):
     report("LAMMPS zigzag 0 vs 60 deg, L = 2 nm", "same axial curve (minimiser tolerance), mirrored lateral",
            f"max |dF_axial| {np.abs(fa - fb).max():.1e} nN (tolerance {tol:.1e}), peak {fa.max():.4f} nN, "
            f"lateral {la[-1]:+.3f} / {lb[-1]:+.3f} nN")
+
+
+def test_a_coarse_step_on_the_armchair_bifurcation_is_refined():
+    """Unconstrained armchair slide (L = 30 nm): its peak is the bifurcation of the straight path and each lateral
+    jump (Sec. 5.2.2) a fold the load grid has to land near.  At step a/8 the library's solve is 2.4 % low with 9
+    slips instead of 5; the engine refines the step to a/28 (said in model.why) and gives the fine step's curve:
+    peak within 0.5 % of a run at 0.0025 nm and the same number of slips."""
+    from validation.runner import run_in_memory  # noqa: PLC0415
+    from validation.scene import scene_from_mapping  # noqa: PLC0415
+
+    def go(step):
+        return run_in_memory(scene_from_mapping({
+            "name": "armchair", "ribbon": {"length_nm": 30.0, "width_nm": 1.0, "orientation": "armchair"},
+            "loading": {"mode": "slide", "end_displacement_nm": 0.3, "step_nm": step}}))
+    fine, coarse = go(0.0025), go(0.142 / 8)
+    assert "refined from step_nm = 0.01775" in coarse["model"]["why"]
+    assert coarse["metrics"]["peak_force_nN"] == pytest.approx(fine["metrics"]["peak_force_nN"], rel=0.005)
+    assert sum(coarse["curve"]["slip"]) == sum(fine["curve"]["slip"])
+    print(f"\n[hard] armchair bifurcation: peak {coarse['metrics']['peak_force_nN']:.4f} vs fine "
+          f"{fine['metrics']['peak_force_nN']:.4f} nN, slips {sum(coarse['curve']['slip'])}")

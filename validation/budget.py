@@ -41,6 +41,9 @@ ROD_BYTES_PER_DOF = 3_000
 #: slides 2.3e-5 / 2.9e-5 (10-40 steps), peels L = 7 / 100 nm 1.6e-5 / 1.0e-5; rounded up from the median.
 #: Slip searches (dozens of iterations) are what makes the spread; the estimate is for refusing years, not hours
 ROD_S_PER_NODE_STEP = 5e-5
+#: ... plus a fixed cost per step whatever the size (Python and a few small factorisations): a 2 nm ribbon
+#: (21 nodes) takes ~1 ms a step, where the per-node term alone says 0.1 ms
+ROD_S_PER_STEP = 1e-3
 #: refined sub-steps: the solver starts at step/16 and halves near instabilities (measured 1.1-1.3x the
 #: requested steps on the examples)
 SUBSTEP_FACTOR = 1.3
@@ -137,7 +140,7 @@ def _continuum(scene: Scene) -> Estimate:
     n_fields = len(rod_plan.fields_for(case)[0])
     dofs = n * n_fields
     mem = BASE_GB + (dofs * ROD_BYTES_PER_DOF + stored * n * FIELD_BYTES_PER_NODE) / 1e9
-    t = steps * n * ROD_S_PER_NODE_STEP
+    t = steps * (ROD_S_PER_STEP + n * ROD_S_PER_NODE_STEP)
     what = (f"rod: {n:.3g} nodes x {n_fields} fields ({mesh}, length_nm = {case.length_nm:g}) x {steps:.3g} "
             f"load steps (step_nm = {scene.loading.step_nm:g})")
     return Estimate("continuum", mem, t, what, {"fidelity": "rod", "nodes": n, "dofs": dofs, "steps": steps})

@@ -288,7 +288,13 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
 
     t0 = time.perf_counter()
     wall_before, resumed_from = 0.0, None
-    session = eng.open(scene, work, writer=writer)
+    try:
+        session = eng.open(scene, work, writer=writer)
+    except SceneError:      # refused while setting up: leave the folder as it was (a fresh staging folder goes)
+        recorder.close()
+        if staging and not resume and writer:
+            shutil.rmtree(work, ignore_errors=True)
+        raise
     every = eng.checkpoint_every(scene)
     wants = recorder.wants_fields
     ckpt = work / CHECKPOINT

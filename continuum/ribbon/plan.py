@@ -71,8 +71,12 @@ SLIDE_H_MAX_OVER_LAMBDA_X = 0.45
 #:   0.01 (the default), -0.20 % at 0.005 nm; peak and plateau within 0.02 % at all of them.  z0/25 = 0.0134 nm;
 #: * slide: the force has period >= sqrt(3) a / 2 (Eq 36); unconstrained zigzag at a/8 (0.0177 nm): peak -0.58 %,
 #:   stiffness -0.58 %, period 0.1239 nm (sqrt(3) a / 2 = 0.1230) against step a/114.
+#: * the armchair bifurcation (lateral free): its peak is where the straight path leaves its branch, which the
+#:   load grid has to land near; L = 30 nm against step 0.0025 nm (peak 23.518 eV/nm, 5 slips): +0.05 % at
+#:   0.00125, 0.00 % at 0.005, -1.04 % at a/24, -0.36 % at a/16, -2.37 % (7 slips) at a/12, -2.39 % (9 slips) at a/8.
 PEEL_STEP_MAX_OVER_Z0 = 1.0 / 25.0
 SLIDE_STEP_MAX_OVER_A = 1.0 / 8.0
+BIFURCATION_STEP_MAX_OVER_A = 1.0 / 28.0
 
 #: the error estimate's coarse rerun (validation.accuracy) multiplies every spacing by this factor after the
 #: limits are checked (on what the scene asked for)
@@ -208,7 +212,10 @@ def check_mesh(case: Case) -> None:
 def step_limit_nm(case: Case) -> tuple[float, str]:
     """The largest load step for this case, and why (see PEEL_STEP_MAX_OVER_Z0, SLIDE_STEP_MAX_OVER_A)."""
     ip = case.interface
-    if case.mode in ("slide", "slide-lifted"):
+    if _bifurcates(case):
+        return BIFURCATION_STEP_MAX_OVER_A * ip.bond_nm, ("a/28: the peak of an armchair slide with the lateral "
+                                                          "field free is a bifurcation the load grid must land near")
+    if not LOADING_MODES[case.mode].leaves_substrate or LOADING_MODES[case.mode].lift_phase:
         return SLIDE_STEP_MAX_OVER_A * ip.bond_nm, "a/8: the force period is >= sqrt(3) a/2 (Eq 36)"
     return PEEL_STEP_MAX_OVER_Z0 * ip.z0_nm, ("z0/25: the initial stiffness needs four points below 10 % of the "
                                               "peak's displacement (0.41 z0)")
@@ -344,6 +351,17 @@ def _with_grip_node(nodes, length_nm: float, grip_nm: float):
     else:
         nodes = np.sort(np.append(nodes, target))
     return nodes
+
+
+def check(case: Case) -> None:
+    """Everything ``build`` would refuse (one-line ParameterError), without building: the fields the mode needs,
+    a pinned mesh too coarse, what the plate cannot do."""
+    from ..plate import plan as _plate  # noqa: PLC0415
+    fields_for(case)
+    check_mesh(case)
+    use_plate = _plate.auto_choice(case)[0] if case.fidelity == "auto" else case.fidelity == "plate"
+    if use_plate:
+        _plate.check(case)
 
 
 def build(case: Case) -> tuple[RibbonModel, LoadPath, dict]:

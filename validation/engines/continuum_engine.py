@@ -96,10 +96,11 @@ def case_of(scene) -> Case:
 
 
 def check(scene) -> None:
-    """The continuum's own limits (SceneError), before anything runs: a pinned mesh too coarse for the scene's
-    length scales (``plan.check_mesh``), constraints the mode cannot have, a lift longer than half the ribbon."""
+    """The continuum's own limits (SceneError), before anything runs: what the model cannot build (``plan.check``:
+    the fields the mode needs, a pinned mesh too coarse for the scene's length scales, the plate's limits),
+    constraints the mode cannot have, a lift longer than half the ribbon."""
     try:
-        plan.check_mesh(case_of(scene))
+        plan.check(case_of(scene))
     except ParameterError as exc:
         raise SceneError(str(exc)) from None
     if scene.loading.mode in ("peel", "peel-fixed", "slide-lifted") and scene.constraints.normal == "fixed":
