@@ -15,10 +15,10 @@ from continuum import InterfaceParams, potential  # noqa: E402
 from continuum import closed_form as cf  # noqa: E402
 
 
-def _save(fig, path: Path) -> None:
+def _save(fig, path: Path, dpi: int = 120) -> None:
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=120)
+    fig.savefig(tmp, dpi=dpi)
     plt.close(fig)
     tmp.replace(path)
 
@@ -26,6 +26,8 @@ def _save(fig, path: Path) -> None:
 def plot_curve(result: dict, path: Path) -> None:
     """Force vs end displacement of a run, all three components, and the closed form that applies to the scene
     (``predictions.force_curve``: rigid flake or long ribbon, named with its equation) or a note that none does."""
+    from continuum.loading import mode as loading_mode  # noqa: PLC0415
+
     from .predictions import force_curve  # noqa: PLC0415
     from .scene import scene_from_mapping  # noqa: PLC0415
 
@@ -50,13 +52,15 @@ def plot_curve(result: dict, path: Path) -> None:
     else:  # say so rather than draw a closed form that does not apply (a chiral direction, the lifted modes)
         ax.plot([], [], " ", label="no closed form applies")
     mode = result["scene"]["loading"]["mode"]
-    ax.set_xlabel("end displacement (nm)" + (" [normal]" if mode.startswith("peel") else " [axial]"))
+    ax.set_xlabel(f"end displacement (nm) [{loading_mode(mode).controlled}]")
     ax.set_ylabel("force on the ribbon (nN)")
     ax.set_title(f"{result['scene'].get('name', '')}: {mode}, {result['engine']}", fontsize=10)
     ax.axhline(0, color="0.7", lw=0.6)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    _save(fig, path)
+    # fixed margins instead of tight_layout (which draws the figure once more) and 100 dpi: every run writes
+    # this plot, and for a sub-second continuum run it is most of the runner's own cost
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.12, top=0.93)
+    _save(fig, path, dpi=100)
 
 
 def plot_tractions(path: Path, ip: InterfaceParams = InterfaceParams()) -> None:
