@@ -25,6 +25,7 @@ import pytest
 from continuum import closed_form as cf
 from continuum import potential as pot
 from continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
+from validation.runner import RUNNING
 
 ROOT = Path(__file__).resolve().parents[1]
 A = 0.142                    # bond length a (nm)
@@ -300,18 +301,20 @@ def _kill_and_resume(tmp_path: Path, scene: Path, engine: str, kill_after: int, 
     assert p.returncode == 0, p.stderr
     n_full = _progress_lines(full)
     proc = subprocess.Popen(cmd + [str(cut)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=_env())
+    running = cut / RUNNING          # a run writes beside the previous one until it has finished
     t0 = time.time()
-    while _progress_lines(cut) < kill_after and proc.poll() is None and time.time() - t0 < timeout:
+    while _progress_lines(running) < kill_after and proc.poll() is None and time.time() - t0 < timeout:
         time.sleep(0.01)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
-    done = _progress_lines(cut)
+    done = _progress_lines(running)
     assert kill_after <= done < n_full and not (cut / "result.json").exists()
-    _assert_nothing_half_written(cut)
+    _assert_nothing_half_written(running)
     p = subprocess.run(cmd + [str(cut), "--resume"], capture_output=True, text=True, timeout=timeout, env=_env())
     assert p.returncode == 0, p.stderr
     _assert_nothing_half_written(cut)
+    assert not running.exists(), "the resumed run did not replace its staging folder"
     assert not list(cut.rglob("*.tmp")), "a temporary file outlived the resumed run"
     a = json.loads((full / "result.json").read_text())
     b = json.loads((cut / "result.json").read_text())
@@ -408,8 +411,8 @@ def _one_line(stderr: str) -> str:
 def test_lammps_lost_atoms_is_a_clean_run_failure(tmp_path):
     """A grip jump of 1 nm in one load step (max_step_nm raised to allow it) after two small start steps tears
     the ribbon and flings atoms out of the fixed box: LAMMPS stops with 'Lost atoms'.  Expected: exit 1, one
-    line 'gnrvdw: run failed: ...' naming it, the finished steps (0..2) kept in progress.jsonl with their
-    checkpoint, no result.json."""
+    line 'gnrvdw: run failed: ...' naming it, the finished steps (0..2) kept in DIR/.running/progress.jsonl with
+    their checkpoint (--resume continues there), no result.json."""
     text = (LSLIDE.replace("end_displacement_nm = 0.1", "end_displacement_nm = 1.0")
             .replace("step_nm = 0.02", "step_nm = 1.0").replace("start_steps = 0", "start_steps = 2\nmax_step_nm = 2.0")
             .replace("restart_every = 2", "restart_every = 1"))
@@ -420,10 +423,11 @@ def test_lammps_lost_atoms_is_a_clean_run_failure(tmp_path):
     assert p.returncode == 1
     line = _one_line(p.stderr)
     assert line.startswith("gnrvdw: run failed:") and "Lost atoms" in line
-    steps = [json.loads(s) for s in (out / "progress.jsonl").read_text().splitlines()]
+    steps = [json.loads(s) for s in (out / RUNNING / "progress.jsonl").read_text().splitlines()]
     assert [s["step"] for s in steps] == [0, 1, 2]
     assert [s["end_displacement_nm"] for s in steps] == pytest.approx([0.0, 0.0025, 0.005])
-    assert (out / "lammps_checkpoint.npz").exists() and not (out / "result.json").exists()
+    assert (out / RUNNING / "checkpoint.npz").exists() and not (out / "result.json").exists()
+    assert "steps 0..2 are kept" in line and "--resume" in line
     report("LAMMPS lost atoms (1 nm grip jump)", "exit 1, one line, finished steps kept",
            f"exit {p.returncode}, {len(steps)} steps kept, '{line[:90]}...'")
 

@@ -342,8 +342,9 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
                                     recorder)
                 except Exception:  # noqa: BLE001 - the state may be what failed; the last checkpoint stays
                     pass
-            where = f"{work}" if staging else str(work)
-            raise type(exc)(f"{exc} (steps 0..{recorder.n_steps - 1} are kept in {where}; fix and rerun with "
+            if recorder.n_steps == 0:
+                raise type(exc)(f"{exc} (no step finished; the previous run in {Path(out_dir)} is kept)") from None
+            raise type(exc)(f"{exc} (steps 0..{recorder.n_steps - 1} are kept in {work}; fix and rerun with "
                             "--resume)") from None
         finally:
             if bar is not None:

@@ -166,9 +166,16 @@ def fields_for(case: Case) -> tuple[tuple[str, ...], str]:
     return tuple(fields), "; ".join(why)
 
 
+#: how close to the armchair direction a slide still peaks at a (now imperfect) bifurcation of the straight
+#: path, which needs the same fine mesh and load step: a ribbon at 90 +- 0.01 deg leaves it at the same point
+#: as the perfect one (tests/test_hard_cases.py), one at 90.5 deg only slightly earlier
+NEAR_ARMCHAIR_DEG = 2.0
+
+
 def _is_armchair(angle_deg: float) -> bool:
-    """The armchair direction modulo the lattice's 60-degree symmetry (30, 90, 150 deg from zigzag)."""
-    return abs(((angle_deg - 30.0) + 30.0) % 60.0 - 30.0) < 1e-9
+    """Within NEAR_ARMCHAIR_DEG of the armchair direction modulo the lattice's 60-degree symmetry (30, 90, 150
+    deg from zigzag)."""
+    return abs(((angle_deg - 30.0) + 30.0) % 60.0 - 30.0) < NEAR_ARMCHAIR_DEG
 
 
 def _bifurcates(case: Case) -> bool:
