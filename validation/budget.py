@@ -17,7 +17,6 @@ import math
 import os
 from dataclasses import dataclass, field
 
-from continuum import closed_form as cf
 from continuum.plate import plan as plate_plan
 from continuum.ribbon import plan as rod_plan
 
@@ -42,6 +41,9 @@ ROD_BYTES_PER_DOF = 3_000
 #: slides 2.3e-5 / 2.9e-5 (10-40 steps), peels L = 7 / 100 nm 1.6e-5 / 1.0e-5; rounded up from the median.
 #: Slip searches (dozens of iterations) are what makes the spread; the estimate is for refusing years, not hours
 ROD_S_PER_NODE_STEP = 5e-5
+#: ... plus a fixed cost per step whatever the size (Python and a few small factorisations): a 2 nm ribbon
+#: (21 nodes) takes ~1 ms a step, where the per-node term alone says 0.1 ms
+ROD_S_PER_STEP = 1e-3
 #: refined sub-steps: the solver starts at step/16 and halves near instabilities (measured 1.1-1.3x the
 #: requested steps on the examples)
 SUBSTEP_FACTOR = 1.3
@@ -115,28 +117,9 @@ def _steps(scene: Scene) -> float:
 
 
 def _rod_nodes(case) -> tuple[float, str]:
-    """Nodes of the rod's mesh (the rules of continuum.ribbon.plan.mesh_for, counted instead of built)."""
-    L = case.length_nm
-    if case.mesh_nm != "auto":
-        h = float(case.mesh_nm)
-        return math.ceil(L / h) + 1.0, f"mesh_nm = {h:g}"
-    lz = cf.lambda_z(case.interface, case.material)
-    lx = cf.lambda_x(case.interface, case.material)
-    h_peel = rod_plan.PEEL_H_OVER_LAMBDA_Z * lz
-    h_slide = min(rod_plan.SLIDE_H_OVER_LAMBDA_X * lx, L / 20.0)
-    if case.mode == "peel":
-        h = min(h_peel, L / 20.0)
-        return math.ceil(L / h) + 1.0, f"mesh {h:.3g} nm (lambda_z/5)"
-    if case.mode == "slide":
-        return math.ceil(L / h_slide) + 1.0, f"mesh {h_slide:.3g} nm (min(lambda_x/5, L/20))"
-    lift = case.end_displacement_nm if case.mode == "peel-fixed" else case.lift_nm
-    extra = case.end_displacement_nm if case.mode == "slide-lifted" else 0.0
-    fine = min(L, rod_plan.DETACHED_PER_LIFT * lift + rod_plan.FRONT_MARGIN_NM + extra)
-    h_fine = min(h_peel, h_slide)
-    # + the x1.25 grading between the two spacings: ~log(h_slide/h_fine)/log(1.25) nodes
-    grading = math.log(max(h_slide / h_fine, 1.0)) / math.log(1.25)
-    n = math.ceil(fine / h_fine + (L - fine) / h_slide + grading) + 1.0
-    return n, f"graded mesh {h_fine:.3g} nm over {fine:.3g} nm, {h_slide:.3g} nm elsewhere"
+    """Nodes of the rod's mesh: continuum.ribbon.plan's own mesh rules, counted instead of built."""
+    mp = rod_plan.mesh_plan(case)
+    return mp.n_nodes(), "mesh " + mp.why.split(":")[0].split(";")[0]
 
 
 def _continuum(scene: Scene) -> Estimate:
@@ -157,7 +140,7 @@ def _continuum(scene: Scene) -> Estimate:
     n_fields = len(rod_plan.fields_for(case)[0])
     dofs = n * n_fields
     mem = BASE_GB + (dofs * ROD_BYTES_PER_DOF + stored * n * FIELD_BYTES_PER_NODE) / 1e9
-    t = steps * n * ROD_S_PER_NODE_STEP
+    t = steps * (ROD_S_PER_STEP + n * ROD_S_PER_NODE_STEP)
     what = (f"rod: {n:.3g} nodes x {n_fields} fields ({mesh}, length_nm = {case.length_nm:g}) x {steps:.3g} "
             f"load steps (step_nm = {scene.loading.step_nm:g})")
     return Estimate("continuum", mem, t, what, {"fidelity": "rod", "nodes": n, "dofs": dofs, "steps": steps})

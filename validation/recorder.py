@@ -245,8 +245,9 @@ class RunRecorder:
                 return None
         return None
 
-    def finish(self, *, model: dict, wall_s: float, plots: bool = True) -> dict:
-        """Write result.json, curve.csv, curve.png (unless ``plots`` is False), fields.npz; return the result."""
+    def finish(self, *, model: dict, wall_s: float, plots: bool = True, annotate=None) -> dict:
+        """Write result.json, curve.csv, curve.png (unless ``plots`` is False), fields.npz; return the result.
+        ``annotate(result) -> dict``: more top-level keys, computed from the result before it is written."""
         self.close()
         scene = self.scene
         curve = self.curve()
@@ -261,6 +262,8 @@ class RunRecorder:
             "iterations": {"total": sum(s["iterations"] for s in self._steps),
                            "per_step_mean": (sum(s["iterations"] for s in self._steps) / max(1, len(self._steps)))},
         })
+        if annotate is not None:
+            result.update(_clean(annotate(result)))
         if not self.writer:
             return result
         atomic_write_text(self.out_dir / "result.json", json.dumps(result, indent=1) + "\n")

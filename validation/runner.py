@@ -246,7 +246,7 @@ def check(scene: Scene, engine_name: str, *, max_memory_gb: float | None = None,
 
 def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = False, progress: bool = True,
         writer: bool = True, staging: bool = True, plots: bool = True,
-        checkpoint_interval_s: float = 1.0, limits: dict | None = None) -> dict:
+        checkpoint_interval_s: float = 1.0, limits: dict | None = None, error_estimate: bool = True) -> dict:
     """Run a scene with an engine into ``out_dir``; returns the result (what result.json holds).
 
     staging: write into ``out_dir/.running`` and replace the previous run when finished (the CLI); False writes
@@ -256,6 +256,8 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     the previous one (and at the end): a kill costs at most about a second of a fast run, and a sub-second
     continuum run does not spend its time in fsync.
     limits: ``max_memory_gb``, ``max_time_h``, ``ranks`` for the estimate (``check``); defaults half the RAM, 24 h.
+    error_estimate: engines that can estimate the discretisation error of their headline metrics (the continuum:
+    ``validation.accuracy``) add ``result["error_estimate"]``.
     """
     from .engines import engine as get_engine  # noqa: PLC0415
     eng = get_engine(engine_name)
@@ -286,7 +288,13 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
 
     t0 = time.perf_counter()
     wall_before, resumed_from = 0.0, None
-    session = eng.open(scene, work, writer=writer)
+    try:
+        session = eng.open(scene, work, writer=writer)
+    except SceneError:      # refused while setting up: leave the folder as it was (a fresh staging folder goes)
+        recorder.close()
+        if staging and not resume and writer:
+            shutil.rmtree(work, ignore_errors=True)
+        raise
     every = eng.checkpoint_every(scene)
     wants = recorder.wants_fields
     ckpt = work / CHECKPOINT
@@ -334,8 +342,9 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
                                     recorder)
                 except Exception:  # noqa: BLE001 - the state may be what failed; the last checkpoint stays
                     pass
-            where = f"{work}" if staging else str(work)
-            raise type(exc)(f"{exc} (steps 0..{recorder.n_steps - 1} are kept in {where}; fix and rerun with "
+            if recorder.n_steps == 0:
+                raise type(exc)(f"{exc} (no step finished; the previous run in {Path(out_dir)} is kept)") from None
+            raise type(exc)(f"{exc} (steps 0..{recorder.n_steps - 1} are kept in {work}; fix and rerun with "
                             "--resume)") from None
         finally:
             if bar is not None:
@@ -343,7 +352,10 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
         recorder.extra_metrics = extra
         model = {**model, "resumed_from_steps": _resumes(work, resumed_from, writer),
              "estimate": {"memory_GB": est.memory_gb, "time_s": est.time_s, "dominates": est.dominates}}
-        result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots)
+        def annotate(res):
+            return {"error_estimate": eng.error_estimate(scene, res["metrics"], res["curve"])}
+        result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots,
+                                 annotate=annotate if error_estimate and eng.estimates_error and writer else None)
         if staging:
             folder.publish()
         return result
@@ -384,4 +396,4 @@ def run_in_memory(scene: Scene, engine_name: str = "continuum") -> dict:
     """Run a scene without writing anything lasting (a temporary folder); returns the result dict."""
     import tempfile  # noqa: PLC0415
     with tempfile.TemporaryDirectory(prefix="gnrvdw-") as tmp:
-        return run(scene, engine_name, tmp, progress=False, staging=False, plots=False)
+        return run(scene, engine_name, tmp, progress=False, staging=False, plots=False, error_estimate=False)

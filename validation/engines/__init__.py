@@ -2,7 +2,8 @@
 
 Each adapter module defines ``parse_options(table) -> dict`` (its scene table, defaults filled, unknown keys
 rejected), ``check(scene)`` (its own limits, before anything is touched), ``resume_key(scene)``,
-``checkpoint_every(scene)`` and ``open_session(scene, workdir, writer=...)``; see docs/result.md.
+``checkpoint_every(scene)`` and ``open_session(scene, workdir, writer=...)``, and may define
+``error_estimate(scene, metrics, curve)``; see docs/result.md.
 """
 
 from __future__ import annotations
@@ -47,6 +48,14 @@ class Engine:
 
     def open(self, scene, workdir, *, writer: bool = True):
         return self.module.open_session(scene, workdir, writer=writer)
+
+    @property
+    def estimates_error(self) -> bool:
+        return hasattr(self.module, "error_estimate")
+
+    def error_estimate(self, scene, metrics: dict, curve: dict) -> dict:
+        """The discretisation error of the headline metrics (engines that define ``error_estimate``)."""
+        return self.module.error_estimate(scene, metrics, curve)
 
 
 def engine(name: str) -> Engine:
