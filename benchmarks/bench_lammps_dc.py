@@ -3,9 +3,14 @@
 Prints, on the same machine in one run:
   * the cost of one force call (energy + forces, ``run 0``, np = 1, median of ``--repeat`` x 5) of the scene's
     built system with the substrate's atoms and KC, and with the substrate field instead (no substrate atoms);
-  * per scene, the three ways (full KC; dc; dc without the normal term) through the CLI (``gnrvdw run --engine lammps``, the engine's defaults otherwise): force
-    calls, wall per curve, wall per force call inside the runs, and the error of the dc curve against full KC --
-    peak force, max |dF| of the controlled force at the shared displacements, the slips.
+  * per scene, three ways through the CLI (``gnrvdw run --engine lammps``, the engine's defaults otherwise):
+    full KC, dc (the field with the normals' first-order term) and dcflat (``dc_normals = false``): force calls,
+    wall per curve, wall per force call inside the runs, and each dc curve's error against full KC -- peak
+    force, max |dF| of the controlled force at the shared displacements, the slips.
+
+Measured (2-core VM, load ~3, np 1, ``--scenes zz_c,zz_u,peel``, defaults): one force call full KC 19-21 ms, dc
+1.7-1.8 ms (10.6-11.8x), dcflat 0.9 ms (21-24x); per curve dc 5-6x less wall; peak force dc +0.17 % (zz_c),
++2.19 % (zz_u), -0.31 % (peel); dcflat +5.91 %, +2.23 %, -0.13 %.
 
     nice -n 5 python benchmarks/bench_lammps_dc.py [--scenes zz_c,peel] [--end-nm 0.15] [--peel-end-nm 0.3]
                                                    [--step-nm 0.0125] [--out DIR]
