@@ -542,3 +542,35 @@ def test_a_coarse_step_on_the_armchair_bifurcation_is_refined():
     assert sum(coarse["curve"]["slip"]) == sum(fine["curve"]["slip"])
     print(f"\n[hard] armchair bifurcation: peak {coarse['metrics']['peak_force_nN']:.4f} vs fine "
           f"{fine['metrics']['peak_force_nN']:.4f} nN, slips {sum(coarse['curve']['slip'])}")
+
+
+@pytest.mark.lammps
+def test_kill_9_and_resume_atomistic_dc(tmp_path):
+    """The atomistic-dc fidelity (the ribbon in the analytic substrate field) goes through the same runner:
+    SIGKILL after 4 recorded steps (checkpoint every 2), --resume.  Expected: it resumes from the checkpoint and
+    the curve equals the uninterrupted one (the restart is exact)."""
+    scene = _scene(tmp_path, "dc", LSLIDE.replace("start_steps = 0", 'start_steps = 0\nsubstrate = "dc"'))
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    cmd = _gnrvdw() + ["run", str(scene), "--engine", "lammps", "--no-progress", "--out"]
+    assert subprocess.run(cmd + [str(full)], capture_output=True, timeout=300, env=_env()).returncode == 0
+    script = textwrap.dedent(f"""
+        import os, signal
+        from validation import runner
+        from validation.engines import lammps_engine
+        from validation.scene import load_scene
+        orig = lammps_engine.Session.after_record
+        def after_record(self, out_dir, k, step):
+            orig(self, out_dir, k, step)
+            if k == 3:
+                os.kill(os.getpid(), signal.SIGKILL)
+        lammps_engine.Session.after_record = after_record
+        runner.run(load_scene({str(scene)!r}), "lammps", {str(cut)!r}, progress=False, checkpoint_interval_s=0)
+    """)
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=_env(), timeout=300)
+    assert p.returncode == -signal.SIGKILL, p.stderr[-2000:]
+    p = subprocess.run(cmd + [str(cut), "--resume"], capture_output=True, text=True, timeout=300, env=_env())
+    assert p.returncode == 0 and "resuming" in p.stderr, p.stderr
+    a = json.loads((full / "result.json").read_text())
+    b = json.loads((cut / "result.json").read_text())
+    assert b["model"]["resumed_from_steps"] == [3] and "atomistic-dc" in b["model"]["fidelity"]
+    assert np.allclose(a["curve"]["force_nN"]["axial"], b["curve"]["force_nN"]["axial"], atol=1e-9)

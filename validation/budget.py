@@ -153,11 +153,12 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
     margin = float(opts.get("substrate_margin_nm", 0.2))
     # the substrate covers the footprint grown by cutoff + margin + the planned travel (atomistic.build)
     lat = 0.0 if scene.constraints.lateral == "fixed" else 0.3
-    travel = 0.0 if ld.mode in ("peel", "peel-fixed") else ld.end_displacement_nm + 0.1
+    travel = 0.0 if scene.loading.controlled == "normal" else ld.end_displacement_nm + 0.1
     carbons = r.length_nm * r.width_nm / _A0_MD_NM2
     hydrogens = 2.0 * r.length_nm / 0.2 if opts.get("edges", "hydrogen") == "hydrogen" else 0.0
-    sub = ((r.length_nm + 2 * (cutoff + margin + travel)) * (r.width_nm + 2 * (cutoff + margin + lat))
-           / _A0_MD_NM2)
+    # substrate = "dc": no substrate atoms, the ribbon's carbons in an analytic field (counted as ~1 atom each)
+    sub = (0.0 if opts.get("substrate", "atoms") == "dc" else
+           (r.length_nm + 2 * (cutoff + margin + travel)) * (r.width_nm + 2 * (cutoff + margin + lat)) / _A0_MD_NM2)
     atoms = carbons + hydrogens + sub
     steps = ld.end_displacement_nm / ld.step_nm + (ld.lift_nm or 0.0) / ld.step_nm
     calls = steps * FORCE_CALLS_PER_STEP

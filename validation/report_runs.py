@@ -31,7 +31,7 @@ SOURCES = {
     "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py", "validation/runner.py",
                   "validation/metrics.py", "validation/scene.py"],
     "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py", "validation/runner.py",
-               "validation/metrics.py", "validation/scene.py"],
+               "validation/metrics.py", "validation/scene.py", "fitting/dc.py", "validation/compare.py"],
 }
 SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
 
