@@ -11,8 +11,6 @@ from continuum import closed_form as cf
 from continuum.ribbon import Case, build
 from continuum.ribbon import plan
 from validation.accuracy import error_estimate
-from validation.engines import continuum_engine
-from validation.metrics import curve_metrics
 from validation.runner import run_in_memory
 from validation.scene import SceneError, scene_from_mapping
 

@@ -30,7 +30,6 @@ from hypothesis import strategies as st
 from test_scene_properties import (IMPLAUSIBLE_PARAM_FILES, check_one, mutation, previous_result,  # noqa: F401
                                    tiny_scene)
 
-from continuum import closed_form as cf
 from continuum.units import EV_PER_NM_IN_NN as NN
 
 ROOT = Path(__file__).resolve().parents[1]

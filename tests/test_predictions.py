@@ -5,7 +5,6 @@ import pytest
 
 from continuum import closed_form as cf
 from continuum.units import nN_from_eV_per_nm
-from validation.engines import continuum_engine
 from validation.predictions import direction, force_curve
 from validation.runner import run_in_memory
 from validation.scene import scene_from_mapping
