@@ -35,6 +35,7 @@ import tempfile
 import time
 
 from continuum import ParameterError, SolverError
+from continuum.loading import mode as loading_mode
 from continuum.ribbon.plan import coarsened
 
 #: the headline metrics and the order of their error under the combined refinement (see the module docstring)
@@ -59,7 +60,7 @@ def coarse_scene(scene, end_nm: float | None = None):
         step2 = ld.step_nm  # too short a path: only the mesh is coarsened
     end = max(end, step2)
     loading = dataclasses.replace(ld, step_nm=step2, end_displacement_nm=end,
-                                  lift_nm=ld.lift_nm if ld.mode == "slide-lifted" else None)
+                                  lift_nm=ld.lift_nm if loading_mode(ld.mode).lift_phase else None)
     return dataclasses.replace(scene, loading=loading), step2 / ld.step_nm
 
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from continuum import ParameterError, potential
 from continuum import closed_form as cf
+from continuum.loading import mode as loading_mode
 from continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
 from .scene import Scene
@@ -70,11 +71,11 @@ def force_curve(scene: Scene, d_nm: np.ndarray):
     slides as a flake: the rigid-flake curve applies; otherwise the semi-infinite ribbon's.  The peak of the
     actual ribbon lies below both (at L = 5 nm both engines give 2.7-2.9 nN, the rigid flake 2.88, Eq 22 5.58)."""
     ip, mp, b, L = scene.interface, scene.material, scene.ribbon.width_nm, scene.ribbon.length_nm
-    mode = scene.loading.mode
+    m = loading_mode(scene.loading.mode)
     d = np.asarray(d_nm, float)
-    if mode == "peel":
+    if m.steady_force:      # the 90-degree peel
         return "Eq (14) linear", nN_from_eV_per_nm(cf.K_z(b, L, ip, mp) * d)
-    if mode != "slide":
+    if m.leaves_substrate:  # the lifted modes: no closed curve
         return None
     dirn = direction(scene.ribbon.angle_deg)
     if dirn is None:
@@ -92,12 +93,12 @@ def force_curve(scene: Scene, d_nm: np.ndarray):
 def reference_values(scene: Scene) -> dict:
     """Closed-form numbers a reader compares the metrics with (nN, N/m, deg)."""
     ip, mp, b, L = scene.interface, scene.material, scene.ribbon.width_nm, scene.ribbon.length_nm
-    mode, angle = scene.loading.mode, scene.ribbon.angle_deg
+    m, angle = loading_mode(scene.loading.mode), scene.ribbon.angle_deg
     out: dict = {}
-    if mode in ("peel", "peel-fixed"):
+    if m.controlled == "normal":
         out["initial_stiffness_N_per_m"] = N_per_m_from_eV_per_nm2(cf.K_z(b, L, ip, mp))
         out["steady_force_nN"] = nN_from_eV_per_nm(cf.F_z_steady(b, ip))
-        if mode == "peel-fixed":
+        if m.critical_angle:   # peel-fixed
             fx = 0.485 * (cf.F_x_max(b, ip, mp) if _is(angle, 0.0) else cf.F_y_max(b, ip, mp) * 0.458 / 0.485)
             out["F_x_peak_assumed_nN"] = nN_from_eV_per_nm(fx)
             out["critical_angle_deg"] = cf.critical_angle_deg(fx, b, ip)
@@ -105,7 +106,7 @@ def reference_values(scene: Scene) -> dict:
         return out
     out["initial_stiffness_N_per_m"] = N_per_m_from_eV_per_nm2(cf.K_x(b, L, ip, mp))
     dirn, period = direction(angle), np.linspace(0.0, 3.0 * ip.bond_nm, 4001)
-    if mode == "slide" and dirn is not None:  # the peak of the closed form that applies (force_curve)
+    if not m.leaves_substrate and dirn is not None:  # the peak of the closed form that applies (force_curve)
         pred = force_curve(scene, period)
         if pred is not None:
             out["peak_force_nN"] = float(np.max(pred[1]))

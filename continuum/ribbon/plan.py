@@ -180,7 +180,7 @@ def _is_armchair(angle_deg: float) -> bool:
 
 def _bifurcates(case: Case) -> bool:
     """A slide whose peak is the armchair bifurcation (lateral field free, see BIFURCATION_H_OVER_LAMBDA_X)."""
-    return (case.mode == "slide" and case.lateral == "free" and case.fidelity not in ("chain", "rod-planar")
+    return (not LOADING_MODES[case.mode].leaves_substrate and case.lateral == "free" and case.fidelity not in ("chain", "rod-planar")
             and _is_armchair(case.angle_deg))
 
 
@@ -196,9 +196,10 @@ def mesh_limit_nm(case: Case) -> tuple[float, str]:
                                                    f"bifurcation (lambda_x = {lx:.3g} nm)")
     else:
         slide = (SLIDE_H_MAX_OVER_LAMBDA_X * lx, f"{SLIDE_H_MAX_OVER_LAMBDA_X:g} lambda_x (lambda_x = {lx:.3g} nm)")
-    if case.mode == "peel":
+    m = LOADING_MODES[case.mode]
+    if m.steady_force:          # the peel front travels the whole ribbon
         return peel
-    if case.mode == "slide":
+    if not m.leaves_substrate:  # a slide
         return slide
     return min(peel, slide)  # peel-fixed, slide-lifted: a peel front and a sliding part on one uniform mesh
 

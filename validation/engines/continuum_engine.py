@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from continuum import ParameterError, SolverError
+from continuum.loading import mode as loading_mode
 from continuum.plate import solver_options as plate_solver_options
 from continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
 from continuum.units import EV_PER_NM_IN_NN
@@ -103,10 +104,11 @@ def check(scene) -> None:
         plan.check(case_of(scene))
     except ParameterError as exc:
         raise SceneError(str(exc)) from None
-    if scene.loading.mode in ("peel", "peel-fixed", "slide-lifted") and scene.constraints.normal == "fixed":
-        raise SceneError(f"[constraints] normal = 'fixed': mode = {scene.loading.mode!r} moves the ribbon off the "
-                         "substrate; allowed: 'free'")
-    if scene.loading.mode == "slide-lifted" and scene.ribbon.length_nm < 2.0 * scene.loading.lift_nm:
+    m = loading_mode(scene.loading.mode)
+    if scene.constraints.normal not in m.allowed_normal:    # a Scene refuses it too; the adapter takes any Scene
+        raise SceneError(f"[constraints] normal = {scene.constraints.normal!r}: mode = {scene.loading.mode!r} moves "
+                         f"the ribbon off the substrate; allowed: {', '.join(map(repr, m.allowed_normal))}")
+    if m.lift_phase and scene.ribbon.length_nm < 2.0 * scene.loading.lift_nm:
         raise SceneError(f"[loading] lift_nm = {scene.loading.lift_nm!r}: must be <= length_nm / 2 "
                          f"({scene.ribbon.length_nm / 2:.4g}) so that part of the ribbon stays on the substrate")
 
