@@ -21,9 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from validation.accuracy import error_estimate  # noqa: E402
-from validation.engines import continuum_engine  # noqa: E402
-from validation.metrics import curve_metrics  # noqa: E402
-from validation.recorder import RunRecorder  # noqa: E402
+from validation.runner import run_in_memory  # noqa: E402
 from validation.scene import scene_from_mapping  # noqa: E402
 
 DEFAULT = ["peel_L7", "peel_fixed_zigzag_L100", "slide_zigzag_constrained", "slide_zigzag_unconstrained",
@@ -31,9 +29,8 @@ DEFAULT = ["peel_L7", "peel_fixed_zigzag_L100", "slide_zigzag_constrained", "sli
 
 
 def _run(scene):
-    rec = RunRecorder("unused", scene, "continuum", writer=False)
-    continuum_engine.run(scene, rec, progress=False)
-    return curve_metrics(rec.curve(), scene.loading.controlled, scene.loading.mode, None), rec.curve()
+    res = run_in_memory(scene)
+    return res["metrics"], res["curve"]
 
 
 def main(argv=None) -> int:
