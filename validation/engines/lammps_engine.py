@@ -298,7 +298,6 @@ class Session:
         self.prev_x = None
         self.started = False
         self.ribbon_atom_steps, self.min_wall, self.max_net = 0, 0.0, 0.0
-        self.force_calls = 0
 
     def start(self, wants):
         if self.writer:
@@ -344,7 +343,6 @@ class Session:
         self.ribbon_atom_steps += len(self.sim.ribbon_idx) * grid_steps
         self.min_wall += res.wall_s
         self.max_net = max(self.max_net, float(np.linalg.norm(res.net_force_free_eV_per_A)) * EV_PER_A_IN_NN)
-        self.force_calls += int(res.force_calls or 0)
         return Step(end_displacement_nm=res.end_displacement_nm, force_nN=res.force_nN, end_nm=res.end_nm,
                     tail_nm=res.tail_nm, energy_eV=res.energy_eV, stable=res.converged, slip=res.slip,
                     released_eV=res.released_eV, iterations=res.iterations, force_calls=res.force_calls,
