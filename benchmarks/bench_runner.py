@@ -3,9 +3,11 @@
 
     python benchmarks/bench_runner.py [--repeats 5] [--lengths 50,150,450]
 
-Columns: the solver alone (library API: build + solve_path, nothing written), the runner without curve.png
-(recording every step, fields every 10 steps, checkpoints, result.json, curve.csv, fields.npz) and with it; the
-bookkeeping fraction (runner without plot - solver) / solver, and the plot's own cost.  Everything in one process
+Columns: the solver alone (library API: build + solve_path, nothing written), the runner without curve.png and
+without the error estimate (recording every step, fields every 10 steps, checkpoints, result.json, curve.csv,
+fields.npz), with curve.png, and with both (what ``gnrvdw run`` does); the bookkeeping fraction (runner without
+plot - solver) / solver, and the plot's and the error estimate's own costs (the estimate is a second, coarser
+solve: validation.accuracy).  Everything in one process
 after a warm-up run, so imports (numpy, scipy, matplotlib) are not counted -- a `gnrvdw run` pays them once.
 """
 
@@ -44,10 +46,10 @@ def solver_s(scene) -> float:
     return time.perf_counter() - t
 
 
-def runner_s(scene, plots: bool) -> float:
+def runner_s(scene, plots: bool, estimate: bool = False) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
-        runner.run(scene, "continuum", Path(tmp) / "out", progress=False, plots=plots)
+        runner.run(scene, "continuum", Path(tmp) / "out", progress=False, plots=plots, error_estimate=estimate)
         return time.perf_counter() - t
 
 
@@ -58,15 +60,18 @@ def main() -> int:
     args = ap.parse_args()
     print(f"# {platform.node()}, {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load {os.getloadavg()[0]:.2f}; median of {args.repeats}")
-    print("| L nm | solver s | runner, no plot s | runner + curve.png s | bookkeeping / solver | plot s |")
-    print("|---|---|---|---|---|---|")
+    print("| L nm | solver s | runner, no plot s | + curve.png s | + error estimate s | bookkeeping / solver | "
+          "plot s | estimate s |")
+    print("|---|---|---|---|---|---|---|---|")
     runner_s(scene_of(50.0), True)      # warm-up: imports, matplotlib's font cache
     for L in (float(x) for x in args.lengths.split(",")):
         sc = scene_of(L)
         a = statistics.median(solver_s(sc) for _ in range(args.repeats))
         b = statistics.median(runner_s(sc, False) for _ in range(args.repeats))
         c = statistics.median(runner_s(sc, True) for _ in range(args.repeats))
-        print(f"| {L:g} | {a:.3f} | {b:.3f} | {c:.3f} | {(b - a) / a:+.1%} | {c - b:.3f} |", flush=True)
+        e = statistics.median(runner_s(sc, True, True) for _ in range(args.repeats))
+        print(f"| {L:g} | {a:.3f} | {b:.3f} | {c:.3f} | {e:.3f} | {(b - a) / a:+.1%} | {c - b:.3f} | {e - c:.3f} |",
+              flush=True)
     return 0
 
 
