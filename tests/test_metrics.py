@@ -54,3 +54,20 @@ def test_detached_angle():
     u[det, 2] = (s[det] - 8) * math.sin(theta)
     assert metrics.detached_angle_deg(s, u) == pytest.approx(24.0, abs=1e-6)
     assert metrics.detached_angle_deg(s, np.zeros_like(u)) is None
+
+
+def test_prominent_peaks_is_scipys_find_peaks():
+    """The metrics' own peak finder (no scipy.signal import) against scipy's on noisy stick-slip-like curves,
+    flat tops and the -inf end marker the metrics append."""
+    from scipy.signal import find_peaks
+
+    from validation.metrics import prominent_peaks
+    rng = np.random.default_rng(7)
+    for trial in range(200):
+        n = int(rng.integers(3, 400))
+        x = np.round(np.sin(np.linspace(0, rng.uniform(1, 30), n)) + rng.normal(0, rng.uniform(0, 0.5), n),
+                     int(rng.integers(1, 4)))       # rounding makes flat tops
+        if trial % 2:
+            x = np.concatenate([x, [-np.inf]])
+        for prom in (0.0, 0.05, 0.2, 1.0):
+            assert list(prominent_peaks(x, prom)) == list(find_peaks(x, prominence=prom)[0]), (trial, prom)

@@ -29,7 +29,36 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.signal import find_peaks
+
+
+def prominent_peaks(x: np.ndarray, min_prominence: float) -> np.ndarray:
+    """Indices of the local maxima of x (a flat top: its middle; never an end point) whose prominence -- height
+    above the higher of the lowest points between it and the nearest higher sample on either side (or the end)
+    -- is at least min_prominence.  The semantics of ``scipy.signal.find_peaks(x, prominence=...)`` (tested
+    against it), without importing scipy.signal: that import costs ~0.8 s, more than a whole Fig 4 run."""
+    x = np.asarray(x, float)
+    n = len(x)
+    peaks = []
+    i = 1
+    while i < n - 1:
+        if x[i - 1] < x[i]:
+            ahead = i + 1
+            while ahead < n - 1 and x[ahead] == x[i]:
+                ahead += 1
+            if x[ahead] < x[i]:
+                peaks.append((i + ahead - 1) // 2)
+                i = ahead
+        i += 1
+    out = []
+    for p in peaks:
+        higher_left = np.flatnonzero(x[:p] > x[p])
+        higher_right = np.flatnonzero(x[p + 1:] > x[p])
+        lo = higher_left[-1] + 1 if len(higher_left) else 0
+        hi = p + 1 + higher_right[0] if len(higher_right) else n
+        base = max(x[lo:p + 1].min(), x[p:hi].min())
+        if x[p] - base >= min_prominence:
+            out.append(p)
+    return np.asarray(out, dtype=int)
 
 
 def first_peak_index(d: np.ndarray, f: np.ndarray) -> int:
@@ -37,7 +66,7 @@ def first_peak_index(d: np.ndarray, f: np.ndarray) -> int:
     if len(f) < 3:
         return int(np.argmax(f))
     span = float(np.ptp(f)) or 1.0
-    peaks, _ = find_peaks(np.concatenate([f, [-np.inf]]), prominence=0.05 * span)
+    peaks = prominent_peaks(np.concatenate([f, [-np.inf]]), 0.05 * span)
     return int(peaks[0]) if len(peaks) else int(np.argmax(f))
 
 
@@ -118,7 +147,7 @@ def period(d: np.ndarray, f: np.ndarray, tol: float = 0.15) -> float | None:
     span = float(np.ptp(f))
     if span <= FORCE_NOISE_NN:
         return None
-    peaks, _ = find_peaks(np.concatenate([f, [-np.inf]]), prominence=0.2 * span)
+    peaks = prominent_peaks(np.concatenate([f, [-np.inf]]), 0.2 * span)
     peaks = peaks[peaks < len(f)]
     primary = peaks[f[peaks] >= 0.8 * f[peaks].max()] if len(peaks) else peaks
     if len(primary) < 2:
