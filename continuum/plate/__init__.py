@@ -11,10 +11,20 @@ rod's path following, :mod:`continuum.ribbon.solver`) -> :mod:`.plan` (case -> m
     states = solve_path(model, path, solver_options(step_nm=0.0025))
 """
 
-from .linalg import SparseAlgebra
-from .mesh import Grid, grid_for
-from .model import FIELDS, PlateModel, PlateSpec
-from .plan import auto_choice, build, check, solver_options
+import importlib
+
+#: the package's names and the modules they live in, imported on first use (PEP 562): a rod run asks the plan
+#: whether a plate is needed, and should not pay for scipy.sparse and the plate's assembly (0.24 s) to hear no
+_EXPORTS = {"SparseAlgebra": ".linalg", "Grid": ".mesh", "grid_for": ".mesh", "FIELDS": ".model",
+            "PlateModel": ".model", "PlateSpec": ".model", "auto_choice": ".plan", "build": ".plan",
+            "check": ".plan", "solver_options": ".plan"}
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["Grid", "grid_for", "PlateModel", "PlateSpec", "FIELDS", "SparseAlgebra", "build", "check",
            "auto_choice", "solver_options"]

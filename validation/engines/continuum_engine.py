@@ -32,7 +32,6 @@ import numpy as np
 
 from continuum import ParameterError, SolverError
 from continuum.loading import mode as loading_mode
-from continuum.plate import solver_options as plate_solver_options
 from continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
 from continuum.units import EV_PER_NM_IN_NN
 
@@ -149,7 +148,11 @@ class Session:
         self.plate = info["fidelity"] == "plate"
         step_nm, refined = step_for(scene)
         info = {**info, "why": info["why"] + refined}
-        self.opts = plate_solver_options(step_nm) if self.plate else SolverOptions(step_nm=step_nm)
+        if self.plate:
+            from continuum.plate import solver_options as plate_solver_options  # noqa: PLC0415
+            self.opts = plate_solver_options(step_nm)
+        else:
+            self.opts = SolverOptions(step_nm=step_nm)
         self.t_rec0 = self.path.lift_nm if self.path.kind == "lift-then-axial" else 0.0
         self.info = {**info, "solver": ("Newton, sparse LDL^T (SuperLU, symmetric mode), shift-invert Lanczos for "
                                         "the lowest mode" if self.plate else "Newton, banded Cholesky")
