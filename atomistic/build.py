@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from . import lattice
 from .errors import AtomisticSetupError
 
 BOND_NM = 0.142          # C-C bond of the substrate lattice (the paper's a, Sec. 2.1)
@@ -52,8 +53,8 @@ KC_AB_SPACING_NM = 0.337770
 #: The same minimum for every (interlayer file, cutoff nm, taper) whose value is kept here (a test recomputes
 #: each); other options are scanned on first use.
 KC_AB_SPACINGS_NM = {("CC.KC-full", 1.6, True): KC_AB_SPACING_NM, ("CH_taper.KC", 1.6, True): 0.339370}
-#: y shift of the ribbon layer from the AA stacking, in units of the bond a (paper frame)
-STACKING_SHIFT = {"AA": 0.0, "AB": -1.0, "BA": 1.0}
+#: the stackings a ribbon can start in (their shifts from AA: :data:`atomistic.lattice.STACKING_SHIFTS_BONDS`)
+RIBBON_STACKINGS = ("AA", "AB", "BA")
 MOL_RIBBON, MOL_SUBSTRATE = 1, 2
 #: LAMMPS atom types: ribbon C, ribbon H, substrate C (always all three so pair_coeff maps are fixed)
 TYPE_C, TYPE_H, TYPE_SUB = 1, 2, 3
@@ -73,22 +74,14 @@ def start_stacking(angle_deg: float) -> str:
 
 
 def honeycomb(xlo: float, xhi: float, ylo: float, yhi: float, bond: float, shift_y: float = 0.0) -> np.ndarray:
-    """(n, 2) sites of the zigzag-along-x lattice (shifted by (0, shift_y)) with xlo <= x < xhi, ylo <= y < yhi.
+    """(n, 2) sites of this module's substrate lattice (an atom at the origin, zigzag along x), shifted by
+    (0, shift_y), with xlo <= x < xhi, ylo <= y < yhi (Angstrom, or any unit of ``bond``).
 
-    Tiles the orthogonal 4-atom cell (sqrt(3) a, 3 a); the box edges, when they are
-    whole cells from the origin, give an exactly periodic sheet.
+    The substrate lattice is :mod:`atomistic.lattice`'s reference lattice (a hexagon centre at the origin)
+    translated by the AB shift (0, -a); box edges that are whole cells from the origin give an exactly
+    periodic sheet.
     """
-    cx, cy = math.sqrt(3.0) * bond, 3.0 * bond
-    basis = np.array([[0.0, 0.0], [0.0, bond], [cx / 2, 1.5 * bond], [cx / 2, 2.5 * bond]])
-    basis[:, 1] += shift_y
-    i = np.arange(math.floor(xlo / cx) - 1, math.ceil(xhi / cx) + 1)
-    j = np.arange(math.floor(ylo / cy) - 1, math.ceil(yhi / cy) + 1)
-    I, J = np.meshgrid(i, j, indexing="ij")
-    origins = np.stack([I.ravel() * cx, J.ravel() * cy], axis=1)
-    pts = (origins[:, None, :] + basis[None, :, :]).reshape(-1, 2)
-    eps = 1e-6 * bond
-    keep = (pts[:, 0] >= xlo - eps) & (pts[:, 0] < xhi - eps) & (pts[:, 1] >= ylo - eps) & (pts[:, 1] < yhi - eps)
-    return pts[keep]
+    return lattice.rect_points_A(xlo, xhi, ylo, yhi, bond, (0.0, shift_y - bond))
 
 
 def _prune_dangling(xy: np.ndarray, bond: float) -> np.ndarray:
@@ -224,7 +217,7 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
             raise AtomisticSetupError(f"{name} = {v!r}: must be a finite number > 0")
     if edges not in ("bare", "hydrogen"):
         raise AtomisticSetupError(f"edges = {edges!r}: allowed 'bare', 'hydrogen'")
-    if registry not in ("auto", *STACKING_SHIFT):
+    if registry not in ("auto", *RIBBON_STACKINGS):
         raise AtomisticSetupError(f"registry = {registry!r}: allowed 'auto', 'AB', 'BA', 'AA'")
     if registry == "auto":
         registry = start_stacking(angle_deg)
@@ -250,7 +243,7 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
             err = abs(len(rib_k) * A_atom / L - b)
             if best is None or err < best[0] - 1e-9:
                 best = (err, rib_k)
-    rib = best[1] + np.array([0.0, STACKING_SHIFT[registry] * a])
+    rib = best[1] + np.array(lattice.stacking_shift_A(registry, a))
     if len(rib) < 4:
         raise AtomisticSetupError(f"ribbon {length_nm} x {width_nm} nm at {angle_deg} deg has no connected atoms")
     hyd, h_parent = (_edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen"

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import lattice
 from .lammps_loader import new_lammps, potential_file, potentials_dir
 
 #: eV/Angstrom^2 in N/m (1.602176634e-19 J / 1e-20 m^2).
@@ -219,13 +220,10 @@ def graphene_cell_A(bond_A: float, reps: tuple[int, int]) -> tuple[np.ndarray, t
     if nx < 1 or ny < 1:
         raise ElasticRunError(f"reps = {reps!r}: both replications must be >= 1")
     a = float(bond_A)
-    s3 = math.sqrt(3.0)
-    base = np.array([[0.0, 0.0], [s3 / 2 * a, a / 2], [s3 / 2 * a, 1.5 * a], [0.0, 2.0 * a]])
-    cx, cy = s3 * a, 3.0 * a
-    xy = np.concatenate([base + [i * cx, j * cy] for i in range(nx) for j in range(ny)])
-    # a small offset keeps atoms off the box faces (no ambiguity in wrapping)
-    xy = xy + [0.25 * a, 0.25 * a]
-    return np.column_stack([xy, np.zeros(len(xy))]), (nx * cx, ny * cy)
+    # the reference lattice shifted by the BA shift (0, a), so that an atom sits at the corner, and then by
+    # (a/4, a/4): a small offset keeps atoms off the box faces (no ambiguity in wrapping)
+    xy, box = lattice.rect_sheet_A(nx, ny, a, (0.25 * a, 1.25 * a))
+    return np.column_stack([xy, np.zeros(len(xy))]), box
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import lattice
 from .lammps_loader import new_lammps, potential_file
 
 BOND_NM = 0.142
@@ -63,22 +64,6 @@ class KCSetup:
             raise ValueError(f"rcut_nm = {self.rcut_nm!r}: must be > 0.4 nm")
         if not (math.isfinite(self.bond_nm) and 0.1 < self.bond_nm < 0.2):
             raise ValueError(f"bond_nm = {self.bond_nm!r}: must be in (0.1, 0.2) nm")
-
-
-def rect_cell_A(bond_A: float):
-    """Orthorhombic 4-atom graphene cell (sqrt3 a x 3a), hexagon centre at the origin; (4,2) positions, (Lx, Ly)."""
-    s3 = math.sqrt(3.0)
-    pos = np.array([[0.0, bond_A], [0.5 * s3 * bond_A, 0.5 * bond_A],
-                    [0.5 * s3 * bond_A, 2.5 * bond_A], [0.0, 2.0 * bond_A]])
-    return pos, (s3 * bond_A, 3.0 * bond_A)
-
-
-def sheet_A(nx: int, ny: int, bond_A: float):
-    """(4 nx ny, 2) in-plane positions of an nx x ny rectangular supercell; (Lx, Ly)."""
-    pos, (lx, ly) = rect_cell_A(bond_A)
-    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    off = np.stack([i.ravel() * lx, j.ravel() * ly], axis=1)
-    return (off[:, None, :] + pos[None, :, :]).reshape(-1, 2), (nx * lx, ny * ly)
 
 
 class _Job:
@@ -146,15 +131,6 @@ class _Job:
         self.lmp.close()
 
 
-def _fold_primitive_A(xy, a):
-    """Translate in-plane points by sheet lattice vectors into the parallelogram centred on the origin."""
-    s3 = math.sqrt(3.0)
-    L = np.array([[s3 * a, 0.0], [0.5 * s3 * a, 1.5 * a]])
-    f = xy @ np.linalg.inv(L)
-    f -= np.round(f)
-    return f @ L
-
-
 def _assign_probes(pts, trans, box, min_sep_A):
     """Greedy packing of pending probes into one run: each point at a free lattice translation
     no closer than ``min_sep_A`` (minimum image) to the probes already placed.
@@ -200,10 +176,10 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
     if pts.size and not np.all(pts[:, 2] > 0.5):
         raise ValueError("z_nm must be > 0.05 nm (the probe above the sheet)")
     a = setup.bond_nm * 10.0
-    pts[:, :2] = _fold_primitive_A(pts[:, :2], a)
+    pts[:, 0], pts[:, 1] = lattice.fold_in_plane_A(pts[:, 0], pts[:, 1], a)
     nx, ny = cells
-    lower, box = sheet_A(nx, ny, a)
-    _, (clx, cly) = rect_cell_A(a)
+    lower, box = lattice.rect_sheet_A(nx, ny, a)
+    _, (clx, cly) = lattice.rect_cell_A(a)
     i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
     trans = np.stack([i.ravel() * clx, j.ravel() * cly], axis=1)
     out = np.full(len(pts), np.nan)
@@ -243,7 +219,7 @@ def single_atom_energy_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cells: t
     """The same as :func:`atom_monolayer_energies_eV` for one point, from the *total* energy of a
     one-probe run (an independent check of the per-atom bookkeeping)."""
     a = setup.bond_nm * 10.0
-    lower, box = sheet_A(*cells, a)
+    lower, box = lattice.rect_sheet_A(*cells, a)
     job = _Job(setup, lower, [[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]], box, z_nm * 10.0)
     try:
         job.set_upper([[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]])
@@ -255,10 +231,7 @@ def single_atom_energy_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cells: t
 
 def stacking_shift_nm(name: str, bond_nm: float = BOND_NM) -> tuple[float, float]:
     """Shift of the upper layer from AA (the x, y of Eq A8): AA (0, 0), AB (0, -a), SP (sqrt3 a/2, 0)."""
-    shifts = {"AA": (0.0, 0.0), "AB": (0.0, -bond_nm), "SP": (0.5 * math.sqrt(3.0) * bond_nm, 0.0)}
-    if name not in shifts:
-        raise ValueError(f"stacking = {name!r}: allowed: AA, AB, SP")
-    return shifts[name]
+    return lattice.stacking_shift_nm(name, bond_nm, allowed=("AA", "AB", "SP"))
 
 
 def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (3, 2)):
@@ -275,7 +248,7 @@ def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), ce
     zs = np.atleast_1d(np.asarray(z_nm, dtype=float)) * 10.0
     if zs.size and not np.all(zs > 0.5):
         raise ValueError("z_nm must be > 0.05 nm")
-    lower, box = sheet_A(*cells, a)
+    lower, box = lattice.rect_sheet_A(*cells, a)
     n = len(lower)
     out = np.empty((len(sh), len(zs)))
     job = None
@@ -307,7 +280,7 @@ class RigidBilayer:
 
     def __init__(self, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (3, 2), zmax_nm: float = 0.5):
         a = setup.bond_nm * 10.0
-        self.lower, self.box = sheet_A(*cells, a)
+        self.lower, self.box = lattice.rect_sheet_A(*cells, a)
         self.n = len(self.lower)
         self._job = _Job(setup, self.lower, self._upper((0.0, -setup.bond_nm), 0.34), self.box, zmax_nm * 10.0)
 

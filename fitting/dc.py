@@ -42,6 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from atomistic import lattice
+
 from .errors import FitError
 from .kc import KCParams, kc_repulsive_meV
 
@@ -105,49 +107,35 @@ def smoothing_phi(rho_A, rcut_A: float, d_A: float):
 
 def lattice_vectors_A(bond_A: float = BOND_A) -> np.ndarray:
     """(2, 2): rows a1 = (sqrt3 a, 0), a2 = (sqrt3 a/2, 3a/2)."""
-    s3 = math.sqrt(3.0)
-    return np.array([[s3 * bond_A, 0.0], [0.5 * s3 * bond_A, 1.5 * bond_A]])
+    return lattice.lattice_vectors_A(bond_A)
 
 
 def basis_A(bond_A: float = BOND_A) -> np.ndarray:
     """(2, 2): the two atoms of the cell, (0, a) and (sqrt3 a/2, a/2); the origin is a hexagon centre."""
-    return np.array([[0.0, bond_A], [0.5 * math.sqrt(3.0) * bond_A, 0.5 * bond_A]])
+    return lattice.basis_A(bond_A)
 
 
 def areal_density_per_A2(bond_A: float = BOND_A) -> float:
     """rho_s = 1/A0 = 4 / (3 sqrt3 a^2) atoms per A^2."""
-    return 4.0 / (3.0 * math.sqrt(3.0) * bond_A**2)
+    return lattice.areal_density_per_A2(bond_A)
 
 
 def stacking_shift_A(name: str, bond_A: float = BOND_A) -> tuple[float, float]:
     """In-plane shift of the upper layer from AA (the (x, y) of Eq A8): AA (0,0), AB (0,-a), SP (sqrt3 a/2, 0)."""
-    shifts = {"AA": (0.0, 0.0), "AB": (0.0, -bond_A), "SP": (0.5 * math.sqrt(3.0) * bond_A, 0.0)}
-    if name not in shifts:
-        raise FitError(f"stacking = {name!r}: allowed: AA, AB, SP")
-    return shifts[name]
+    try:
+        return lattice.stacking_shift_A(name, bond_A, allowed=("AA", "AB", "SP"))
+    except ValueError as e:
+        raise FitError(str(e)) from None
 
 
 def sheet_atoms_A(radius_A: float, bond_A: float = BOND_A) -> np.ndarray:
     """(M, 2) sheet-atom positions within ``radius_A`` of the origin."""
-    L = lattice_vectors_A(bond_A)
-    n = int(math.ceil(radius_A / (1.5 * bond_A))) + 2
-    i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij")
-    cells = i.reshape(-1, 1) * L[0] + j.reshape(-1, 1) * L[1]
-    pts = (cells[:, None, :] + basis_A(bond_A)[None, :, :]).reshape(-1, 2)
-    return pts[np.einsum("ij,ij->i", pts, pts) <= radius_A**2]
+    return lattice.disc_points_A(radius_A, bond_A)
 
 
 def fold_in_plane_A(x, y, bond_A: float = BOND_A):
     """Translate (x, y) by sheet lattice vectors into the cell centred on the origin (W is periodic)."""
-    L = lattice_vectors_A(bond_A)
-    inv = np.linalg.inv(L.T)
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    f1 = inv[0, 0] * x + inv[0, 1] * y
-    f2 = inv[1, 0] * x + inv[1, 1] * y
-    f1 -= np.round(f1)
-    f2 -= np.round(f2)
-    return f1 * L[0, 0] + f2 * L[1, 0], f1 * L[0, 1] + f2 * L[1, 1]
+    return lattice.fold_in_plane_A(x, y, bond_A)
 
 
 # --- the atom-monolayer energy -------------------------------------------------
