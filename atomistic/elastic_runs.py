@@ -34,13 +34,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import lattice
-from .lammps_loader import new_lammps, potential_file, potentials_dir
+from .lammps_loader import potential_file, potentials_dir
+from .session import INTRALAYER_POTENTIALS, LammpsSession
 
 #: eV/Angstrom^2 in N/m (1.602176634e-19 J / 1e-20 m^2).
 _EV_PER_A2_IN_N_PER_M = 16.02176634
 #: bar * Angstrom in N/m (1e5 Pa * 1e-10 m).
 _BAR_A_IN_N_PER_M = 1e-5
-_CARBON_MASS = 12.011
 #: Box height (Angstrom) of the periodic sheet; the 2D stress is -P * Lz, so Lz
 #: only has to exceed the potential's range (AIREBO's LJ reaches 10.2 A).
 _SHEET_LZ_A = 30.0
@@ -77,16 +77,9 @@ class Intralayer:
         return [f"pair_style {self.pair_style}", f"pair_coeff * * {path} C"]
 
 
-#: The potentials ``intralayer=`` accepts.  AIREBO with its LJ (cutoff 3 sigma)
-#: and torsion terms on; Tersoff uses the Lindsay-Broido carbon row shipped in
-#: BNC.tersoff (tuned for graphene phonons), not Tersoff's 1988 carbon.
-INTRALAYERS: dict[str, Intralayer] = {
-    "rebo": Intralayer("rebo", "rebo", "CH.rebo", "Brenner 2002 REBO-II (pair_style rebo, CH.rebo)"),
-    "airebo": Intralayer("airebo", "airebo 3.0 1 1", "CH.airebo",
-                         "Stuart 2000 AIREBO, LJ 3 sigma + torsion (pair_style airebo, CH.airebo)"),
-    "tersoff": Intralayer("tersoff", "tersoff", "BNC.tersoff",
-                          "Tersoff form, Lindsay-Broido 2010 carbon row of BNC.tersoff (Kinaci et al. 2012)"),
-}
+#: The potentials ``intralayer=`` accepts (the registry of :mod:`atomistic.session`).
+INTRALAYERS: dict[str, Intralayer] = {name: Intralayer(name, style, file_name, description)
+                                      for name, (style, file_name, _, description) in INTRALAYER_POTENTIALS.items()}
 
 
 def intralayer(name: str) -> Intralayer:
@@ -108,66 +101,45 @@ def available_intralayers() -> list[str]:
 # small LAMMPS session helper
 
 
-class _Session:
-    """A LAMMPS instance holding one periodic cell of carbon atoms (metal units)."""
+class _Session(LammpsSession):
+    """A LAMMPS session holding one periodic cell of carbon atoms (metal units): box changes and box/relax."""
 
     def __init__(self, pot: Intralayer, box_A: tuple[float, float, float], positions_A: np.ndarray,
                  z_centred: bool = True):
-        self.lmp = new_lammps()
+        super().__init__()
         try:
-            self._setup(pot, box_A, positions_A, z_centred)
+            lx, ly, lz = (float(v) for v in box_A)
+            zlo, zhi = (-lz / 2, lz / 2) if z_centred else (0.0, lz)
+            self.create_atoms([[0.0, lx], [0.0, ly], [zlo, zhi]], positions_A)
+            self.commands([*pot.commands(), "neighbor 1.0 bin", "neigh_modify every 1 delay 0 check yes",
+                           "thermo_style custom step pe pxx pyy pzz pxy lx ly lz", "min_style cg",
+                           "min_modify dmax 0.05"])
         except BaseException:
-            self.lmp.close()
+            self.close()
             raise
-
-    def _setup(self, pot, box_A, positions_A, z_centred):
-        lx, ly, lz = (float(v) for v in box_A)
-        zlo, zhi = (-lz / 2, lz / 2) if z_centred else (0.0, lz)
-        cmds = [
-            "units metal", "atom_style atomic", "atom_modify map array sort 0 0.0",
-            "boundary p p p",
-            f"region box block 0.0 {lx!r} 0.0 {ly!r} {zlo!r} {zhi!r} units box",
-            "create_box 1 box", f"mass 1 {_CARBON_MASS}",
-        ]
-        for c in cmds:
-            self.lmp.command(c)
-        n = len(positions_A)
-        self.lmp.create_atoms(n, list(range(1, n + 1)), [1] * n,
-                              [float(v) for v in np.asarray(positions_A, float).ravel()])
-        if self.lmp.get_natoms() != n:
-            raise ElasticRunFailure(f"LAMMPS created {self.lmp.get_natoms()} of {n} atoms")
-        for c in pot.commands():
-            self.lmp.command(c)
         self.pot_name = pot.name
-        for c in ["neighbor 1.0 bin", "neigh_modify every 1 delay 0 check yes",
-                  "thermo_style custom step pe pxx pyy pzz pxy lx ly lz",
-                  "min_style cg", "min_modify dmax 0.05"]:
-            self.lmp.command(c)
-        self.n = n
+        self.n = self.n_atoms
 
     # -- state -------------------------------------------------------------------------
     def positions(self) -> np.ndarray:
         """(n, 3) positions in Angstrom, ordered by atom ID."""
-        return np.array(self.lmp.gather_atoms("x", 1, 3), dtype=float).reshape(self.n, 3)
+        return self.positions_A()
 
     def set_positions(self, x: np.ndarray) -> None:
-        import ctypes  # noqa: PLC0415 - only needed here
-        flat = (ctypes.c_double * (3 * self.n))(*np.asarray(x, float).ravel())
-        self.lmp.scatter_atoms("x", 1, 3, flat)
+        self.set_positions_A(x)
 
     def box(self) -> tuple[float, float, float]:
-        lo, hi = self.lmp.extract_box()[:2]
-        return tuple(float(h - l) for l, h in zip(lo, hi))
+        return self.box_lengths_A()
 
     def set_box(self, lx: float, ly: float, lz: float | None = None) -> None:
         cmd = f"change_box all x final 0.0 {float(lx)!r} y final 0.0 {float(ly)!r}"
         if lz is not None:
             lo = float(self.lmp.extract_box()[0][2])
             cmd += f" z final {lo!r} {lo + float(lz)!r}"
-        self.lmp.command(cmd + " units box")
+        self.command(cmd + " units box")
 
-    def minimize(self, box_relax: str | None = None, ftol: float = 1e-10, maxiter: int = 20000,
-                 fmax_tol: float = 1e-5) -> None:
+    def relax(self, box_relax: str | None = None, ftol: float = 1e-10, maxiter: int = 20000,
+              fmax_tol: float = 1e-5) -> None:
         """Relax the atoms (and, with ``box_relax`` = "x", "y" or "z", that box length to zero stress).
 
         Raises ElasticRunFailure when a force component above ``fmax_tol`` (eV/A) is left.
@@ -176,34 +148,21 @@ class _Session:
             # Repeated rounds: box/relax measures strain from the box at the start of each
             # minimize, so re-issuing it removes that reference bias (fix box/relax docs).
             for _ in range(3):
-                self.lmp.command(f"fix brlx all box/relax {box_relax} 0.0 vmax 0.0005 nreset 20")
-                self.lmp.command(f"minimize 0.0 {ftol!r} {maxiter} {10 * maxiter}")
-                self.lmp.command("unfix brlx")
-        self.lmp.command(f"minimize 0.0 {ftol!r} {maxiter} {10 * maxiter}")
-        self.lmp.command("run 0")
+                self.command(f"fix brlx all box/relax {box_relax} 0.0 vmax 0.0005 nreset 20")
+                self.minimize(ftol, maxiter, 10 * maxiter)
+                self.command("unfix brlx")
+        self.minimize(ftol, maxiter, 10 * maxiter)
+        self.command("run 0")
         fmax = self.max_force_eV_per_A()
         if not fmax <= fmax_tol:
             raise ElasticRunFailure(f"{self.pot_name}: minimisation left a force of {fmax:.3g} eV/A "
                                     f"(tolerance {fmax_tol:g} eV/A)")
 
-    def energy_eV(self) -> float:
-        return float(self.lmp.get_thermo("pe"))
-
     def pressure_bar(self) -> dict[str, float]:
         return {k: float(self.lmp.get_thermo(k)) for k in ("pxx", "pyy", "pzz", "pxy")}
 
     def max_force_eV_per_A(self) -> float:
-        f = np.array(self.lmp.gather_atoms("f", 1, 3), dtype=float).reshape(self.n, 3)
-        return float(np.abs(f).max())
-
-    def close(self) -> None:
-        self.lmp.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
+        return float(np.abs(self.forces_eV_per_A()).max())
 
 
 # --------------------------------------------------------------------------------------
@@ -272,7 +231,7 @@ def _relax_bond(s: _Session, pot: Intralayer, reps, bond0: float) -> float:
     def mean_stress(a: float) -> float:
         s.set_box(lx0 * a, ly0 * a)
         s.set_positions(pos0 * a)
-        s.minimize()
+        s.relax()
         sig = _stress_N_per_m(s.pressure_bar(), s.box()[2])
         return 0.5 * (sig[0] + sig[1])
 
@@ -367,7 +326,7 @@ def strain_energy_grid(intralayer_name: str = "rebo", direction: str = "zigzag",
                 scale[iax], scale[itr] = 1.0 + a, 1.0 + t
                 s.set_box(lx0 * scale[0], ly0 * scale[1])
                 s.set_positions(pos0 * scale)
-                s.minimize()
+                s.relax()
                 energy[i, j] = (s.energy_eV() - sheet.energy_per_atom_eV * s.n) / area0
                 sig = _stress_N_per_m(s.pressure_bar(), s.box()[2])
                 stress[i, j] = (sig[iax], sig[itr])
@@ -418,7 +377,7 @@ def uniaxial_stretch(intralayer_name: str = "rebo", direction: str = "zigzag",
             scale[iax] = 1.0 + a
             s.set_box(lx0 * scale[0], ly0 * scale[1])
             s.set_positions(pos0 * scale)
-            s.minimize(box_relax=tr_name)
+            s.relax(box_relax=tr_name)
             box = s.box()
             sig = _stress_N_per_m(s.pressure_bar(), box[2])
             if abs(sig[itr]) > stress_tol_N_per_m:
@@ -443,7 +402,7 @@ def _polish_transverse(s: _Session, itr: int, l0, sig, tol: float, name: str):
         x[:, itr] *= box[itr] / old[itr]
         s.set_box(box[0], box[1])
         s.set_positions(x)
-        s.minimize()
+        s.relax()
         return _stress_N_per_m(s.pressure_bar(), s.box()[2])
 
     e0 = s.box()[itr] / l0[itr] - 1.0
@@ -514,7 +473,7 @@ def relax_nanotube(intralayer_name: str, kind: str, n: int, sheet: FlatSheet,
     x[:, 1] += side / 2
     x[:, 2] = np.mod(x[:, 2] + 0.1, lz0)
     with _Session(pot, (side, side, lz0), x, z_centred=False) as s:
-        s.minimize(box_relax="z")
+        s.relax(box_relax="z")
         e = s.energy_eV() / s.n - sheet.energy_per_atom_eV
         xr = s.positions()
         lz = s.box()[2]

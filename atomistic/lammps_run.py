@@ -47,15 +47,13 @@ import numpy as np
 
 from .build import MOL_SUBSTRATE, NM, System, write_lammps_data
 from .errors import AtomisticSetupError, LammpsRunError
-from .lammps_loader import new_lammps, potential_file
+from .lammps_loader import potential_file
+from .session import INTRALAYER_POTENTIALS, LammpsSession, kc_pair_style
 
 EV_PER_A_IN_NN = 1.602176634          # 1 eV/Angstrom = 1.602 nN
 COMPONENTS = ("axial", "lateral", "normal")    # the ribbon frame's x, y, z
-INTRALAYER = {  # name -> (pair style with its arguments, default potential file, elements it has)
-    "rebo": ("rebo", "CH.rebo", ("C", "H")),
-    "airebo": ("airebo 3.0 1 1", "CH.airebo", ("C", "H")),
-    "tersoff": ("tersoff", "BNC.tersoff", ("C",)),
-}
+#: name -> (pair style with its arguments, default potential file, elements it has)
+INTRALAYER = {k: v[:3] for k, v in INTRALAYER_POTENTIALS.items()}
 MIN_STYLES = ("cg", "fire", "sd")
 LINE_SEARCHES = ("quadratic", "backtrack", "forcezero")
 PREDICTORS = ("none", "secant", "quadratic")     # polynomial order 0, 1, 2 through the last accepted states
@@ -140,7 +138,7 @@ class Interactions:
         h = "H" if has_hydrogen else "C"
         h_kc = ("H" if kc_h else "NULL") if has_hydrogen else "C"
         name = style.split()[0]
-        return [f"pair_style hybrid/overlay {style} kolmogorov/crespi/full {self.cutoff_nm * NM:.6f} {int(bool(self.taper))}",
+        return [f"pair_style hybrid/overlay {style} {kc_pair_style(self.cutoff_nm * NM, self.taper)}",
                 f"pair_coeff * * {name} {intra_file} C {h} NULL",
                 f"pair_coeff * * kolmogorov/crespi/full {kc_file} C {h_kc} C"] \
             + (["pair_coeff 2 3 none"] if h_kc == "NULL" else [])    # ribbon H - substrate: no sub-style acts
@@ -356,13 +354,8 @@ def _ranges(ids) -> str:
     return " ".join(out)
 
 
-def _lammps_message(exc: Exception) -> str:
-    text = " ".join(str(exc).split())
-    return re.sub(r"\s*\((?:\.\./)*src/[^)]*\)", "", text) or type(exc).__name__
-
-
-class RibbonSimulation:
-    """A LAMMPS instance holding one :class:`~atomistic.build.System` (ribbon frame).
+class RibbonSimulation(LammpsSession):
+    """A :class:`~atomistic.session.LammpsSession` holding one :class:`~atomistic.build.System` (ribbon frame).
 
     Low-level: energy/forces of the current state, positions in and out.  All MPI ranks
     must call the same methods in the same order (LAMMPS is SPMD); only rank 0 writes
@@ -380,9 +373,7 @@ class RibbonSimulation:
         has_h = bool((system.ribbon & (system.symbols == "H")).any())
         # checks files before LAMMPS starts
         pair = interactions.pair_commands(has_h) if substrate_field is None else interactions.intralayer_commands(has_h)
-        self.lmp = new_lammps(screen=screen, log=log)
-        self.rank = int(self.lmp.extract_setting("world_rank"))
-        self.nprocs = int(self.lmp.extract_setting("world_size"))
+        super().__init__(screen=screen, log=log)
         self.writer = self.rank == 0
         self._tmp = None
         if workdir is None:
@@ -402,8 +393,9 @@ class RibbonSimulation:
         self.tail_idx = np.flatnonzero(system.tail)
         self.free_idx = np.flatnonzero(system.ribbon & ~system.grip)
         self.force_calls = 0          # energy + force evaluations so far (see minimize)
-        cmds = ["units metal", "dimension 3", f"boundary {boundary}", "atom_style full",
-                "atom_modify map array sort 0 0.0", "newton on", f"read_data {data}", *pair,
+        self.read_data(data, header=("units metal", "dimension 3", f"boundary {boundary}", "atom_style full",
+                                     "atom_modify map array sort 0 0.0", "newton on"))
+        cmds = [*pair,
                 f"group ribbon id {_ranges(groups['ribbon'])}",
                 (f"group substrate id {_ranges(groups['substrate'])}" if groups["substrate"] else "group substrate empty"),
                 f"group grip id {_ranges(groups['grip'])}",
@@ -432,55 +424,23 @@ class RibbonSimulation:
                 raise
 
     # --- plumbing -------------------------------------------------------------------
-    def command(self, cmd: str) -> None:
-        try:
-            self.lmp.command(cmd)
-        except Exception as exc:  # the LAMMPS module raises plain Exceptions
-            raise LammpsRunError(f"LAMMPS error: {_lammps_message(exc)} (in '{cmd[:60]}')") from None
-
-    def commands(self, cmds) -> None:
-        for c in cmds:
-            self.command(c)
-
     def barrier(self) -> None:
         """Wait until every MPI rank gets here (a collective gather): rank 0 may still be writing files."""
         if self.lmp is not None and self.nprocs > 1:
             self.lmp.gather_atoms("type", 0, 1)
 
     def close(self) -> None:
-        if self.lmp is not None:
-            self.lmp.close()
-            self.lmp = None
+        super().close()
         if self._tmp is not None:
             self._tmp.cleanup()
             self._tmp = None
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     # --- state ------------------------------------------------------------------------
-    def gather(self, name: str) -> np.ndarray:
-        """(n_atoms, 3) per-atom vector ('x' or 'f') over all ranks, ordered by atom ID."""
-        c = self.lmp.gather_atoms(name, 1, 3)
-        return np.ctypeslib.as_array(c).reshape(-1, 3).copy()
-
-    def positions_A(self) -> np.ndarray:
-        return self.gather("x")
-
-    def set_positions_A(self, x: np.ndarray) -> None:
-        import ctypes  # noqa: PLC0415
-
-        x = np.ascontiguousarray(x, dtype=np.float64).ravel()
-        self.lmp.scatter_atoms("x", 1, 3, (ctypes.c_double * len(x))(*x))
-
     def evaluate(self) -> tuple[float, np.ndarray]:
         """(potential energy eV, (n_atoms, 3) forces eV/A) of the current state, after the active fixes."""
-        self.command("run 0 post no")
+        self.run0()
         self.force_calls += 1
-        return float(self.lmp.get_thermo("pe")), self.gather("f")
+        return self.energy_eV(), self.gather("f")
 
     def minimize(self, ftol_eV_per_A: float, max_iterations: int, max_evaluations: int) -> tuple[int, int]:
         """LAMMPS ``minimize 0 ftol maxiter maxeval``; returns (iterations, force evaluations).
@@ -494,7 +454,7 @@ class RibbonSimulation:
         log = self.workdir / "minimize.log"
         self.command(f"log {log}")
         try:
-            self.command(f"minimize 0.0 {ftol_eV_per_A:.6g} {int(max_iterations)} {int(max_evaluations)}")
+            super().minimize(ftol_eV_per_A, max_iterations, max_evaluations)
         finally:
             self.command("log none")
         iters = int(self.lmp.extract_global("ntimestep")) - n0
@@ -967,28 +927,23 @@ def kc_equilibrium_spacing_nm(interlayer_file: str = "CC.KC-full", cutoff_nm: fl
     top = honeycomb(0, Lx, 0, Ly, a, a)
     top[:, 1] = np.mod(top[:, 1], Ly)
     kc = potential_file(interlayer_file)
-    lmp = new_lammps()
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / "bilayer.data"
-            n = len(bottom) + len(top)
-            rows = [f"{i + 1} 2 2 0.0 {x:.10f} {y:.10f} 0.0" for i, (x, y) in enumerate(bottom)]
-            rows += [f"{len(bottom) + i + 1} 1 1 0.0 {x:.10f} {y:.10f} 3.4" for i, (x, y) in enumerate(top)]
-            path.write_text(f"bilayer\n\n{n} atoms\n2 atom types\n\n0 {Lx:.10f} xlo xhi\n0 {Ly:.10f} ylo yhi\n"
-                            f"-10 20 zlo zhi\n\nMasses\n\n1 12.011\n2 12.011\n\nAtoms # full\n\n" + "\n".join(rows) + "\n")
-            for c in ["units metal", "boundary p p f", "atom_style full", "atom_modify map array", "newton on",
-                      f"read_data {path}", f"pair_style hybrid/overlay kolmogorov/crespi/full {cutoff_nm * NM:.6f} {int(bool(taper))}",
-                      f"pair_coeff * * kolmogorov/crespi/full {kc} C C", "group top molecule 1", "thermo_style custom step pe"]:
-                lmp.command(c)
-            state = {"z": 3.4}
+    nb, n = len(bottom), len(bottom) + len(top)
+    x = np.zeros((n, 3))
+    x[:nb, :2], x[nb:, :2], x[nb:, 2] = bottom, top, 3.4
+    with LammpsSession() as ses:
+        # the bottom layer is type 2, molecule 2; the top type 1, molecule 1 (KC/full acts between molecules)
+        ses.create_atoms([[0.0, Lx], [0.0, Ly], [-10.0, 20.0]], x, [2] * nb + [1] * len(top), boundary="p p f",
+                         atom_style="full", extra=["newton on"])
+        ses.commands([f"group top id {nb + 1}:{n}", "set atom * mol 2", "set group top mol 1",
+                      f"pair_style hybrid/overlay {kc_pair_style(cutoff_nm * NM, taper)}",
+                      f"pair_coeff * * kolmogorov/crespi/full {kc} C C", "thermo_style custom step pe"])
+        state = {"z": 3.4}
 
-            def energy(z):
-                lmp.command(f"displace_atoms top move 0 0 {z - state['z']:.12f} units box")
-                state["z"] = z
-                lmp.command("run 0 post no")
-                return lmp.get_thermo("pe") / len(top)
+        def energy(z):
+            ses.command(f"displace_atoms top move 0 0 {z - state['z']:.12f} units box")
+            state["z"] = z
+            ses.run0()
+            return ses.energy_eV() / len(top)
 
-            res = minimize_scalar(energy, bounds=(3.0, 3.9), method="bounded", options={"xatol": 1e-6})
-            return float(res.x) / NM
-    finally:
-        lmp.close()
+        res = minimize_scalar(energy, bounds=(3.0, 3.9), method="bounded", options={"xatol": 1e-6})
+        return float(res.x) / NM

@@ -29,14 +29,14 @@ Lengths at this package's edge are in nm; energies in eV.  Imports no sibling.
 
 from __future__ import annotations
 
-import ctypes
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import lattice
-from .lammps_loader import new_lammps, potential_file
+from .lammps_loader import potential_file
+from .session import LammpsSession, kc_pair_style
 
 BOND_NM = 0.142
 
@@ -66,57 +66,47 @@ class KCSetup:
             raise ValueError(f"bond_nm = {self.bond_nm!r}: must be in (0.1, 0.2) nm")
 
 
-class _Job:
-    """One LAMMPS instance holding a periodic sheet (molecule 1) and an upper set of atoms (molecule 2)."""
+class _Job(LammpsSession):
+    """A LAMMPS session holding a periodic sheet (molecule 1) and an upper set of atoms (molecule 2)."""
 
     def __init__(self, setup: KCSetup, lower_xy_A, upper_xyz_A, box_A, zmax_A):
-        self.lmp = lmp = new_lammps()
+        super().__init__()
         lower = np.asarray(lower_xy_A, float)
         upper = np.asarray(upper_xyz_A, float)
         self.n_lower, self.n_upper = len(lower), len(upper)
         lx, ly = box_A
-        kc = potential_file(setup.kc_file)
-        rc = setup.rcut_nm * 10.0
-        cmds = [
-            "units metal", "atom_style full", "atom_modify map array sort 0 0", "boundary p p f",
-            "newton on",
-            f"region box block 0 {lx!r} 0 {ly!r} -5.0 {zmax_A + 5.0!r} units box",
-            "create_box 1 box", "mass 1 12.011",
-            f"pair_style hybrid/overlay zero 4.0 kolmogorov/crespi/full {rc!r} {setup.taper}",
-            "pair_coeff * * zero",
-            f"pair_coeff * * kolmogorov/crespi/full {kc} C",
-            "neighbor 1.0 bin", "neigh_modify every 1 delay 0 check no one 10000 page 200000",
-        ]
-        for c in cmds:
-            lmp.command(c)
         n = self.n_lower + self.n_upper
         x = np.zeros((n, 3))
         x[: self.n_lower, :2] = lower
         x[self.n_lower:] = upper
-        ids = list(range(1, n + 1))
-        lmp.create_atoms(n, ids, [1] * n, x.ravel().tolist())
-        lmp.command(f"group upper id {self.n_lower + 1}:{n}")
-        lmp.command("set atom * mol 1")
-        lmp.command("set group upper mol 2")
-        lmp.command("compute pea all pe/atom")
-        lmp.command("compute sumpe all reduce sum c_pea")
-        lmp.command("thermo_style custom step pe c_sumpe")
+        try:
+            kc = potential_file(setup.kc_file)
+            self.create_atoms([[0.0, lx], [0.0, ly], [-5.0, zmax_A + 5.0]], x, boundary="p p f",
+                              atom_style="full", extra=["newton on"])
+            self.commands([f"pair_style hybrid/overlay zero 4.0 {kc_pair_style(setup.rcut_nm * 10.0, setup.taper, '')}",
+                           "pair_coeff * * zero", f"pair_coeff * * kolmogorov/crespi/full {kc} C",
+                           "neighbor 1.0 bin", "neigh_modify every 1 delay 0 check no one 10000 page 200000",
+                           f"group upper id {self.n_lower + 1}:{n}", "set atom * mol 1", "set group upper mol 2",
+                           "compute pea all pe/atom", "compute sumpe all reduce sum c_pea",
+                           "thermo_style custom step pe c_sumpe"])
+        except BaseException:
+            self.close()
+            raise
         self.box = (lx, ly)
 
     def set_upper(self, upper_xyz_A):
         upper = np.asarray(upper_xyz_A, float).copy()
         upper[:, 0] %= self.box[0]
         upper[:, 1] %= self.box[1]
-        x = np.array(self.lmp.gather_atoms("x", 1, 3), dtype=float).reshape(-1, 3)
+        x = self.positions_A()
         x[self.n_lower:] = upper
-        flat = (ctypes.c_double * x.size)(*x.ravel())
-        self.lmp.scatter_atoms("x", 1, 3, flat)
+        self.set_positions_A(x)
 
     def run(self):
-        self.lmp.command("run 0 post no")
+        self.run0()
 
     def total_eV(self) -> float:
-        return float(self.lmp.get_thermo("pe"))
+        return self.energy_eV()
 
     def upper_pe_atom_eV(self) -> np.ndarray:
         from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR  # noqa: PLC0415 - after the loader's preload
@@ -126,10 +116,6 @@ class _Job:
         out = np.empty(self.n_lower + self.n_upper)
         out[ids[:nloc] - 1] = pe[:nloc]
         return out[self.n_lower:]
-
-    def close(self):
-        self.lmp.close()
-
 
 def _assign_probes(pts, trans, box, min_sep_A):
     """Greedy packing of pending probes into one run: each point at a free lattice translation
