@@ -118,19 +118,8 @@ class _Session(LammpsSession):
             self.close()
             raise
         self.pot_name = pot.name
-        self.n = self.n_atoms
 
     # -- state -------------------------------------------------------------------------
-    def positions(self) -> np.ndarray:
-        """(n, 3) positions in Angstrom, ordered by atom ID."""
-        return self.positions_A()
-
-    def set_positions(self, x: np.ndarray) -> None:
-        self.set_positions_A(x)
-
-    def box(self) -> tuple[float, float, float]:
-        return self.box_lengths_A()
-
     def set_box(self, lx: float, ly: float, lz: float | None = None) -> None:
         cmd = f"change_box all x final 0.0 {float(lx)!r} y final 0.0 {float(ly)!r}"
         if lz is not None:
@@ -218,8 +207,8 @@ def relax_flat_sheet(intralayer_name: str = "rebo", reps: tuple[int, int] = (3, 
         # (the bond length) is relaxed, by a secant search on the mean in-plane stress.
         bond = _relax_bond(s, pot, reps, 1.42)
         e = s.energy_eV()
-        sig = _stress_N_per_m(s.pressure_bar(), s.box()[2])
-        n = s.n
+        sig = _stress_N_per_m(s.pressure_bar(), s.box_lengths_A()[2])
+        n = s.n_atoms
     return FlatSheet(pot.name, bond / 10.0, e / n, 3.0 * math.sqrt(3.0) / 4.0 * (bond / 10.0) ** 2,
                      (sig[0], sig[1]), tuple(int(r) for r in reps), n)
 
@@ -230,9 +219,9 @@ def _relax_bond(s: _Session, pot: Intralayer, reps, bond0: float) -> float:
 
     def mean_stress(a: float) -> float:
         s.set_box(lx0 * a, ly0 * a)
-        s.set_positions(pos0 * a)
+        s.set_positions_A(pos0 * a)
         s.relax()
-        sig = _stress_N_per_m(s.pressure_bar(), s.box()[2])
+        sig = _stress_N_per_m(s.pressure_bar(), s.box_lengths_A()[2])
         return 0.5 * (sig[0] + sig[1])
 
     a0, a1 = bond0, bond0 * 1.002
@@ -325,10 +314,10 @@ def strain_energy_grid(intralayer_name: str = "rebo", direction: str = "zigzag",
                 scale = np.ones(3)
                 scale[iax], scale[itr] = 1.0 + a, 1.0 + t
                 s.set_box(lx0 * scale[0], ly0 * scale[1])
-                s.set_positions(pos0 * scale)
+                s.set_positions_A(pos0 * scale)
                 s.relax()
-                energy[i, j] = (s.energy_eV() - sheet.energy_per_atom_eV * s.n) / area0
-                sig = _stress_N_per_m(s.pressure_bar(), s.box()[2])
+                energy[i, j] = (s.energy_eV() - sheet.energy_per_atom_eV * s.n_atoms) / area0
+                sig = _stress_N_per_m(s.pressure_bar(), s.box_lengths_A()[2])
                 stress[i, j] = (sig[iax], sig[itr])
                 fmax = max(fmax, s.max_force_eV_per_A())
     # eV/A^2 -> eV/nm^2
@@ -376,17 +365,17 @@ def uniaxial_stretch(intralayer_name: str = "rebo", direction: str = "zigzag",
             scale = np.ones(3)
             scale[iax] = 1.0 + a
             s.set_box(lx0 * scale[0], ly0 * scale[1])
-            s.set_positions(pos0 * scale)
+            s.set_positions_A(pos0 * scale)
             s.relax(box_relax=tr_name)
-            box = s.box()
+            box = s.box_lengths_A()
             sig = _stress_N_per_m(s.pressure_bar(), box[2])
             if abs(sig[itr]) > stress_tol_N_per_m:
                 # box/relax stops on the energy/force criteria; polish the transverse
                 # length by a Newton step on the transverse stress using C22 ~ sigma/eps.
                 sig = _polish_transverse(s, itr, l0, sig, stress_tol_N_per_m, pot.name)
-                box = s.box()
+                box = s.box_lengths_A()
             out["et"][i] = box[itr] / l0[itr] - 1.0
-            out["e"][i] = (s.energy_eV() - sheet.energy_per_atom_eV * s.n) / area0 * 100.0
+            out["e"][i] = (s.energy_eV() - sheet.energy_per_atom_eV * s.n_atoms) / area0 * 100.0
             out["sa"][i], out["st"][i] = sig[iax], sig[itr]
     return UniaxialCurve(pot.name, direction, ea, out["et"], out["e"], out["sa"], out["st"], sheet)
 
@@ -395,17 +384,17 @@ def _polish_transverse(s: _Session, itr: int, l0, sig, tol: float, name: str):
     """Secant iterations on the transverse box length until |sigma_t| < tol (N/m)."""
 
     def at(eps_t: float):
-        box = list(s.box())
+        box = list(s.box_lengths_A())
         box[itr] = l0[itr] * (1.0 + eps_t)
-        old = s.box()
-        x = s.positions()
+        old = s.box_lengths_A()
+        x = s.positions_A()
         x[:, itr] *= box[itr] / old[itr]
         s.set_box(box[0], box[1])
-        s.set_positions(x)
+        s.set_positions_A(x)
         s.relax()
-        return _stress_N_per_m(s.pressure_bar(), s.box()[2])
+        return _stress_N_per_m(s.pressure_bar(), s.box_lengths_A()[2])
 
-    e0 = s.box()[itr] / l0[itr] - 1.0
+    e0 = s.box_lengths_A()[itr] / l0[itr] - 1.0
     f0 = sig[itr]
     e1 = e0 - f0 / 300.0  # a graphene C22 of a few hundred N/m starts the secant
     sig1 = at(e1)
@@ -474,13 +463,13 @@ def relax_nanotube(intralayer_name: str, kind: str, n: int, sheet: FlatSheet,
     x[:, 2] = np.mod(x[:, 2] + 0.1, lz0)
     with _Session(pot, (side, side, lz0), x, z_centred=False) as s:
         s.relax(box_relax="z")
-        e = s.energy_eV() / s.n - sheet.energy_per_atom_eV
-        xr = s.positions()
-        lz = s.box()[2]
+        e = s.energy_eV() / s.n_atoms - sheet.energy_per_atom_eV
+        xr = s.positions_A()
+        lz = s.box_lengths_A()[2]
         if s.max_force_eV_per_A() > 1e-4:
             raise ElasticRunFailure(
                 f"{pot.name}: ({nm[0]},{nm[1]}) tube not relaxed (max force {s.max_force_eV_per_A():.2g} eV/A)")
-        natoms = s.n
+        natoms = s.n_atoms
     centre = xr[:, :2].mean(axis=0)
     radius = float(np.hypot(*(xr[:, :2] - centre).T).mean())
     return radius / 10.0, float(e), lz / lz0 - 1.0, natoms

@@ -476,10 +476,10 @@ class RibbonSimulation(LammpsSession):
 
     def force_call_s(self, repeats: int = 5) -> float:
         """Wall seconds of one energy+force evaluation (``run 0``, which includes its setup)."""
-        self.command("run 0 post no")
+        self.run0()
         t = time.perf_counter()
         for _ in range(repeats):
-            self.command("run 0 post no")
+            self.run0()
         return (time.perf_counter() - t) / repeats
 
 

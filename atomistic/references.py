@@ -102,12 +102,6 @@ class _Job(LammpsSession):
         x[self.n_lower:] = upper
         self.set_positions_A(x)
 
-    def run(self):
-        self.run0()
-
-    def total_eV(self) -> float:
-        return self.energy_eV()
-
     def upper_pe_atom_eV(self) -> np.ndarray:
         from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR  # noqa: PLC0415 - after the loader's preload
         pe = np.array(self.lmp.numpy.extract_compute("pea", LMP_STYLE_ATOM, LMP_TYPE_VECTOR), dtype=float)
@@ -116,6 +110,7 @@ class _Job(LammpsSession):
         out = np.empty(self.n_lower + self.n_upper)
         out[ids[:nloc] - 1] = pe[:nloc]
         return out[self.n_lower:]
+
 
 def _assign_probes(pts, trans, box, min_sep_A):
     """Greedy packing of pending probes into one run: each point at a free lattice translation
@@ -182,7 +177,7 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
                 job = _Job(setup, lower, full, box, zmax + 10.0 * setup.rcut_nm + 2.0)
             else:
                 job.set_upper(full)
-            job.run()
+            job.run0()
             out[pending[got]] = 2.0 * job.upper_pe_atom_eV()[:len(got)]
             pending = np.delete(pending, got)
     finally:
@@ -209,8 +204,8 @@ def single_atom_energy_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cells: t
     job = _Job(setup, lower, [[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]], box, z_nm * 10.0)
     try:
         job.set_upper([[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]])
-        job.run()
-        return job.total_eV()
+        job.run0()
+        return job.energy_eV()
     finally:
         job.close()
 
@@ -248,8 +243,8 @@ def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), ce
                     job = _Job(setup, lower, upper, box, float(zs.max()))
                 else:
                     job.set_upper(upper)
-                job.run()
-                out[m, k] = job.total_eV() / n
+                job.run0()
+                out[m, k] = job.energy_eV() / n
     finally:
         if job is not None:
             job.close()
@@ -278,14 +273,14 @@ class RigidBilayer:
     def energy_force(self, shift_nm, z_nm):
         """(E eV per atom of one layer, F (3,) eV/nm per atom: the total KC force on the upper layer / n)."""
         self._job.set_upper(self._upper(shift_nm, z_nm))
-        self._job.run()
+        self._job.run0()
         lmp = self._job.lmp
         f = np.array(lmp.numpy.extract_atom("f"), dtype=float)
         ids = np.array(lmp.numpy.extract_atom("id"), dtype=int)
         nloc = lmp.extract_global("nlocal")
         upper = ids[:nloc] > self._job.n_lower
         F = f[:nloc][upper].sum(axis=0) * 10.0 / self.n  # eV/A -> eV/nm
-        return self._job.total_eV() / self.n, F
+        return self._job.energy_eV() / self.n, F
 
     def close(self):
         self._job.close()
