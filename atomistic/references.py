@@ -29,13 +29,14 @@ Lengths at this package's edge are in nm; energies in eV.  Imports no sibling.
 
 from __future__ import annotations
 
-import ctypes
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .lammps_loader import new_lammps, potential_file
+from . import lattice
+from .lammps_loader import potential_file
+from .session import LammpsSession, kc_pair_style
 
 BOND_NM = 0.142
 
@@ -65,73 +66,41 @@ class KCSetup:
             raise ValueError(f"bond_nm = {self.bond_nm!r}: must be in (0.1, 0.2) nm")
 
 
-def rect_cell_A(bond_A: float):
-    """Orthorhombic 4-atom graphene cell (sqrt3 a x 3a), hexagon centre at the origin; (4,2) positions, (Lx, Ly)."""
-    s3 = math.sqrt(3.0)
-    pos = np.array([[0.0, bond_A], [0.5 * s3 * bond_A, 0.5 * bond_A],
-                    [0.5 * s3 * bond_A, 2.5 * bond_A], [0.0, 2.0 * bond_A]])
-    return pos, (s3 * bond_A, 3.0 * bond_A)
-
-
-def sheet_A(nx: int, ny: int, bond_A: float):
-    """(4 nx ny, 2) in-plane positions of an nx x ny rectangular supercell; (Lx, Ly)."""
-    pos, (lx, ly) = rect_cell_A(bond_A)
-    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    off = np.stack([i.ravel() * lx, j.ravel() * ly], axis=1)
-    return (off[:, None, :] + pos[None, :, :]).reshape(-1, 2), (nx * lx, ny * ly)
-
-
-class _Job:
-    """One LAMMPS instance holding a periodic sheet (molecule 1) and an upper set of atoms (molecule 2)."""
+class _Job(LammpsSession):
+    """A LAMMPS session holding a periodic sheet (molecule 1) and an upper set of atoms (molecule 2)."""
 
     def __init__(self, setup: KCSetup, lower_xy_A, upper_xyz_A, box_A, zmax_A):
-        self.lmp = lmp = new_lammps()
+        super().__init__()
         lower = np.asarray(lower_xy_A, float)
         upper = np.asarray(upper_xyz_A, float)
         self.n_lower, self.n_upper = len(lower), len(upper)
         lx, ly = box_A
-        kc = potential_file(setup.kc_file)
-        rc = setup.rcut_nm * 10.0
-        cmds = [
-            "units metal", "atom_style full", "atom_modify map array sort 0 0", "boundary p p f",
-            "newton on",
-            f"region box block 0 {lx!r} 0 {ly!r} -5.0 {zmax_A + 5.0!r} units box",
-            "create_box 1 box", "mass 1 12.011",
-            f"pair_style hybrid/overlay zero 4.0 kolmogorov/crespi/full {rc!r} {setup.taper}",
-            "pair_coeff * * zero",
-            f"pair_coeff * * kolmogorov/crespi/full {kc} C",
-            "neighbor 1.0 bin", "neigh_modify every 1 delay 0 check no one 10000 page 200000",
-        ]
-        for c in cmds:
-            lmp.command(c)
         n = self.n_lower + self.n_upper
         x = np.zeros((n, 3))
         x[: self.n_lower, :2] = lower
         x[self.n_lower:] = upper
-        ids = list(range(1, n + 1))
-        lmp.create_atoms(n, ids, [1] * n, x.ravel().tolist())
-        lmp.command(f"group upper id {self.n_lower + 1}:{n}")
-        lmp.command("set atom * mol 1")
-        lmp.command("set group upper mol 2")
-        lmp.command("compute pea all pe/atom")
-        lmp.command("compute sumpe all reduce sum c_pea")
-        lmp.command("thermo_style custom step pe c_sumpe")
+        try:
+            kc = potential_file(setup.kc_file)
+            self.create_atoms([[0.0, lx], [0.0, ly], [-5.0, zmax_A + 5.0]], x, boundary="p p f",
+                              atom_style="full", extra=["newton on"])
+            self.commands([f"pair_style hybrid/overlay zero 4.0 {kc_pair_style(setup.rcut_nm * 10.0, setup.taper, '')}",
+                           "pair_coeff * * zero", f"pair_coeff * * kolmogorov/crespi/full {kc} C",
+                           "neighbor 1.0 bin", "neigh_modify every 1 delay 0 check no one 10000 page 200000",
+                           f"group upper id {self.n_lower + 1}:{n}", "set atom * mol 1", "set group upper mol 2",
+                           "compute pea all pe/atom", "compute sumpe all reduce sum c_pea",
+                           "thermo_style custom step pe c_sumpe"])
+        except BaseException:
+            self.close()
+            raise
         self.box = (lx, ly)
 
     def set_upper(self, upper_xyz_A):
         upper = np.asarray(upper_xyz_A, float).copy()
         upper[:, 0] %= self.box[0]
         upper[:, 1] %= self.box[1]
-        x = np.array(self.lmp.gather_atoms("x", 1, 3), dtype=float).reshape(-1, 3)
+        x = self.positions_A()
         x[self.n_lower:] = upper
-        flat = (ctypes.c_double * x.size)(*x.ravel())
-        self.lmp.scatter_atoms("x", 1, 3, flat)
-
-    def run(self):
-        self.lmp.command("run 0 post no")
-
-    def total_eV(self) -> float:
-        return float(self.lmp.get_thermo("pe"))
+        self.set_positions_A(x)
 
     def upper_pe_atom_eV(self) -> np.ndarray:
         from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR  # noqa: PLC0415 - after the loader's preload
@@ -141,18 +110,6 @@ class _Job:
         out = np.empty(self.n_lower + self.n_upper)
         out[ids[:nloc] - 1] = pe[:nloc]
         return out[self.n_lower:]
-
-    def close(self):
-        self.lmp.close()
-
-
-def _fold_primitive_A(xy, a):
-    """Translate in-plane points by sheet lattice vectors into the parallelogram centred on the origin."""
-    s3 = math.sqrt(3.0)
-    L = np.array([[s3 * a, 0.0], [0.5 * s3 * a, 1.5 * a]])
-    f = xy @ np.linalg.inv(L)
-    f -= np.round(f)
-    return f @ L
 
 
 def _assign_probes(pts, trans, box, min_sep_A):
@@ -200,10 +157,10 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
     if pts.size and not np.all(pts[:, 2] > 0.5):
         raise ValueError("z_nm must be > 0.05 nm (the probe above the sheet)")
     a = setup.bond_nm * 10.0
-    pts[:, :2] = _fold_primitive_A(pts[:, :2], a)
+    pts[:, 0], pts[:, 1] = lattice.fold_in_plane_A(pts[:, 0], pts[:, 1], a)
     nx, ny = cells
-    lower, box = sheet_A(nx, ny, a)
-    _, (clx, cly) = rect_cell_A(a)
+    lower, box = lattice.rect_sheet_A(nx, ny, a)
+    _, (clx, cly) = lattice.rect_cell_A(a)
     i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
     trans = np.stack([i.ravel() * clx, j.ravel() * cly], axis=1)
     out = np.full(len(pts), np.nan)
@@ -220,7 +177,7 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
                 job = _Job(setup, lower, full, box, zmax + 10.0 * setup.rcut_nm + 2.0)
             else:
                 job.set_upper(full)
-            job.run()
+            job.run0()
             out[pending[got]] = 2.0 * job.upper_pe_atom_eV()[:len(got)]
             pending = np.delete(pending, got)
     finally:
@@ -243,22 +200,19 @@ def single_atom_energy_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cells: t
     """The same as :func:`atom_monolayer_energies_eV` for one point, from the *total* energy of a
     one-probe run (an independent check of the per-atom bookkeeping)."""
     a = setup.bond_nm * 10.0
-    lower, box = sheet_A(*cells, a)
+    lower, box = lattice.rect_sheet_A(*cells, a)
     job = _Job(setup, lower, [[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]], box, z_nm * 10.0)
     try:
         job.set_upper([[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]])
-        job.run()
-        return job.total_eV()
+        job.run0()
+        return job.energy_eV()
     finally:
         job.close()
 
 
 def stacking_shift_nm(name: str, bond_nm: float = BOND_NM) -> tuple[float, float]:
     """Shift of the upper layer from AA (the x, y of Eq A8): AA (0, 0), AB (0, -a), SP (sqrt3 a/2, 0)."""
-    shifts = {"AA": (0.0, 0.0), "AB": (0.0, -bond_nm), "SP": (0.5 * math.sqrt(3.0) * bond_nm, 0.0)}
-    if name not in shifts:
-        raise ValueError(f"stacking = {name!r}: allowed: AA, AB, SP")
-    return shifts[name]
+    return lattice.stacking_shift_nm(name, bond_nm, allowed=("AA", "AB", "SP"))
 
 
 def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (3, 2)):
@@ -275,7 +229,7 @@ def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), ce
     zs = np.atleast_1d(np.asarray(z_nm, dtype=float)) * 10.0
     if zs.size and not np.all(zs > 0.5):
         raise ValueError("z_nm must be > 0.05 nm")
-    lower, box = sheet_A(*cells, a)
+    lower, box = lattice.rect_sheet_A(*cells, a)
     n = len(lower)
     out = np.empty((len(sh), len(zs)))
     job = None
@@ -289,8 +243,8 @@ def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), ce
                     job = _Job(setup, lower, upper, box, float(zs.max()))
                 else:
                     job.set_upper(upper)
-                job.run()
-                out[m, k] = job.total_eV() / n
+                job.run0()
+                out[m, k] = job.energy_eV() / n
     finally:
         if job is not None:
             job.close()
@@ -307,7 +261,7 @@ class RigidBilayer:
 
     def __init__(self, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (3, 2), zmax_nm: float = 0.5):
         a = setup.bond_nm * 10.0
-        self.lower, self.box = sheet_A(*cells, a)
+        self.lower, self.box = lattice.rect_sheet_A(*cells, a)
         self.n = len(self.lower)
         self._job = _Job(setup, self.lower, self._upper((0.0, -setup.bond_nm), 0.34), self.box, zmax_nm * 10.0)
 
@@ -319,14 +273,14 @@ class RigidBilayer:
     def energy_force(self, shift_nm, z_nm):
         """(E eV per atom of one layer, F (3,) eV/nm per atom: the total KC force on the upper layer / n)."""
         self._job.set_upper(self._upper(shift_nm, z_nm))
-        self._job.run()
+        self._job.run0()
         lmp = self._job.lmp
         f = np.array(lmp.numpy.extract_atom("f"), dtype=float)
         ids = np.array(lmp.numpy.extract_atom("id"), dtype=int)
         nloc = lmp.extract_global("nlocal")
         upper = ids[:nloc] > self._job.n_lower
         F = f[:nloc][upper].sum(axis=0) * 10.0 / self.n  # eV/A -> eV/nm
-        return self._job.total_eV() / self.n, F
+        return self._job.energy_eV() / self.n, F
 
     def close(self):
         self._job.close()
