@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .build import MOL_SUBSTRATE, NM, System, write_lammps_data
+from .build import NM, System, write_lammps_data
 from .errors import AtomisticSetupError, LammpsRunError
 from .lammps_loader import potential_file
 from .session import INTRALAYER_POTENTIALS, LammpsSession, kc_pair_style
