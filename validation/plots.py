@@ -15,10 +15,12 @@ from continuum import InterfaceParams, potential  # noqa: E402
 from continuum import closed_form as cf  # noqa: E402
 
 
-def _save(fig, path: Path, dpi: int = 120) -> None:
+def _save(fig, path: Path, dpi: int = 120, fast: bool = False) -> None:
+    """Whole or not at all (temp file + rename); ``fast``: light PNG compression (zlib level 1: ~20 % less time,
+    a larger file), for the plot every run writes."""
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=dpi)
+    fig.savefig(tmp, dpi=dpi, **({"pil_kwargs": {"compress_level": 1}} if fast else {}))
     plt.close(fig)
     tmp.replace(path)
 
@@ -60,7 +62,7 @@ def plot_curve(result: dict, path: Path) -> None:
     # fixed margins instead of tight_layout (which draws the figure once more) and 100 dpi: every run writes
     # this plot, and for a sub-second continuum run it is most of the runner's own cost
     fig.subplots_adjust(left=0.1, right=0.98, bottom=0.12, top=0.93)
-    _save(fig, path, dpi=100)
+    _save(fig, path, dpi=100, fast=True)
 
 
 def plot_tractions(path: Path, ip: InterfaceParams = InterfaceParams()) -> None:
