@@ -13,6 +13,7 @@ import pytest
 from atomistic.analysis import analyse, read_dump
 from atomistic.build import build_system
 from atomistic.errors import LammpsRunError
+from cli_helpers import TINY_LAMMPS_SLIDE
 from validation.cli import main
 from validation.engines import lammps_engine
 from validation.scene import SceneError, load_scene
@@ -37,23 +38,7 @@ start_steps = 0
 fields_every = 1
 """
 
-SLIDE = """
-name = "tiny_slide"
-[ribbon]
-length_nm = 2.2
-width_nm = 0.8
-orientation = "armchair"
-[loading]
-mode = "slide"
-end_displacement_nm = 0.1
-step_nm = 0.02
-[constraints]
-lateral = "fixed"
-[atomistic]
-grip_nm = 0.3
-restart_every = 2
-start_steps = 0
-"""
+SLIDE = TINY_LAMMPS_SLIDE
 
 
 def _scene(tmp_path, text, name, **atomistic):

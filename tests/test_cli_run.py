@@ -5,13 +5,13 @@ import math
 import json
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from continuum import closed_form as cf
 from continuum.units import EV_PER_NM_IN_NN as NN
+from cli_helpers import gnrvdw_cmd as _gnrvdw
 
 SCENE = """
 name = "cli_slide"
@@ -30,11 +30,6 @@ normal = "fixed"
 
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _gnrvdw():
-    exe = Path(sys.executable).parent / "gnrvdw"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
 
 
 def test_continuum_run_through_the_console_script(tmp_path):

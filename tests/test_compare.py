@@ -4,7 +4,6 @@ finished runs, and one-line errors."""
 import json
 import math
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ import pytest
 
 from validation.compare import compare, matched_continuum
 from validation.scene import dumps_scene, load_scene, scene_from_mapping
+from cli_helpers import gnrvdw_cmd as _gnrvdw
 
 ROOT = Path(__file__).resolve().parents[1]
 A0 = 3.0 * math.sqrt(3.0) / 4.0 * 0.142**2
@@ -92,11 +92,6 @@ def test_continuum_only_compare_writes_the_folder_and_reuses_a_finished_run(tmp_
     assert json.loads((out / "continuum" / "result.json").read_text())["wall_s"] == first["wall_s"]
     # the continuum result is the matched scene's: its width is the carbon-count width
     assert first["scene"]["ribbon"]["width_nm"] == pytest.approx(res["matched"]["matched_width_nm"])
-
-
-def _gnrvdw():
-    exe = Path(sys.executable).parent / "gnrvdw"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
 
 
 @pytest.mark.parametrize("extra,words", [(["--engines", "continuum,abaqus"], ["--engines", "allowed"]),

@@ -27,6 +27,9 @@ from continuum import potential as pot
 from continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
 from validation.runner import RUNNING
 
+from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, one_line as _one_line, repo_env as _env
+from cli_helpers import write_scene as _scene
+
 ROOT = Path(__file__).resolve().parents[1]
 A = 0.142                    # bond length a (nm)
 FX = cf.F_x_max(1.0)         # Eq (22), b = 1 nm (eV/nm)
@@ -258,21 +261,6 @@ def test_a_1000_nm_ribbon_slides_at_the_long_ribbon_force():
 
 # ------------------------------------------------------------------ through `gnrvdw run`: failures, kill -9
 
-def _env():
-    return {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-
-
-def _gnrvdw():
-    exe = Path(sys.executable).parent / "gnrvdw"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
-
-
-def _scene(tmp_path: Path, name: str, text: str) -> Path:
-    p = tmp_path / f"{name}.toml"
-    p.write_text(textwrap.dedent(text))
-    return p
-
-
 def _progress_lines(out: Path) -> int:
     try:
         return (out / "progress.jsonl").read_bytes().count(b"\n")
@@ -381,30 +369,7 @@ def test_kill_9_and_resume_continuum(tmp_path, name, text, kill_after):
 
 # ------------------------------------------------------------------ LAMMPS (tiny)
 
-LSLIDE = """
-name = "tiny_slide"
-[ribbon]
-length_nm = 2.2
-width_nm = 0.8
-orientation = "armchair"
-[loading]
-mode = "slide"
-end_displacement_nm = 0.1
-step_nm = 0.02
-[constraints]
-lateral = "fixed"
-[atomistic]
-grip_nm = 0.3
-restart_every = 2
-start_steps = 0
-"""
-
-
-def _one_line(stderr: str) -> str:
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, stderr[-3000:]
-    assert "Traceback" not in stderr
-    return lines[0]
+LSLIDE = TINY_LAMMPS_SLIDE
 
 
 @pytest.mark.lammps

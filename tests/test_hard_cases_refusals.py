@@ -15,11 +15,9 @@
 from __future__ import annotations
 
 import json
-import os
 import resource
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -30,53 +28,19 @@ from hypothesis import strategies as st
 from test_scene_properties import (IMPLAUSIBLE_PARAM_FILES, check_one, mutation, previous_result,  # noqa: F401
                                    tiny_scene)
 
+from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, one_line as _one_line, repo_env as _env
+from cli_helpers import write_scene as _scene
 from continuum.units import EV_PER_NM_IN_NN as NN
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 
-def _env():
-    return {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-
-
-def _gnrvdw():
-    exe = Path(sys.executable).parent / "gnrvdw"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
-
-
-def _scene(tmp_path: Path, name: str, text: str) -> Path:
-    p = tmp_path / f"{name}.toml"
-    p.write_text(textwrap.dedent(text))
-    return p
-
-
 def _run(args, timeout=300, **kw):
     return subprocess.run(_gnrvdw() + args, capture_output=True, text=True, timeout=timeout, env=_env(), **kw)
 
 
-def _one_line(stderr: str) -> str:
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "Traceback" not in stderr, stderr[-3000:]
-    return lines[0]
-
-
-LSLIDE = """
-name = "tiny_slide"
-[ribbon]
-length_nm = 2.2
-width_nm = 0.8
-orientation = "armchair"
-[loading]
-mode = "slide"
-end_displacement_nm = 0.04
-step_nm = 0.02
-[constraints]
-lateral = "fixed"
-[atomistic]
-grip_nm = 0.3
-start_steps = 0
-"""
+LSLIDE = TINY_LAMMPS_SLIDE.replace("end_displacement_nm = 0.1", "end_displacement_nm = 0.04")
 
 
 @pytest.mark.lammps

@@ -5,7 +5,6 @@ import json
 import math
 import os
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ from continuum.ribbon import Case, SolverOptions, build, fields_for, minimize, s
 from continuum import closed_form as cf
 from continuum.units import N_per_m_from_eV_per_nm2
 from validation.metrics import initial_stiffness, soliton_2d
+from cli_helpers import gnrvdw_cmd as _gnrvdw
 
 ALL = ("axial", "lateral", "normal")
 
@@ -149,11 +149,6 @@ step_nm = 0.0175
 [continuum]
 fidelity = "plate"
 """
-
-
-def _gnrvdw():
-    exe = Path(sys.executable).parent / "gnrvdw"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
 
 
 @pytest.mark.slow
