@@ -71,3 +71,16 @@ def test_prominent_peaks_is_scipys_find_peaks():
             x = np.concatenate([x, [-np.inf]])
         for prom in (0.0, 0.05, 0.2, 1.0):
             assert list(prominent_peaks(x, prom)) == list(find_peaks(x, prominence=prom)[0]), (trial, prom)
+
+
+def test_steady_peel_force_of_a_fluctuating_plateau():
+    """Eq (15)'s plateau Gamma0 b, read through the oscillation of an atomistic peel (the front crossing the lattice's
+    rows: +-5 % with the axial row spacing 3a/2 as period in the lift), and no plateau where the force still falls."""
+    g0b = nN_from_eV_per_nm(cf.F_z_steady(1.0))
+    d = np.arange(0.0, 4.0, 0.05)
+    rise = np.minimum(d / 0.06, 1.0) * 6 * g0b                    # a peak of 6 Gamma0 b at 0.06 nm ...
+    fall = g0b + 5 * g0b * np.exp(-(d - 0.06) / 0.1)              # ... decaying onto the plateau
+    f = np.where(d <= 0.06, rise, fall) + 0.05 * g0b * np.sin(2 * np.pi * d / (1.5 * A)) * (d > 0.8)
+    assert metrics.steady_force(d, f) == pytest.approx(g0b, rel=0.01)
+    # the same curve falling by 10 % per nm of lift (a stretch of 20 % of the travel changes by ~8 %): no plateau
+    assert metrics.steady_force(d, f * (1.0 - 0.1 * d)) is None

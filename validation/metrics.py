@@ -7,9 +7,10 @@ LAMMPS runs are measured by one piece of code.  Definitions (docs/result.md):
 * ``initial_stiffness_N_per_m``: slope of the controlled force at the start,
   a least-squares line through the points with displacement below 15 % of that
   of the first peak (at least two loaded points);
-* ``steady_force_nN``: plateau of a peel - the median of the longest run after
-  the peak where the force stays within +-3 % of its running median and which
-  spans at least 20 % of the post-peak travel; None when there is none;
+* ``steady_force_nN``: plateau of a peel - the median of the longest stretch
+  after the peak (spanning at least 20 % of the post-peak travel) whose fitted
+  line stays within +-3 % of its mean and whose rms scatter about that line is
+  at most 3 %; None when there is none;
 * ``period_nm``: the smallest distance between primary force peaks (prominent,
   at least 80 % as high as the highest) by which the curve repeats itself;
   None with fewer than two periods covered or a force range below 1e-4 nN (round-off, eps1 = 0);
@@ -94,31 +95,41 @@ def initial_stiffness(d: np.ndarray, f: np.ndarray, window: float = 0.1, max_poi
     return float(coef[-2])
 
 
-def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: float = 0.2) -> float | None:
-    """Plateau after the peak (nN), or None (see module docstring)."""
+def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: float = 0.2,
+                 min_points: int = 5) -> float | None:
+    """Plateau after the peak (nN), or None (see module docstring).
+
+    A stretch is a plateau when the straight line fitted to its force stays within +-tol of the stretch's mean
+    (no trend) and the force's rms deviation from that line is <= tol (fluctuation).  Asking every point to stay
+    within +-tol instead finds no plateau in an atomistic peel, whose force oscillates by ~+-5 % as the peeling
+    front crosses the lattice's rows (L = 7 nm zigzag ribbon, CC.KC-full: 0.234-0.258 nN beyond 3.5 nm of lift,
+    a flat mean); the smooth continuum curve meets both forms alike.  Of the stretches that span >= min_fraction
+    of the post-peak travel, the longest is taken and its median returned.
+    """
     d, f = np.asarray(d, float), np.asarray(f, float)
     i0 = first_peak_index(d, f)
-    post_d, post_f = d[i0:], f[i0:]
-    if len(post_d) < 5 or post_d[-1] - post_d[0] <= 0:
+    x, y = d[i0:], f[i0:]
+    if len(x) < min_points or x[-1] - x[0] <= 0:
         return None
-    travel = post_d[-1] - post_d[0]
-    best = None
-    start = 0
-    n = len(post_f)
-    # two-pointer sweep: the longest window whose values stay within tol of its median
-    for end in range(n):
-        while start < end:
-            window = post_f[start:end + 1]
-            med = np.median(window)
-            if med > 0 and np.all(np.abs(window - med) <= tol * med):
-                break
-            start += 1
-        length = post_d[end] - post_d[start]
-        if length >= min_fraction * travel and (best is None or length > best[0]):
-            best = (length, start, end)
-    if best is None:
+    travel = x[-1] - x[0]
+    x = x - x[0]
+    # least-squares line of every window [i, j] at once, from prefix sums (O(n^2) windows, vectorised)
+    c = [np.concatenate([[0.0], np.cumsum(v)]) for v in (np.ones_like(x), x, y, x * x, x * y, y * y)]
+    i, j = np.triu_indices(len(x), k=min_points - 1)
+    n, sx, sy, sxx, sxy, syy = (s[j + 1] - s[i] for s in c)
+    mean = sy / n
+    vxx = sxx - sx * sx / n
+    vxy = sxy - sx * sy / n
+    vyy = syy - sy * sy / n
+    slope = np.where(vxx > 0, vxy / np.where(vxx > 0, vxx, 1.0), 0.0)
+    rms = np.sqrt(np.maximum(vyy - slope * vxy, 0.0) / n)
+    length = x[j] - x[i]
+    ok = ((mean > 0) & (np.abs(slope) * length <= 2 * tol * mean) & (rms <= tol * mean)
+          & (length >= min_fraction * travel))
+    if not ok.any():
         return None
-    window = post_f[best[1]:best[2] + 1]
+    k = np.flatnonzero(ok)[np.argmax(length[ok])]
+    window = y[i[k]:j[k] + 1]
     if np.median(window) <= 0.02 * np.max(f):
         return None  # a long run of ~0 after complete peel-off is not a plateau
     return float(np.median(window))
