@@ -47,6 +47,7 @@ import numpy as np
 
 from .build import NM, System, write_lammps_data
 from .errors import AtomisticSetupError, LammpsRunError
+from .newton import Dofs, NewtonMinimiser, NewtonOptions
 from .lammps_loader import potential_file
 from .session import INTRALAYER_POTENTIALS, LammpsSession, kc_pair_style
 
@@ -55,6 +56,10 @@ COMPONENTS = ("axial", "lateral", "normal")    # the ribbon frame's x, y, z
 #: name -> (pair style with its arguments, default potential file, elements it has)
 INTRALAYER = {k: v[:3] for k, v in INTRALAYER_POTENTIALS.items()}
 MIN_STYLES = ("cg", "fire", "sd")
+#: "newton": the predicted steps are minimised by atomistic.newton (L-BFGS preconditioned by a finite-difference
+#: stiffness matrix, LAMMPS evaluating), everything else (relaxation, the plain start after a slip, a fallback) by
+#: LAMMPS CG
+STYLES = MIN_STYLES + ("newton",)
 LINE_SEARCHES = ("quadratic", "backtrack", "forcezero")
 PREDICTORS = ("none", "secant", "quadratic")     # polynomial order 0, 1, 2 through the last accepted states
 
@@ -180,8 +185,8 @@ class Minimiser:
     net_ftol_nN: float | None = None
 
     def __post_init__(self):
-        if self.style not in MIN_STYLES:
-            raise AtomisticSetupError(f"min_style = {self.style!r}: allowed {', '.join(map(repr, MIN_STYLES))}")
+        if self.style not in STYLES:
+            raise AtomisticSetupError(f"min_style = {self.style!r}: allowed {', '.join(map(repr, STYLES))}")
         if self.fallback is not None and self.fallback not in MIN_STYLES:
             raise AtomisticSetupError(f"min_fallback = {self.fallback!r}: allowed {', '.join(map(repr, MIN_STYLES))}")
         if self.line_search not in LINE_SEARCHES:
@@ -197,6 +202,11 @@ class Minimiser:
     @property
     def ftol_eV_per_A(self) -> float:
         return self.ftol_eV_per_nm / NM
+
+    @property
+    def lammps_style(self) -> str:
+        """LAMMPS's min_style: the style, or CG under "newton" (its relaxation, plain starts and fallback)."""
+        return "cg" if self.style == "newton" else self.style
 
 
 @dataclass(frozen=True)
@@ -442,6 +452,11 @@ class RibbonSimulation(LammpsSession):
         self.force_calls += 1
         return self.energy_eV(), self.gather("f")
 
+    def evaluate_positions(self, x_A: np.ndarray) -> tuple[float, np.ndarray]:
+        """(energy, forces) at positions x_A (see LammpsSession.evaluate_positions), counted in force_calls."""
+        self.force_calls += 1
+        return super().evaluate_positions(x_A)
+
     def minimize(self, ftol_eV_per_A: float, max_iterations: int, max_evaluations: int) -> tuple[int, int]:
         """LAMMPS ``minimize 0 ftol maxiter maxeval``; returns (iterations, force evaluations).
 
@@ -532,7 +547,11 @@ class QuasiStaticRun:
         self.m_try = 1                             # adaptive: the next trial step in grid steps
         self._good_at_m = 0                        # adaptive: accepted steps in a row at m_try
         self.n_accepted = 0
-        self.sim.command(f"min_style {minimiser.style}")
+        self.sim.command(f"min_style {minimiser.lammps_style}")
+        self._newtons: dict[str, NewtonMinimiser] = {}     # min_style "newton": one per phase (its coordinates)
+        # (not for a periodic box: its gathered coordinates are wrapped, LAMMPS CG runs there)
+        self._use_newton = minimiser.style == "newton" and sim.system.periodic_nm is None
+        self._newton_fallbacks = 0                 # minimisations LAMMPS CG finished after the Newton one failed
         self.sim.command(f"min_modify norm max line {minimiser.line_search}")
 
     # --- fixes per phase ------------------------------------------------------------
@@ -597,11 +616,11 @@ class QuasiStaticRun:
         iters, _ = sim.minimize(m.ftol_eV_per_A, max_iterations if cap else m.max_iterations, m.max_evaluations)
         energy, f = sim.evaluate()
         fmax = self._largest_free_force(f)
-        if fmax > m.ftol_eV_per_A * m.accept_factor and m.fallback and m.fallback != m.style and not cap:
+        if fmax > m.ftol_eV_per_A * m.accept_factor and m.fallback and m.fallback != m.lammps_style and not cap:
             sim.command(f"min_style {m.fallback}")
             it, _ = sim.minimize(m.ftol_eV_per_A, m.max_iterations, m.max_evaluations)
             iters += it
-            sim.command(f"min_style {m.style}")
+            sim.command(f"min_style {m.lammps_style}")
             energy, f = sim.evaluate()
             fmax = self._largest_free_force(f)
         # the grip-force rule: the grip force is read as minus the grip's potential force, which equals the
@@ -620,6 +639,58 @@ class QuasiStaticRun:
             energy, f = sim.evaluate()
             fmax = self._largest_free_force(f)
         return iters, energy, f, fmax
+
+    @property
+    def newton(self) -> NewtonMinimiser | None:
+        """The load phase's NewtonMinimiser (None before its first use)."""
+        return self._newtons.get("load")
+
+    def _newton_dofs(self, phase: str = "load") -> Dofs:
+        """The generalised coordinates of a phase (see ``_set_phase``).  'relax': every ribbon atom's three
+        components; 'load': each free atom's components that no scene constraint holds, and one rigid translation
+        per grip component that fix aveforce leaves free."""
+        ld, sim = self.loading, self.sim
+        if phase == "relax":
+            r = np.repeat(sim.ribbon_idx, 3)
+            return Dofs(r, np.tile(np.arange(3), len(sim.ribbon_idx)), [])
+        held_all = {"normal"} if ld.normal == "fixed" else set()
+        held_grip = set(ld.prescribed) | held_all | ({"lateral"} if ld.lateral == "fixed" else set())
+        mid = (sim.system.midline if ld.lateral == "fixed" and sim.system.midline is not None
+               else np.zeros(sim.n_atoms, bool))
+        atoms, comps = [], []
+        for a in sim.free_idx:
+            for c, name in enumerate(COMPONENTS):
+                if name in held_all or (name == "lateral" and mid[a]):
+                    continue
+                atoms.append(int(a))
+                comps.append(c)
+        groups = [(sim.grip_idx, c) for c, name in enumerate(COMPONENTS) if name not in held_grip]
+        return Dofs(np.array(atoms, int), np.array(comps, int), groups)
+
+    def _newton_minimise(self, step: int, x: np.ndarray, max_iterations: int | None):
+        """Minimise from positions x with the NewtonMinimiser; where it fails (a fold: the stiffness is not
+        positive definite, or no convergence within its iterations) LAMMPS CG continues from its best state,
+        unless the trial is capped (it is rejected then).  Returns _minimise's tuple."""
+        m = self.minimiser
+        if self.phase not in self._newtons:
+            self._newtons[self.phase] = NewtonMinimiser(self.sim.evaluate_positions, self._newton_dofs(self.phase))
+        newton = self._newtons[self.phase]
+
+        def converged(f):
+            # LAMMPS's own rule (norm max over every atom, after the fixes) and the grip-force rule
+            return (float(np.sqrt((f * f).sum(axis=1)).max()) <= m.ftol_eV_per_A
+                    and (m.net_ftol_nN is None or self._net_free_force_nN(f) <= m.net_ftol_nN))
+
+        ok, iters, energy, f, xb = newton.solve(x, converged, max_iterations)
+        if ok or max_iterations is not None:
+            if not ok:
+                self.sim.set_positions_A(xb)
+                energy, f = self.sim.evaluate()
+            return iters, energy, f, self._largest_free_force(f)
+        self._newton_fallbacks += 1
+        self.sim.set_positions_A(xb)
+        it, energy, f, fmax = self._minimise(step)
+        return iters + it, energy, f, fmax
 
     def _net_free_force_nN(self, f: np.ndarray) -> float:
         """Net residual force on the free atoms along the controlled direction (the error of the curve's force;
@@ -670,6 +741,8 @@ class QuasiStaticRun:
                 f"{res.iterations} iterations); raise [atomistic] max_iterations or ftol_eV_per_nm")
         entry = (res.end_displacement_nm, x, np.asarray(res.force_nN, float))
         self._hist = [entry] if (self.prev is None or res.step == 0 or res.slip) else (self._hist + [entry])[-3:]
+        if res.slip and self.newton is not None:
+            self.newton.mark_stale()              # another branch: the stiffness of the last one is no guide
         self._at_accepted = True
         self._calls_mark = self.sim.force_calls
         self.prev = res
@@ -683,8 +756,9 @@ class QuasiStaticRun:
         t = time.perf_counter()
         self._set_phase("relax")
         self.ref_A = self.sim.positions_A()
+        newton = self._use_newton
         with self._start_tolerance(0):
-            iters, energy, f, fmax = self._minimise(0)
+            iters, energy, f, fmax = (self._newton_minimise(0, self.ref_A, None) if newton else self._minimise(0))
         self.ref_A = self.sim.positions_A()
         self.energy_ref_eV = energy
         if self.loading.lift_nm:
@@ -698,15 +772,16 @@ class QuasiStaticRun:
                 iters += it
         self._set_phase("load")
         with self._start_tolerance(0):
-            it, energy, f, fmax = self._minimise(0)
+            it, energy, f, fmax = (self._newton_minimise(0, self.sim.positions_A(), None) if newton
+                                   else self._minimise(0))
         iters += it
         self.prev = None
         return self._result(0, 0.0, iters, energy, f, fmax, time.perf_counter() - t)
 
     def _trial(self, k: int, grid_k: int, d_nm: float, max_iterations: int | None,
-               predict: bool) -> tuple[StepResult, np.ndarray]:
+               predict: bool, newton: bool = False) -> tuple[StepResult, np.ndarray]:
         """Minimise at grip displacement d_nm (grid point grid_k) from the last accepted state; nothing is
-        committed."""
+        committed.  newton: with the NewtonMinimiser (from the predicted or the plain start), else LAMMPS."""
         t = time.perf_counter()
         self._set_phase("load")
         dd = d_nm - self.prev.end_displacement_nm
@@ -717,6 +792,15 @@ class QuasiStaticRun:
             x[r] = self._extrapolate([h[1][r] for h in self._hist], d_nm)
             g = self.sim.grip_idx
             x[g, self.axis] = x0[g, self.axis] + dd * NM          # the grip's controlled component: exact
+        if newton:
+            if not predict:                                     # the plain start: only the grip moved
+                x = x0.copy()
+                x[self.sim.grip_idx, self.axis] += dd * NM
+            self._at_accepted = False
+            with self._start_tolerance(grid_k):
+                iters, energy, f, fmax = self._newton_minimise(k, x, max_iterations)
+            return self._measure(k, d_nm, iters, energy, f, fmax, time.perf_counter() - t)
+        if predict:
             self.sim.set_positions_A(x)
         else:     # only the grip moves (LAMMPS moves it: the plain scheme exactly as before)
             if not self._at_accepted:       # a rejected trial left its state: back to the accepted one
@@ -750,12 +834,18 @@ class QuasiStaticRun:
         """The accepted result of one step to d_nm (no cap).  A predicted step that slips is redone from
         the last equilibrium with only the grip moved: near a fold the predictor could carry the state
         into another basin while the current branch still exists, and the plain start is the one a
-        fixed-step run without predictor uses, so the slip lands on the same branch end."""
+        fixed-step run without predictor uses, so the slip lands on the same branch end.  With min_style
+        "newton" the NewtonMinimiser takes the step (from the plain start where there is no prediction, except
+        right after a slip: that step is LAMMPS CG's from the plain start, as a fixed-step run takes it), and
+        a step of it that slips is redone the same way."""
         d_nm = self.loading.displacement_nm(grid_k)
         pred = self._can_predict()
-        res, x = self._trial(k, grid_k, d_nm, None, pred)
-        if pred and res.slip:
+        newton = self._use_newton and (pred or not self.prev.slip)
+        res, x = self._trial(k, grid_k, d_nm, None, pred, newton)
+        if (pred or newton) and res.slip:
             first = res
+            if self.newton is not None:
+                self.newton.mark_stale()
             res, x = self._trial(k, grid_k, d_nm, None, False)
             res.iterations += first.iterations
         res.force_calls = self.sim.force_calls - self._calls_mark
@@ -796,7 +886,7 @@ class QuasiStaticRun:
             d = self.loading.displacement_nm(i + m)
             pred = self._can_predict()
             cap = max(ad.min_trial_iterations, int(ad.trial_iteration_factor * max(self.prev.iterations, 1)))
-            res, x = self._trial(k, i + m, d, cap, pred)
+            res, x = self._trial(k, i + m, d, cap, pred, self._use_newton and pred)
             iters += res.iterations
             ok = res.converged and not res.slip
             if ok and len(self._hist) >= 2:
@@ -875,17 +965,30 @@ class QuasiStaticRun:
         self._good_at_m = int(state.get("good_at_m", 0))
         self._calls_mark = self.sim.force_calls
         self._set_phase("load")
+        if self.newton is not None:
+            self.newton.mark_stale()
 
     def describe(self) -> dict:
         m = self.minimiser
         ad = self.adaptive
-        return {"algorithm": f"LAMMPS minimize, min_style {m.style} (norm max, line search {m.line_search})"
-                             + (f", {m.fallback} fallback" if m.fallback else ""),
-                "etol": 0.0, "ftol_eV_per_nm": m.ftol_eV_per_nm, "max_iterations": m.max_iterations,
-                "max_evaluations": m.max_evaluations, "accept_factor": m.accept_factor,
-                "net_ftol_nN": m.net_ftol_nN,
-                "predictor": self.predictor,
-                "adaptive_steps": None if ad is None else asdict(ad)}
+        cg = (f"LAMMPS minimize, min_style {m.lammps_style} (norm max, line search {m.line_search})"
+              + (f", {m.fallback} fallback" if m.fallback else ""))
+        out = {"algorithm": cg, "etol": 0.0, "ftol_eV_per_nm": m.ftol_eV_per_nm, "max_iterations": m.max_iterations,
+               "max_evaluations": m.max_evaluations, "accept_factor": m.accept_factor,
+               "net_ftol_nN": m.net_ftol_nN,
+               "predictor": self.predictor,
+               "adaptive_steps": None if ad is None else asdict(ad)}
+        if m.style == "newton":
+            nw = self._newtons.values()
+            out["algorithm"] = ("newton: L-BFGS preconditioned by a finite-difference stiffness matrix (atoms "
+                                "coloured by distance), Armijo backtracking on the energy, LAMMPS evaluating; "
+                                f"{cg} for the steps after a slip, a slip's redo and where it fails"
+                                if self._use_newton else cg + " (newton needs a non-periodic box)")
+            out["newton"] = {**asdict(next(iter(nw)).options if nw else NewtonOptions()),
+                             "stiffness_matrices": sum(n.hessians for n in nw),
+                             "stiffness_force_calls": sum(n.hessian_calls for n in nw),
+                             "fallbacks": self._newton_fallbacks}
+        return out
 
 
 def save_checkpoint(path: str | Path, n_steps: int, state: dict, extra: dict | None = None) -> None:

@@ -15,7 +15,6 @@ loader and the errors.
 
 from __future__ import annotations
 
-import ctypes
 import re
 
 import numpy as np
@@ -56,9 +55,13 @@ class LammpsSession:
         self.rank = int(self.lmp.extract_setting("world_rank"))
         self.nprocs = int(self.lmp.extract_setting("world_size"))
         self.n_atoms = 0
+        #: whether the last command was an evaluation (``evaluate_positions``): LAMMPS's setup then stands, and the
+        #: next evaluation may skip it (any other command -- a fix, a minimisation, displace_atoms -- clears it)
+        self._setup_current = False
 
     # --- plumbing ---------------------------------------------------------------------
     def command(self, cmd: str) -> None:
+        self._setup_current = False
         try:
             self.lmp.command(cmd)
         except Exception as exc:  # the LAMMPS module raises plain Exceptions
@@ -116,7 +119,7 @@ class LammpsSession:
     def scatter(self, name: str, values: np.ndarray) -> None:
         """Set the (n_atoms, 3) per-atom vector ``name`` ('x'), ordered by atom ID, on all ranks."""
         v = np.ascontiguousarray(values, dtype=np.float64).ravel()
-        self.lmp.scatter_atoms(name, 1, 3, (ctypes.c_double * len(v))(*v))
+        self.lmp.scatter_atoms(name, 1, 3, np.ctypeslib.as_ctypes(v))
 
     def positions_A(self) -> np.ndarray:
         return self.gather("x")
@@ -130,6 +133,21 @@ class LammpsSession:
     def run0(self) -> None:
         """Energy and forces of the current state (``run 0 post no``)."""
         self.command("run 0 post no")
+
+    def evaluate_positions(self, x_A: np.ndarray) -> tuple[float, np.ndarray]:
+        """(energy eV, (n_atoms, 3) forces eV/A after the active fixes) at positions ``x_A`` (by atom ID).
+
+        The first evaluation after any other command runs LAMMPS's full setup (``run 0 post no``: init, neighbour
+        lists, ~half the cost of a call at L = 5 nm); the next ones run one step with no integrator and no setup
+        (``run 1 pre no post no``): the atoms stay where they were put, the forces, the fixes (setforce,
+        aveforce) and the thermo energy are computed at the step, and LAMMPS's own neighbour check (``neigh_modify
+        check yes``: rebuild when an atom moved more than half the skin) keeps the lists valid.  (``run 0 pre no``
+        computes nothing.)  Same numbers as ``run 0`` (tests/test_newton.py)."""
+        self.scatter("x", x_A)
+        reuse = self._setup_current
+        self.command("run 1 pre no post no" if reuse else "run 0 post no")
+        self._setup_current = True
+        return self.energy_eV(), self.gather("f")
 
     def energy_eV(self) -> float:
         """The potential energy of the last evaluation (thermo ``pe``)."""

@@ -1,5 +1,6 @@
 """Benchmark of the LAMMPS engine: the old way (grip moved, CG from there, every scene step) against the new
-way (secant predictor, the grip-force stopping rule, adaptive load steps) on the four L = 5 nm MD scenes.
+way (``min_style = "newton"``: L-BFGS preconditioned by a finite-difference stiffness matrix, from the quadratic
+predictor, the grip-force stopping rule, adaptive load steps) on the four L = 5 nm MD scenes.
 
 Scenes (b = 1 nm, hydrogen edges, the examples/ files): constrained zigzag slide, unconstrained zigzag slide,
 constrained armchair slide (0.3 nm in steps of 0.0025 nm) and a 90-degree peel (1 nm in steps of 0.01 nm).
@@ -7,15 +8,19 @@ Each runs through the CLI (``gnrvdw run --engine lammps``, ``mpirun -np N`` when
 the other on the same machine, and we print per scene and way: force calls (energy + force evaluations, the
 minimiser's own count) per scene step, wall per curve, the energy balance of the curve (grip work - stored energy
 over the steps without a slip: ~0 when the grip force is converged), and the curve difference new - old: peak
-force, the slip displacements, max |dF| of the controlled force at the displacements both curves hold.  The machine load
-(``os.getloadavg``) is printed before and after each run: the walls are only comparable under similar load.
+force, the slip displacements, max |dF| of the controlled force at the displacements both curves hold (paired by
+value: the refined start steps count too).  The machine load (``os.getloadavg``) is printed before and after each
+run: the walls are only comparable under similar load.
 
     nice -n 5 python benchmarks/bench_lammps.py [--np 1] [--scenes zz_c,zz_u,ac_c,peel] [--end-nm 0.3]
                                                 [--peel-end-nm 1.0] [--ways old,new] [--out DIR] [--force-call-costs]
+                                                [--old-from DIR/bench_lammps.json]
 
 ``--end-nm`` / ``--peel-end-nm`` shorten the slides / the peel (a quick look); ``--ways old,new,ref`` adds the old
-way converged by the grip-force rule (tells the old way's own error from the new way's); ``--force-call-costs`` adds the cost
-of one force call with the trimmed and with a full periodic substrate for growing L.
+way converged by the grip-force rule (tells the old way's own error from the new way's); ``--ways cgnew`` the new
+way's schedule with LAMMPS CG (the previous new way); ``--force-call-costs`` adds the cost of one force call with
+the trimmed and with a full periodic substrate for growing L; ``--old-from`` takes the old way's rows from an earlier
+run's JSON (same scenes and ends; the old way's code path is unchanged by the new way) instead of rerunning them.
 """
 
 from __future__ import annotations
@@ -46,8 +51,11 @@ SCENES = {
 #: the [atomistic] keys of each way; everything else is the scene's (engine defaults)
 WAYS = {
     "old": {"predictor": "none", "net_ftol_nN": 0.0, "adaptive_steps": False},
-    "new": {"predictor": "quadratic", "net_ftol_nN": 0.002, "ftol_eV_per_nm": 0.05, "adaptive_steps": True,
+    "new": {"min_style": "newton", "predictor": "quadratic", "net_ftol_nN": 0.002, "adaptive_steps": True,
             "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2},
+    # the previous new way: the same schedule with LAMMPS CG and a looser per-atom tolerance
+    "cgnew": {"predictor": "quadratic", "net_ftol_nN": 0.002, "ftol_eV_per_nm": 0.05, "adaptive_steps": True,
+              "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2},
     # the old way's steps and start, converged by the grip-force rule: what the old curve would be if its
     # minimiser had converged the grip force (expensive; to tell the old way's own error from the new way's)
     "ref": {"predictor": "none", "net_ftol_nN": 0.002, "adaptive_steps": False},
@@ -103,21 +111,34 @@ def run_scene(name: str, way_name: str, out: Path, nprocs: int, end_nm: float | 
             "energy_balance_eV": energy_balance_eV(d, c["force_nN"][axis], c["energy_eV"], c["slip"])}
 
 
-def compare(old: dict, new: dict) -> dict:
-    """new - old: peak (relative), slips matched within one scene step, max |dF| at the shared displacements."""
-    step = old["step_nm"]
-    d_old, d_new = np.asarray(old["d_nm"]), np.asarray(new["d_nm"])
-    f_old, f_new = np.asarray(old["force_nN"]), np.asarray(new["force_nN"])
-    i_old = {int(round(x / step)): i for i, x in enumerate(d_old)}
-    shared = [(i_old[int(round(x / step))], j) for j, x in enumerate(d_new) if int(round(x / step)) in i_old]
-    df = max(abs(f_new[j] - f_old[i]) for i, j in shared)
-    so, sn = list(old["slips_nm"]), list(new["slips_nm"])
+def compare(ref: dict, other: dict) -> dict:
+    """other - ref, two rows of run_scene: peak (relative), max |dF| of the controlled force at the displacements
+    both curves hold (paired by value, so the refined start steps, shorter than the scene step, count too; the
+    grids are the same points j * step_nm), the slips matched within one scene step, and the costs (wall per
+    curve, force calls, wall per force call)."""
+    d_r, d_o = np.asarray(ref["d_nm"]), np.asarray(other["d_nm"])
+    f_r, f_o = np.asarray(ref["force_nN"]), np.asarray(other["force_nN"])
+    pairs = [(i, j) for j, x in enumerate(d_o) for i in np.flatnonzero(np.isclose(d_r, x, rtol=0, atol=1e-9))]
+    df = np.array([f_o[j] - f_r[i] for i, j in pairs])
+    k = int(np.argmax(np.abs(df)))
+    step = ref["step_nm"]
+    sr, so = list(ref["slips_nm"]), list(other["slips_nm"])
     # every slip of either curve has one of the other within one scene step
-    matched = (all(any(abs(a - b) <= step * (1 + 1e-6) for b in sn) for a in so)
-               and all(any(abs(a - b) <= step * (1 + 1e-6) for a in so) for b in sn))
-    return {"peak_rel": (new["peak_nN"] - old["peak_nN"]) / abs(old["peak_nN"]), "max_dF_nN": float(df),
-            "shared_points": len(shared), "slips_match": matched,
-            "speedup_wall": old["wall_s"] / new["wall_s"], "speedup_calls": old["force_calls"] / new["force_calls"]}
+    matched = (all(any(abs(a - b) <= step * (1 + 1e-6) for b in so) for a in sr)
+               and all(any(abs(a - b) <= step * (1 + 1e-6) for a in sr) for b in so))
+    return {"peak_rel": (other["peak_nN"] - ref["peak_nN"]) / abs(ref["peak_nN"]), "max_dF_nN": float(abs(df[k])),
+            "max_dF_at_nm": float(d_o[pairs[k][1]]), "max_dF_rel_to_peak": float(abs(df[k]) / abs(ref["peak_nN"])),
+            "shared_points": len(pairs), "slips_match": matched,
+            "speedup_wall": ref["wall_s"] / other["wall_s"], "speedup_calls": ref["force_calls"] / other["force_calls"],
+            "speedup_per_call": (ref["wall_s"] / ref["force_calls"]) / (other["wall_s"] / other["force_calls"])}
+
+
+def comparison_line(scene: str, label: str, c: dict) -> str:
+    """One printed line of compare(): 'scene label: costs, curve difference'."""
+    return (f"{scene:6} {label}: wall {c['speedup_wall']:.1f}x less ({c['speedup_calls']:.1f}x fewer force calls, "
+            f"{c['speedup_per_call']:.2f}x per call), peak {100 * c['peak_rel']:+.3f} %, max |dF| {c['max_dF_nN']:.4f} "
+            f"nN ({100 * c['max_dF_rel_to_peak']:.2f} % of the peak, at {c['max_dF_at_nm']:g} nm) over "
+            f"{c['shared_points']} shared points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}")
 
 
 def force_call_costs(lengths=(2.5, 5.0, 10.0, 20.0), repeats=5) -> list[dict]:
@@ -141,6 +162,22 @@ def _slips(xs) -> str:
     return "[" + " ".join(f"{x:.4g}" for x in xs) + "]"
 
 
+HEADER = (f"{'scene':6} {'way':6} {'steps':>9} {'calls':>7} {'calls/step':>10} {'it/step':>8} {'wall s':>8} "
+          f"{'ms/call':>7} {'load':>9} {'peak nN':>8} {'W-dE eV':>8}  slips nm")
+
+
+def row_line(r: dict) -> str:
+    """One printed line of a run_scene row under HEADER."""
+    n, w = r["scene"], r["way"]
+    if "error" in r:
+        return f"{n:6} {w:6} FAILED after {r['wall_s']:.0f} s: {r['error']}"
+    load = f"{r['load_before']:.1f}/{r['load_after']:.1f}"
+    return (f"{n:6} {w:6} {r['recorded_steps'] - 1:4d}/{r['grid_steps']:<4d} {r['force_calls']:7d} "
+            f"{r['calls_per_scene_step']:10.1f} {r['iterations_per_step']:8.1f} {r['wall_s']:8.1f} "
+            f"{1e3 * r['wall_s'] / r['force_calls']:7.1f} {load:>9} {r['peak_nN']:8.4f} {r['energy_balance_eV']:8.4f}  "
+            f"{_slips(r['slips_nm'])}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--np", type=int, default=1)
@@ -150,6 +187,7 @@ def main() -> int:
     ap.add_argument("--peel-end-nm", type=float, default=None, help="end displacement of the peel, nm (scene: 1.0)")
     ap.add_argument("--out", default="/tmp/gnrvdw_bench_lammps")
     ap.add_argument("--force-call-costs", action="store_true")
+    ap.add_argument("--old-from", default=None, help="an earlier run's bench_lammps.json: its old-way rows")
     args = ap.parse_args()
     out = Path(args.out)
     names = [n for n in args.scenes.split(",") if n]
@@ -170,29 +208,29 @@ def main() -> int:
             print(f"L {r['length_nm']:5.1f} nm: trimmed {t['substrate_atoms']} substrate atoms {t['force_call_ms']:.1f} ms;"
                   f" periodic {p['substrate_atoms']} {p['force_call_ms']:.1f} ms")
             report["force_calls"] = report.get("force_calls", []) + [r]
-    print(f"\n{'scene':6} {'way':4} {'steps':>9} {'calls':>7} {'calls/step':>10} {'it/step':>8} {'wall s':>8} "
-          f"{'load':>9} {'peak nN':>8} {'W-dE eV':>8}  slips nm")
+    earlier = {}
+    if args.old_from:
+        prev = json.loads(Path(args.old_from).read_text())
+        earlier = {r["scene"]: r for r in prev["runs"] if r["way"] == "old"}
+        print(f"old way: the rows of {args.old_from} (np {prev['np']}, end_nm {prev['end_nm']})")
+        report["old_from"] = args.old_from
+    print("\n" + HEADER)
     for n in names:
         rows = {}
         for w in ways:
-            r = run_scene(n, w, out, args.np, args.peel_end_nm if n == "peel" else args.end_nm)
+            if w == "old" and n in earlier:
+                r = earlier[n]
+            else:
+                r = run_scene(n, w, out, args.np, args.peel_end_nm if n == "peel" else args.end_nm)
             rows[w] = r
             report["runs"].append(r)
-            load = f"{r['load_before']:.1f}/{r['load_after']:.1f}"
-            if "error" in r:
-                print(f"{n:6} {w:4} FAILED after {r['wall_s']:.0f} s: {r['error']}", flush=True)
-                continue
-            print(f"{n:6} {w:4} {r['recorded_steps'] - 1:4d}/{r['grid_steps']:<4d} {r['force_calls']:7d} "
-                  f"{r['calls_per_scene_step']:10.1f} {r['iterations_per_step']:8.1f} {r['wall_s']:8.1f} {load:>9} "
-                  f"{r['peak_nN']:8.4f} {r['energy_balance_eV']:8.4f}  {_slips(r['slips_nm'])}", flush=True)
-        for a in [w for w in ("new", "ref") if w in rows]:
+            print(row_line(r) + ("  (earlier run)" if r is earlier.get(n) else ""), flush=True)
+        for a in [w for w in ("new", "cgnew", "ref") if w in rows]:
             if "old" not in rows or "error" in rows["old"] or "error" in rows[a]:
                 continue
             c = compare(rows["old"], rows[a])
             report["comparisons"][f"{n} {a}"] = c
-            print(f"{n:6} {a} vs old: wall {c['speedup_wall']:.1f}x less, force calls {c['speedup_calls']:.1f}x less, "
-                  f"peak {100 * c['peak_rel']:+.3f} %, max |dF| {c['max_dF_nN']:.4f} nN over {c['shared_points']} "
-                  f"shared points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}", flush=True)
+            print(comparison_line(n, f"{a} vs old", c), flush=True)
     print(f"\nload average at the end {os.getloadavg()}")
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_lammps.json").write_text(json.dumps(report, indent=1, default=float) + "\n")

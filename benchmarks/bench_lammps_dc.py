@@ -12,7 +12,7 @@ Measured (2-core VM, load ~3, np 1, ``--scenes zz_c,zz_u,peel``, defaults): one 
 1.7-1.8 ms (10.6-11.8x), dcflat 0.9 ms (21-24x); per curve dc 5-6x less wall; peak force dc +0.17 % (zz_c),
 +2.19 % (zz_u), -0.31 % (peel); dcflat +5.91 %, +2.23 %, -0.13 %.
 
-    nice -n 5 python benchmarks/bench_lammps_dc.py [--scenes zz_c,peel] [--end-nm 0.15] [--peel-end-nm 0.3]
+    nice -n 5 python benchmarks/bench_lammps_dc.py [--scenes zz_c,zz_u,ac_c,peel] [--end-nm 0.15] [--peel-end-nm 0.3]
                                                    [--step-nm 0.0125] [--out DIR]
 
 The scenes are benchmarks/bench_lammps.py's (the examples/ files), shortened to ``--end-nm`` (``--peel-end-nm``)
@@ -31,7 +31,6 @@ import statistics
 import sys
 from pathlib import Path
 
-import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -67,28 +66,10 @@ def force_call_costs(name: str, repeat: int) -> dict:
     return out
 
 
-def curve_error(full: dict, dc: dict) -> dict:
-    """dc - full at the displacements both curves hold (the same grid: matched by value, so the refined start
-    steps, shorter than the scene step, count too): peak (relative), max |dF|, slips within one scene step."""
-    d_f, d_d = np.asarray(full["d_nm"]), np.asarray(dc["d_nm"])
-    f_f, f_d = np.asarray(full["force_nN"]), np.asarray(dc["force_nN"])
-    pairs = [(i, j) for j, x in enumerate(d_d) for i in np.flatnonzero(np.isclose(d_f, x, rtol=0, atol=1e-9))]
-    df = np.array([f_d[j] - f_f[i] for i, j in pairs])
-    k = int(np.argmax(np.abs(df)))
-    step = full["step_nm"]
-    sf, sd = list(full["slips_nm"]), list(dc["slips_nm"])
-    matched = (all(any(abs(a - b) <= step * (1 + 1e-6) for b in sd) for a in sf)
-               and all(any(abs(a - b) <= step * (1 + 1e-6) for a in sf) for b in sd))
-    return {"peak_rel": (dc["peak_nN"] - full["peak_nN"]) / abs(full["peak_nN"]), "max_dF_nN": float(abs(df[k])),
-            "max_dF_at_nm": float(d_d[pairs[k][1]]), "max_dF_rel_to_peak": float(abs(df[k]) / abs(full["peak_nN"])),
-            "shared_points": len(pairs), "slips_match": matched,
-            "speedup_wall": full["wall_s"] / dc["wall_s"],
-            "speedup_per_call": (full["wall_s"] / full["force_calls"]) / (dc["wall_s"] / dc["force_calls"])}
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenes", default="zz_c,peel", help=f"comma list of {', '.join(bench_lammps.SCENES)}")
+    ap.add_argument("--scenes", default=",".join(bench_lammps.SCENES),
+                    help=f"comma list of {', '.join(bench_lammps.SCENES)}")
     ap.add_argument("--end-nm", type=float, default=0.15, help="end displacement of the slides, nm")
     ap.add_argument("--peel-end-nm", type=float, default=0.3, help="end displacement of the peel, nm")
     ap.add_argument("--step-nm", type=float, default=0.0125, help="load step, nm")
@@ -121,30 +102,20 @@ def main() -> int:
         return re.sub(r"step_nm = [0-9.]+", f"step_nm = {args.step_nm}", text0(name, end_nm, way), count=1)
 
     bench_lammps.scene_text = scene_text
-    print(f"\n{'scene':6} {'way':4} {'steps':>5} {'calls':>7} {'wall s':>8} {'ms/call':>8} {'load':>9} {'peak nN':>8}  slips nm")
+    print("\n" + bench_lammps.HEADER)
     for n in names:
         rows = {}
         for w in WAYS:
             r = bench_lammps.run_scene(n, w, out, 1, args.peel_end_nm if n == "peel" else args.end_nm)
             rows[w] = r
             report["runs"].append(r)
-            load = f"{r['load_before']:.1f}/{r['load_after']:.1f}"
-            if "error" in r:
-                print(f"{n:6} {w:4} FAILED after {r['wall_s']:.0f} s: {r['error']}", flush=True)
-                continue
-            print(f"{n:6} {w:4} {r['recorded_steps'] - 1:5d} {r['force_calls']:7d} {r['wall_s']:8.1f} "
-                  f"{1e3 * r['wall_s'] / r['force_calls']:8.2f} {load:>9} {r['peak_nN']:8.4f}  "
-                  f"{bench_lammps._slips(r['slips_nm'])}", flush=True)
+            print(bench_lammps.row_line(r), flush=True)
         if any("error" in r for r in rows.values()):
             continue
         for w in ("dc", "dcflat"):
-            c = curve_error(rows["full"], rows[w])
+            c = bench_lammps.compare(rows["full"], rows[w])
             report["comparisons"][f"{n} {w}"] = c
-            print(f"{n:6} {w} vs full: wall {c['speedup_wall']:.1f}x less ({c['speedup_per_call']:.1f}x per force "
-                  f"call), peak {100 * c['peak_rel']:+.2f} %, max |dF| {c['max_dF_nN']:.4f} nN "
-                  f"({100 * c['max_dF_rel_to_peak']:.1f} % of the peak, at {c['max_dF_at_nm']:g} nm) over "
-                  f"{c['shared_points']} points, slips {'at the same step' if c['slips_match'] else 'DIFFER'}",
-                  flush=True)
+            print(bench_lammps.comparison_line(n, f"{w} vs full", c), flush=True)
     print(f"\nload average at the end {os.getloadavg()}")
     (out / "bench_lammps_dc.json").write_text(json.dumps(report, indent=1, default=float) + "\n")
     print(f"-> {out / 'bench_lammps_dc.json'}")

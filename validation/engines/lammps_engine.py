@@ -80,7 +80,7 @@ DEFAULTS = {
     "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"), "substrate": ("atoms", "dc"),
-            "min_style": ("cg", "fire", "sd"), "min_fallback": ("fire", "cg", "sd", "none"),
+            "min_style": ("cg", "fire", "sd", "newton"), "min_fallback": ("fire", "cg", "sd", "none"),
             "line_search": ("quadratic", "backtrack", "forcezero"), "predictor": ("none", "secant", "quadratic")}
 _INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
 _INTS_ZERO_OK = ("start_steps",)

@@ -1,0 +1,276 @@
+"""Preconditioned quasi-Newton minimisation of a ribbon load step, LAMMPS evaluating energy and forces.
+
+The substrate is rigid (fix setforce 0), so the unknowns are the ribbon's free coordinates: every free atom's
+components that no fix holds, plus one rigid translation per free component of the grip (fix aveforce moves the
+grip as one body).  These are the generalised coordinates q of :class:`Dofs`: positions x = x0 + T q, and the
+generalised force g = T^T f is minus the energy's gradient in q (the energy is LAMMPS's potential energy; the
+forces its exact derivatives).
+
+Why: LAMMPS's conjugate gradients (no preconditioner) need 50-250 iterations per load step on a 5 nm ribbon,
+because the soft modes -- the ribbon's uniform stretch against its sliding over a weak corrugation -- are three
+orders of magnitude softer than a bond.  The stiffness matrix K = dT^T(-f)/dq (the energy's Hessian) resolves
+them: with K (or a K from a nearby load step) as the preconditioner of L-BFGS, a step from the load path's
+predictor converges in a few force calls.
+
+K by finite differences of the forces with a colouring (Curtis-Powell-Reid): the energy couples atoms only within
+a range R -- REBO within a few bonds (bond order, conjugation, dihedrals), KC's ribbon part through the normals of
+the ribbon atoms (their three neighbours; the substrate is rigid, so its atoms are not unknowns) -- so atoms farther
+apart than 2 R can be displaced in the same call, and a row atom's force change is the column of the one displaced
+atom within R of it.  The rigid grip translations couple to every atom near the grip: each is its own column, and
+its row follows from K's symmetry.  :func:`fd_stiffness` with ``distance_A = inf`` is the dense finite-difference
+matrix the colouring is checked against (tests/test_newton.py).
+
+This module imports numpy and scipy only; the LAMMPS side is a callable ``evaluate(x_A) -> (energy_eV, f_eV_per_A)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
+from scipy.spatial import cKDTree
+from threadpoolctl import threadpool_limits
+
+
+@dataclass
+class Dofs:
+    """Generalised coordinates of the ribbon: individual (atom, component) pairs, then rigid group translations.
+
+    atom, comp: (n_ind,) the atom index and Cartesian component of each individual coordinate;
+    groups: (atom indices, component) of each rigid translation (the grip's components under fix aveforce).
+    """
+
+    atom: np.ndarray
+    comp: np.ndarray
+    groups: list = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        return len(self.atom) + len(self.groups)
+
+    def apply(self, x: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """x + T dq (x: (n_atoms, 3), a copy)."""
+        y = x.copy()
+        n_ind = len(self.atom)
+        y[self.atom, self.comp] += dq[:n_ind]
+        for j, (idx, c) in enumerate(self.groups):
+            y[idx, c] += dq[n_ind + j]
+        return y
+
+    def force(self, f: np.ndarray) -> np.ndarray:
+        """T^T f: the generalised force (a group's is the sum over its atoms: fix aveforce leaves each the mean)."""
+        g = np.empty(self.n)
+        n_ind = len(self.atom)
+        g[:n_ind] = f[self.atom, self.comp]
+        for j, (idx, c) in enumerate(self.groups):
+            g[n_ind + j] = f[idx, c].sum()
+        return g
+
+    def largest_move_A(self, dq: np.ndarray) -> float:
+        """The largest per-atom displacement |T dq| (Angstrom)."""
+        n_ind = len(self.atom)
+        d = np.zeros((int(self.atom.max()) + 1 if n_ind else 1, 3))
+        d[self.atom, self.comp] = dq[:n_ind]
+        m = float(np.sqrt((d ** 2).sum(axis=1)).max()) if n_ind else 0.0
+        return max([m] + [abs(float(v)) for v in dq[n_ind:]]) if self.groups else m
+
+
+def colour_atoms(positions_A: np.ndarray, distance_A: float) -> np.ndarray:
+    """Greedy colouring: atoms closer than distance_A get different colours (inf: every atom its own)."""
+    n = len(positions_A)
+    if not math.isfinite(distance_A):
+        return np.arange(n)
+    tree = cKDTree(positions_A)
+    colour = np.full(n, -1)
+    for i in range(n):
+        used = {int(colour[j]) for j in tree.query_ball_point(positions_A[i], distance_A) if colour[j] >= 0}
+        c = 0
+        while c in used:
+            c += 1
+        colour[i] = c
+    return colour
+
+
+def fd_stiffness(evaluate, x0_A: np.ndarray, f0: np.ndarray, dofs: Dofs, distance_A: float,
+                 h_A: float = 1e-3) -> tuple[np.ndarray, int]:
+    """The stiffness K = -dg/dq at x0 (dense (n, n), symmetrised) by forward differences of the forces, the atoms
+    coloured so that atoms closer than ``distance_A`` (twice the coupling range) are displaced in different calls.
+
+    f0: the forces at x0.  Returns (K eV/A^2, force calls)."""
+    n_ind = len(dofs.atom)
+    g0 = dofs.force(f0)
+    K = np.zeros((dofs.n, dofs.n))
+    atoms = np.unique(dofs.atom)
+    pos = x0_A[atoms]
+    colour = colour_atoms(pos, distance_A)
+    n_col = int(colour.max()) + 1 if len(atoms) else 0
+    # owner[c, b]: the atom (index into atoms) of colour c within distance/2 of atom b, -1 if none (unique: two
+    # atoms of one colour are >= distance apart)
+    owner = np.full((n_col, len(atoms)), -1)
+    if math.isfinite(distance_A):
+        tree = cKDTree(pos)
+        for b, near in enumerate(tree.query_ball_point(pos, 0.5 * distance_A)):
+            for a in near:
+                owner[colour[a], b] = a
+    else:
+        owner[:, :] = -2                    # dense: every atom its own colour, every row kept
+    slot = np.searchsorted(atoms, dofs.atom)   # each individual coordinate's atom as an index into atoms
+    col_of = {(int(s), int(c)): i for i, (s, c) in enumerate(zip(slot, dofs.comp))}
+    calls = 0
+    for c in range(n_col):
+        members = np.flatnonzero(colour == c)
+        for comp in range(3):
+            cols = [col_of[(int(a), comp)] for a in members if (int(a), comp) in col_of]
+            if not cols:
+                continue
+            dq = np.zeros(dofs.n)
+            dq[cols] = h_A
+            _, f = evaluate(dofs.apply(x0_A, dq))
+            calls += 1
+            dg = dofs.force(f)[:n_ind] - g0[:n_ind]
+            if owner[0, 0] == -2:           # dense
+                K[:n_ind, cols[0]] = -dg / h_A
+                continue
+            a_of_row = owner[c, slot]        # the displaced atom each row belongs to
+            rows = np.flatnonzero(a_of_row >= 0)
+            keys = [(int(a_of_row[r]), comp) for r in rows]
+            keep = [i for i, k in enumerate(keys) if k in col_of]
+            rows = rows[keep]
+            K[rows, [col_of[keys[i]] for i in keep]] = -dg[rows] / h_A
+    for j in range(len(dofs.groups)):
+        dq = np.zeros(dofs.n)
+        dq[n_ind + j] = h_A
+        _, f = evaluate(dofs.apply(x0_A, dq))
+        calls += 1
+        K[:, n_ind + j] = -(dofs.force(f) - g0) / h_A
+        K[n_ind + j, :n_ind] = K[:n_ind, n_ind + j]          # its row: K is symmetric
+    return 0.5 * (K + K.T), calls
+
+
+@dataclass
+class NewtonOptions:
+    """colour_distance_A: twice the coupling range of the energy (see the module docstring; measured on the L = 5 nm
+    zigzag ribbon, tests/test_newton.py); h_A: the finite-difference displacement; memory: L-BFGS pairs on top of
+    K; max_iterations: per load step before the caller's fallback; refresh_iterations: a step that needed more
+    iterations marks K stale, the next step recomputes it at its start; max_move_A: the largest atom displacement
+    of one iteration (a trust cap; a grip step moves the atoms by at most a few hundredths of an Angstrom
+    beyond the predictor)."""
+
+    colour_distance_A: float = 9.0
+    h_A: float = 1e-3
+    memory: int = 8
+    max_iterations: int = 60
+    refresh_iterations: int = 15
+    max_move_A: float = 0.5
+
+
+class NewtonMinimiser:
+    """L-BFGS preconditioned by a finite-difference stiffness matrix kept across load steps.
+
+    ``evaluate(x_A) -> (energy eV, forces eV/A (n_atoms, 3) after the fixes)``; ``dofs``: the generalised
+    coordinates (fixed for the minimiser's life: the fixes of the load phase)."""
+
+    def __init__(self, evaluate, dofs: Dofs, options: NewtonOptions = NewtonOptions()):
+        self.evaluate = evaluate
+        self.dofs = dofs
+        self.options = options
+        self._factor = None            # Cholesky factor of K
+        self._pairs: list = []         # L-BFGS pairs (s, y, 1 / s.y), kept across solves until K is recomputed
+        self.stale = True
+        self.hessians = 0              # stiffness matrices computed
+        self.hessian_calls = 0         # force calls spent on them
+
+    def mark_stale(self) -> None:
+        self.stale = True
+        self._pairs = []
+
+    def _refresh(self, x: np.ndarray, f: np.ndarray) -> bool:
+        """K at x (forces f there); False if it is not positive definite (a fold: the caller falls back)."""
+        o = self.options
+        K, calls = fd_stiffness(self.evaluate, x, f, self.dofs, o.colour_distance_A, o.h_A)
+        self.hessians += 1
+        self.hessian_calls += calls
+        self.stale = False
+        self._pairs = []
+        try:
+            self._factor = cho_factor(K, lower=True, check_finite=False)
+        except LinAlgError:
+            self._factor = None
+            return False
+        return True
+
+    def solve(self, x_A: np.ndarray, converged, max_iterations: int | None = None):
+        """Minimise from x_A until ``converged(forces)``; returns (converged, iterations, energy, forces, x).
+
+        One BLAS thread: the matrices are small (a 900 x 900 Cholesky takes 20 ms on one core), and a threaded
+        BLAS beside LAMMPS and other jobs on a loaded machine took 100x longer (2.8 s)."""
+        with threadpool_limits(1, user_api="blas"):
+            return self._solve(x_A, converged, max_iterations)
+
+    def _solve(self, x_A, converged, max_iterations):
+        o = self.options
+        cap = o.max_iterations if max_iterations is None else min(o.max_iterations, max_iterations)
+        dofs = self.dofs
+        x = x_A
+        e, f = self.evaluate(x)
+        if converged(f):
+            return True, 0, e, f, x
+        if self.stale or self._factor is None:
+            if not self._refresh(x, f):
+                return False, 0, e, f, x
+        refreshed = self.hessians
+        g = dofs.force(f)
+        pairs = self._pairs
+        it = 0
+        while it < cap:
+            it += 1
+            p = self._direction(g, pairs)
+            gp = float(g @ p)
+            if not gp > 0:                       # not a descent direction: drop the pairs, use K alone
+                pairs = []
+                p = cho_solve(self._factor, g, check_finite=False)
+                gp = float(g @ p)
+            move = dofs.largest_move_A(p)
+            alpha = min(1.0, o.max_move_A / move) if move > 0 else 1.0
+            for _ in range(8):                   # backtracking on the energy (Armijo)
+                xt = dofs.apply(x, alpha * p)
+                et, ft = self.evaluate(xt)
+                if et <= e - 1e-4 * alpha * gp + 1e-8:
+                    break
+                alpha *= 0.3
+            else:
+                return False, it, e, f, x
+            gt = dofs.force(ft)
+            s, y = alpha * p, g - gt             # y: the change of the energy's gradient (-g)
+            sy = float(s @ y)
+            if sy > 1e-12 * float(s @ s):
+                pairs = (pairs + [(s, y, 1.0 / sy)])[-o.memory:]
+            x, e, f, g = xt, et, ft, gt
+            if converged(f):
+                if it > o.refresh_iterations:
+                    self.stale = True
+                self._pairs = pairs
+                return True, it, e, f, x
+            if it == 2 * o.refresh_iterations and self.hessians == refreshed:
+                # a K from an earlier step that no longer fits: recompute it here, once
+                if not self._refresh(x, f):
+                    return False, it, e, f, x
+                pairs = self._pairs
+        self.stale = True
+        return False, it, e, f, x
+
+    def _direction(self, g: np.ndarray, pairs) -> np.ndarray:
+        """L-BFGS two-loop recursion with K^-1 as the initial inverse Hessian: the step for the force g."""
+        q = g.copy()
+        a = []
+        for s, y, rho in reversed(pairs):
+            ai = rho * float(s @ q)
+            q -= ai * y
+            a.append(ai)
+        r = cho_solve(self._factor, q, check_finite=False)
+        for (s, y, rho), ai in zip(pairs, reversed(a)):
+            b = rho * float(y @ r)
+            r += (ai - b) * s
+        return r

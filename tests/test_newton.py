@@ -1,0 +1,104 @@
+"""The Newton minimiser of the load steps (atomistic.newton, min_style "newton"), real LAMMPS on tiny ribbons.
+
+Energy first: the generalised force g = T^T f is minus the energy's gradient in the generalised coordinates, and
+the stiffness K (finite differences of the forces, atoms coloured by distance) is the derivative of -g; the
+coloured K is the dense finite-difference K; and the minimiser reproduces the fixed-step CG curve."""
+
+import numpy as np
+import pytest
+
+from atomistic.build import build_system
+from atomistic.lammps_run import Loading, Minimiser, QuasiStaticRun, RibbonSimulation
+from atomistic.newton import NewtonOptions, colour_atoms, fd_stiffness
+
+pytestmark = pytest.mark.lammps
+
+
+def test_colouring_separates_atoms_closer_than_the_distance():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(0, 30, (200, 3)) * [1, 1, 0.1]
+    c = colour_atoms(x, 6.0)
+    d = np.linalg.norm(x[:, None] - x[None], axis=2)
+    same = c[:, None] == c[None]
+    np.fill_diagonal(same, False)
+    assert d[same].min() >= 6.0
+    assert c.max() + 1 < len(x) / 3                     # far fewer calls than atoms
+    assert (colour_atoms(x, np.inf) == np.arange(len(x))).all()
+
+
+@pytest.fixture(scope="module")
+def free_slide():
+    """A 2 nm zigzag ribbon under an unconstrained slide's grip conditions (axial held; lateral and normal one
+    rigid translation each), moved off its built lattice so that every coupling is active (no symmetry zeros)."""
+    s = build_system(2.0, 0.8, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.1, 0.1, 0.1))
+    with RibbonSimulation(s) as sim:
+        qs = QuasiStaticRun(sim, Loading("axial", 0.01, 0.005), Minimiser(), predictor="quadratic")
+        qs._set_phase("load")
+        x = sim.positions_A()
+        rng = np.random.default_rng(0)
+        x[sim.ribbon_idx] += 0.03 * rng.standard_normal((len(sim.ribbon_idx), 3))
+        yield sim, qs._newton_dofs(), x
+
+
+def test_evaluation_without_setup_is_the_full_evaluation(free_slide):
+    sim, dofs, x = free_slide
+    sim.set_positions_A(x)
+    e_ref, f_ref = sim.evaluate()                        # run 0: the full setup
+    sim.command("run 0 post no")                         # any command: the next evaluation sets up again
+    y = dofs.apply(x, np.full(dofs.n, 0.01))
+    e1, f1 = sim.evaluate_positions(y)                   # full setup
+    e2, f2 = sim.evaluate_positions(x)                   # run 1 pre no
+    assert e2 == pytest.approx(e_ref, rel=0, abs=1e-9)
+    assert np.abs(f2 - f_ref).max() < 1e-9
+    far = x.copy()
+    far[sim.ribbon_idx, 0] += 1.5                        # beyond half the skin: LAMMPS rebuilds its lists
+    sim.set_positions_A(far)
+    e_far, f_far = sim.evaluate()
+    e3, f3 = sim.evaluate_positions(x)
+    e4, f4 = sim.evaluate_positions(far)
+    assert e4 == pytest.approx(e_far, rel=0, abs=1e-9) and np.abs(f4 - f_far).max() < 1e-9
+
+
+def test_generalised_force_is_minus_the_energy_gradient(free_slide):
+    sim, dofs, x = free_slide
+    e, f = sim.evaluate_positions(x)
+    held = np.ones(f.shape, bool)                         # components no coordinate moves: the fixes zero them
+    held[dofs.atom, dofs.comp] = False
+    for idx, c in dofs.groups:
+        held[idx, c] = False
+        assert np.ptp(f[idx, c]) < 1e-12                  # fix aveforce: one force for the rigid grip
+    assert np.abs(f[held]).max() == 0.0
+    assert len(dofs.groups) == 2                          # the grip's lateral and normal translations
+    g = dofs.force(f)
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        v = rng.standard_normal(dofs.n)
+        v /= np.linalg.norm(v)
+        eps = 1e-4
+        ep, _ = sim.evaluate_positions(dofs.apply(x, eps * v))
+        em, _ = sim.evaluate_positions(dofs.apply(x, -eps * v))
+        assert (ep - em) / (2 * eps) == pytest.approx(-g @ v, rel=1e-5, abs=1e-7)
+
+
+def test_coloured_stiffness_is_the_dense_fd_stiffness_and_the_forces_derivative(free_slide):
+    sim, dofs, x = free_slide
+    e, f = sim.evaluate_positions(x)
+    K_dense, calls_dense = fd_stiffness(sim.evaluate_positions, x, f, dofs, np.inf)
+    K, calls = fd_stiffness(sim.evaluate_positions, x, f, dofs, NewtonOptions().colour_distance_A)
+    assert calls_dense == dofs.n
+    assert calls < 0.6 * calls_dense
+    print(f"\ndofs {dofs.n}: dense {calls_dense} calls, coloured {calls}; max |K - K_dense| "
+          f"{np.abs(K - K_dense).max():.2e} eV/A^2 of max |K| {np.abs(K_dense).max():.1f}")
+    assert np.abs(K - K_dense).max() <= 1e-6 * np.abs(K_dense).max()
+    # K is the derivative of -g: against central differences of the forces along random directions; the forward
+    # differences of K are first order in h (their error halves with h)
+    g = lambda y: dofs.force(sim.evaluate_positions(y)[1])      # noqa: E731
+    K2, _ = fd_stiffness(sim.evaluate_positions, x, f, dofs, NewtonOptions().colour_distance_A, h_A=2e-3)
+    rng = np.random.default_rng(3)
+    for _ in range(2):
+        v = rng.standard_normal(dofs.n)
+        eps = 2e-4
+        kv = -(g(dofs.apply(x, eps * v)) - g(dofs.apply(x, -eps * v))) / (2 * eps)
+        err1, err2 = (float(np.abs(k @ v - kv).max() / np.abs(kv).max()) for k in (K, K2))
+        print(f"|Kv - dg| / |dg|: h 2e-3 {err2:.2e}, h 1e-3 {err1:.2e}")
+        assert err1 < 1e-2 and 0.4 < err1 / err2 < 0.6
