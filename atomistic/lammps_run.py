@@ -987,6 +987,7 @@ class QuasiStaticRun:
             out["newton"] = {**asdict(next(iter(nw)).options if nw else NewtonOptions()),
                              "stiffness_matrices": sum(n.hessians for n in nw),
                              "stiffness_force_calls": sum(n.hessian_calls for n in nw),
+                             "shifted_stiffness_matrices": sum(n.shifts for n in nw),
                              "fallbacks": self._newton_fallbacks}
         return out
 

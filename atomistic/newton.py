@@ -181,25 +181,35 @@ class NewtonMinimiser:
         self.stale = True
         self.hessians = 0              # stiffness matrices computed
         self.hessian_calls = 0         # force calls spent on them
+        self.shifts = 0                # of them not positive definite (shifted)
 
     def mark_stale(self) -> None:
         self.stale = True
         self._pairs = []
 
     def _refresh(self, x: np.ndarray, f: np.ndarray) -> bool:
-        """K at x (forces f there); False if it is not positive definite (a fold: the caller falls back)."""
+        """K at x (forces f there), factorised.  Where K is not positive definite -- a start away from the
+        equilibrium, e.g. a predicted state of a partly detached peel, or a fold -- K + sigma I with the
+        smallest sigma = 1e-4, 1e-3, ... x max diag(K) that is: the steps stay descent directions and the line
+        search on the energy finds the minimum (a slip then shows as released energy, as with CG).  False if
+        none is (the caller falls back to CG)."""
         o = self.options
         K, calls = fd_stiffness(self.evaluate, x, f, self.dofs, o.colour_distance_A, o.h_A)
         self.hessians += 1
         self.hessian_calls += calls
         self.stale = False
         self._pairs = []
-        try:
-            self._factor = cho_factor(K, lower=True, check_finite=False)
-        except LinAlgError:
-            self._factor = None
-            return False
-        return True
+        scale = float(np.abs(np.diag(K)).max()) if len(K) else 1.0
+        for sigma in (0.0, *(scale * 10.0 ** k for k in range(-4, 1))):
+            try:
+                self._factor = cho_factor(K + sigma * np.eye(len(K)) if sigma else K, lower=True,
+                                          check_finite=False)
+                self.shifts += sigma > 0
+                return True
+            except LinAlgError:
+                continue
+        self._factor = None
+        return False
 
     def solve(self, x_A: np.ndarray, converged, max_iterations: int | None = None):
         """Minimise from x_A until ``converged(forces)``; returns (converged, iterations, energy, forces, x).
@@ -217,10 +227,9 @@ class NewtonMinimiser:
         e, f = self.evaluate(x)
         if converged(f):
             return True, 0, e, f, x
-        if self.stale or self._factor is None:
-            if not self._refresh(x, f):
-                return False, 0, e, f, x
-        refreshed = self.hessians
+        fresh = self.stale or self._factor is None      # K computed at this solve's start
+        if fresh and not self._refresh(x, f):
+            return False, 0, e, f, x
         g = dofs.force(f)
         pairs = self._pairs
         it = 0
@@ -253,11 +262,13 @@ class NewtonMinimiser:
                     self.stale = True
                 self._pairs = pairs
                 return True, it, e, f, x
-            if it == 2 * o.refresh_iterations and self.hessians == refreshed:
+            if it == 2 * o.refresh_iterations and not fresh:
                 # a K from an earlier step that no longer fits: recompute it here, once
+                fresh = True
                 if not self._refresh(x, f):
                     return False, it, e, f, x
                 pairs = self._pairs
+
         self.stale = True
         return False, it, e, f, x
 

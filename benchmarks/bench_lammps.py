@@ -14,13 +14,14 @@ run: the walls are only comparable under similar load.
 
     nice -n 5 python benchmarks/bench_lammps.py [--np 1] [--scenes zz_c,zz_u,ac_c,peel] [--end-nm 0.3]
                                                 [--peel-end-nm 1.0] [--ways old,new] [--out DIR] [--force-call-costs]
-                                                [--old-from DIR/bench_lammps.json]
+                                                [--rows-from DIR/bench_lammps.json ...]
 
 ``--end-nm`` / ``--peel-end-nm`` shorten the slides / the peel (a quick look); ``--ways old,new,ref`` adds the old
 way converged by the grip-force rule (tells the old way's own error from the new way's); ``--ways cgnew`` the new
 way's schedule with LAMMPS CG (the previous new way); ``--force-call-costs`` adds the cost of one force call with
-the trimmed and with a full periodic substrate for growing L; ``--old-from`` takes the old way's rows from an earlier
-run's JSON (same scenes and ends; the old way's code path is unchanged by the new way) instead of rerunning them.
+the trimmed and with a full periodic substrate for growing L; ``--rows-from`` takes the rows of the ways it holds
+from earlier runs' JSON (same scenes and ends) instead of rerunning them: the old way (~1 h at np = 1 on a loaded
+2-core machine) and the new way can run at different times, and the table and comparisons are printed from both.
 """
 
 from __future__ import annotations
@@ -187,7 +188,8 @@ def main() -> int:
     ap.add_argument("--peel-end-nm", type=float, default=None, help="end displacement of the peel, nm (scene: 1.0)")
     ap.add_argument("--out", default="/tmp/gnrvdw_bench_lammps")
     ap.add_argument("--force-call-costs", action="store_true")
-    ap.add_argument("--old-from", default=None, help="an earlier run's bench_lammps.json: its old-way rows")
+    ap.add_argument("--rows-from", action="append", default=[],
+                    help="an earlier run's bench_lammps.json: its rows are used instead of rerunning (repeatable)")
     args = ap.parse_args()
     out = Path(args.out)
     names = [n for n in args.scenes.split(",") if n]
@@ -209,22 +211,25 @@ def main() -> int:
                   f" periodic {p['substrate_atoms']} {p['force_call_ms']:.1f} ms")
             report["force_calls"] = report.get("force_calls", []) + [r]
     earlier = {}
-    if args.old_from:
-        prev = json.loads(Path(args.old_from).read_text())
-        earlier = {r["scene"]: r for r in prev["runs"] if r["way"] == "old"}
-        print(f"old way: the rows of {args.old_from} (np {prev['np']}, end_nm {prev['end_nm']})")
-        report["old_from"] = args.old_from
+    for src in args.rows_from:
+        prev = json.loads(Path(src).read_text())
+        for r in prev["runs"]:
+            earlier[(r["scene"], r["way"])] = r
+        print(f"rows of {src} (np {prev['np']}, end_nm {prev['end_nm']}): "
+              + ", ".join(sorted({f"{r['scene']} {r['way']}" for r in prev["runs"]})))
+    report["rows_from"] = args.rows_from
+    out.mkdir(parents=True, exist_ok=True)
     print("\n" + HEADER)
     for n in names:
         rows = {}
         for w in ways:
-            if w == "old" and n in earlier:
-                r = earlier[n]
-            else:
-                r = run_scene(n, w, out, args.np, args.peel_end_nm if n == "peel" else args.end_nm)
+            reused = (n, w) in earlier
+            r = earlier[(n, w)] if reused else run_scene(n, w, out, args.np,
+                                                          args.peel_end_nm if n == "peel" else args.end_nm)
             rows[w] = r
             report["runs"].append(r)
-            print(row_line(r) + ("  (earlier run)" if r is earlier.get(n) else ""), flush=True)
+            print(row_line(r) + ("  (earlier run)" if reused else ""), flush=True)
+            (out / "bench_lammps.json").write_text(json.dumps(report, indent=1, default=float) + "\n")
         for a in [w for w in ("new", "cgnew", "ref") if w in rows]:
             if "old" not in rows or "error" in rows["old"] or "error" in rows[a]:
                 continue
@@ -232,7 +237,6 @@ def main() -> int:
             report["comparisons"][f"{n} {a}"] = c
             print(comparison_line(n, f"{a} vs old", c), flush=True)
     print(f"\nload average at the end {os.getloadavg()}")
-    out.mkdir(parents=True, exist_ok=True)
     (out / "bench_lammps.json").write_text(json.dumps(report, indent=1, default=float) + "\n")
     print(f"-> {out / 'bench_lammps.json'}")
     return 0

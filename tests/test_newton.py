@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from atomistic.build import build_system
-from atomistic.lammps_run import Loading, Minimiser, QuasiStaticRun, RibbonSimulation
+from atomistic.lammps_run import AdaptiveSteps, Loading, Minimiser, QuasiStaticRun, RibbonSimulation
 from atomistic.newton import NewtonOptions, colour_atoms, fd_stiffness
 
 pytestmark = pytest.mark.lammps
@@ -102,3 +102,44 @@ def test_coloured_stiffness_is_the_dense_fd_stiffness_and_the_forces_derivative(
         err1, err2 = (float(np.abs(k @ v - kv).max() / np.abs(kv).max()) for k in (K, K2))
         print(f"|Kv - dg| / |dg|: h 2e-3 {err2:.2e}, h 1e-3 {err1:.2e}")
         assert err1 < 1e-2 and 0.4 < err1 / err2 < 0.6
+
+
+def _run(system, loading, minimiser, **kw):
+    with RibbonSimulation(system) as sim:
+        qs = QuasiStaticRun(sim, loading, minimiser, **kw)
+        res = [qs.relax()]
+        while not qs.finished:
+            res.append(qs.advance())
+        assert sim.force_calls == sum(r.force_calls for r in res)
+        return res, qs.describe()
+
+
+@pytest.mark.slow
+def test_newton_reproduces_the_fixed_step_cg_curve():
+    """The tiny constrained zigzag slide over its first force maximum (at ~0.07 nm; tests/test_atomistic_lammps.py):
+    fixed scene steps by LAMMPS CG with only the grip moved, against min_style "newton" from the quadratic
+    predictor with adaptive steps.  Both stop on the same rules (every atom's force <= ftol, the free atoms' net
+    axial force <= 0.002 nN: each grip force is within that of the equilibrium's) and relax the start to the
+    engine's start tolerance (at the plain ftol the relaxed start of CG sits 4e-4 eV off along the soft sliding
+    mode, Newton's converges past its tolerance: both curves then shift), so the curves agree within 2.5 x 0.002 nN
+    wherever both have a point, the maximum is at the same grid point, and Newton costs a fraction of the calls."""
+    s = build_system(2.2, 1.0, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.2, 0.3, 0.5))
+    step = 0.01
+    loading = Loading("axial", 0.08, step, lateral="fixed", normal="fixed")
+    fixed, _ = _run(s, loading, Minimiser(net_ftol_nN=0.002), predictor="none", start_ftol_eV_per_nm=0.001)
+    new, model = _run(s, loading, Minimiser(style="newton", net_ftol_nN=0.002), predictor="quadratic",
+                      adaptive=AdaptiveSteps(max_step_nm=0.04), start_ftol_eV_per_nm=0.001)
+    by_grid = {round(r.end_displacement_nm / step): r for r in fixed}
+    assert len(by_grid) == 9 and len(new) < len(fixed)
+    for r in new:
+        k = round(r.end_displacement_nm / step)
+        assert r.converged and r.fmax_free_eV_per_A <= Minimiser().ftol_eV_per_A
+        assert r.force_nN[0] == pytest.approx(by_grid[k].force_nN[0], abs=2.5 * 0.002)
+        assert r.energy_eV == pytest.approx(by_grid[k].energy_eV, abs=2e-4)
+    peak_fixed = max(fixed, key=lambda r: r.force_nN[0])
+    peak_new = max(new, key=lambda r: r.force_nN[0])
+    assert peak_new.end_displacement_nm == pytest.approx(peak_fixed.end_displacement_nm)
+    calls_fixed, calls_new = (sum(r.force_calls for r in rs) for rs in (fixed, new))
+    print(f"\nforce calls: fixed-step CG {calls_fixed}, newton {calls_new}; {model['newton']}")
+    assert calls_new < calls_fixed / 4
+    assert model["newton"]["stiffness_matrices"] >= 2 and model["newton"]["fallbacks"] == 0
