@@ -47,8 +47,8 @@ import numpy as np
 
 from .build import NM, System, write_lammps_data
 from .errors import AtomisticSetupError, LammpsRunError
-from .newton import Dofs, NewtonMinimiser, NewtonOptions
 from .lammps_loader import potential_file
+from .newton import Dofs, NewtonMinimiser, NewtonOptions
 from .session import INTRALAYER_POTENTIALS, LammpsSession, kc_pair_style
 
 EV_PER_A_IN_NN = 1.602176634          # 1 eV/Angstrom = 1.602 nN
@@ -56,9 +56,9 @@ COMPONENTS = ("axial", "lateral", "normal")    # the ribbon frame's x, y, z
 #: name -> (pair style with its arguments, default potential file, elements it has)
 INTRALAYER = {k: v[:3] for k, v in INTRALAYER_POTENTIALS.items()}
 MIN_STYLES = ("cg", "fire", "sd")
-#: "newton": the predicted steps are minimised by atomistic.newton (L-BFGS preconditioned by a finite-difference
-#: stiffness matrix, LAMMPS evaluating), everything else (relaxation, the plain start after a slip, a fallback) by
-#: LAMMPS CG
+#: "newton": the relaxation and the load steps are minimised by atomistic.newton (L-BFGS preconditioned by a
+#: finite-difference stiffness matrix, LAMMPS evaluating); the step right after a slip, the redo of a step that
+#: slipped and a step it cannot finish by LAMMPS CG (QuasiStaticRun._settle, _newton_minimise)
 STYLES = MIN_STYLES + ("newton",)
 LINE_SEARCHES = ("quadratic", "backtrack", "forcezero")
 PREDICTORS = ("none", "secant", "quadratic")     # polynomial order 0, 1, 2 through the last accepted states
@@ -169,7 +169,8 @@ class Minimiser:
     """Energy minimisation per load step: LAMMPS ``minimize 0 ftol maxiter maxeval`` with
     ``min_modify norm max`` (ftol bounds the largest per-atom force) and ``min_modify line``
     ``line_search``, etol = 0 so that only the force criterion stops it; if a line search stalls
-    above ftol, ``fallback`` (FIRE) continues.  A step is accepted when the largest force on a
+    above ftol, ``fallback`` (FIRE) continues.  style "newton": see :data:`STYLES` and :mod:`atomistic.newton`
+    (the same stopping rules).  A step is accepted when the largest force on a
     free ribbon atom is <= accept_factor * ftol; otherwise the run stops with LammpsRunError."""
 
     style: str = "cg"
@@ -668,9 +669,10 @@ class QuasiStaticRun:
         return Dofs(np.array(atoms, int), np.array(comps, int), groups)
 
     def _newton_minimise(self, step: int, x: np.ndarray, max_iterations: int | None):
-        """Minimise from positions x with the NewtonMinimiser; where it fails (a fold: the stiffness is not
-        positive definite, or no convergence within its iterations) LAMMPS CG continues from its best state,
-        unless the trial is capped (it is rejected then).  Returns _minimise's tuple."""
+        """Minimise from positions x with the phase's NewtonMinimiser; where it fails (no convergence within its
+        iterations, a line search that finds no decrease, a stiffness no shift makes positive definite) LAMMPS CG
+        continues from its best state, unless the trial is capped (it is rejected then).  Returns _minimise's
+        tuple."""
         m = self.minimiser
         if self.phase not in self._newtons:
             self._newtons[self.phase] = NewtonMinimiser(self.sim.evaluate_positions, self._newton_dofs(self.phase))

@@ -42,14 +42,17 @@ def free_slide():
 
 def test_evaluation_without_setup_is_the_full_evaluation(free_slide):
     sim, dofs, x = free_slide
+    grip = lambda: np.array([sim.lmp.extract_fix("gsum", 0, 1, i) for i in range(3)])   # noqa: E731
     sim.set_positions_A(x)
     e_ref, f_ref = sim.evaluate()                        # run 0: the full setup
+    grip_ref = grip()
     sim.command("run 0 post no")                         # any command: the next evaluation sets up again
     y = dofs.apply(x, np.full(dofs.n, 0.01))
     e1, f1 = sim.evaluate_positions(y)                   # full setup
     e2, f2 = sim.evaluate_positions(x)                   # run 1 pre no
     assert e2 == pytest.approx(e_ref, rel=0, abs=1e-9)
     assert np.abs(f2 - f_ref).max() < 1e-9
+    assert np.abs(grip() - grip_ref).max() < 1e-9       # the grip force the curve records (fix setforce's vector)
     far = x.copy()
     far[sim.ribbon_idx, 0] += 1.5                        # beyond half the skin: LAMMPS rebuilds its lists
     sim.set_positions_A(far)

@@ -25,7 +25,8 @@
                     superlubric -- not the scene the continuum model describes (the paper ignores edge effects)
   grip_nm           0.5      ribbon atoms within this of the pulled end form the grip
   spacing_nm        0.0      initial ribbon-substrate spacing; 0 = the KC minimum for these options
-  min_style         "cg" | "fire" | "sd";  min_fallback "fire" | "cg" | "sd" | "none"
+  min_style         "cg" | "fire" | "sd" | "newton" (atomistic.newton: L-BFGS preconditioned by a finite-difference
+                    stiffness, LAMMPS evaluating; CG after a slip);  min_fallback "fire" | "cg" | "sd" | "none"
   ftol_eV_per_nm    0.01     largest force left on any atom (LAMMPS ftol, norm max, etol = 0)
   max_iterations    20000;   max_evaluations 200000
   dump_every        1        ribbon dump frame every k load steps (dump.lammpstrj)
