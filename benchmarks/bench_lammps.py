@@ -16,6 +16,11 @@ run: the walls are only comparable under similar load.
                                                 [--peel-end-nm 1.0] [--ways old,new] [--out DIR] [--force-call-costs]
                                                 [--rows-from DIR/bench_lammps.json ...]
 
+Measured (2-core VM, np 1; the old way at load 1-8, the new way rerun at load 2.8; ``--rows-from`` of the two runs):
+force calls per curve old -> new zz_c 18068 -> 322, zz_u 33208 -> 430, ac_c 18894 -> 372, peel 37076 -> 876 (42-77x);
+wall 868 -> 6.2 s, 1629 -> 7.6 s, 368 -> 6.2 s, 515 -> 12.1 s (43-214x; 13-64x with the new way at load 6-7); peak
+-0.21 / +0.42 / -0.06 / -0.03 %; no slips either way; max |dF| 0.009 / 0.008 / 0.040 / 0.001 nN.
+
 ``--end-nm`` / ``--peel-end-nm`` shorten the slides / the peel (a quick look); ``--ways old,new,ref`` adds the old
 way converged by the grip-force rule (tells the old way's own error from the new way's); ``--ways cgnew`` the new
 way's schedule with LAMMPS CG (the previous new way); ``--force-call-costs`` adds the cost of one force call with
