@@ -683,7 +683,7 @@ class QuasiStaticRun:
             return (float(np.sqrt((f * f).sum(axis=1)).max()) <= m.ftol_eV_per_A
                     and (m.net_ftol_nN is None or self._net_free_force_nN(f) <= m.net_ftol_nN))
 
-        ok, iters, energy, f, xb = newton.solve(x, converged, max_iterations)
+        ok, iters, energy, f, xb = newton.solve(x, converged, max_iterations or m.max_iterations)
         if ok or max_iterations is not None:
             if not ok:
                 self.sim.set_positions_A(xb)

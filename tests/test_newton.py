@@ -146,3 +146,25 @@ def test_newton_reproduces_the_fixed_step_cg_curve():
     print(f"\nforce calls: fixed-step CG {calls_fixed}, newton {calls_new}; {model['newton']}")
     assert calls_new < calls_fixed / 4
     assert model["newton"]["stiffness_matrices"] >= 2 and model["newton"]["fallbacks"] == 0
+
+
+@pytest.mark.slow
+def test_newton_slips_where_fixed_step_cg_slips():
+    """A 1.2 nm ribbon lifted by its fully held grip (peel-fixed) comes off the substrate at 0.35 nm: a slip (the
+    energy released in the step).  Newton takes the steps before it and the slip step is then redone by CG from the
+    plain start (only the grip moved), as the fixed-step CG run takes every step: the slip is at the same grid point,
+    and every grip force agrees within 2.5 x the grip-force rule's 0.002 nN."""
+    s = build_system(1.2, 0.8, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.1, 0.1, 0.5))
+    step = 0.05
+    loading = Loading("normal", 0.4, step, prescribed=("axial", "lateral", "normal"))
+    fixed, _ = _run(s, loading, Minimiser(net_ftol_nN=0.002), predictor="none", start_ftol_eV_per_nm=0.001)
+    new, model = _run(s, loading, Minimiser(style="newton", net_ftol_nN=0.002), predictor="quadratic",
+                      adaptive=AdaptiveSteps(max_step_nm=0.2), start_ftol_eV_per_nm=0.001)
+    slips = [[r.end_displacement_nm for r in rs if r.slip] for rs in (fixed, new)]
+    assert slips[0] == pytest.approx([0.35]) and slips[1] == pytest.approx(slips[0])
+    by_grid = {round(r.end_displacement_nm / step): r for r in fixed}
+    for r in new:
+        assert r.force_nN[2] == pytest.approx(by_grid[round(r.end_displacement_nm / step)].force_nN[2], abs=2.5 * 0.002)
+    print(f"\nforce calls: fixed-step CG {sum(r.force_calls for r in fixed)}, newton {sum(r.force_calls for r in new)};"
+          f" {model['newton']}")
+    assert sum(r.force_calls for r in new) < sum(r.force_calls for r in fixed)
