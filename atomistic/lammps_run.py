@@ -184,8 +184,15 @@ class Minimiser:
     #: force on the free ribbon atoms along the controlled direction, the error of the curve's grip force,
     #: is <= this; None: the per-atom rule only
     net_ftol_nN: float | None = None
+    #: under style "newton", who takes the steps at a slip (the redo of a step that slipped and the step after):
+    #: "cg", LAMMPS CG from the plain start, as a fixed-step CG run takes them (the reference branch); "newton",
+    #: the Newton minimiser from the same plain start (CG only where it fails) -- on a long unconstrained ribbon
+    #: CG needs thousands of iterations to carry the slid ribbon into its new basin
+    slip_style: str = "cg"
 
     def __post_init__(self):
+        if self.slip_style not in ("cg", "newton"):
+            raise AtomisticSetupError(f"slip_min_style = {self.slip_style!r}: allowed 'cg', 'newton'")
         if self.style not in STYLES:
             raise AtomisticSetupError(f"min_style = {self.style!r}: allowed {', '.join(map(repr, STYLES))}")
         if self.fallback is not None and self.fallback not in MIN_STYLES:
@@ -842,13 +849,14 @@ class QuasiStaticRun:
         a step of it that slips is redone the same way."""
         d_nm = self.loading.displacement_nm(grid_k)
         pred = self._can_predict()
-        newton = self._use_newton and (pred or not self.prev.slip)
+        newton_slips = self._use_newton and self.minimiser.slip_style == "newton"
+        newton = self._use_newton and (pred or not self.prev.slip or newton_slips)
         res, x = self._trial(k, grid_k, d_nm, None, pred, newton)
-        if (pred or newton) and res.slip:
+        if (pred or newton) and res.slip and not (newton_slips and not pred):
             first = res
             if self.newton is not None:
                 self.newton.mark_stale()
-            res, x = self._trial(k, grid_k, d_nm, None, False)
+            res, x = self._trial(k, grid_k, d_nm, None, False, newton_slips)
             res.iterations += first.iterations
         res.force_calls = self.sim.force_calls - self._calls_mark
         return self._commit(res, x)
@@ -979,6 +987,7 @@ class QuasiStaticRun:
                "max_evaluations": m.max_evaluations, "accept_factor": m.accept_factor,
                "net_ftol_nN": m.net_ftol_nN,
                "predictor": self.predictor,
+               "slip_min_style": m.slip_style if m.style == "newton" else None,
                "adaptive_steps": None if ad is None else asdict(ad)}
         if m.style == "newton":
             nw = self._newtons.values()

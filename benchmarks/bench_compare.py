@@ -1,7 +1,8 @@
 """Continuum vs MD on a matrix of matched scenes (``gnrvdw compare`` for each), one table.
 
     python benchmarks/bench_compare.py [--out DIR] [--kc CC.KC-full,CH_taper.KC] [--lengths 5,20]
-                                       [--only NAME,...] [--np N] [--list]
+                                       [--only NAME,...] [--np N] [--list] [--step-nm H]
+                                       [--atomistic KEY=VALUE,...]
 
 The matrix: zigzag, armchair and 45-degree chiral ribbons x constrained (lateral and normal fixed) and
 unconstrained slides at each length; a 90-degree peel at L = 5 nm lifted 2 nm; a peel-fixed 5 nm ribbon.  The peels
@@ -9,6 +10,9 @@ run on the first KC file only (the issue's matrix: every scene on CC.KC-full, th
 Every run is kept under DIR (default ``bench_compare_out``); a rerun reuses finished runs, so the matrix can be
 built up over several sessions and the table printed at once.  Each row: each metric for both engines, the ratio
 (continuum / MD) and each engine's wall time; the goals are those of ``validation.compare.TOLERANCES``.
+``--step-nm`` sets the slides' load step (default 0.0125 nm; the MD's period and first slip are read to one step,
+so the period's 2 % goal needs 0.0025 nm); ``--atomistic`` adds [atomistic] keys to every scene, e.g.
+``--atomistic min_style=newton,adaptive_steps=true`` (values as TOML).
 """
 
 from __future__ import annotations
@@ -24,12 +28,12 @@ SLIDES = [("zigzag", None), ("armchair", None), ("chiral", 45.0)]
 SLIDE_END_NM = {"zigzag": 0.3, "armchair": 0.45, "chiral": 0.35}
 
 
-def scenes(kc_files: list[str], lengths: list[float]) -> dict[str, str]:
-    """name -> scene TOML text."""
+def scenes(kc_files: list[str], lengths: list[float], step_nm: float = 0.0125, atomistic: str = "") -> dict[str, str]:
+    """name -> scene TOML text; atomistic: extra [atomistic] lines."""
     out = {}
     for ki, kc in enumerate(kc_files):
         tag = kc.replace(".", "")
-        atom = f'[atomistic]\ninterlayer_file = "{kc}"\n'
+        atom = f'[atomistic]\ninterlayer_file = "{kc}"\n' + atomistic
         for L in lengths:
             for orient, angle in SLIDES:
                 for cons in ("constrained", "unconstrained"):
@@ -38,7 +42,7 @@ def scenes(kc_files: list[str], lengths: list[float]) -> dict[str, str]:
                     out[name] = (f'name = "{name}"\n[ribbon]\nlength_nm = {L!r}\nwidth_nm = 1.0\norientation = "{orient}"\n'
                                  + (f"chiral_angle_deg = {angle!r}\n" if angle is not None else "")
                                  + f'[loading]\nmode = "slide"\nend_displacement_nm = {SLIDE_END_NM[orient]!r}\n'
-                                 f'step_nm = 0.0125\n[constraints]\nlateral = "{fixed}"\nnormal = "{fixed}"\n' + atom)
+                                 f'step_nm = {step_nm!r}\n[constraints]\nlateral = "{fixed}"\nnormal = "{fixed}"\n' + atom)
         if ki == 0:
             out[f"{tag}_peel_L5"] = (f'name = "{tag}_peel_L5"\n[ribbon]\nlength_nm = 5.0\nwidth_nm = 1.0\n'
                                      'orientation = "zigzag"\n[loading]\nmode = "peel"\nend_displacement_nm = 2.0\n'
@@ -61,11 +65,17 @@ def main() -> int:
     ap.add_argument("--only", default="", help="comma-separated scene names (see --list)")
     ap.add_argument("--np", type=int, default=1)
     ap.add_argument("--list", action="store_true")
+    ap.add_argument("--step-nm", type=float, default=0.0125, help="the slides' load step, nm")
+    ap.add_argument("--atomistic", default="", help="extra [atomistic] KEY=VALUE pairs, comma-separated (TOML values)")
     args = ap.parse_args()
+    if any("=" not in kv for kv in args.atomistic.split(",") if kv.strip()):
+        ap.error(f"--atomistic {args.atomistic!r}: expected KEY=VALUE pairs separated by commas")
+    extra = "".join(f"{kv.split('=', 1)[0].strip()} = {kv.split('=', 1)[1].strip()}\n"
+                    for kv in args.atomistic.split(",") if kv.strip())
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from validation.compare import TOLERANCES, compare  # noqa: PLC0415
 
-    all_scenes = scenes(args.kc.split(","), [float(x) for x in args.lengths.split(",")])
+    all_scenes = scenes(args.kc.split(","), [float(x) for x in args.lengths.split(",")], args.step_nm, extra)
     names = [n for n in all_scenes if not args.only or n in args.only.split(",")]
     if args.list:
         print("\n".join(all_scenes))

@@ -27,6 +27,8 @@
   spacing_nm        0.0      initial ribbon-substrate spacing; 0 = the KC minimum for these options
   min_style         "cg" | "fire" | "sd" | "newton" (atomistic.newton: L-BFGS preconditioned by a finite-difference
                     stiffness, LAMMPS evaluating; CG after a slip);  min_fallback "fire" | "cg" | "sd" | "none"
+  slip_min_style    "cg" | "newton"   under min_style "newton", who takes the steps at a slip (the redo of a
+                    slipped step and the step after it, from the plain start): CG as a fixed-step run, or Newton
   ftol_eV_per_nm    0.01     largest force left on any atom (LAMMPS ftol, norm max, etol = 0)
   max_iterations    20000;   max_evaluations 200000
   dump_every        1        ribbon dump frame every k load steps (dump.lammpstrj)
@@ -73,7 +75,7 @@ DEFAULTS = {
     "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
     "cutoff_nm": 1.6, "substrate": "atoms", "dc_normals": True,
     "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
-    "min_style": "cg", "min_fallback": "fire", "ftol_eV_per_nm": 0.01,
+    "min_style": "cg", "min_fallback": "fire", "slip_min_style": "cg", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
     "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False,
@@ -81,7 +83,7 @@ DEFAULTS = {
     "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"), "substrate": ("atoms", "dc"),
-            "min_style": ("cg", "fire", "sd", "newton"), "min_fallback": ("fire", "cg", "sd", "none"),
+            "min_style": ("cg", "fire", "sd", "newton"), "slip_min_style": ("cg", "newton"), "min_fallback": ("fire", "cg", "sd", "none"),
             "line_search": ("quadratic", "backtrack", "forcezero"), "predictor": ("none", "secant", "quadratic")}
 _INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
 _INTS_ZERO_OK = ("start_steps",)
@@ -133,7 +135,8 @@ def _minimiser(opts: dict) -> Minimiser:
     fb = None if opts["min_fallback"] == "none" else opts["min_fallback"]
     return Minimiser(style=opts["min_style"], ftol_eV_per_nm=opts["ftol_eV_per_nm"],
                      max_iterations=opts["max_iterations"], max_evaluations=opts["max_evaluations"], fallback=fb,
-                     line_search=opts["line_search"], net_ftol_nN=opts["net_ftol_nN"] or None)
+                     line_search=opts["line_search"], net_ftol_nN=opts["net_ftol_nN"] or None,
+                     slip_style=opts["slip_min_style"])
 
 
 def _adaptive(opts: dict) -> AdaptiveSteps | None:
