@@ -1,32 +1,36 @@
-"""Speed of the plate model (continuum.plate): time per Newton iteration and per load step at three sheet
-sizes, the growth exponent with the node count, and the linear solvers measured for the choice.
+"""Speed of the plate model (continuum.plate): time per Newton iteration and per load step at several sheet
+sizes, the growth exponent with the node count, the linear solvers measured for the choice, and the whole
+b = L = 100 nm zigzag curve.
 
-    python benchmarks/bench_plate.py              # three sizes, medians of 3 (~3-6 min on 2 shared cores)
-    python benchmarks/bench_plate.py --quick      # one repetition
+    python benchmarks/bench_plate.py              # four sizes, medians of 3 (~5-10 min on 2 shared cores)
+    python benchmarks/bench_plate.py --quick      # one repetition, no solver table
     python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm)
 
-Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32 and
-100 nm, i.e. ~1e2, 1e3 and 1e4 nm^2 of sheet.  One Newton iteration = energy + gradient + sparse Hessian
-assembly, the factorisation (the stability test) and the solve.  One load step = the solver's ``step`` at a
-requested increment a/8 = 0.0175 nm from the loaded state at 0.035 nm (before any slip).
+Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32, 56
+and 100 nm, i.e. ~1e2, 1e3, 3e3 and 1e4 nm^2 of sheet.  One load step = the solver's ``step`` at a requested
+increment a/8 = 0.0175 nm from the loaded state at 0.035 nm (before any slip); one Newton iteration = that
+step's time over its iterations (energy + gradient + sparse Hessian assembly, the linear algebra, the line
+search; the acceptance's stability test included).  Two algebras on the same states:
 
-Solvers compared on the middle size's Hessian (SPD): SuperLU in symmetric mode with the minimum-degree
-ordering on H + H^T (chosen), SuperLU with COLAMD, banded Cholesky on the natural (width-fastest) ordering
-(LAPACK pbtrf, the rod's solver), and CG with an incomplete-LU preconditioner (spilu) to 1e-8.  CHOLMOD
-(scikit-sparse) and PARDISO (pypardiso) are not installable on this machine (no SuiteSparse headers, no
-MKL wheel for it); pyamg would give O(N) solves but no inertia (stability) test.
+* ``reuse`` (the path following's, :class:`continuum.plate.linalg.ReusedFactorIterates`): the Newton solves are
+  CG preconditioned by the last factorisation kept, the factorisation (LDL^T inertia) only at acceptance or
+  when CG stalls;
+* ``factorise`` (the previous one): every iterate is factorised (SuperLU, symmetric mode, minimum degree).
+
+Every timing is printed with the machine's load average (os.getloadavg, 1 min) and its CPU time
+(time.process_time, less sensitive to the other jobs on a shared machine).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import warnings
 import os
 import platform
 import statistics
 import sys
 import time
+import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -37,18 +41,30 @@ import scipy.sparse as sp  # noqa: E402
 import scipy.sparse.linalg as spla  # noqa: E402
 
 from continuum.plate import SparseAlgebra, build, solver_options  # noqa: E402
+from continuum.plate import linalg  # noqa: E402
 from continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
 
-SIZES = (10.0, 32.0, 100.0)
+SIZES = (10.0, 32.0, 56.0, 100.0)
+
+#: the previous algebra: the rod's FactorEveryIterate on the sparse matrices (no ``iterates`` of its own)
+Factorise = type("Factorise", (SparseAlgebra,), {"iterates": None})
 
 
-def median_time(fn, reps):
-    ts = []
+def load() -> str:
+    return f"load {os.getloadavg()[0]:.1f}"
+
+
+def timed(fn, reps, before=None):
+    """Median wall and CPU time of fn() over reps runs (``before()`` untimed before each); the last result."""
+    walls, cpus = [], []
     for _ in range(reps):
-        t = time.perf_counter()
+        if before:
+            before()
+        w, c = time.perf_counter(), time.process_time()
         out = fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts), out
+        walls.append(time.perf_counter() - w)
+        cpus.append(time.process_time() - c)
+    return statistics.median(walls), statistics.median(cpus), out
 
 
 def setup(L):
@@ -61,10 +77,10 @@ def setup(L):
     return model, path, opts, st
 
 
-def newton_iteration(model, q, end):
-    E, g, H, r = model.evaluate(q, end)
-    lu = SparseAlgebra.factor(H)
-    return lu.solve(g)
+def fit(n, y):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return float(np.polyfit(np.log(n), np.log(y), 1)[0])
 
 
 def solvers(H, reps):
@@ -72,74 +88,123 @@ def solvers(H, reps):
     A = sp.csc_matrix(H)
     b = np.ones(A.shape[0])
     for spec in ("MMD_AT_PLUS_A", "COLAMD"):
-        t, lu = median_time(lambda: spla.splu(A, permc_spec=spec, diag_pivot_thresh=0.0,
-                                              options=dict(SymmetricMode=True)), reps)
-        out[f"SuperLU {spec}"] = (t, f"L+U nnz {lu.L.nnz + lu.U.nnz}")
-    # banded Cholesky on the natural ordering
+        t, c, lu = timed(lambda: spla.splu(A, permc_spec=spec, diag_pivot_thresh=0.0,
+                                           options=dict(SymmetricMode=True)), reps)
+        out[f"SuperLU {spec}"] = (t, c, f"L+U nnz {lu.L.nnz + lu.U.nnz}")
+    lu = SparseAlgebra.factor(H)
+    t, c, _ = timed(lambda: lu.solve(b), reps)
+    out["SuperLU solve"] = (t, c, "one solve with the factors")
     Hc = sp.coo_matrix(sp.triu(H))
     bw = int((Hc.col - Hc.row).max())
     ab = np.zeros((bw + 1, H.shape[0]))
     ab[bw + Hc.row - Hc.col, Hc.col] = Hc.data
-    t, _ = median_time(lambda: sla.cholesky_banded(ab, lower=False, check_finite=False), reps)
-    out["banded Cholesky"] = (t, f"half-bandwidth {bw}")
-    t, _ = median_time(lambda: _cg(A, b), reps)
-    out["CG + spilu"] = (t, "to 1e-8, no inertia")
+    t, c, _ = timed(lambda: sla.cholesky_banded(ab, lower=False, check_finite=False), reps)
+    out["banded Cholesky"] = (t, c, f"half-bandwidth {bw}")
+
+    def cg_ilu():
+        ilu = spla.spilu(A, drop_tol=1e-4, fill_factor=10)
+        return spla.cg(A, b, M=spla.LinearOperator(A.shape, ilu.solve), rtol=1e-8, maxiter=2000)
+    t, c, _ = timed(cg_ilu, reps)
+    out["CG + spilu"] = (t, c, "to 1e-8, no inertia")
+    t, c, _ = timed(lambda: SparseAlgebra.lowest(H), 1)
+    out["lowest (Lanczos)"] = (t, c, "shift-invert, shift search included")
     return out
-
-
-def _cg(A, b):
-    ilu = spla.spilu(A, drop_tol=1e-4, fill_factor=10)
-    M = spla.LinearOperator(A.shape, ilu.solve)
-    return spla.cg(A, b, M=M, rtol=1e-8, maxiter=2000)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--full-curve", action="store_true")
+    ap.add_argument("--only-curve", action="store_true", help="just the whole b = L = 100 nm curve")
     ap.add_argument("--sizes", type=float, nargs="+", default=list(SIZES), help="L = b of the sheets (nm)")
     args = ap.parse_args(argv)
     reps = 1 if args.quick else 3
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
-    rows, Hs = [], []
-    for L in args.sizes:
+    warnings.simplefilter("ignore")  # LOBPCG's "not reaching the requested tolerance" (handled, see linalg)
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, {load()}")
+    if not args.only_curve:
+        sizes(args.sizes, reps, not args.quick)
+    if args.full_curve or args.only_curve:
+        full_curve()
+
+
+def sizes(Ls, reps, with_solvers):
+    rows, H_mid = [], None
+    for L in Ls:
         model, path, opts, st = setup(L)
         end = path.end(st.t + 0.0175)
-        t_it, _ = median_time(lambda: newton_iteration(model, st.q, end), reps)
-        t_ev, _ = median_time(lambda: model.evaluate(st.q, end), reps)
-        t_step, s1 = median_time(lambda: step(model, path, st, opts), reps)
-        Hs.append(model.evaluate(st.q, end)[2])
-        rows.append((L, model.n_nodes, model.n_dofs, t_ev, t_it, t_step, s1.iterations))
-        print(f"L = b = {L:5.0f} nm ({L * L:7.0f} nm^2): {model.n_nodes:6d} nodes, {model.n_dofs:6d} dofs; assembly "
-              f"{t_ev * 1e3:8.1f} ms, Newton iteration {t_it * 1e3:8.1f} ms, load step {t_step:7.2f} s "
-              f"({s1.iterations} iterations)", flush=True)
-    n = np.array([r[1] for r in rows], float)
-    warnings.simplefilter("ignore", np.exceptions.RankWarning)
-    for name, col in (("assembly", 3), ("Newton iteration", 4), ("load step", 5)):
-        y = np.array([r[col] for r in rows])
-        k = np.polyfit(np.log(n[1:]), np.log(y[1:]), 1)[0]
-        k0 = np.polyfit(np.log(n), np.log(y), 1)[0]
-        print(f"growth of the {name}: t ~ N^{k:.2f} between the two larger sizes (N^{k0:.2f} over all three; "
-              f"N log N would be N^{1 + 1 / math.log(n[-1]):.2f})")
-    H = Hs[min(1, len(Hs) - 1)]  # the middle size: the banded and CG solves of the largest take minutes here
-    print(f"linear solvers on the {H.shape[0]}-dof Hessian (median of {reps}):")
-    for name, (t, note) in solvers(H, reps).items():
-        print(f"  {name:18s} {t * 1e3:9.1f} ms  ({note})")
-    t, _ = median_time(lambda: SparseAlgebra.lowest(H), 1)
-    print(f"  lowest eigenpair (shift-invert Lanczos) {t * 1e3:.0f} ms")
-    if args.full_curve:
-        case = Case(100.0, 100.0, 0.0, "slide", 0.3)
-        model, path, _ = build(case, fields_for(case)[0])
-        opts = solver_options(0.0175)
-        t0 = time.perf_counter()
-        st = init_path(model, path, opts)
-        nst, nit = 1, st.iterations
-        while st.t < path.t_end - 1e-12:
-            st = step(model, path, st, opts)
-            nst += 1
-            nit += st.iterations
-        print(f"whole b = L = 100 nm zigzag curve 0 -> 0.3 nm: {time.perf_counter() - t0:.0f} s, {nst} steps, "
-              f"{nit} Newton iterations")
+        H0 = model.evaluate(st.q, end)[2]
+        if L == Ls[min(1, len(Ls) - 1)]:
+            H_mid = H0
+        t_ev, c_ev, _ = timed(lambda: model.evaluate(st.q, end), reps)
+        t_f, c_f, _ = timed(lambda: SparseAlgebra.factor(H0), reps)
+        row = dict(L=L, n=model.n_nodes, dofs=model.n_dofs, assembly=(t_ev, c_ev), factor=(t_f, c_f))
+        Hst = model.evaluate(st.q, path.end(st.t))[2]
+        for name, alg in (("reuse", SparseAlgebra), ("factorise", Factorise)):
+            model.algebra = alg
+            store = linalg._store(model)
+
+            def reset():  # the kept factorisation is the accepted state's, as in a run
+                store.pre, store.mode = SparseAlgebra.factor(Hst), None
+            c0 = linalg.stats(model)
+            t_s, c_s, s1 = timed(lambda: step(model, path, st, opts), reps, reset)
+            c1 = linalg.stats(model)
+            nf = (c1["factor"] - c0["factor"]) / reps
+            ncg = (c1["cg_iter"] - c0["cg_iter"]) / reps
+            row[name] = dict(step=(t_s, c_s), it=s1.iterations, factor=nf, cg=ncg)
+        model.algebra = SparseAlgebra
+        rows.append(row)
+        r, f = row["reuse"], row["factorise"]
+        print(f"L = b = {L:5.0f} nm ({L * L:6.0f} nm^2): {row['n']:6d} nodes, {row['dofs']:6d} dofs | assembly "
+              f"{t_ev * 1e3:7.1f} ms (cpu {c_ev * 1e3:7.1f}), factorisation {t_f * 1e3:7.1f} ms (cpu {c_f * 1e3:7.1f}) | "
+              f"{load()}", flush=True)
+        for name, d in (("reuse", r), ("factorise", f)):
+            it = max(d["it"], 1)
+            extra = f", {d['factor']:.0f} factorisations, {d['cg']:.0f} CG iterations" if name == "reuse" else ""
+            print(f"    {name:9s}: load step {d['step'][0]:7.3f} s (cpu {d['step'][1]:7.3f}), {d['it']} iterations "
+                  f"-> Newton iteration {d['step'][0] / it * 1e3:7.1f} ms (cpu {d['step'][1] / it * 1e3:7.1f}){extra}",
+                  flush=True)
+    n = np.array([r["n"] for r in rows], float)
+    if len(rows) >= 2:
+        nlogn = 1 + 1 / math.log(math.sqrt(n[0] * n[-1]))
+        print(f"growth t ~ N^k over {len(rows)} sizes ({int(n[0])}..{int(n[-1])} nodes; N log N would be "
+              f"k ~ {nlogn:.2f}):  [wall / cpu]")
+        series = [("assembly", [r["assembly"] for r in rows]), ("factorisation", [r["factor"] for r in rows])]
+        for name in ("reuse", "factorise"):
+            series.append((f"load step, {name}", [r[name]["step"] for r in rows]))
+            series.append((f"Newton iteration, {name}",
+                           [tuple(x / max(r[name]["it"], 1) for x in r[name]["step"]) for r in rows]))
+        for name, ys in series:
+            kw, kc = fit(n, [y[0] for y in ys]), fit(n, [y[1] for y in ys])
+            tail = ""
+            if len(rows) >= 3:
+                tail = f"   (largest three: {fit(n[-3:], [y[0] for y in ys[-3:]]):.2f} / " \
+                       f"{fit(n[-3:], [y[1] for y in ys[-3:]]):.2f})"
+            print(f"  {name:28s} k = {kw:.2f} / {kc:.2f}{tail}")
+    if with_solvers and H_mid is not None:
+        print(f"linear solvers on the {H_mid.shape[0]}-dof Hessian (median of 3; wall, cpu), {load()}:")
+        for name, (t, c, note) in solvers(H_mid, 3).items():
+            print(f"  {name:18s} {t * 1e3:9.1f} ms  cpu {c * 1e3:9.1f} ms  ({note})")
+
+
+def full_curve():
+    """The whole b = L = 100 nm zigzag curve, the scene examples/slide_plate_zigzag_b100.toml's path."""
+    case = Case(100.0, 100.0, 0.0, "slide", 0.3)
+    model, path, _ = build(case, fields_for(case)[0])
+    opts = solver_options(0.0175)
+    print(f"whole b = L = 100 nm zigzag curve 0 -> {path.t_end} nm ({model.n_nodes} nodes), start {load()}", flush=True)
+    w0, c0 = time.perf_counter(), time.process_time()
+    st = init_path(model, path, opts)
+    nst, nit, slips = 1, st.iterations, 0
+    while st.t < path.t_end - 1e-12:
+        st = step(model, path, st, opts)
+        nst += 1
+        nit += st.iterations
+        slips += st.slip
+        print(f"  t = {st.t:.5f} nm  force {st.reaction[0]:9.3f} eV/nm  {st.iterations:3d} iterations"
+              f"{'  slip' if st.slip else ''}  [{time.perf_counter() - w0:6.0f} s, {load()}]", flush=True)
+    print(f"whole curve: wall {time.perf_counter() - w0:.0f} s, cpu {time.process_time() - c0:.0f} s, {nst} steps, "
+          f"{nit} Newton iterations, {slips} slips, {linalg.stats(model)}, end {load()}")
 
 
 if __name__ == "__main__":

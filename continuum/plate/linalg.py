@@ -19,6 +19,8 @@
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -30,6 +32,12 @@ _OPTS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(Sym
 
 class SparseAlgebra:
     _last_shift = 0.0
+
+    @staticmethod
+    def iterates(model, factor):
+        """The iterate-level algebra of the path following (see :class:`ReusedFactorIterates`)."""
+        return ReusedFactorIterates(model, factor)
+
     @staticmethod
     def factor(H):
         try:
@@ -55,29 +63,238 @@ class SparseAlgebra:
     def solve_indefinite(H, g):
         return spla.spsolve(sp.csc_matrix(H), g)
 
-    @classmethod
-    def lowest(cls, H, tol: float = 1e-8):
+    @staticmethod
+    def lowest(H, tol: float = 1e-8):
+        lam, x, _ = _shift_invert_lowest(H, tol)
+        return lam, x
+
+
+def _shift_invert_lowest(H, tol: float = 1e-8):
+    """(lambda_min, unit eigenvector, the positive definite factorisation of H + s I it used)."""
+    n = H.shape[0]
+    scale = max(float(abs(H).max()), 1e-300)
+    # start from the last shift / 64 (consecutive iterates of a slip have similar spectra): each trial is a
+    # factorisation, ~1 s on a 100 x 100 nm sheet; the eigenpair itself does not depend on the start
+    s = max(1e-9 * scale, SparseAlgebra._last_shift / 64.0)
+    for _ in range(80):
+        lu = SparseAlgebra.factor(SparseAlgebra.shifted(H, s))
+        if lu is not None:
+            break
+        s *= 4.0
+    else:
+        raise SolverError("could not shift the Hessian to positive definite")
+    SparseAlgebra._last_shift = s
+    op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+    v0 = np.ones(n) + np.linspace(0.0, 0.5, n)  # deterministic start, as the rod's
+    try:
+        vals, vecs = spla.eigsh(H, k=1, sigma=-s, which="LM", OPinv=op, v0=v0, tol=tol, maxiter=2000)
+    except spla.ArpackNoConvergence as exc:  # pragma: no cover
+        if not len(exc.eigenvalues):
+            raise SolverError("lowest eigenpair: ARPACK did not converge") from None
+        vals, vecs = exc.eigenvalues, exc.eigenvectors
+    x = vecs[:, 0]
+    x /= np.linalg.norm(x)
+    return float(x @ (H @ x)), x, lu
+
+
+# ----------------------------------------------------------------------------- iterates reusing a factorisation
+
+#: a preconditioned CG that needs more iterations than this gives up and the iterate is factorised afresh
+CG_MAXITER = 12
+#: relative residual of a Newton solve: eta = min(ETA_MAX, ETA_G |g|) (|g| in eV/nm), at least CG_RTOL -- an
+#: inexact Newton with quadratic forcing (|H p + g| <= ETA_G |g|^2): it keeps Newton's quadratic convergence,
+#: and its last solve (|g| ~ 1e-3) is accurate to 1e-8 eV/nm, well below the stopping gradient
+CG_RTOL = 1e-10
+ETA_MAX = 1e-3
+ETA_G = 1e-2
+#: relative residual of a shifted (Levenberg-Marquardt) step away from a saddle: a descent direction suffices
+ETA_SHIFTED = 1e-2
+#: LOBPCG: residual |H x - theta x| / |H|_max of the lowest eigenpair, and its iteration limit
+EIG_RTOL = 1e-7
+EIG_MAXITER = 40
+
+_CACHE = weakref.WeakKeyDictionary()  # model -> _Store (the factorisation kept between iterates and steps)
+
+
+class _Store:
+    """What survives one iterate: the last factorisation (a preconditioner), the lowest mode, statistics."""
+
+    def __init__(self):
+        self.pre = None            # factorisation of H_c + s_c I (positive definite) of some earlier iterate
+        self.mode = None           # last lowest eigenvector (LOBPCG's warm start)
+        self.prev_unstable = False # the previous iterate was shown not positive definite
+        self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0)
+
+
+def stats(model) -> dict:
+    """Counters of the factorisations and iterative solves done for ``model`` (benchmarks)."""
+    return dict(_store(model).counts)
+
+
+def _store(model) -> _Store:
+    st = _CACHE.get(model)
+    if st is None:
+        st = _CACHE[model] = _Store()
+    return st
+
+
+def _pcg(A, b, M, rtol, maxiter):
+    """Preconditioned CG for A x = b from x = 0: (x, iterations, status) with status "ok", "maxiter" or
+    "negative" (a direction of non-positive curvature p.A p <= 0: A is not positive definite, for certain)."""
+    x = np.zeros_like(b)
+    r = b.copy()
+    bn = float(np.linalg.norm(b))
+    if bn == 0.0:
+        return x, 0, "ok"
+    z = M(r)
+    p = z.copy()
+    rz = float(r @ z)
+    for k in range(1, maxiter + 1):
+        Ap = A @ p
+        pAp = float(p @ Ap)
+        if not pAp > 0.0:
+            return None, k, "negative"
+        a = rz / pAp
+        x += a * p
+        r -= a * Ap
+        if np.linalg.norm(r) <= rtol * bn:
+            return x, k, "ok"
+        z = M(r)
+        rz, rz_old = float(r @ z), rz
+        p = z + (rz / rz_old) * p
+    return x, maxiter, "maxiter"
+
+
+class ReusedFactorIterates:
+    """:class:`continuum.ribbon.solver.FactorEveryIterate`'s interface, factorising only when needed.
+
+    * ``probably_stable()`` after a stable iterate: True without a test -- the Newton solve is a CG
+      preconditioned by the kept factorisation, and a direction of negative curvature in it proves the iterate
+      unstable (``newton`` -> None); after an unstable one: a negative Rayleigh quotient of LOBPCG's lowest
+      mode proves it unstable again, else the iterate is factorised (exact).
+    * ``stable()`` (acceptance: converged, or the Newton-decrement stop): exact, the LDL^T inertia.
+    * ``shifted_newton``: CG on H + sigma I with the kept factorisation; ``lowest``: LOBPCG with it.
+    Whenever CG needs more than CG_MAXITER iterations (the kept factorisation is too far from this iterate),
+    the iterate is factorised afresh and that factorisation kept.
+    """
+
+    def __init__(self, model, factor):
+        self.st = _store(model)
+        self.factor = factor
+        self.H = None
+        self.st.prev_unstable = False  # a minimisation starts from an accepted (stable) state or near one
+
+    def set(self, H):
+        if self.H is not None and self.H is not H:
+            self.st.prev_unstable = self.unstable
+        self.H = H
+        self.exact = None          # None: not factorised; False: not positive definite; else its factorisation
+        self.unstable = False      # proven not positive definite
+        self.eig = None            # (lambda, x) for this iterate
+        self.scale = max(float(abs(H).max()), 1e-300)
+
+    # -- exact test
+    def _factor(self):
+        if self.exact is None:
+            self.st.counts["factor"] += 1
+            f = self.factor(self.H)
+            self.exact = False if f is None else f
+            if f is not None:
+                self.st.pre = f
+            else:
+                self.unstable = True
+        return self.exact
+
+    def stable(self) -> bool:
+        if self.unstable:
+            return False
+        return self._factor() is not False
+
+    def probably_stable(self) -> bool:
+        if self.unstable:
+            return False
+        if self.exact is not None or self.st.pre is None:
+            return self.stable()
+        if self.st.prev_unstable:
+            lam, _ = self.lowest(exact_fallback=False)
+            if lam is not None and lam < 0.0:
+                return False   # a negative Rayleigh quotient: unstable for certain
+            return self.stable()
+        return True
+
+    # -- solves
+    def _precond(self):
+        pre = self.st.pre
+        return lambda r: pre.solve(r)
+
+    def _cg(self, A, b, rtol):
+        c = self.st.counts
+        x, k, status = _pcg(A, b, self._precond(), rtol, CG_MAXITER)
+        c["cg"] += 1
+        c["cg_iter"] += k
+        return x, status
+
+    def newton(self, g):
+        if self.exact is None and self.st.pre is not None:
+            gn = float(np.linalg.norm(g))
+            x, status = self._cg(self.H, -np.asarray(g, float), max(CG_RTOL, min(ETA_MAX, ETA_G * gn)))
+            if status == "ok":
+                return x
+            if status == "negative":
+                self.unstable = True
+                return None
+        f = self._factor()
+        if f is False:
+            return None
+        return -f.solve(np.asarray(g, float))
+
+    def shifted_newton(self, sigma, g):
+        Hs = SparseAlgebra.shifted(self.H, sigma)
+        if self.st.pre is not None:
+            x, status = self._cg(Hs, -np.asarray(g, float), ETA_SHIFTED)
+            if status == "ok":
+                return x
+        for s in (sigma, 11 * sigma):  # as the rod's: a second, larger shift if the first does not factor
+            self.st.counts["factor"] += 1
+            f = SparseAlgebra.factor(SparseAlgebra.shifted(self.H, s))
+            if f is not None:
+                self.st.pre = f
+                return -f.solve(np.asarray(g, float))
+        raise SolverError("the shifted Hessian does not factor")
+
+    # -- lowest mode
+    def lowest(self, exact_fallback: bool = True):
+        if self.eig is not None:
+            return self.eig
+        st = self.st
+        H = self.H
         n = H.shape[0]
-        scale = max(float(abs(H).max()), 1e-300)
-        # start from the last shift / 64 (consecutive iterates of a slip have similar spectra): each trial is a
-        # factorisation, ~1 s on a 100 x 100 nm sheet; the eigenpair itself does not depend on the start
-        s = max(1e-9 * scale, cls._last_shift / 64.0)
-        for _ in range(80):
-            lu = cls.factor(cls.shifted(H, s))
-            if lu is not None:
-                break
-            s *= 4.0
-        else:
-            raise SolverError("could not shift the Hessian to positive definite")
-        SparseAlgebra._last_shift = s
-        op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-        v0 = np.ones(n) + np.linspace(0.0, 0.5, n)  # deterministic start, as the rod's
-        try:
-            vals, vecs = spla.eigsh(H, k=1, sigma=-s, which="LM", OPinv=op, v0=v0, tol=tol, maxiter=2000)
-        except spla.ArpackNoConvergence as exc:  # pragma: no cover
-            if not len(exc.eigenvalues):
-                raise SolverError("lowest eigenpair: ARPACK did not converge") from None
-            vals, vecs = exc.eigenvalues, exc.eigenvectors
-        x = vecs[:, 0]
-        x /= np.linalg.norm(x)
-        return float(x @ (H @ x)), x
+        if st.pre is not None:
+            X = st.mode if st.mode is not None else np.ones(n) + np.linspace(0.0, 0.5, n)
+            st.counts["lobpcg"] += 1
+            try:
+                vals, vecs, hist = spla.lobpcg(H, X.reshape(n, 1), M=spla.LinearOperator((n, n), self._precond()),
+                                               tol=EIG_RTOL * self.scale, maxiter=EIG_MAXITER, largest=False,
+                                               retResidualNormsHistory=True)
+                st.counts["lobpcg_iter"] += len(hist)
+                x = vecs[:, 0] / np.linalg.norm(vecs[:, 0])
+                lam = float(x @ (H @ x))
+                res = float(np.linalg.norm(H @ x - lam * x))
+            except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - LOBPCG's own breakdowns
+                lam, res = None, np.inf
+            # accepted if converged, and not contradicting a proof of instability (a non-lowest pair)
+            if lam is not None and res <= 10 * EIG_RTOL * self.scale and (lam < 0.0 or not self.unstable):
+                if lam < 0.0:
+                    self.unstable = True
+                self.eig = (lam, x)
+                st.mode = x
+                return self.eig
+        if not exact_fallback:
+            return None, None
+        st.counts["lanczos"] += 1
+        lam, x, st.pre = _shift_invert_lowest(H)
+        if lam < 0.0:
+            self.unstable = True
+        self.eig = (lam, x)
+        st.mode = x
+        return self.eig

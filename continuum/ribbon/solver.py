@@ -265,8 +265,49 @@ class BandedAlgebra:
         return _solve_indefinite(H, g)
 
 
+class FactorEveryIterate:
+    """The iterate-level algebra :func:`minimize` runs on: here every iterate is factorised (the rod's).
+
+    ``set(H)`` takes a new iterate's Hessian; ``stable()`` is the exact stability test (H positive definite);
+    ``probably_stable()`` decides between a Newton and a negative-curvature step and may be cheaper than exact
+    (it is exact here); ``newton(g)`` -> -H^-1 g, or None when the solve found H not positive definite after
+    all; ``lowest()`` -> (lambda_min, unit eigenvector); ``shifted_newton(sigma, g)`` -> -(H + sigma I)^-1 g for
+    sigma > -lambda_min.  An algebra with an ``iterates(model, factor)`` method supplies its own (the plate's
+    reuses factorisations across iterates, :mod:`continuum.plate.linalg`).
+    """
+
+    def __init__(self, alg, factor):
+        self.alg, self.factor = alg, factor
+
+    def set(self, H):
+        self.H, self.f = H, self.factor(H)
+
+    def stable(self) -> bool:
+        return self.f is not None
+
+    probably_stable = stable
+
+    def newton(self, g):
+        return -self.alg.solve(self.f, g)
+
+    def lowest(self):
+        return self.alg.lowest(self.H)
+
+    def shifted_newton(self, sigma, g):
+        alg = self.alg
+        c2 = alg.factor(alg.shifted(self.H, sigma))
+        if c2 is None:
+            c2 = alg.factor(alg.shifted(self.H, 11 * sigma))
+        return -alg.solve(c2, g)
+
+
 def _alg(model):
     return getattr(model, "algebra", BandedAlgebra)
+
+
+def _iterates(model, alg, factor):
+    make = getattr(alg, "iterates", None)
+    return make(model, factor) if make is not None else FactorEveryIterate(alg, factor)
 
 
 def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOptions,
@@ -283,12 +324,13 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
     c = _corrugation_scale(model)
     gtol, gtol_loose, etol = opts.gtol * max(c, 1e-3), opts.gtol_loose * c, opts.etol_eV * c * c
     factor = _neutral_factor(alg) if _flat_landscape(model) else alg.factor
+    its = _iterates(model, alg, factor)
     E, g, Hb, reac = model.evaluate(q, end)
     for it in range(maxit + 1):
         gmax = np.abs(g).max() if g.size else 0.0
-        chol = factor(Hb)
+        its.set(Hb)
         if gmax < gtol:
-            if chol is not None:
+            if its.stable():
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
             if not opts.negative_curvature:
                 # the "plain Newton" of the issue (for comparison only): stop on the saddle
@@ -296,33 +338,31 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
             # a saddle: leave it along the negative-curvature eigenvector
             if abort_on_saddle:
                 return MinResult(q, E, _grip(reac, pres), False, it, left, True, aborted=True)
-            lam, d = alg.lowest(Hb)
+            lam, d = its.lowest()
             d = d * side(d)
             q, E, g, Hb, reac = _escape(model, q, E, end, d, lam, opts)
             left += 1
             continue
         if it == maxit:
             break
-        if chol is not None:
-            p = -alg.solve(chol, g)
-            # Newton decrement: the energy the local quadratic model can still release.  A gliding strain
-            # soliton in a long ribbon sits on an almost flat landscape (forces ~1e-5 eV/nm, energy
-            # differences ~1e-9 eV): such a point is an equilibrium to within etol and we stop there.
-            if -0.5 * float(g @ p) < etol and gmax < gtol_loose:
+        p = its.newton(g) if its.probably_stable() else None
+        # Newton decrement: the energy the local quadratic model can still release.  A gliding strain
+        # soliton in a long ribbon sits on an almost flat landscape (forces ~1e-5 eV/nm, energy
+        # differences ~1e-9 eV): such a point is an equilibrium to within etol and we stop there.
+        if p is not None and -0.5 * float(g @ p) < etol and gmax < gtol_loose:
+            if its.stable():
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
-        elif not opts.negative_curvature:
+            p = None  # a cheaper-than-exact stability guess was wrong (the plate's; never the rod's)
+        if p is None and not opts.negative_curvature:
             p = -alg.solve_indefinite(Hb, g)  # plain Newton: heads for the nearest critical point, saddle or not
-        else:
-            lam, d = alg.lowest(Hb)
-            if abort_on_saddle and opts.negative_curvature:
+        elif p is None:
+            if abort_on_saddle:
                 return MinResult(q, E, _grip(reac, pres), False, it, left, False, aborted=True)
+            lam, d = its.lowest()
             sigma = -lam * 1.5 + 1e-8 + 1e-3 * abs(lam)
-            c2 = alg.factor(alg.shifted(Hb, sigma))
-            if c2 is None:
-                c2 = alg.factor(alg.shifted(Hb, 11 * sigma))
-            p = -alg.solve(c2, g)
+            p = its.shifted_newton(sigma, g)
             gd = float(g @ d)
-            if abs(gd) <= 1e-6 * np.linalg.norm(g) and opts.negative_curvature:
+            if abs(gd) <= 1e-6 * np.linalg.norm(g):
                 # no gradient along the unstable mode: add it, on the documented side
                 p = p + d * side(d) * (0.01 / max(np.abs(d).max(), 1e-300))
         pm = np.abs(p).max()
@@ -347,14 +387,16 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
             alpha *= 0.5
         else:
             # no decrease possible along p: at round-off level; accept the point as converged if gradient is small
-            if gmax < 1e3 * opts.gtol and chol is not None:
+            if gmax < 1e3 * opts.gtol and its.stable():
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
             raise SolverError(f"line search failed (|g| = {gmax:.3g} eV/nm)")
         if _DEBUG:
-            print(f"  it {it} E {E:.9f} gmax {gmax:.3g} chol {chol is not None} pmax {np.abs(p).max():.3g} alpha {alpha:.3g}")
+            print(f"  it {it} E {E:.9f} gmax {gmax:.3g} pmax {np.abs(p).max():.3g} alpha {alpha:.3g}")
         q = qn
         E, g, Hb, reac = full if full is not None else model.evaluate(q, end)
-    return MinResult(q, E, _grip(reac, pres), factor(Hb) is not None, maxit, left, False, aborted=True)
+    # an aborted minimisation is never accepted (step retries it or fails): a guess is enough for its flag
+    its.set(Hb)
+    return MinResult(q, E, _grip(reac, pres), its.probably_stable(), maxit, left, False, aborted=True)
 
 
 def _flat_landscape(model) -> bool:
