@@ -99,8 +99,11 @@ def _shift_invert_lowest(H, tol: float = 1e-8):
 
 # ----------------------------------------------------------------------------- iterates reusing a factorisation
 
-#: a preconditioned CG that needs more iterations than this gives up and the iterate is factorised afresh
+#: a preconditioned CG that needs more iterations than this gives up and the iterate is factorised afresh;
+#: after a CG of more than CG_REFACTOR iterations the next iterate is factorised without trying CG (in a slip the
+#: Hessian drifts fast: CG takes ~6, 9, then 12+ iterations on the same factorisation)
 CG_MAXITER = 12
+CG_REFACTOR = 8
 #: relative residual of a Newton solve: eta = min(ETA_MAX, ETA_G |g|) (|g| in eV/nm), at least CG_RTOL -- an
 #: inexact Newton with quadratic forcing (|H p + g| <= ETA_G |g|^2): it keeps Newton's quadratic convergence,
 #: and its last solve (|g| ~ 1e-3) is accurate to 1e-8 eV/nm, well below the stopping gradient
@@ -123,6 +126,7 @@ class _Store:
         self.pre = None            # factorisation of H_c + s_c I (positive definite) of some earlier iterate
         self.mode = None           # last lowest eigenvector (LOBPCG's warm start)
         self.prev_unstable = False # the previous iterate was shown not positive definite
+        self.last_cg = 0           # iterations of the last CG on the kept factorisation
         self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0)
 
 
@@ -138,29 +142,35 @@ def _store(model) -> _Store:
     return st
 
 
+def _dot(a, b) -> float:
+    # not BLAS's ddot: a threaded OpenBLAS level-1 call on a loaded 2-core machine waits for its second thread
+    # (3 ms instead of 15 us for 33k entries, measured), and CG makes three of them per iteration
+    return float(np.einsum("i,i->", a, b))
+
+
 def _pcg(A, b, M, rtol, maxiter):
     """Preconditioned CG for A x = b from x = 0: (x, iterations, status) with status "ok", "maxiter" or
     "negative" (a direction of non-positive curvature p.A p <= 0: A is not positive definite, for certain)."""
     x = np.zeros_like(b)
     r = b.copy()
-    bn = float(np.linalg.norm(b))
-    if bn == 0.0:
+    tol2 = rtol * rtol * _dot(b, b)
+    if tol2 == 0.0:
         return x, 0, "ok"
     z = M(r)
     p = z.copy()
-    rz = float(r @ z)
+    rz = _dot(r, z)
     for k in range(1, maxiter + 1):
         Ap = A @ p
-        pAp = float(p @ Ap)
+        pAp = _dot(p, Ap)
         if not pAp > 0.0:
             return None, k, "negative"
         a = rz / pAp
         x += a * p
         r -= a * Ap
-        if np.linalg.norm(r) <= rtol * bn:
+        if _dot(r, r) <= tol2:
             return x, k, "ok"
         z = M(r)
-        rz, rz_old = float(r @ z), rz
+        rz, rz_old = _dot(r, z), rz
         p = z + (rz / rz_old) * p
     return x, maxiter, "maxiter"
 
@@ -200,7 +210,7 @@ class ReusedFactorIterates:
             f = self.factor(self.H)
             self.exact = False if f is None else f
             if f is not None:
-                self.st.pre = f
+                self.st.pre, self.st.last_cg = f, 0
             else:
                 self.unstable = True
         return self.exact
@@ -232,11 +242,15 @@ class ReusedFactorIterates:
         x, k, status = _pcg(A, b, self._precond(), rtol, CG_MAXITER)
         c["cg"] += 1
         c["cg_iter"] += k
+        self.st.last_cg = k
         return x, status
 
+    def _reuse(self) -> bool:
+        return self.st.pre is not None and self.st.last_cg <= CG_REFACTOR
+
     def newton(self, g):
-        if self.exact is None and self.st.pre is not None:
-            gn = float(np.linalg.norm(g))
+        if self.exact is None and self._reuse():
+            gn = _dot(g, g) ** 0.5
             x, status = self._cg(self.H, -np.asarray(g, float), max(CG_RTOL, min(ETA_MAX, ETA_G * gn)))
             if status == "ok":
                 return x
@@ -250,7 +264,7 @@ class ReusedFactorIterates:
 
     def shifted_newton(self, sigma, g):
         Hs = SparseAlgebra.shifted(self.H, sigma)
-        if self.st.pre is not None:
+        if self._reuse():
             x, status = self._cg(Hs, -np.asarray(g, float), ETA_SHIFTED)
             if status == "ok":
                 return x
@@ -258,7 +272,7 @@ class ReusedFactorIterates:
             self.st.counts["factor"] += 1
             f = SparseAlgebra.factor(SparseAlgebra.shifted(self.H, s))
             if f is not None:
-                self.st.pre = f
+                self.st.pre, self.st.last_cg = f, 0
                 return -f.solve(np.asarray(g, float))
         raise SolverError("the shifted Hessian does not factor")
 
@@ -293,6 +307,7 @@ class ReusedFactorIterates:
             return None, None
         st.counts["lanczos"] += 1
         lam, x, st.pre = _shift_invert_lowest(H)
+        st.last_cg = 0
         if lam < 0.0:
             self.unstable = True
         self.eig = (lam, x)
