@@ -19,6 +19,7 @@
 
 from __future__ import annotations
 
+import warnings
 import weakref
 
 import numpy as np
@@ -284,12 +285,20 @@ class ReusedFactorIterates:
         H = self.H
         n = H.shape[0]
         if st.pre is not None:
-            X = st.mode if st.mode is not None else np.ones(n) + np.linspace(0.0, 0.5, n)
+            # warm start: the last lowest mode, plus a tenth of the rod's deterministic start vector, which has
+            # components of every symmetry class (the last mode alone would keep LOBPCG in its class: on the
+            # symmetric path of an armchair slide the unstable mode is the antisymmetric one)
+            X = np.ones(n) + np.linspace(0.0, 0.5, n)
+            X /= np.linalg.norm(X)
+            if st.mode is not None:
+                X = st.mode + 0.1 * X
             st.counts["lobpcg"] += 1
             try:
-                vals, vecs, hist = spla.lobpcg(H, X.reshape(n, 1), M=spla.LinearOperator((n, n), self._precond()),
-                                               tol=EIG_RTOL * self.scale, maxiter=EIG_MAXITER, largest=False,
-                                               retResidualNormsHistory=True)
+                with warnings.catch_warnings():  # "not reaching the requested tolerance": checked below
+                    warnings.simplefilter("ignore")
+                    vals, vecs, hist = spla.lobpcg(H, X.reshape(n, 1), M=spla.LinearOperator((n, n), self._precond()),
+                                                   tol=EIG_RTOL * self.scale, maxiter=EIG_MAXITER, largest=False,
+                                                   retResidualNormsHistory=True)
                 st.counts["lobpcg_iter"] += len(hist)
                 x = vecs[:, 0] / np.linalg.norm(vecs[:, 0])
                 lam = float(x @ (H @ x))
