@@ -1,4 +1,5 @@
-"""Sparse linear algebra for the path following: factorisation as the stability test, lowest eigenpair.
+"""Sparse linear algebra for the path following: factorisation as the stability test, lowest eigenpair, and
+the iterate-level algebra that reuses one factorisation over many Newton iterations.
 
 ``SparseAlgebra`` has the interface of :class:`continuum.ribbon.solver.BandedAlgebra`, so the rod's
 :func:`~continuum.ribbon.solver.minimize` / :func:`~continuum.ribbon.solver.step` run the plate unchanged.
@@ -8,13 +9,36 @@
   ``L U = P H P^T`` is an LDL^T in disguise: diag(U) = D, and by Sylvester's law of inertia H is positive
   definite iff every pivot is positive.  That is the rod's Cholesky-succeeds test, at sparse cost.  A pivot
   that is not positive -> None; so is a factor whose row and column permutations differ (the inertia argument
-  needs them equal; symmetric mode keeps them so, never observed otherwise).  CHOLMOD (scikit-sparse 0.4 on
-  SuiteSparse 5) was measured on the 33k-dof Hessian of a 100 x 100 nm sheet: 1.4-1.6 s per factorisation
-  against SuperLU's 1.5-2.0 s on the loaded 2-core machine, the same fill (L nnz 5.7e6 vs 5.3e6): not worth a
-  compiled dependency; PARDISO (pypardiso) needs MKL, not available here.
+  needs them equal; symmetric mode keeps them so, never observed otherwise).
 * ``lowest(H)``: the smallest eigenvalue by shift-invert Lanczos (ARPACK ``eigsh``) about a shift sigma
   below the spectrum: sigma = -s where H + s I factors as positive definite (s grown by 4 from a tiny
   value, as the rod's ``lowest_eigenpair``), so the eigenvalue nearest sigma is lambda_min.
+* ``iterates(model, factor)``: what :func:`~continuum.ribbon.solver.minimize` runs on,
+  :class:`ReusedFactorIterates` -- a modified Newton: the factorisation of an earlier iterate (or of the last
+  accepted state) is kept and preconditions CG for the Newton solves (inexact Newton, quadratic forcing), the
+  exact inertia is computed only where the path following accepts a point (converged, or the Newton-decrement
+  stop) or when CG stalls, and a direction of negative curvature met by CG, or a negative Rayleigh quotient of
+  LOBPCG's lowest mode (preconditioned by the same factorisation), proves an iterate unstable without one.
+  Exits along negative curvature therefore happen where they did (a saddle is still recognised by its exact
+  inertia before it could be accepted); what changes is the path between accepted points, by the CG's
+  tolerance: the accepted states agree with factorising every iterate to 1e-6 relative in the grip force
+  (``tests/test_plate_linalg.py``; 1e-4 of the peak force at the landing point of a 100 x 100 nm slip).
+
+Choice (measured on this 2-core machine shared with 4-6 other jobs, load 5-9; CPU times, SuperLU at the
+100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8 s, one solve with its factors 21 ms):
+
+* factorising every iterate (before): 226 factorisations for the 79 Newton iterations of the
+  b = L = 100 nm zigzag slide to 0.116 nm (its first slip), CPU 252 s; reusing them: 59 factorisations and
+  1445 CG iterations, CPU 173 s, the same 19 accepted states;
+* pyamg (smoothed aggregation, 5.4) as the CG preconditioner: 20 iterations to 1e-8 at 3.6k and at 33k
+  unknowns (O(N) indeed), but at 33k its setup costs 1.2 s and the 20 V-cycles 1.4 s -- 3x a SuperLU
+  factorisation and solve -- and it gives no inertia; LOBPCG with it for the lowest mode 2.4 s against
+  shift-invert Lanczos 1.7 s: not adopted (the crossover would be near 1e5-1e6 unknowns);
+* CHOLMOD (scikit-sparse 0.4 on SuiteSparse 5), measured before: 1.4-1.6 s per factorisation against
+  SuperLU's 1.5-2.0 s, the same fill (L nnz 5.7e6 vs 5.3e6): not worth a compiled dependency; a geometric
+  nested-dissection ordering of the grid (separators two node lines wide, as the bending stencil needs):
+  0.74 s against minimum degree's 0.85 s, more fill and slower solves: not adopted; PARDISO (pypardiso)
+  needs MKL.
 """
 
 from __future__ import annotations

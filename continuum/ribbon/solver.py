@@ -46,9 +46,10 @@ Newton method on the banded Hessian:
 A path maps the load parameter t (nm) to the grip's values on the prescribed
 end components, see :class:`LoadPath`.
 
-The linear algebra above is the rod's banded one (:class:`BandedAlgebra`); a model that carries its own
-``algebra`` (and ``side_sign``) runs through the same code -- the plate of :mod:`continuum.plate`, with sparse
-matrices.
+The linear algebra above is the rod's banded one (:class:`BandedAlgebra`), every iterate factorised
+(:class:`FactorEveryIterate`); a model that carries its own ``algebra`` (and ``side_sign``) runs through the same
+code -- the plate of :mod:`continuum.plate`, with sparse matrices, whose ``iterates`` reuse one factorisation
+over many iterates and compute the exact stability only where a point is accepted.
 """
 
 from __future__ import annotations
