@@ -154,8 +154,9 @@ class Session:
         else:
             self.opts = SolverOptions(step_nm=step_nm)
         self.t_rec0 = self.path.lift_nm if self.path.kind == "lift-then-axial" else 0.0
-        self.info = {**info, "solver": ("Newton, sparse LDL^T (SuperLU, symmetric mode), shift-invert Lanczos for "
-                                        "the lowest mode" if self.plate else "Newton, banded Cholesky")
+        self.info = {**info, "solver": ("Newton, CG preconditioned by a kept sparse LDL^T (SuperLU, symmetric mode; "
+                                        "its inertia at acceptance), LOBPCG for the lowest mode"
+                                        if self.plate else "Newton, banded Cholesky")
                      + ", eigen-direction exits from saddles, adaptive steps", "step_nm": self.opts.step_nm}
         if self.path.kind == "lift-then-axial":
             self.info["lift_phase"] = (f"lifted to {self.path.lift_nm:g} nm with the end in-plane fixed before "
