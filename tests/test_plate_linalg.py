@@ -59,3 +59,17 @@ def test_reusing_factorisations_gives_the_states_of_factorising_every_iterate():
     # and fewer factorisations than iterates (every iterate's would be one at least)
     assert runs["reuse"][1]["factor"] < sum(s.iterations for s in a)
 
+
+
+def test_a_shift_from_a_non_lowest_eigenvalue_is_corrected_by_the_exact_lowest():
+    model, H = _hessian()
+    lam = np.linalg.eigvalsh(H.toarray())
+    Hs = SparseAlgebra.shifted(H, -(lam[0] + 0.5 * (lam[1] - lam[0])))  # lowest eigenvalue -(lam1 - lam0) / 2
+    low = -0.5 * (lam[1] - lam[0])
+    its = SparseAlgebra.iterates(model, SparseAlgebra.factor)
+    its.set(Hs)
+    g = np.random.default_rng(1).normal(size=H.shape[0])
+    p = its.shifted_newton(0.01 * abs(low), g)  # sigma and 11 sigma both below -lambda_min
+    s = -1.5 * low + 1e-8 + 1e-3 * abs(low)
+    assert np.linalg.norm(SparseAlgebra.shifted(Hs, s) @ p + g) < 1e-8 * np.linalg.norm(g)
+    assert its.lowest()[0] == pytest.approx(low, rel=1e-6)

@@ -299,7 +299,17 @@ class ReusedFactorIterates:
             if f is not None:
                 self.st.pre, self.st.last_cg = f, 0
                 return -f.solve(np.asarray(g, float))
-        raise SolverError("the shifted Hessian does not factor")
+        # sigma came from an eigenvalue that was not the lowest (LOBPCG converged to another pair): the exact
+        # lowest one, and the shift the solver would have taken from it
+        self.st.counts["lanczos"] += 1
+        lam, x, _ = _shift_invert_lowest(self.H)
+        self.eig, self.st.mode = (lam, x), x
+        s = max(sigma, -lam * 1.5 + 1e-8 + 1e-3 * abs(lam))
+        f = SparseAlgebra.factor(SparseAlgebra.shifted(self.H, s))
+        if f is None:  # pragma: no cover - s > -lambda_min by construction
+            raise SolverError("the shifted Hessian does not factor")
+        self.st.pre, self.st.last_cg = f, 0
+        return -f.solve(np.asarray(g, float))
 
     # -- lowest mode
     def lowest(self, exact_fallback: bool = True):
