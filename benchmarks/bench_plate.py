@@ -2,9 +2,9 @@
 sizes, the growth exponent with the node count, the linear solvers measured for the choice, and the whole
 b = L = 100 nm zigzag curve.
 
-    python benchmarks/bench_plate.py              # four sizes, medians of 3 (~5-10 min on 2 shared cores)
+    python benchmarks/bench_plate.py              # four sizes, medians of 3 (~2-5 min on 2 shared cores)
     python benchmarks/bench_plate.py --quick      # one repetition, no solver table
-    python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm)
+    python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm, ~12 min)
 
 Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32, 56
 and 100 nm, i.e. ~1e2, 1e3, 3e3 and 1e4 nm^2 of sheet.  One load step = the solver's ``step`` at a requested

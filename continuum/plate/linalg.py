@@ -27,18 +27,21 @@ the iterate-level algebra that reuses one factorisation over many Newton iterati
 Choice (measured on this 2-core machine shared with 4-6 other jobs, load 5-9; CPU times, SuperLU at the
 100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8 s, one solve with its factors 21 ms):
 
-* factorising every iterate (before): 226 factorisations for the 79 Newton iterations of the
-  b = L = 100 nm zigzag slide to 0.116 nm (its first slip), CPU 252 s; reusing them: 59 factorisations and
-  1445 CG iterations, CPU 173 s, the same 19 accepted states;
+* reusing factorisations (chosen): a smooth load step (2 Newton iterations) at 11 025 nodes 1.78 s wall,
+  1.16 s CPU, against 4.11 s / 2.74 s factorising every iterate (``benchmarks/bench_plate.py``, load ~4); growth
+  over 441..11 025 nodes N^1.34 against N^1.45 (CPU) -- the acceptance's factorisation, N^1.5, dominates; the
+  whole b = L = 100 nm zigzag curve (42 steps, six slips) in 12 min 38 s wall, CPU 445 s, under load 4-9;
+  factorising every iterate, its first 0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton
+  iterations, CPU 252 s, against 59 and 173 s with a first version of the reuse;
 * pyamg (smoothed aggregation, 5.4) as the CG preconditioner: 20 iterations to 1e-8 at 3.6k and at 33k
   unknowns (O(N) indeed), but at 33k its setup costs 1.2 s and the 20 V-cycles 1.4 s -- 3x a SuperLU
   factorisation and solve -- and it gives no inertia; LOBPCG with it for the lowest mode 2.4 s against
-  shift-invert Lanczos 1.7 s: not adopted (the crossover would be near 1e5-1e6 unknowns);
+  shift-invert Lanczos 1.7 s: not adopted (it might pay on much larger sheets; not measured);
 * CHOLMOD (scikit-sparse 0.4 on SuiteSparse 5), measured before: 1.4-1.6 s per factorisation against
   SuperLU's 1.5-2.0 s, the same fill (L nnz 5.7e6 vs 5.3e6): not worth a compiled dependency; a geometric
   nested-dissection ordering of the grid (separators two node lines wide, as the bending stencil needs):
-  0.74 s against minimum degree's 0.85 s, more fill and slower solves: not adopted; PARDISO (pypardiso)
-  needs MKL.
+  0.74 s against minimum degree's 0.85 s, more fill and slower solves: not adopted; PARDISO (pypardiso on
+  MKL's wheels) not tried: its wrapper factorises as unsymmetric, the inertia would need MKL's iparm by hand.
 """
 
 from __future__ import annotations
