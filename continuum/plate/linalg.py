@@ -46,7 +46,6 @@ Choice (measured on this 2-core machine shared with 4-6 other jobs, load 5-9; CP
 
 from __future__ import annotations
 
-import warnings
 import weakref
 
 import numpy as np
@@ -203,6 +202,48 @@ def _pcg(A, b, M, rtol, maxiter):
     return x, maxiter, "maxiter"
 
 
+def _lobpcg1(H, x, M, tol, maxiter):
+    """The lowest eigenpair of symmetric H by LOBPCG with one vector (Knyazev 2001): Rayleigh-Ritz on
+    span{x, M r, p} each iteration, r = H x - theta x, p the previous step; stops at |r| <= tol.
+    (theta, unit x, iterations).  Written out rather than scipy's ``lobpcg``: that one's n x 3 products go
+    through threaded BLAS, 1.5 s of overhead per call at 10k unknowns on the loaded 2-core machine (measured)."""
+    x = x / _dot(x, x) ** 0.5
+    Hx = H @ x
+    lam = _dot(x, Hx)
+    p = Hp = None
+    for k in range(maxiter + 1):
+        r = Hx - lam * x
+        if _dot(r, r) <= tol * tol or k == maxiter:
+            return lam, x, k
+        vs, hvs = [x], [Hx]
+        w = M(r)
+        for v, hv in ((w, None), (p, Hp)):
+            if v is None:
+                continue
+            hv = H @ v if hv is None else hv
+            n0 = _dot(v, v) ** 0.5
+            for _ in range(2):  # Gram-Schmidt twice: orthogonal to round-off
+                for u, hu in zip(vs, hvs):
+                    c = _dot(u, v)
+                    v, hv = v - c * u, hv - c * hu
+            nv = _dot(v, v) ** 0.5
+            if nv > 1e-10 * n0:  # else the direction is already in the basis
+                vs.append(v / nv)
+                hvs.append(hv / nv)
+        G = np.array([[_dot(u, hv) for hv in hvs] for u in vs])
+        theta, C = np.linalg.eigh(0.5 * (G + G.T))
+        if len(vs) == 1:  # pragma: no cover - M r in span{x}: x is an eigenvector to round-off
+            return lam, x, k
+        c = C[:, 0]
+        p = sum(ci * v for ci, v in zip(c[1:], vs[1:]))
+        Hp = sum(ci * hv for ci, hv in zip(c[1:], hvs[1:]))
+        x, Hx = c[0] * x + p, c[0] * Hx + Hp
+        nx = _dot(x, x) ** 0.5
+        x, Hx = x / nx, Hx / nx
+        lam = _dot(x, Hx)
+    return lam, x, maxiter
+
+
 class ReusedFactorIterates:
     """:class:`continuum.ribbon.solver.FactorEveryIterate`'s interface, factorising only when needed.
 
@@ -330,18 +371,9 @@ class ReusedFactorIterates:
             if st.mode is not None:
                 X = st.mode + 0.1 * X
             st.counts["lobpcg"] += 1
-            try:
-                with warnings.catch_warnings():  # "not reaching the requested tolerance": checked below
-                    warnings.simplefilter("ignore")
-                    vals, vecs, hist = spla.lobpcg(H, X.reshape(n, 1), M=spla.LinearOperator((n, n), self._precond()),
-                                                   tol=EIG_RTOL * self.scale, maxiter=EIG_MAXITER, largest=False,
-                                                   retResidualNormsHistory=True)
-                st.counts["lobpcg_iter"] += len(hist)
-                x = vecs[:, 0] / np.linalg.norm(vecs[:, 0])
-                lam = float(x @ (H @ x))
-                res = float(np.linalg.norm(H @ x - lam * x))
-            except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - LOBPCG's own breakdowns
-                lam, res = None, np.inf
+            lam, x, k = _lobpcg1(H, X, self._precond(), EIG_RTOL * self.scale, EIG_MAXITER)
+            st.counts["lobpcg_iter"] += k
+            res = _dot(H @ x - lam * x, H @ x - lam * x) ** 0.5
             # accepted if converged, and not contradicting a proof of instability (a non-lowest pair)
             if lam is not None and res <= 10 * EIG_RTOL * self.scale and (lam < 0.0 or not self.unstable):
                 if lam < 0.0:
