@@ -254,7 +254,7 @@ class ReusedFactorIterates:
     * ``stable()`` (acceptance: converged, or the Newton-decrement stop): exact, the LDL^T inertia.
     * ``shifted_newton``: CG on H + sigma I with the kept factorisation; ``lowest``: LOBPCG with it.
     Whenever CG needs more than CG_MAXITER iterations (the kept factorisation is too far from this iterate),
-    the iterate is factorised afresh and that factorisation kept.
+    or the last CG needed more than CG_REFACTOR, the iterate is factorised afresh and that factorisation kept.
     """
 
     def __init__(self, model, factor):
@@ -264,13 +264,14 @@ class ReusedFactorIterates:
         self.st.prev_unstable = False  # a minimisation starts from an accepted (stable) state or near one
 
     def set(self, H):
-        if self.H is not None and self.H is not H:
+        if H is self.H:  # the same iterate again (an aborted minimisation's last one): what is known stays
+            return
+        if self.H is not None:
             self.st.prev_unstable = self.unstable
         self.H = H
         self.exact = None          # None: not factorised; False: not positive definite; else its factorisation
         self.unstable = False      # proven not positive definite
         self.eig = None            # (lambda, x) for this iterate
-        self.scale = max(float(abs(H).max()), 1e-300)
 
     # -- exact test
     def _factor(self):
@@ -362,6 +363,7 @@ class ReusedFactorIterates:
         st = self.st
         H = self.H
         n = H.shape[0]
+        scale = max(float(abs(H).max()), 1e-300)
         if st.pre is not None:
             # warm start: the last lowest mode, plus a tenth of the rod's deterministic start vector, which has
             # components of every symmetry class (the last mode alone would keep LOBPCG in its class: on the
@@ -371,11 +373,11 @@ class ReusedFactorIterates:
             if st.mode is not None:
                 X = st.mode + 0.1 * X
             st.counts["lobpcg"] += 1
-            lam, x, k = _lobpcg1(H, X, self._precond(), EIG_RTOL * self.scale, EIG_MAXITER)
+            lam, x, k = _lobpcg1(H, X, self._precond(), EIG_RTOL * scale, EIG_MAXITER)
             st.counts["lobpcg_iter"] += k
             res = _dot(H @ x - lam * x, H @ x - lam * x) ** 0.5
             # accepted if converged, and not contradicting a proof of instability (a non-lowest pair)
-            if lam is not None and res <= 10 * EIG_RTOL * self.scale and (lam < 0.0 or not self.unstable):
+            if lam is not None and res <= 10 * EIG_RTOL * scale and (lam < 0.0 or not self.unstable):
                 if lam < 0.0:
                     self.unstable = True
                 self.eig = (lam, x)
