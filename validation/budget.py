@@ -53,9 +53,9 @@ FIELD_BYTES_PER_NODE = 5 * 8
 
 # --- continuum plate (continuum.plate) -------------------------------------------------------------------------
 #: s per load step and node at 1e4 nodes: the whole b = L = 100 nm zigzag curve (examples/
-#: slide_plate_zigzag_b100.toml, 11 025 nodes, 22.3 estimated steps, six slips) took 718 s with its error
-#: estimate's coarse run, under load 4-9 on 2 cores (docs/plate/README.md, Speed): 2.9e-3 s, rounded up; a
-#: smooth step alone is 1.8 s (1.6e-4 s): a curve is dominated by its slips
+#: slide_plate_zigzag_b100.toml, 11 025 nodes, 22.3 estimated steps, six slips) took 650-718 s with its error
+#: estimate's coarse run, under load 4-9 on 2 cores (docs/plate/README.md, Speed): 2.6-2.9e-3 s, rounded up; a
+#: smooth step alone is 1.3-1.8 s (1.2-1.6e-4 s): a curve is dominated by its slips
 PLATE_S_PER_NODE_STEP = 3e-3
 #: growth of the cost per node beyond 1e4 nodes: a load step grows as N^1.34 (CPU time, 441 to 11 025 nodes,
 #: benchmarks/bench_plate.py), its sparse factorisation as N^1.5

@@ -24,13 +24,14 @@ the iterate-level algebra that reuses one factorisation over many Newton iterati
   tolerance: the accepted states agree with factorising every iterate to 1e-6 relative in the grip force
   (``tests/test_plate_linalg.py``; 1e-4 of the peak force at the landing point of a 100 x 100 nm slip).
 
-Choice (measured on this 2-core machine shared with 4-6 other jobs, load 5-9; CPU times, SuperLU at the
+Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CPU times, SuperLU at the
 100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8 s, one solve with its factors 21 ms):
 
-* reusing factorisations (chosen): a smooth load step (2 Newton iterations) at 11 025 nodes 1.78 s wall,
-  1.16 s CPU, against 4.11 s / 2.74 s factorising every iterate (``benchmarks/bench_plate.py``, load ~4); growth
-  over 441..11 025 nodes N^1.34 against N^1.45 (CPU) -- the acceptance's factorisation, N^1.5, dominates; the
-  whole b = L = 100 nm zigzag curve (42 steps, six slips) in 12 min 38 s wall, CPU 445 s, under load 4-9;
+* reusing factorisations (chosen): a smooth load step (2 Newton iterations) at 11 025 nodes 1.30 s wall,
+  1.23 s CPU, against 2.52 s / 2.49 s factorising every iterate (``benchmarks/bench_plate.py``, load ~5; an
+  earlier run 1.78 / 1.16 s against 4.11 / 2.74 s); growth over 441..11 025 nodes N^1.34-1.36 against
+  N^1.40-1.45 (CPU) -- the acceptance's factorisation, N^1.5, dominates; the whole b = L = 100 nm zigzag curve
+  (42 steps, six slips) in 11 min 35 s wall, CPU 420 s, under load 4.5-6.3;
   factorising every iterate, its first 0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton
   iterations, CPU 252 s, against 59 and 173 s with a first version of the reuse;
 * pyamg (smoothed aggregation, 5.4) as the CG preconditioner: 20 iterations to 1e-8 at 3.6k and at 33k
