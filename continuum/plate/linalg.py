@@ -1,4 +1,5 @@
-"""Sparse linear algebra for the path following: factorisation as the stability test, lowest eigenpair.
+"""Sparse linear algebra for the path following: factorisation as the stability test, lowest eigenpair, and
+the iterate-level algebra that reuses one factorisation over many Newton iterations.
 
 ``SparseAlgebra`` has the interface of :class:`continuum.ribbon.solver.BandedAlgebra`, so the rod's
 :func:`~continuum.ribbon.solver.minimize` / :func:`~continuum.ribbon.solver.step` run the plate unchanged.
@@ -8,16 +9,45 @@
   ``L U = P H P^T`` is an LDL^T in disguise: diag(U) = D, and by Sylvester's law of inertia H is positive
   definite iff every pivot is positive.  That is the rod's Cholesky-succeeds test, at sparse cost.  A pivot
   that is not positive -> None; so is a factor whose row and column permutations differ (the inertia argument
-  needs them equal; symmetric mode keeps them so, never observed otherwise).  CHOLMOD (scikit-sparse 0.4 on
-  SuiteSparse 5) was measured on the 33k-dof Hessian of a 100 x 100 nm sheet: 1.4-1.6 s per factorisation
-  against SuperLU's 1.5-2.0 s on the loaded 2-core machine, the same fill (L nnz 5.7e6 vs 5.3e6): not worth a
-  compiled dependency; PARDISO (pypardiso) needs MKL, not available here.
+  needs them equal; symmetric mode keeps them so, never observed otherwise).
 * ``lowest(H)``: the smallest eigenvalue by shift-invert Lanczos (ARPACK ``eigsh``) about a shift sigma
   below the spectrum: sigma = -s where H + s I factors as positive definite (s grown by 4 from a tiny
   value, as the rod's ``lowest_eigenpair``), so the eigenvalue nearest sigma is lambda_min.
+* ``iterates(model, factor)``: what :func:`~continuum.ribbon.solver.minimize` runs on,
+  :class:`ReusedFactorIterates` -- a modified Newton: the factorisation of an earlier iterate (or of the last
+  accepted state) is kept and preconditions CG for the Newton solves (inexact Newton, quadratic forcing), the
+  exact inertia is computed only where the path following accepts a point (converged, or the Newton-decrement
+  stop) or when CG stalls, and a direction of negative curvature met by CG, or a negative Rayleigh quotient of
+  LOBPCG's lowest mode (preconditioned by the same factorisation), proves an iterate unstable without one.
+  Exits along negative curvature therefore happen where they did (a saddle is still recognised by its exact
+  inertia before it could be accepted); what changes is the path between accepted points, by the CG's
+  tolerance: the accepted states agree with factorising every iterate to 1e-6 relative in the grip force
+  (``tests/test_plate_linalg.py``; 1e-4 of the peak force at the landing point of a 100 x 100 nm slip).
+
+Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CPU times, SuperLU at the
+100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8 s, one solve with its factors 21 ms):
+
+* reusing factorisations (chosen): a smooth load step (2 Newton iterations) at 11 025 nodes 1.30 s wall,
+  1.23 s CPU, against 2.52 s / 2.49 s factorising every iterate (``benchmarks/bench_plate.py``, load ~5; an
+  earlier run 1.78 / 1.16 s against 4.11 / 2.74 s); growth over 441..11 025 nodes N^1.34-1.36 against
+  N^1.40-1.45 (CPU) -- the acceptance's factorisation, N^1.5, dominates; the whole b = L = 100 nm zigzag curve
+  (42 steps, six slips) in 11 min 35 s wall, CPU 420 s, under load 4.5-6.3;
+  factorising every iterate, its first 0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton
+  iterations, CPU 252 s, against 59 and 173 s with a first version of the reuse;
+* pyamg (smoothed aggregation, 5.4) as the CG preconditioner: 20 iterations to 1e-8 at 3.6k and at 33k
+  unknowns (O(N) indeed), but at 33k its setup costs 1.2 s and the 20 V-cycles 1.4 s -- 3x a SuperLU
+  factorisation and solve -- and it gives no inertia; LOBPCG with it for the lowest mode 2.4 s against
+  shift-invert Lanczos 1.7 s: not adopted (it might pay on much larger sheets; not measured);
+* CHOLMOD (scikit-sparse 0.4 on SuiteSparse 5), measured before: 1.4-1.6 s per factorisation against
+  SuperLU's 1.5-2.0 s, the same fill (L nnz 5.7e6 vs 5.3e6): not worth a compiled dependency; a geometric
+  nested-dissection ordering of the grid (separators two node lines wide, as the bending stencil needs):
+  0.74 s against minimum degree's 0.85 s, more fill and slower solves: not adopted; PARDISO (pypardiso on
+  MKL's wheels) not tried: its wrapper factorises as unsymmetric, the inertia would need MKL's iparm by hand.
 """
 
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 import scipy.sparse as sp
@@ -30,6 +60,12 @@ _OPTS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(Sym
 
 class SparseAlgebra:
     _last_shift = 0.0
+
+    @staticmethod
+    def iterates(model, factor):
+        """The iterate-level algebra of the path following (see :class:`ReusedFactorIterates`)."""
+        return ReusedFactorIterates(model, factor)
+
     @staticmethod
     def factor(H):
         try:
@@ -55,29 +91,306 @@ class SparseAlgebra:
     def solve_indefinite(H, g):
         return spla.spsolve(sp.csc_matrix(H), g)
 
-    @classmethod
-    def lowest(cls, H, tol: float = 1e-8):
+    @staticmethod
+    def lowest(H, tol: float = 1e-8):
+        lam, x, _ = _shift_invert_lowest(H, tol)
+        return lam, x
+
+
+def _shift_invert_lowest(H, tol: float = 1e-8):
+    """(lambda_min, unit eigenvector, the positive definite factorisation of H + s I it used)."""
+    n = H.shape[0]
+    scale = max(float(abs(H).max()), 1e-300)
+    # start from the last shift / 64 (consecutive iterates of a slip have similar spectra): each trial is a
+    # factorisation, ~1 s on a 100 x 100 nm sheet; the eigenpair itself does not depend on the start
+    s = max(1e-9 * scale, SparseAlgebra._last_shift / 64.0)
+    for _ in range(80):
+        lu = SparseAlgebra.factor(SparseAlgebra.shifted(H, s))
+        if lu is not None:
+            break
+        s *= 4.0
+    else:
+        raise SolverError("could not shift the Hessian to positive definite")
+    SparseAlgebra._last_shift = s
+    op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
+    v0 = np.ones(n) + np.linspace(0.0, 0.5, n)  # deterministic start, as the rod's
+    try:
+        vals, vecs = spla.eigsh(H, k=1, sigma=-s, which="LM", OPinv=op, v0=v0, tol=tol, maxiter=2000)
+    except spla.ArpackNoConvergence as exc:  # pragma: no cover
+        if not len(exc.eigenvalues):
+            raise SolverError("lowest eigenpair: ARPACK did not converge") from None
+        vals, vecs = exc.eigenvalues, exc.eigenvectors
+    x = vecs[:, 0]
+    x /= np.linalg.norm(x)
+    return float(x @ (H @ x)), x, lu
+
+
+# ----------------------------------------------------------------------------- iterates reusing a factorisation
+
+#: a preconditioned CG that needs more iterations than this gives up and the iterate is factorised afresh;
+#: after a CG of more than CG_REFACTOR iterations the next iterate is factorised without trying CG (in a slip the
+#: Hessian drifts fast: CG takes ~6, 9, then 12+ iterations on the same factorisation)
+CG_MAXITER = 12
+CG_REFACTOR = 8
+#: relative residual of a Newton solve: eta = min(ETA_MAX, ETA_G |g|) (|g| in eV/nm), at least CG_RTOL -- an
+#: inexact Newton with quadratic forcing (|H p + g| <= ETA_G |g|^2): it keeps Newton's quadratic convergence,
+#: and its last solve (|g| ~ 1e-3) is accurate to 1e-8 eV/nm, well below the stopping gradient
+CG_RTOL = 1e-10
+ETA_MAX = 1e-3
+ETA_G = 1e-2
+#: relative residual of a shifted (Levenberg-Marquardt) step away from a saddle: a descent direction suffices
+ETA_SHIFTED = 1e-2
+#: LOBPCG: residual |H x - theta x| / |H|_max of the lowest eigenpair, and its iteration limit
+EIG_RTOL = 1e-7
+EIG_MAXITER = 40
+
+_CACHE = weakref.WeakKeyDictionary()  # model -> _Store (the factorisation kept between iterates and steps)
+
+
+class _Store:
+    """What survives one iterate: the last factorisation (a preconditioner), the lowest mode, statistics."""
+
+    def __init__(self):
+        self.pre = None            # factorisation of H_c + s_c I (positive definite) of some earlier iterate
+        self.mode = None           # last lowest eigenvector (LOBPCG's warm start)
+        self.prev_unstable = False # the previous iterate was shown not positive definite
+        self.last_cg = 0           # iterations of the last CG on the kept factorisation
+        self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0)
+
+
+def stats(model) -> dict:
+    """Counters of the factorisations and iterative solves done for ``model`` (benchmarks)."""
+    return dict(_store(model).counts)
+
+
+def _store(model) -> _Store:
+    st = _CACHE.get(model)
+    if st is None:
+        st = _CACHE[model] = _Store()
+    return st
+
+
+def _dot(a, b) -> float:
+    # not BLAS's ddot: a threaded OpenBLAS level-1 call on a loaded 2-core machine waits for its second thread
+    # (3 ms instead of 15 us for 33k entries, measured), and CG makes three of them per iteration
+    return float(np.einsum("i,i->", a, b))
+
+
+def _pcg(A, b, M, rtol, maxiter):
+    """Preconditioned CG for A x = b from x = 0: (x, iterations, status) with status "ok", "maxiter" or
+    "negative" (a direction of non-positive curvature p.A p <= 0: A is not positive definite, for certain)."""
+    x = np.zeros_like(b)
+    r = b.copy()
+    tol2 = rtol * rtol * _dot(b, b)
+    if tol2 == 0.0:
+        return x, 0, "ok"
+    z = M(r)
+    p = z.copy()
+    rz = _dot(r, z)
+    for k in range(1, maxiter + 1):
+        Ap = A @ p
+        pAp = _dot(p, Ap)
+        if not pAp > 0.0:
+            return None, k, "negative"
+        a = rz / pAp
+        x += a * p
+        r -= a * Ap
+        if _dot(r, r) <= tol2:
+            return x, k, "ok"
+        z = M(r)
+        rz, rz_old = _dot(r, z), rz
+        p = z + (rz / rz_old) * p
+    return x, maxiter, "maxiter"
+
+
+def _lobpcg1(H, x, M, tol, maxiter):
+    """The lowest eigenpair of symmetric H by LOBPCG with one vector (Knyazev 2001): Rayleigh-Ritz on
+    span{x, M r, p} each iteration, r = H x - theta x, p the previous step; stops at |r| <= tol.
+    (theta, unit x, iterations).  Written out rather than scipy's ``lobpcg``: that one's n x 3 products go
+    through threaded BLAS, 1.5 s of overhead per call at 10k unknowns on the loaded 2-core machine (measured)."""
+    x = x / _dot(x, x) ** 0.5
+    Hx = H @ x
+    lam = _dot(x, Hx)
+    p = Hp = None
+    for k in range(maxiter + 1):
+        r = Hx - lam * x
+        if _dot(r, r) <= tol * tol or k == maxiter:
+            return lam, x, k
+        vs, hvs = [x], [Hx]
+        w = M(r)
+        for v, hv in ((w, None), (p, Hp)):
+            if v is None:
+                continue
+            hv = H @ v if hv is None else hv
+            n0 = _dot(v, v) ** 0.5
+            for _ in range(2):  # Gram-Schmidt twice: orthogonal to round-off
+                for u, hu in zip(vs, hvs):
+                    c = _dot(u, v)
+                    v, hv = v - c * u, hv - c * hu
+            nv = _dot(v, v) ** 0.5
+            if nv > 1e-10 * n0:  # else the direction is already in the basis
+                vs.append(v / nv)
+                hvs.append(hv / nv)
+        G = np.array([[_dot(u, hv) for hv in hvs] for u in vs])
+        theta, C = np.linalg.eigh(0.5 * (G + G.T))
+        if len(vs) == 1:  # pragma: no cover - M r in span{x}: x is an eigenvector to round-off
+            return lam, x, k
+        c = C[:, 0]
+        p = sum(ci * v for ci, v in zip(c[1:], vs[1:]))
+        Hp = sum(ci * hv for ci, hv in zip(c[1:], hvs[1:]))
+        x, Hx = c[0] * x + p, c[0] * Hx + Hp
+        nx = _dot(x, x) ** 0.5
+        x, Hx = x / nx, Hx / nx
+        lam = _dot(x, Hx)
+    return lam, x, maxiter
+
+
+class ReusedFactorIterates:
+    """:class:`continuum.ribbon.solver.FactorEveryIterate`'s interface, factorising only when needed.
+
+    * ``probably_stable()`` after a stable iterate: True without a test -- the Newton solve is a CG
+      preconditioned by the kept factorisation, and a direction of negative curvature in it proves the iterate
+      unstable (``newton`` -> None); after an unstable one: a negative Rayleigh quotient of LOBPCG's lowest
+      mode proves it unstable again, else the iterate is factorised (exact).
+    * ``stable()`` (acceptance: converged, or the Newton-decrement stop): exact, the LDL^T inertia.
+    * ``shifted_newton``: CG on H + sigma I with the kept factorisation; ``lowest``: LOBPCG with it.
+    Whenever CG needs more than CG_MAXITER iterations (the kept factorisation is too far from this iterate),
+    or the last CG needed more than CG_REFACTOR, the iterate is factorised afresh and that factorisation kept.
+    """
+
+    def __init__(self, model, factor):
+        self.st = _store(model)
+        self.factor = factor
+        self.H = None
+        self.st.prev_unstable = False  # a minimisation starts from an accepted (stable) state or near one
+
+    def set(self, H):
+        if H is self.H:  # the same iterate again (an aborted minimisation's last one): what is known stays
+            return
+        if self.H is not None:
+            self.st.prev_unstable = self.unstable
+        self.H = H
+        self.exact = None          # None: not factorised; False: not positive definite; else its factorisation
+        self.unstable = False      # proven not positive definite
+        self.eig = None            # (lambda, x) for this iterate
+
+    # -- exact test
+    def _factor(self):
+        if self.exact is None:
+            self.st.counts["factor"] += 1
+            f = self.factor(self.H)
+            self.exact = False if f is None else f
+            if f is not None:
+                self.st.pre, self.st.last_cg = f, 0
+            else:
+                self.unstable = True
+        return self.exact
+
+    def stable(self) -> bool:
+        if self.unstable:
+            return False
+        return self._factor() is not False
+
+    def probably_stable(self) -> bool:
+        if self.unstable:
+            return False
+        if self.exact is not None or self.st.pre is None:
+            return self.stable()
+        if self.st.prev_unstable:
+            lam, _ = self.lowest(exact_fallback=False)
+            if lam is not None and lam < 0.0:
+                return False   # a negative Rayleigh quotient: unstable for certain
+            return self.stable()
+        return True
+
+    # -- solves
+    def _precond(self):
+        pre = self.st.pre
+        return lambda r: pre.solve(r)
+
+    def _cg(self, A, b, rtol):
+        c = self.st.counts
+        x, k, status = _pcg(A, b, self._precond(), rtol, CG_MAXITER)
+        c["cg"] += 1
+        c["cg_iter"] += k
+        self.st.last_cg = k
+        return x, status
+
+    def _reuse(self) -> bool:
+        return self.st.pre is not None and self.st.last_cg <= CG_REFACTOR
+
+    def newton(self, g):
+        if self.exact is None and self._reuse():
+            gn = _dot(g, g) ** 0.5
+            x, status = self._cg(self.H, -np.asarray(g, float), max(CG_RTOL, min(ETA_MAX, ETA_G * gn)))
+            if status == "ok":
+                return x
+            if status == "negative":
+                self.unstable = True
+                return None
+        f = self._factor()
+        if f is False:
+            return None
+        return -f.solve(np.asarray(g, float))
+
+    def shifted_newton(self, sigma, g):
+        Hs = SparseAlgebra.shifted(self.H, sigma)
+        if self._reuse():
+            x, status = self._cg(Hs, -np.asarray(g, float), ETA_SHIFTED)
+            if status == "ok":
+                return x
+        for s in (sigma, 11 * sigma):  # as the rod's: a second, larger shift if the first does not factor
+            self.st.counts["factor"] += 1
+            f = SparseAlgebra.factor(SparseAlgebra.shifted(self.H, s))
+            if f is not None:
+                self.st.pre, self.st.last_cg = f, 0
+                return -f.solve(np.asarray(g, float))
+        # sigma came from an eigenvalue that was not the lowest (LOBPCG converged to another pair): the exact
+        # lowest one, and the shift the solver would have taken from it
+        self.st.counts["lanczos"] += 1
+        lam, x, _ = _shift_invert_lowest(self.H)
+        self.eig, self.st.mode = (lam, x), x
+        s = max(sigma, -lam * 1.5 + 1e-8 + 1e-3 * abs(lam))
+        f = SparseAlgebra.factor(SparseAlgebra.shifted(self.H, s))
+        if f is None:  # pragma: no cover - s > -lambda_min by construction
+            raise SolverError("the shifted Hessian does not factor")
+        self.st.pre, self.st.last_cg = f, 0
+        return -f.solve(np.asarray(g, float))
+
+    # -- lowest mode
+    def lowest(self, exact_fallback: bool = True):
+        if self.eig is not None:
+            return self.eig
+        st = self.st
+        H = self.H
         n = H.shape[0]
         scale = max(float(abs(H).max()), 1e-300)
-        # start from the last shift / 64 (consecutive iterates of a slip have similar spectra): each trial is a
-        # factorisation, ~1 s on a 100 x 100 nm sheet; the eigenpair itself does not depend on the start
-        s = max(1e-9 * scale, cls._last_shift / 64.0)
-        for _ in range(80):
-            lu = cls.factor(cls.shifted(H, s))
-            if lu is not None:
-                break
-            s *= 4.0
-        else:
-            raise SolverError("could not shift the Hessian to positive definite")
-        SparseAlgebra._last_shift = s
-        op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-        v0 = np.ones(n) + np.linspace(0.0, 0.5, n)  # deterministic start, as the rod's
-        try:
-            vals, vecs = spla.eigsh(H, k=1, sigma=-s, which="LM", OPinv=op, v0=v0, tol=tol, maxiter=2000)
-        except spla.ArpackNoConvergence as exc:  # pragma: no cover
-            if not len(exc.eigenvalues):
-                raise SolverError("lowest eigenpair: ARPACK did not converge") from None
-            vals, vecs = exc.eigenvalues, exc.eigenvectors
-        x = vecs[:, 0]
-        x /= np.linalg.norm(x)
-        return float(x @ (H @ x)), x
+        if st.pre is not None:
+            # warm start: the last lowest mode, plus a tenth of the rod's deterministic start vector, which has
+            # components of every symmetry class (the last mode alone would keep LOBPCG in its class: on the
+            # symmetric path of an armchair slide the unstable mode is the antisymmetric one)
+            X = np.ones(n) + np.linspace(0.0, 0.5, n)
+            X /= np.linalg.norm(X)
+            if st.mode is not None:
+                X = st.mode + 0.1 * X
+            st.counts["lobpcg"] += 1
+            lam, x, k = _lobpcg1(H, X, self._precond(), EIG_RTOL * scale, EIG_MAXITER)
+            st.counts["lobpcg_iter"] += k
+            res = _dot(H @ x - lam * x, H @ x - lam * x) ** 0.5
+            # accepted if converged, and not contradicting a proof of instability (a non-lowest pair)
+            if lam is not None and res <= 10 * EIG_RTOL * scale and (lam < 0.0 or not self.unstable):
+                if lam < 0.0:
+                    self.unstable = True
+                self.eig = (lam, x)
+                st.mode = x
+                return self.eig
+        if not exact_fallback:
+            return None, None
+        st.counts["lanczos"] += 1
+        lam, x, st.pre = _shift_invert_lowest(H)
+        st.last_cg = 0
+        if lam < 0.0:
+            self.unstable = True
+        self.eig = (lam, x)
+        st.mode = x
+        return self.eig
