@@ -13,7 +13,7 @@ import pytest
 from continuum import ParameterError
 from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, auto_choice, solver_options
 from continuum.plate import build as plate_build
-from continuum.ribbon import Case, SolverOptions, build, fields_for, minimize, solve_path
+from continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, init_path, minimize, solve_path, step
 from continuum import closed_form as cf
 from continuum.units import N_per_m_from_eV_per_nm2
 from validation.metrics import initial_stiffness, soliton_2d
@@ -181,10 +181,11 @@ def test_plate_scene_through_the_console_script(tmp_path):
     assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "plate" in p.stderr
 
 
-def test_deformable_grip_edge_derivatives():
+@pytest.mark.parametrize("fields", [ALL, ("axial", "lateral"), ("axial", "normal")])
+def test_deformable_grip_edge_derivatives(fields):
     # edge = "axial": only the axial displacement prescribed on the pulled edge, its nodes otherwise free
-    m = PlateModel(PlateSpec(Grid(4.0, 2.0, 3, 2), 90.0, edge="axial"))
-    assert m.n_dofs == 3 * m.n_nodes - len(m.edge)
+    m = PlateModel(PlateSpec(Grid(4.0, 2.0, 3, 2), 90.0, fields, edge="axial"))
+    assert m.n_dofs == len(fields) * m.n_nodes - len(m.edge)
     rng = np.random.default_rng(3)
     q = rng.normal(scale=0.05, size=m.n_dofs)
     end = np.array([0.05, 0.0, 0.0])
@@ -195,3 +196,74 @@ def test_deformable_grip_edge_derivatives():
     H_fd = np.array([(m.evaluate(q + h * e, end, 1)[1] - m.evaluate(q - h * e, end, 1)[1]) / (2 * h) for e in eye])
     assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
     assert np.abs(H_fd - H.toarray()).max() < 1e-7 * np.abs(H.toarray()).max()
+    dE = (m.energy(q, end + [h, 0, 0]) - m.energy(q, end - [h, 0, 0])) / (2 * h)
+    assert reac[0] == pytest.approx(dE, rel=1e-7)
+
+
+def _mirror(grid, Q):
+    """The sheet reflected about its centre line y = 0: node (i, j) -> (i, ny - j), lateral displacement negated."""
+    idx = np.arange(grid.n_nodes)
+    return Q[grid.node(idx // (grid.ny + 1), grid.ny - idx % (grid.ny + 1))] * [1.0, -1.0, 1.0]
+
+
+def test_free_grip_edge_contracts_symmetrically_and_lowers_the_energy():
+    # the armchair landscape is symmetric about the pulling axis, so is the equilibrium of a symmetric sheet; freeing
+    # the edge's lateral motion (a constraint removed) can only lower the minimum energy, hence the force, and the
+    # freed edge contracts laterally as a stretched sheet does (Poisson), which the rigid edge forbids
+    g = Grid(8.0, 6.0, 8, 6)
+    end = np.array([0.02, 0.0, 0.0])
+    res = {}
+    for edge in ("rigid", "axial"):
+        m = PlateModel(PlateSpec(g, 90.0, edge=edge))
+        r = minimize(m, np.zeros(m.n_dofs), end, SolverOptions(step_nm=0.01))
+        assert r.stable
+        res[edge] = (r, m.full(r.q, end))
+    (rr, Qr), (ra, Qa) = res["rigid"], res["axial"]
+    assert ra.energy < rr.energy and ra.reaction[0] < rr.reaction[0]
+    for Q in (Qr, Qa):
+        assert np.abs(_mirror(g, Q) - Q).max() < 1e-9
+    v_edge = Qa[g.edge(g.nx), 1]
+    assert v_edge[0] > 0 > v_edge[-1]  # the corners move inwards (y = -b/2 up, y = +b/2 down)
+    assert np.ptp(Qr[g.edge(g.nx), 1]) < 1e-12
+
+
+@pytest.mark.parametrize("edge", ["rigid", "axial"])
+def test_straight_armchair_path_loses_stability_to_a_mirror_antisymmetric_mode(edge):
+    # the straight (mirror-symmetric) path of an unconstrained armchair slide climbs toward AA stacking, a maximum of
+    # the landscape: its lowest Hessian eigenvalue falls to zero with a mode antisymmetric about the pulling axis,
+    # and the first slip leaves the symmetric subspace for the nearest BA site off the axis (Fig. 9b's stair path):
+    # lateral a cos 30 deg, axial a / 2 (a the C-C bond, Sec. 2)
+    import scipy.sparse.linalg as spla
+    g = Grid(8.0, 6.0, 8, 6)
+    m = PlateModel(PlateSpec(g, 90.0, edge=edge))
+    path = LoadPath("axial", 0.1)
+    opts = solver_options(0.0175)
+    st = init_path(m, path, opts)
+    lam_mode = []
+    while not st.slip:
+        st = step(m, path, st, opts)
+        if not st.slip:
+            H = m.evaluate(st.q, path.end(st.t))[2]
+            lam, vec = spla.eigsh(H.tocsc(), k=1, sigma=-1e-6, which="LM")
+            D = m.full(vec[:, 0], np.zeros(3))
+            lam_mode.append((lam[0], np.linalg.norm(D - _mirror(g, D)) / (2 * np.linalg.norm(D))))
+            assert np.abs(_mirror(g, m.full(st.q, path.end(st.t))) - m.full(st.q, path.end(st.t))).max() < 1e-9
+    lam_last, anti_last = lam_mode[-1]
+    assert lam_last < 0.1 * lam_mode[0][0] and anti_last > 0.99
+    Q = m.full(st.q, path.end(st.t))
+    a = m.spec.interface.bond_nm
+    assert abs(Q[:, 1].mean()) == pytest.approx(a * math.sqrt(3) / 2, rel=0.05)
+    assert Q[:, 0].mean() == pytest.approx(a / 2, rel=0.1)
+
+
+def test_plate_edge_scene_option():
+    model, path, info = plate_build(Case(20.0, 8.0, 90.0, "slide", 0.1, plate_edge="axial"), ALL)
+    assert model.spec.edge == "axial" and info["plate_edge"] == "axial" and "plate_edge = 'axial'" in info["why"]
+    assert plate_build(Case(20.0, 8.0, 90.0, "slide", 0.1), ALL)[2]["plate_edge"] == "rigid"
+    with pytest.raises(ParameterError, match="plate_edge = 'loose'"):
+        Case(20.0, 8.0, plate_edge="loose")
+    from validation.engines.continuum_engine import parse_options
+    from validation.scene import SceneError
+    assert parse_options({})["plate_edge"] == "rigid"
+    with pytest.raises(SceneError, match=r"plate_edge = 'x': allowed 'rigid', 'axial'"):
+        parse_options({"plate_edge": "x"})

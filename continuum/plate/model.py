@@ -8,7 +8,9 @@ field that is not in ``fields`` is zero everywhere (a ``fixed`` constraint).  Th
 edge x = L displaced as a whole (the paper's displaced edge, the MD grip's rigid group): every edge
 node takes the grip's value on the prescribed components, and each other component of the edge is ONE
 unknown shared by all edge nodes (the edge translates but neither rotates nor deforms; this is the
-rod's clamped end rotation, ``RibbonSpec.grip_clamps_rotation``).  The reduced vector q holds the
+rod's clamped end rotation, ``RibbonSpec.grip_clamps_rotation``); with ``edge = "axial"`` only the axial
+component is shared, the edge nodes' lateral and normal displacements are unknowns of their own (traction-free
+there).  The reduced vector q holds the
 independent unknowns; the Hessian is ``P^T H_full P`` with the incidence P (summed duplicates).
 
 The reaction (force the grip applies, eV/nm) is dE/d(grip component): the full gradient summed over
@@ -26,6 +28,7 @@ from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
 from ..potential import InterfacePotential
 from ..ribbon.model import scatter_gradient
+from ..ribbon.plan import PLATE_EDGES
 from .element import Interface, Membrane, bending_stencils
 from .linalg import SparseAlgebra
 from .mesh import Grid
@@ -45,7 +48,9 @@ class PlateSpec:
     gauss: int = 2
     #: "rigid": the pulled edge is displaced as a whole (one shared lateral and normal unknown: the grip of the
     #: house's rod and of the MD grip); "axial": only the axial displacement is prescribed on the edge, its
-    #: nodes' lateral and normal displacements are free each (an edge that cannot rotate in plane but can deform)
+    #: nodes' lateral and normal displacements are free each (an edge that cannot rotate in plane but can shear
+    #: and contract: free corners).  The paper says only that the edge is displaced (Sec. 5.2); it is silent on
+    #: the edge's lateral motion.  See docs/plate/README.md for what each gives (Figs 13-14).
     edge: str = "rigid"
 
     def __post_init__(self):
@@ -55,8 +60,8 @@ class PlateSpec:
                 raise ParameterError(f"{name} = {group!r}: allowed {', '.join(FIELDS)}")
         if "axial" not in self.fields:
             raise ParameterError("fields: the plate needs the axial field")
-        if self.edge not in ("rigid", "axial"):
-            raise ParameterError(f"edge = {self.edge!r}: allowed 'rigid', 'axial'")
+        if self.edge not in PLATE_EDGES:
+            raise ParameterError(f"edge = {self.edge!r}: allowed {', '.join(map(repr, PLATE_EDGES))}")
         if self.gauss not in (1, 2, 3, 4):
             raise ParameterError(f"gauss = {self.gauss!r}: allowed 1..4")
 

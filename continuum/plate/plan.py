@@ -32,6 +32,11 @@ MEMORY_LIMIT_BYTES = 8 * 2**30
 RELEASE_REL = 1e-2
 
 
+#: model.why's words for the grip edge ([continuum] plate_edge)
+EDGE_WHY = {"rigid": "the pulled edge displaced as a whole (plate_edge = 'rigid')",
+            "axial": "the pulled edge's axial displacement prescribed, its nodes otherwise free (plate_edge = 'axial')"}
+
+
 def solver_options(step_nm: float) -> SolverOptions:
     """The rod's path-following options with the plate's slip tolerance (see RELEASE_REL)."""
     return SolverOptions(step_nm=step_nm, release_rel=RELEASE_REL)
@@ -85,14 +90,15 @@ def build(case, fields: tuple[str, ...]):
     check(case)
     g, why_m = grid_of(case)
     from .model import PlateModel, PlateSpec  # noqa: PLC0415 - scipy.sparse and the assembly only for a plate
-    spec = PlateSpec(g, case.angle_deg, fields, ("axial",), case.material, case.interface)
+    spec = PlateSpec(g, case.angle_deg, fields, ("axial",), case.material, case.interface, edge=case.plate_edge)
     model = PlateModel(spec)
     why = (f"2D sheet: Q1 cells (membrane von Karman, shear at the cell centre), finite-difference bending, "
-           f"interface {spec.gauss}x{spec.gauss} Gauss points per cell; grip: the pulled edge displaced as a whole; "
+           f"interface {spec.gauss}x{spec.gauss} Gauss points per cell; grip: {EDGE_WHY[spec.edge]}; "
            f"{why_m}: {g.nx} x {g.ny} cells of {g.hx:.3g} x {g.hy:.3g} nm")
     info = {"fidelity": "plate", "fields": list(fields), "dofs": model.n_dofs, "mesh_nm": g.hx, "why": why,
             "nodes": g.n_nodes, "cells": [g.nx, g.ny], "h_min_nm": min(g.hx, g.hy), "h_max_nm": max(g.hx, g.hy),
             "prescribed": ["axial"], "grip_rotation": "clamped" if "lateral" in fields else None,
+            "plate_edge": spec.edge,
             "memory_estimate_MiB": round(memory_estimate_bytes(g.n_nodes) / 2**20, 1)}
     return model, LoadPath("axial", case.end_displacement_nm), info
 

@@ -30,6 +30,9 @@ from .solver import LoadPath
 MODES = tuple(LOADING_MODES)
 FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
 GRIP_ROTATIONS = ("auto", "clamped", "free")
+#: the plate's grip edge (continuum.plate.model.PlateSpec.edge): "rigid" = displaced as a whole, "axial" = only the
+#: axial displacement prescribed there (the paper does not say which; see docs/plate/README.md)
+PLATE_EDGES = ("rigid", "axial")
 
 #: mesh spacing of mesh_nm = "auto" as a fraction of the characteristic lengths (mesh-convergence tests: the
 #: peak forces change < 1e-3 relative when halved; the armchair exception below)
@@ -122,6 +125,7 @@ class Case:
     mesh_nm: float | str = "auto"
     grip_rotation: str = "auto"  # in-plane rotation of the pulled end: see grip_clamps_rotation_for
     grip_nm: float = 0.0  # rigid flat grip segment at the pulled end (RibbonSpec.grip_nm); 0 = a point grip
+    plate_edge: str = "rigid"  # the plate's pulled edge (PlateSpec.edge); the rod ignores it
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -131,6 +135,9 @@ class Case:
         if self.grip_rotation not in GRIP_ROTATIONS:
             raise ParameterError(f"[continuum] grip_rotation = {self.grip_rotation!r}: allowed "
                                  f"{', '.join(map(repr, GRIP_ROTATIONS))}")
+        if self.plate_edge not in PLATE_EDGES:
+            raise ParameterError(f"[continuum] plate_edge = {self.plate_edge!r}: allowed "
+                                 f"{', '.join(map(repr, PLATE_EDGES))}")
         if not (isinstance(self.grip_nm, (int, float)) and 0.0 <= self.grip_nm < self.length_nm):
             raise ParameterError(f"[continuum] grip_nm = {self.grip_nm!r}: must be >= 0 and < length_nm "
                                  f"({self.length_nm:g})")

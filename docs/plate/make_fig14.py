@@ -7,7 +7,9 @@ the pulling direction, type from the relative displacement across the band, FWHM
 
     nice -n 10 python docs/plate/run_case.py /tmp/z100.npz 100 100 0 free free 0.3 0.0175
     nice -n 10 python docs/plate/run_case.py /tmp/a100.npz 100 100 90 free free 0.3 0.0175
+    nice -n 10 python docs/plate/run_case.py /tmp/a100x.npz 100 100 90 free free 0.3 0.0175 3 --edge axial --eig
     python docs/plate/make_fig14.py zigzag=/tmp/z100.npz armchair=/tmp/a100.npz
+    python docs/plate/make_fig14.py armchair=/tmp/a100x.npz    # fig14_armchair_edge-axial_b100_L100*
 """
 
 from __future__ import annotations
@@ -20,8 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.plate import build  # noqa: E402
-from continuum.ribbon import Case, fields_for  # noqa: E402
+from continuum.plate import Grid, PlateModel, PlateSpec  # noqa: E402
 from validation.engines import plate_fields  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -29,35 +30,47 @@ HERE = Path(__file__).resolve().parent
 
 def analyse(orient, npz):
     z = np.load(npz)
-    case = Case(float(z["L"]), float(z["b"]), float(z["angle"]), "slide", 0.3)
-    model = build(case, fields_for(case)[0])[0]
+    edge = str(z["edge"]) if "edge" in z.files else "rigid"
+    model = PlateModel(PlateSpec(Grid(float(z["L"]), float(z["b"]), int(z["nx"]), int(z["ny"])), float(z["angle"]),
+                                 edge=edge))
     curve = z["curve"]
     slips = sorted(int(k.split("_")[1]) for k in z.files if k.startswith("post_"))
-    out = {"orientation": orient, "L_nm": float(z["L"]), "b_nm": float(z["b"]), "dofs": int(z["dofs"]),
+    out = {"orientation": orient, "edge": edge, "L_nm": float(z["L"]), "b_nm": float(z["b"]), "dofs": int(z["dofs"]),
            "wall_s": float(z["wall_s"]), "steps": int(len(curve)),
            "peak_nN": float(curve[:, 1].max() * 0.1602176634), "slips": []}
     for k, s in enumerate(slips, start=1):
         rec = {"step": s, "end_nm": float(curve[s, 0])}
         for tag in ("pre", "post"):
-            rec[tag] = plate_fields.soliton_metrics(model, z[f"{tag}_{s}"])
+            Q = z[f"{tag}_{s}"]
+            rec[tag] = plate_fields.soliton_metrics(model, Q)
+            st = model.strains_full(Q)
+            # the peak strains of the maps themselves (Fig. 14 shows e_xx and the engineering shear g_xy)
+            rec[tag]["max_abs_e_xx"] = float(np.abs(st["axial"]).max())
+            rec[tag]["max_abs_g_xy"] = float(np.abs(st["shear"]).max())
         out["slips"].append(rec)
         if k <= 2:
             plate_fields._png(model, [("before slip", z[f"pre_{s}"]), ("after slip", z[f"post_{s}"])],
-                              HERE / f"fig14_{orient}_b{z['b']:g}_L{z['L']:g}_slip{k}.png",
-                              f"{orient}, b = {z['b']:g} nm, L = {z['L']:g} nm: slip {k} at {curve[s, 0]:.4g} nm")
+                              HERE / f"fig14_{orient}{_tag(edge)}_b{z['b']:g}_L{z['L']:g}_slip{k}.png",
+                              f"{orient}, b = {z['b']:g} nm, L = {z['L']:g} nm, grip edge {edge}: slip {k} at "
+                              f"{curve[s, 0]:.4g} nm")
     return out
+
+
+def _tag(edge):
+    return "" if edge == "rigid" else f"_edge-{edge}"
 
 
 def main(argv):
     res = [analyse(*a.split("=", 1)) for a in argv]
-    tag = "_".join(f"{r['orientation']}_b{r['b_nm']:g}_L{r['L_nm']:g}" for r in res)
+    tag = "_".join(f"{r['orientation']}{_tag(r['edge'])}_b{r['b_nm']:g}_L{r['L_nm']:g}" for r in res)
     (HERE / f"fig14_{tag}.json").write_text(json.dumps(res, indent=1) + "\n")
     for r in res:
         print(f"{r['orientation']}: {r['dofs']} dofs, {r['steps']} steps, {r['wall_s']:.0f} s, peak {r['peak_nN']:.4g} nN")
         for s in r["slips"]:
             m = s["post"]
             print(f"  slip at {s['end_nm']:.4g} nm: angle {m['soliton_angle_deg']}, type {m['soliton_type']}, "
-                  f"jump angle {m['soliton_jump_angle_deg']}, FWHM {m['soliton_fwhm_nm']}, peak {m['soliton_max_strain']}")
+                  f"jump angle {m['soliton_jump_angle_deg']}, FWHM {m['soliton_fwhm_nm']}, peak {m['soliton_max_strain']}, "
+                  f"max |e_xx| {m['max_abs_e_xx']:.4g}, max |g_xy| {m['max_abs_g_xy']:.4g}")
 
 
 if __name__ == "__main__":

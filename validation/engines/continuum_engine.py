@@ -15,6 +15,9 @@
   (see ``continuum.ribbon.plan.grip_clamps_rotation_for``).
 * ``grip_nm`` : 0 (default: the grip holds the end node) or the length of a rigid flat grip segment at the
   pulled end, as the MD grip (a rigid patch of the atoms within ``[atomistic] grip_nm`` of the end).
+* ``plate_edge`` : "rigid" (default: the plate's pulled edge displaced as a whole) | "axial" (only its axial
+  displacement prescribed, its nodes' lateral and normal motion free): ``continuum.plate.model.PlateSpec.edge``;
+  the paper is silent on it; the rod ignores it.
 * ``checkpoint_every`` : steps between checkpoints (default 20).
 
 ``ENGINE`` is the engine of ``validation.runner``: a session drives the quasi-static solver step by step; every
@@ -38,8 +41,10 @@ from continuum.units import EV_PER_NM_IN_NN
 from ..scene import SceneError
 from . import plate_fields
 
-DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "checkpoint_every": 20}
+DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "plate_edge": "rigid",
+            "checkpoint_every": 20}
 GRIP_ROTATIONS = ("auto", "clamped", "free")
+PLATE_EDGES = plan.PLATE_EDGES
 FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
 
 
@@ -55,6 +60,9 @@ def parse_options(table: dict) -> dict:
     if out["grip_rotation"] not in GRIP_ROTATIONS:
         raise SceneError(f"[continuum] grip_rotation = {out['grip_rotation']!r}: allowed "
                          f"{', '.join(map(repr, GRIP_ROTATIONS))}")
+    if out["plate_edge"] not in PLATE_EDGES:
+        raise SceneError(f"[continuum] plate_edge = {out['plate_edge']!r}: allowed "
+                         f"{', '.join(map(repr, PLATE_EDGES))}")
     m = out["mesh_nm"]
     if m != "auto":
         if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:
@@ -92,7 +100,8 @@ def case_of(scene) -> Case:
                 lateral=scene.constraints.lateral, normal=scene.constraints.normal,
                 material=scene.material, interface=scene.interface,
                 fidelity=opts.get("fidelity", "auto"), mesh_nm=opts.get("mesh_nm", "auto"),
-                grip_rotation=opts.get("grip_rotation", "auto"), grip_nm=opts.get("grip_nm", 0.0))
+                grip_rotation=opts.get("grip_rotation", "auto"), grip_nm=opts.get("grip_nm", 0.0),
+                plate_edge=opts.get("plate_edge", "rigid"))
 
 
 def check(scene) -> None:
