@@ -26,6 +26,8 @@ from continuum.plate import Grid, PlateModel, PlateSpec  # noqa: E402
 from validation.engines import plate_fields  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
+#: strain maps for the first slips (the armchair proxy b = 30 nm: shear soliton after slip 1, tensile after slip 3)
+MAX_MAPS = 4
 
 
 def analyse(orient, npz):
@@ -48,7 +50,7 @@ def analyse(orient, npz):
             rec[tag]["max_abs_e_xx"] = float(np.abs(st["axial"]).max())
             rec[tag]["max_abs_g_xy"] = float(np.abs(st["shear"]).max())
         out["slips"].append(rec)
-        if k <= 2:
+        if k <= MAX_MAPS:
             plate_fields._png(model, [("before slip", z[f"pre_{s}"]), ("after slip", z[f"post_{s}"])],
                               HERE / f"fig14_{orient}{_tag(edge)}_b{z['b']:g}_L{z['L']:g}_slip{k}.png",
                               f"{orient}, b = {z['b']:g} nm, L = {z['L']:g} nm, grip edge {edge}: slip {k} at "

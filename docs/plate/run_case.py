@@ -1,7 +1,7 @@
 """Run one plate slide and save its curve and the fields around every slip (npz), for docs/plate/make_fig14.py.
 
     python docs/plate/run_case.py OUT.npz LENGTH_NM WIDTH_NM ANGLE_DEG LATERAL NORMAL END_NM [STEP_NM [MAX_SLIPS]]
-        [--edge rigid|axial] [--eig]
+        [--edge rigid|axial] [--eig] [--mesh H_NM]
 
 MAX_SLIPS: stop after that many slips (the b = L = 100 nm runs of Fig. 14 need only the first solitons).
 ``--edge``: the grip edge (``[continuum] plate_edge``).  ``--eig``: after every accepted step also the lowest
@@ -48,9 +48,10 @@ def main(argv):
     ap.add_argument("max_slips", nargs="?", type=int, default=10**9)
     ap.add_argument("--edge", choices=("rigid", "axial"), default="rigid")
     ap.add_argument("--eig", action="store_true")
+    ap.add_argument("--mesh", default="auto", help="[continuum] mesh_nm (cell length, nm) or auto")
     a = ap.parse_args(argv)
     case = Case(float(a.L), float(a.b), float(a.angle), "slide", float(a.end), lateral=a.lateral, normal=a.normal,
-                plate_edge=a.edge)
+                plate_edge=a.edge, mesh_nm=a.mesh if a.mesh == "auto" else float(a.mesh))
     model, path, info = build(case, fields_for(case)[0])
     opts = solver_options(a.step)
     t0 = time.perf_counter()
