@@ -267,3 +267,43 @@ def test_plate_edge_scene_option():
     assert parse_options({})["plate_edge"] == "rigid"
     with pytest.raises(SceneError, match=r"plate_edge = 'x': allowed 'rigid', 'axial'"):
         parse_options({"plate_edge": "x"})
+
+
+def test_grip_strip_moves_as_one_with_exact_derivatives():
+    """grip_nm: the cross-sections within it of the pulled edge join the grip group (the MD grip's rigid patch)."""
+    m = PlateModel(PlateSpec(Grid(6.0, 2.0, 4, 3), 30.0, ALL, grip_nm=3.0))     # hx 1.5: a strip of two cells
+    assert m.grip_cells_along == 2 and len(m.edge) == 3 * 4
+    rng = np.random.default_rng(2)
+    q = rng.normal(scale=0.05, size=m.n_dofs)
+    end = np.array([0.07, 0.0, 0.0])
+    Q = m.full(q, end)
+    assert np.ptp(Q[m.edge], axis=0).max() == 0.0                                  # the strip translates as one
+    E, g, H, reac = m.evaluate(q, end)
+    h = 1e-6
+    eye = np.eye(m.n_dofs)
+    g_fd = np.array([(m.energy(q + h * e, end) - m.energy(q - h * e, end)) / (2 * h) for e in eye])
+    H_fd = np.array([(m.evaluate(q + h * e, end, 1)[1] - m.evaluate(q - h * e, end, 1)[1]) / (2 * h) for e in eye])
+    assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
+    assert np.abs(H_fd - H.toarray()).max() < 1e-7 * np.abs(H.toarray()).max()
+    dE = (m.energy(q, end + [h, 0, 0]) - m.energy(q, end - [h, 0, 0])) / (2 * h)
+    assert reac[0] == pytest.approx(dE, rel=1e-7)
+    with pytest.raises(ParameterError, match="grip_nm"):
+        PlateSpec(Grid(6.0, 2.0, 4, 3), grip_nm=6.0)
+
+
+def test_grip_strip_stiffens_the_plate_as_the_rods_grip_segment():
+    """At b = 1 nm the plate with a 1 nm grip strip has the rod's initial stiffness with a 1 nm rigid grip segment
+    (within the 2 % of the plate-rod agreement), and both are stiffer than with the edge alone: the strip carries
+    the interface's k b g in parallel with the shorter elastic part."""
+    def k0(case, plate):
+        model, path = (plate_build(case, fields_for(case)[0])[:2] if plate else build(case)[:2])
+        d, F, _ = _curve(model, path)
+        return initial_stiffness(d, F)
+
+    kw = dict(lateral="fixed", normal="fixed", mesh_nm=0.5)
+    strip = Case(10.0, 1.0, 0.0, "slide", 0.01, grip_nm=1.0, **kw)
+    plain = Case(10.0, 1.0, 0.0, "slide", 0.01, **kw)
+    k_plate, k_rod = k0(strip, True), k0(strip, False)
+    # plane strain of the plate with lateral fixed: 1/sqrt(1 - nu^2) stiffer than the rod (see the b = 1 nm test)
+    assert k_plate == pytest.approx(k_rod, rel=0.02)
+    assert k_plate > k0(plain, True) * 1.01 and k_rod > k0(plain, False) * 1.01

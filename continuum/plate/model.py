@@ -52,6 +52,10 @@ class PlateSpec:
     #: and contract: free corners).  The paper says only that the edge is displaced (Sec. 5.2); it is silent on
     #: the edge's lateral motion.  See docs/plate/README.md for what each gives (Figs 13-14).
     edge: str = "rigid"
+    #: length of the grip strip (nm): the nodes within grip_nm of the pulled edge move with it as one group (the
+    #: rod's rigid grip segment ``RibbonSpec.grip_nm``, the MD grip's rigid patch); the strip holds the whole
+    #: cross-sections x >= L - grip_nm of the mesh, i.e. grip_nm rounded down to whole cells (0: the edge only)
+    grip_nm: float = 0.0
 
     def __post_init__(self):
         for name, group in (("fields", self.fields), ("prescribed", self.prescribed)):
@@ -62,6 +66,9 @@ class PlateSpec:
             raise ParameterError("fields: the plate needs the axial field")
         if self.edge not in PLATE_EDGES:
             raise ParameterError(f"edge = {self.edge!r}: allowed {', '.join(map(repr, PLATE_EDGES))}")
+        if not (isinstance(self.grip_nm, (int, float)) and 0.0 <= self.grip_nm < self.grid.length_nm):
+            raise ParameterError(f"grip_nm = {self.grip_nm!r}: must be >= 0 and < the sheet's length "
+                                 f"({self.grid.length_nm:g} nm)")
         if self.gauss not in (1, 2, 3, 4):
             raise ParameterError(f"gauss = {self.gauss!r}: allowed 1..4")
 
@@ -83,8 +90,11 @@ class PlateModel:
             self.bnodes, self.bK = bending_stencils(g.nx, g.ny, g.hx, g.hy, mp.bending_eV, mp.poisson)
 
         # full dof -> reduced index (-1: zero or prescribed)
-        edge = g.edge(g.nx)
+        # the grip group: the pulled edge, and the cross-sections of the grip strip
+        strip = min(int(np.floor(spec.grip_nm / g.hx + 1e-9)), g.nx - 1)
+        edge = np.concatenate([g.edge(i) for i in range(g.nx - strip, g.nx + 1)])
         self.edge = edge
+        self.grip_cells_along = strip
         self.pres_comp = np.array(sorted(_COMP[f] for f in spec.prescribed), dtype=int)
         red = -np.ones((n, 3), dtype=int)
         k = 0

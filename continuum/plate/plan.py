@@ -90,15 +90,18 @@ def build(case, fields: tuple[str, ...]):
     check(case)
     g, why_m = grid_of(case)
     from .model import PlateModel, PlateSpec  # noqa: PLC0415 - scipy.sparse and the assembly only for a plate
-    spec = PlateSpec(g, case.angle_deg, fields, ("axial",), case.material, case.interface, edge=case.plate_edge)
+    spec = PlateSpec(g, case.angle_deg, fields, ("axial",), case.material, case.interface, edge=case.plate_edge,
+                     grip_nm=case.grip_nm)
     model = PlateModel(spec)
     why = (f"2D sheet: Q1 cells (membrane von Karman, shear at the cell centre), finite-difference bending, "
-           f"interface {spec.gauss}x{spec.gauss} Gauss points per cell; grip: {EDGE_WHY[spec.edge]}; "
+           f"interface {spec.gauss}x{spec.gauss} Gauss points per cell; grip: {EDGE_WHY[spec.edge]}"
+           + (f", with the {model.grip_cells_along * g.hx:.3g} nm strip behind it (grip_nm {spec.grip_nm:g})"
+              if model.grip_cells_along else "") + "; "
            f"{why_m}: {g.nx} x {g.ny} cells of {g.hx:.3g} x {g.hy:.3g} nm")
     info = {"fidelity": "plate", "fields": list(fields), "dofs": model.n_dofs, "mesh_nm": g.hx, "why": why,
             "nodes": g.n_nodes, "cells": [g.nx, g.ny], "h_min_nm": min(g.hx, g.hy), "h_max_nm": max(g.hx, g.hy),
             "prescribed": ["axial"], "grip_rotation": "clamped" if "lateral" in fields else None,
-            "plate_edge": spec.edge,
+            "plate_edge": spec.edge, "grip_strip_nm": model.grip_cells_along * g.hx,
             "memory_estimate_MiB": round(memory_estimate_bytes(g.n_nodes) / 2**20, 1)}
     return model, LoadPath("axial", case.end_displacement_nm), info
 
