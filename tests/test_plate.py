@@ -29,6 +29,12 @@ def test_gradient_hessian_and_reaction_match_finite_differences(angle, fields):
     rng = np.random.default_rng(1)
     q = rng.normal(scale=0.05, size=m.n_dofs)  # moderate rotations: |w'| ~ 0.1, strains ~ 3 %
     end = np.array([0.07, 0.0, 0.0])
+    _assert_exact_derivatives(m, q, end)
+
+
+def _assert_exact_derivatives(m, q, end):
+    """Gradient and (symmetric) sparse Hessian against central differences, and the grip force as
+    dE/d(grip displacement), the grip group moving as a whole."""
     E, g, H, reac = m.evaluate(q, end)
     h = 1e-6
     eye = np.eye(m.n_dofs)
@@ -38,7 +44,6 @@ def test_gradient_hessian_and_reaction_match_finite_differences(angle, fields):
     assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
     assert np.abs(H_fd - Hd).max() < 1e-7 * np.abs(Hd).max()
     assert np.abs(Hd - Hd.T).max() < 1e-12 * np.abs(Hd).max()
-    # the grip force is dE/d(edge displacement), the edge moving as a whole
     dE = (m.energy(q, end + [h, 0, 0]) - m.energy(q, end - [h, 0, 0])) / (2 * h)
     assert reac[0] == pytest.approx(dE, rel=1e-7)
 
@@ -189,15 +194,7 @@ def test_deformable_grip_edge_derivatives(fields):
     rng = np.random.default_rng(3)
     q = rng.normal(scale=0.05, size=m.n_dofs)
     end = np.array([0.05, 0.0, 0.0])
-    E, g, H, reac = m.evaluate(q, end)
-    h = 1e-6
-    eye = np.eye(m.n_dofs)
-    g_fd = np.array([(m.energy(q + h * e, end) - m.energy(q - h * e, end)) / (2 * h) for e in eye])
-    H_fd = np.array([(m.evaluate(q + h * e, end, 1)[1] - m.evaluate(q - h * e, end, 1)[1]) / (2 * h) for e in eye])
-    assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
-    assert np.abs(H_fd - H.toarray()).max() < 1e-7 * np.abs(H.toarray()).max()
-    dE = (m.energy(q, end + [h, 0, 0]) - m.energy(q, end - [h, 0, 0])) / (2 * h)
-    assert reac[0] == pytest.approx(dE, rel=1e-7)
+    _assert_exact_derivatives(m, q, end)
 
 
 def _mirror(grid, Q):
@@ -278,15 +275,7 @@ def test_grip_strip_moves_as_one_with_exact_derivatives():
     end = np.array([0.07, 0.0, 0.0])
     Q = m.full(q, end)
     assert np.ptp(Q[m.edge], axis=0).max() == 0.0                                  # the strip translates as one
-    E, g, H, reac = m.evaluate(q, end)
-    h = 1e-6
-    eye = np.eye(m.n_dofs)
-    g_fd = np.array([(m.energy(q + h * e, end) - m.energy(q - h * e, end)) / (2 * h) for e in eye])
-    H_fd = np.array([(m.evaluate(q + h * e, end, 1)[1] - m.evaluate(q - h * e, end, 1)[1]) / (2 * h) for e in eye])
-    assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
-    assert np.abs(H_fd - H.toarray()).max() < 1e-7 * np.abs(H.toarray()).max()
-    dE = (m.energy(q, end + [h, 0, 0]) - m.energy(q, end - [h, 0, 0])) / (2 * h)
-    assert reac[0] == pytest.approx(dE, rel=1e-7)
+    _assert_exact_derivatives(m, q, end)
     with pytest.raises(ParameterError, match="grip_nm"):
         PlateSpec(Grid(6.0, 2.0, 4, 3), grip_nm=6.0)
 
