@@ -201,11 +201,11 @@ class SubstrateField:
             ng = len(self.g_per_A)
             sv = val[:, 1 + ns:].reshape(len(x), ng, 2)                  # s_G(z)
             dsv = der[:, 1 + ns:].reshape(len(x), ng, 2)
-            ts = np.einsum("nga,na->ng", sv, t)                            # t . s_G
+            ts = sv[..., 0] * t[:, :1] + sv[..., 1] * t[:, 1:]             # t . s_G
             en = en + (ts * s).sum(axis=1)
             f[:, :2] -= (ts * c) @ self.g_per_A                          # d/dr of (t.s_G) sin(G.r)
-            f[:, 2] -= (np.einsum("nga,na->ng", dsv, t) * s).sum(axis=1)
-            return float(en.sum()), f, en, np.einsum("nga,ng->na", sv, s)
+            f[:, 2] -= ((dsv[..., 0] * t[:, :1] + dsv[..., 1] * t[:, 1:]) * s).sum(axis=1)
+            return float(en.sum()), f, en, np.stack([(sv[..., 0] * s).sum(axis=1), (sv[..., 1] * s).sum(axis=1)], axis=1)
         return float(en.sum()), f, en, None
 
     def tilt_derivative(self, positions_A) -> np.ndarray:
@@ -294,7 +294,7 @@ class LammpsField:
                 continue
             o, p0, p1 = arr[:, 1], arr[:, 2], arr[:, 3]
             A, B = X[p0] - X[o], X[p1] - X[o]
-            N = np.cross(A, B)
+            N = _cross(A, B)
             t[arr[:, 0]] = N[:, :2] / N[:, 2:3]
             parts.append((arr[:, 0], o, p0, p1, A, B, N))
 
@@ -303,7 +303,7 @@ class LammpsField:
             for rows, o, p0, p1, A, B, N in parts:
                 tt = t[rows]
                 g = np.column_stack([V[rows, 0], V[rows, 1], -(V[rows] * tt).sum(axis=1)]) / N[:, 2:3]   # dE/dN
-                ga, gb = np.cross(B, g), np.cross(g, A)          # dE/dA, dE/dB for N = A x B
+                ga, gb = _cross(B, g), _cross(g, A)              # dE/dA, dE/dB for N = A x B
                 n = len(F)
                 for k in range(3):       # bincount: an unbuffered scatter-add, much faster than np.add.at
                     F[:, k] += (np.bincount(p0, -ga[:, k], n) + np.bincount(p1, -gb[:, k], n)
@@ -329,6 +329,16 @@ class LammpsField:
             f[:] = F[tag]
         self.calls += 1
         self.lmp.fix_external_set_energy_global(self.FIX_ID, e)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a x b of (n, 3) arrays: np.cross's axis handling costs more than the products for the few hundred
+    rows of a ribbon, on every force call."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
 
 
 def without_substrate(system):

@@ -12,7 +12,10 @@ Measured (2-core VM, load ~3, np 1, ``--scenes zz_c,zz_u,peel``, defaults): one 
 1.7-1.8 ms (10.6-11.8x), dcflat 0.9 ms (21-24x); per curve dc 5-6x less wall; peak force dc +0.17 % (zz_c),
 +2.19 % (zz_u), -0.31 % (peel); dcflat +5.91 %, +2.23 %, -0.13 %.  ``--scenes ac_c`` (load 7.5): one force call
 full KC 115 ms, dc 12.8 ms (9.0x), dcflat 6.2 ms (18.5x); per curve dc 5.4x, dcflat 11.2x less wall; peak dc
-+0.14 %, dcflat +0.16 %; max |dF| 0.17 % / 0.39 % of the peak.
++0.14 %, dcflat +0.16 %; max |dF| 0.17 % / 0.39 % of the peak.  One force call, all four scenes (``--end-nm 0.0125
+--peel-end-nm 0.02 --repeat 10``, load ~2, after the normals' cross products were written out): full KC 18.2-21.6 ms,
+dc 1.55-2.11 ms: zz_c 11.9x, zz_u 12.9x, ac_c 8.6x, peel 11.2x (ac_c 8.1x and 10.0x in two other runs: its field
+evaluation costs 1.04 ms against zz_c's 0.87 and its full KC call is the cheapest).
 
     nice -n 5 python benchmarks/bench_lammps_dc.py [--scenes zz_c,zz_u,ac_c,peel] [--end-nm 0.15] [--peel-end-nm 0.3]
                                                    [--step-nm 0.0125] [--out DIR]
