@@ -889,8 +889,12 @@ class QuasiStaticRun:
         i = self.grid_index
         if ad is None:
             return self.step(i + 1)
-        # the refined first steps (Loading.start_steps) are all kept: they carry the initial stiffness
-        m = 1 if i < self.loading._start[0] else min(self.m_try, self.loading.n_steps - i)
+        # the first start_steps steps (refined or not) are all one grid step long: they carry the initial
+        # stiffness, read from the points within 10 % of the first peak's displacement; growing from the second
+        # step left an early peak (L = 20 nm unconstrained armchair, 0.0375 nm) three points there, whose straight
+        # line read the secant of the convex MD curve (37.2 N/m against the tangent's 34.1)
+        n_fixed = max(self.loading._start[0], self.loading.start_steps)
+        m = 1 if i < n_fixed else min(self.m_try, self.loading.n_steps - i)
         iters, rejected = 0, False
         while m > 1:
             d = self.loading.displacement_nm(i + m)

@@ -222,7 +222,9 @@ def test_predictor_and_adaptive_steps_reproduce_the_fixed_step_curve():
     the two curves agree within 2.5 x that (two such errors and a margin) wherever both have a point, the
     maximum is recorded at the same grid point, and the new way costs fewer force calls."""
     s = build_system(2.2, 1.0, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.2, 0.3, 0.5))
-    loading = Loading("axial", 0.08, 0.005, lateral="fixed", normal="fixed")
+    # start_steps = 3 at the scene's step: the adaptive run keeps its first three steps one grid step long (the
+    # points the initial stiffness is read from)
+    loading = Loading("axial", 0.08, 0.005, lateral="fixed", normal="fixed", start_steps=3)
     mini = Minimiser(net_ftol_nN=0.002)
     runs = {}
     for name, kw in (("fixed", dict(predictor="none")),
@@ -239,6 +241,7 @@ def test_predictor_and_adaptive_steps_reproduce_the_fixed_step_curve():
     assert len(fixed) == 17
     new = runs["new"]
     assert len(new) < len(fixed)                          # some steps were longer than the scene's
+    assert [round(r.end_displacement_nm / 0.005) for r in new[:4]] == [0, 1, 2, 3]
     for r in new:
         k = round(r.end_displacement_nm / 0.005)
         assert r.end_displacement_nm == pytest.approx(0.005 * k, abs=1e-12)      # on the scene's grid
