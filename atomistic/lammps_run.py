@@ -56,6 +56,8 @@ COMPONENTS = ("axial", "lateral", "normal")    # the ribbon frame's x, y, z
 #: name -> (pair style with its arguments, default potential file, elements it has)
 INTRALAYER = {k: v[:3] for k, v in INTRALAYER_POTENTIALS.items()}
 MIN_STYLES = ("cg", "fire", "sd")
+#: under min_style "newton", who takes the steps at a slip (Minimiser.slip_style)
+SLIP_STYLES = ("cg", "newton")
 #: "newton": the relaxation and the load steps are minimised by atomistic.newton (L-BFGS preconditioned by a
 #: finite-difference stiffness matrix, LAMMPS evaluating); the step right after a slip, the redo of a step that
 #: slipped and a step it cannot finish by LAMMPS CG (QuasiStaticRun._settle, _newton_minimise)
@@ -191,8 +193,9 @@ class Minimiser:
     slip_style: str = "cg"
 
     def __post_init__(self):
-        if self.slip_style not in ("cg", "newton"):
-            raise AtomisticSetupError(f"slip_min_style = {self.slip_style!r}: allowed 'cg', 'newton'")
+        if self.slip_style not in SLIP_STYLES:
+            raise AtomisticSetupError(f"slip_min_style = {self.slip_style!r}: allowed "
+                                      f"{', '.join(map(repr, SLIP_STYLES))}")
         if self.style not in STYLES:
             raise AtomisticSetupError(f"min_style = {self.style!r}: allowed {', '.join(map(repr, STYLES))}")
         if self.fallback is not None and self.fallback not in MIN_STYLES:
@@ -852,7 +855,8 @@ class QuasiStaticRun:
         newton_slips = self._use_newton and self.minimiser.slip_style == "newton"
         newton = self._use_newton and (pred or not self.prev.slip or newton_slips)
         res, x = self._trial(k, grid_k, d_nm, None, pred, newton)
-        if (pred or newton) and res.slip and not (newton_slips and not pred):
+        # the redo is the slip minimiser's from the plain start: not when this trial already was that
+        if res.slip and (pred or newton != newton_slips):
             first = res
             if self.newton is not None:
                 self.newton.mark_stale()

@@ -65,8 +65,9 @@ from atomistic import analysis
 from atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
 from atomistic.errors import AtomisticSetupError
 from atomistic.lammps_loader import lammps_module
-from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
-                                  RibbonSimulation, kc_equilibrium_spacing_nm)
+from atomistic.lammps_run import (EV_PER_A_IN_NN, LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, AdaptiveSteps,
+                                  Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
+                                  kc_equilibrium_spacing_nm)
 from atomistic.substrate_field import SubstrateField, for_system, without_substrate
 from continuum.loading import mode
 from validation.scene import SceneError
@@ -83,8 +84,8 @@ DEFAULTS = {
     "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"), "substrate": ("atoms", "dc"),
-            "min_style": ("cg", "fire", "sd", "newton"), "slip_min_style": ("cg", "newton"), "min_fallback": ("fire", "cg", "sd", "none"),
-            "line_search": ("quadratic", "backtrack", "forcezero"), "predictor": ("none", "secant", "quadratic")}
+            "min_style": STYLES, "slip_min_style": SLIP_STYLES, "min_fallback": ("fire", "cg", "sd", "none"),
+            "line_search": LINE_SEARCHES, "predictor": PREDICTORS}
 _INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
 _INTS_ZERO_OK = ("start_steps",)
 _ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "start_step_nm", "start_ftol_eV_per_nm",
