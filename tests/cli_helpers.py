@@ -1,9 +1,11 @@
 """What the tests that drive `gnrvdw` in a subprocess share: the command, an environment that imports this
-checkout, scene files from text, the one-line-error check, and the tiny LAMMPS slide most of them run."""
+checkout, scene files from text, the one-line-error check, the tiny LAMMPS slide most of them run, and a LAMMPS
+run killed part-way."""
 
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 import textwrap
 from pathlib import Path
@@ -52,3 +54,23 @@ def one_line(stderr: str) -> str:
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "Traceback" not in stderr, stderr[-3000:]
     return lines[0]
+
+
+def lammps_run_killed_after(scene: Path, out_dir: Path, step: int = 3, **run_kwargs) -> subprocess.CompletedProcess:
+    """``validation.runner.run`` of scene on the LAMMPS engine in a subprocess that SIGKILLs itself right after
+    recording load step ``step`` (a real kill: no cleanup runs); run_kwargs go to ``runner.run``."""
+    extra = "".join(f", {k}={v!r}" for k, v in run_kwargs.items())
+    script = textwrap.dedent(f"""
+        import os, signal
+        from validation import runner
+        from validation.engines import lammps_engine
+        from validation.scene import load_scene
+        orig = lammps_engine.Session.after_record
+        def after_record(self, out_dir, k, step):
+            orig(self, out_dir, k, step)
+            if k == {step}:
+                os.kill(os.getpid(), signal.SIGKILL)
+        lammps_engine.Session.after_record = after_record
+        runner.run(load_scene({str(scene)!r}), "lammps", {str(out_dir)!r}, progress=False{extra})
+    """)
+    return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=repo_env(), timeout=300)

@@ -13,7 +13,7 @@ import pytest
 from atomistic.analysis import analyse, read_dump
 from atomistic.build import build_system
 from atomistic.errors import LammpsRunError
-from cli_helpers import TINY_LAMMPS_SLIDE
+from cli_helpers import TINY_LAMMPS_SLIDE, lammps_run_killed_after
 from validation.cli import main
 from validation.engines import lammps_engine
 from validation.scene import SceneError, load_scene
@@ -95,20 +95,7 @@ def test_kill_and_resume_gives_the_same_curve(tmp_path, adaptive):
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(full), "--no-progress"]) == 0
     # a real kill: the process SIGKILLs itself right after recording step 3 (checkpoint at n = 2)
-    script = textwrap.dedent(f"""
-        import os, signal
-        from validation import runner
-        from validation.engines import lammps_engine
-        from validation.scene import load_scene
-        orig = lammps_engine.Session.after_record
-        def after_record(self, out_dir, k, step):
-            orig(self, out_dir, k, step)
-            if k == 3:
-                os.kill(os.getpid(), signal.SIGKILL)
-        lammps_engine.Session.after_record = after_record
-        runner.run(load_scene({str(scene)!r}), "lammps", {str(cut)!r}, progress=False)
-    """)
-    p = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True)
+    p = lammps_run_killed_after(scene, cut, 3)
     assert p.returncode == -9, p.stderr
     assert not (cut / "result.json").exists()
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(cut), "--resume", "--no-progress"]) == 0

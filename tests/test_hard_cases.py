@@ -14,8 +14,6 @@ import math
 import os
 import signal
 import subprocess
-import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -27,7 +25,7 @@ from continuum import potential as pot
 from continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
 from validation.runner import RUNNING
 
-from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, one_line as _one_line, repo_env as _env
+from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, lammps_run_killed_after, one_line as _one_line, repo_env as _env
 from cli_helpers import write_scene as _scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -518,20 +516,7 @@ def test_kill_9_and_resume_atomistic_dc(tmp_path):
     full, cut = tmp_path / "full", tmp_path / "cut"
     cmd = _gnrvdw() + ["run", str(scene), "--engine", "lammps", "--no-progress", "--out"]
     assert subprocess.run(cmd + [str(full)], capture_output=True, timeout=300, env=_env()).returncode == 0
-    script = textwrap.dedent(f"""
-        import os, signal
-        from validation import runner
-        from validation.engines import lammps_engine
-        from validation.scene import load_scene
-        orig = lammps_engine.Session.after_record
-        def after_record(self, out_dir, k, step):
-            orig(self, out_dir, k, step)
-            if k == 3:
-                os.kill(os.getpid(), signal.SIGKILL)
-        lammps_engine.Session.after_record = after_record
-        runner.run(load_scene({str(scene)!r}), "lammps", {str(cut)!r}, progress=False, checkpoint_interval_s=0)
-    """)
-    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=_env(), timeout=300)
+    p = lammps_run_killed_after(scene, cut, 3, checkpoint_interval_s=0)
     assert p.returncode == -signal.SIGKILL, p.stderr[-2000:]
     p = subprocess.run(cmd + [str(cut), "--resume"], capture_output=True, text=True, timeout=300, env=_env())
     assert p.returncode == 0 and "resuming" in p.stderr, p.stderr
