@@ -113,23 +113,31 @@ def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: 
         return None
     travel = x[-1] - x[0]
     x = x - x[0]
-    # least-squares line of every window [i, j] at once, from prefix sums (O(n^2) windows, vectorised)
+    # least-squares line of the windows [i, j] from prefix sums: for each start i, all ends at once (memory O(n),
+    # time O(n^2) at worst), starts taken in order until none can be longer than the best found
     c = [np.concatenate([[0.0], np.cumsum(v)]) for v in (np.ones_like(x), x, y, x * x, x * y, y * y)]
-    i, j = np.triu_indices(len(x), k=min_points - 1)
-    n, sx, sy, sxx, sxy, syy = (s[j + 1] - s[i] for s in c)
-    mean = sy / n
-    vxx = sxx - sx * sx / n
-    vxy = sxy - sx * sy / n
-    vyy = syy - sy * sy / n
-    slope = np.where(vxx > 0, vxy / np.where(vxx > 0, vxx, 1.0), 0.0)
-    rms = np.sqrt(np.maximum(vyy - slope * vxy, 0.0) / n)
-    length = x[j] - x[i]
-    ok = ((mean > 0) & (np.abs(slope) * length <= 2 * tol * mean) & (rms <= tol * mean)
-          & (length >= min_fraction * travel))
-    if not ok.any():
+    best = None
+    for i in range(len(x) - min_points + 1):
+        if best is not None and x[-1] - x[i] <= best[0]:
+            break
+        j = np.arange(i + min_points - 1, len(x))
+        n, sx, sy, sxx, sxy, syy = (s[j + 1] - s[i] for s in c)
+        mean = sy / n
+        vxx = sxx - sx * sx / n
+        vxy = sxy - sx * sy / n
+        vyy = syy - sy * sy / n
+        slope = np.where(vxx > 0, vxy / np.where(vxx > 0, vxx, 1.0), 0.0)
+        rms = np.sqrt(np.maximum(vyy - slope * vxy, 0.0) / n)
+        length = x[j] - x[i]
+        ok = ((mean > 0) & (np.abs(slope) * length <= 2 * tol * mean) & (rms <= tol * mean)
+              & (length >= min_fraction * travel))
+        if ok.any():
+            m = np.flatnonzero(ok)[np.argmax(length[ok])]
+            if best is None or length[m] > best[0]:
+                best = (length[m], i, j[m])
+    if best is None:
         return None
-    k = np.flatnonzero(ok)[np.argmax(length[ok])]
-    window = y[i[k]:j[k] + 1]
+    window = y[best[1]:best[2] + 1]
     if np.median(window) <= 0.02 * np.max(f):
         return None  # a long run of ~0 after complete peel-off is not a plateau
     return float(np.median(window))
