@@ -115,11 +115,11 @@ def _shift_invert_lowest(H, tol: float = 1e-8):
     op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
     v0 = np.ones(n) + np.linspace(0.0, 0.5, n)  # deterministic start, as the rod's
     try:
-        vals, vecs = spla.eigsh(H, k=1, sigma=-s, which="LM", OPinv=op, v0=v0, tol=tol, maxiter=2000)
+        _, vecs = spla.eigsh(H, k=1, sigma=-s, which="LM", OPinv=op, v0=v0, tol=tol, maxiter=2000)
     except spla.ArpackNoConvergence as exc:  # pragma: no cover
         if not len(exc.eigenvalues):
             raise SolverError("lowest eigenpair: ARPACK did not converge") from None
-        vals, vecs = exc.eigenvalues, exc.eigenvectors
+        vecs = exc.eigenvectors
     x = vecs[:, 0]
     x /= np.linalg.norm(x)
     return float(x @ (H @ x)), x, lu
