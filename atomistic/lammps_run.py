@@ -52,6 +52,7 @@ from .newton import Dofs, NewtonMinimiser, NewtonOptions
 from .session import INTRALAYER_POTENTIALS, LammpsSession, kc_pair_style
 
 EV_PER_A_IN_NN = 1.602176634          # 1 eV/Angstrom = 1.602 nN
+EV_PER_A2_IN_N_PER_M = 16.02176634    # 1 eV/Angstrom^2 = 16.02 N/m
 COMPONENTS = ("axial", "lateral", "normal")    # the ribbon frame's x, y, z
 #: name -> (pair style with its arguments, default potential file, elements it has)
 INTRALAYER = {k: v[:3] for k, v in INTRALAYER_POTENTIALS.items()}
@@ -491,6 +492,19 @@ class RibbonSimulation(LammpsSession):
                 neval = int(m.group(2))
         self.force_calls += neval + 1
         return iters, neval + 1
+
+    def rigid_translation_stiffness_N_per_m(self, x_A: np.ndarray, axis: int = 0, h_A: float = 0.01) -> float:
+        """The energy's second difference for the whole ribbon moved rigidly by -h_A, 0, +h_A along ``axis``
+        (ribbon frame) from positions x_A: a rigid translation leaves the ribbon's own energy unchanged, so this
+        is the interface's stiffness for the ribbon as it stands there.  h_A = 0.01 A: its h^2 error is 0.06 %
+        (23.083 / 23.094 / 23.140 / 23.321 N/m at h = 0.005 / 0.01 / 0.02 / 0.04 A, the built 5 nm zigzag
+        ribbon on full KC), while the well's curvature changes by tens of % over 0.07 A (docs/compare.md)."""
+        e = []
+        for u in (-h_A, 0.0, h_A):
+            x = np.array(x_A, dtype=float, copy=True)
+            x[self.ribbon_idx, axis] += u
+            e.append(self.evaluate_positions(x)[0])
+        return (e[0] - 2.0 * e[1] + e[2]) / h_A ** 2 * EV_PER_A2_IN_N_PER_M
 
     def write_dump(self, path: str | Path, step: int) -> None:
         """Append one frame of the ribbon (id mol type x y z, sorted by ID; LAMMPS writes it on rank 0).

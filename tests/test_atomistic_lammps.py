@@ -251,3 +251,37 @@ def test_predictor_and_adaptive_steps_reproduce_the_fixed_step_curve():
     peak_new = max(new, key=lambda r: r.force_nN[0])
     assert peak_new.end_displacement_nm == pytest.approx(peak_fixed.end_displacement_nm)
     assert sum(r.force_calls for r in new[1:]) < sum(r.force_calls for r in runs["fixed"][1:])
+
+
+def test_the_edges_offset_the_relaxed_start_as_one_over_the_width():
+    """A hydrogen-edged zigzag ribbon relaxed on full KC does not stay on the built AB registry: its edges relax
+    and the whole ribbon shifts sideways until the interface force on its interior balances theirs.  An edge
+    force against an areal stiffness: the offset goes as 1 / b (measured 6.40 and 3.11 pm at b = 1 and 2 nm,
+    L = 2.5 nm; 7.15 pm for the matrix's 5 nm ribbon).  KC's AB well is sharp enough that this moves the rigid-
+    translation stiffness (measured relaxed / built 0.753 and 0.898): the edge-free continuum starts on the
+    ideal registry (docs/compare.md).  The stiffness is the energy's second difference; it must equal minus the
+    derivative of the summed interface force (central differences of the forces)."""
+    offset_nm, softening = {}, {}
+    for b in (1.0, 2.0):
+        s = build_system(2.5, b, 0.0, edges="hydrogen", grip_nm=0.3)
+        with RibbonSimulation(s) as sim:
+            built = sim.positions_A()
+            k_built = sim.rigid_translation_stiffness_N_per_m(built)
+            if b == 1.0:           # before any fix: the forces are the potential's own
+                h = 0.01
+                fx = []
+                for u in (-h, h):
+                    x = built.copy()
+                    x[sim.ribbon_idx, 0] += u
+                    fx.append(sim.evaluate_positions(x)[1][sim.ribbon_idx, 0].sum())
+                assert k_built == pytest.approx(-(fx[1] - fx[0]) / (2 * h) * EV_PER_A_IN_NN * 10.0, rel=2e-3)
+                assert k_built > 0
+            qs = QuasiStaticRun(sim, Loading("axial", 0.01, 0.01), Minimiser(ftol_eV_per_nm=0.001))
+            qs.relax()
+            c = sim.ribbon_idx[s.symbols[sim.ribbon_idx] == "C"]
+            offset_nm[b] = (qs.ref_A[c] - built[c]).mean(axis=0) / 10.0
+            softening[b] = sim.rigid_translation_stiffness_N_per_m(qs.ref_A) / k_built
+    lateral = {b: o[1] for b, o in offset_nm.items()}
+    assert 0.004 < abs(lateral[1.0]) < 0.010 and abs(offset_nm[1.0][0]) < 1e-4   # sideways, not along the axis
+    assert lateral[1.0] / lateral[2.0] == pytest.approx(2.0, rel=0.15)
+    assert softening[1.0] < softening[2.0] < 1.0

@@ -123,7 +123,7 @@ def test_matched_tiny_armchair_slide_agrees_with_md(tmp_path, cache):
     """A real LAMMPS run and the matched continuum of the same 3 nm constrained armchair slide (30 load steps):
     the peak within the compare's own 3 % (measured 0.984) and the whole curve within 6 % of the peak (measured
     4.8 %).  The initial stiffness is not asserted: the MD ribbon's edges relax its start off the ideal AB registry
-    (the continuum has no edges), which softens the first pm of the MD curve (measured ratio 1.30 here)."""
+    (the continuum has no edges), which changes the MD's interface stiffness there (``md_start``)."""
     out = compare(_scene(tmp_path, TINY_ARMCHAIR), tmp_path / "cmp", progress=False)
     peak = out["metrics"]["peak_force_nN"]
     assert peak["pass"] is True and peak["tolerance"] == 0.03, peak
@@ -133,6 +133,12 @@ def test_matched_tiny_armchair_slide_agrees_with_md(tmp_path, cache):
     fc = np.interp(m["end_displacement_nm"], c["end_displacement_nm"], c["force_nN"]["axial"])
     assert np.abs(fc - fm).max() < 0.06 * fm.max()
     assert out["matched"]["start_stacking"] == "AB" and out["runs"]["lammps"]["wall_s"] > 0
+    # the MD start against the built lattice: the fitted interface reproduces the built ribbon's rigid-translation
+    # stiffness (measured 12.90 MD vs 13.14 N/m continuum), and the relaxed start, off the registry by the
+    # edges, is softer (measured 12.03 N/m; -1.6 pm along the axis)
+    k = out["md_start"]["rigid_axial_stiffness_N_per_m"]
+    assert k["continuum"] == pytest.approx(k["md_built"], rel=0.05), k
+    assert k["md_relaxed"] < k["md_built"], k
 
 
 TINY_PEEL = """name = "tiny_peel"

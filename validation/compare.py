@@ -316,6 +316,36 @@ def compare_metrics(cont: dict, md: dict, step_nm: float) -> dict:
     return out
 
 
+def start_registry(md_result: dict, cont_scene: Scene, n_carbon: int) -> dict | None:
+    """The MD start against the built lattice (its result's ``model.start``) beside the continuum's rigid-flake
+    stiffness along the axis, n_C A0 d2U/du_axial^2 at the interface minimum and at the MD's in-plane offset:
+    where the MD ribbon's edges relax it off the ideal registry, the two engines start on different parts of the
+    well (docs/compare.md).  None for a run that does not report it (a periodic box, an older run)."""
+    md = md_result.get("model", {}).get("start", {})
+    if "rigid_axial_stiffness_N_per_m" not in md:
+        return None
+    from scipy.optimize import minimize_scalar  # noqa: PLC0415
+
+    from continuum.potential import InterfacePotential  # noqa: PLC0415
+    from continuum.units import N_per_m_from_eV_per_nm2  # noqa: PLC0415
+    ip = cont_scene.interface
+    pot = InterfacePotential(ip, cont_scene.ribbon.angle_deg)
+    uz = minimize_scalar(lambda z: float(pot.energy(np.array([0.0, 0.0, z]))), bounds=(-0.05, 0.05),
+                         method="bounded", options={"xatol": 1e-9}).x
+    off = md["registry_offset_nm"]
+
+    def k_axial(ua, ul):
+        return float(N_per_m_from_eV_per_nm2(n_carbon * ip.cell_area_nm2 * pot.hessian(np.array([ua, ul, uz]))[0, 0]))
+    k = md["rigid_axial_stiffness_N_per_m"]
+    return {"registry_offset_nm": off,
+            "rigid_axial_stiffness_N_per_m": {"md_built": k["built"], "md_relaxed": k["relaxed"],
+                                              "continuum": k_axial(0.0, 0.0),
+                                              "continuum_at_md_offset": k_axial(off[0], off[1])},
+            "why": "the MD ribbon's relaxed start (mean carbon offset from the built lattice, ribbon frame) and the "
+                   "interface stiffness of a rigid translation there; the edge-free continuum starts at the ideal "
+                   "registry"}
+
+
 def _fields(folder: Path):
     path = folder / "fields.npz"
     if not path.is_file():
@@ -425,6 +455,9 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
         verdicts = [m["pass"] for m in out["metrics"].values() if m["pass"] is not None]
         out["passed"] = bool(verdicts) and all(verdicts)
         out["wall_ratio_lammps_over_continuum"] = _ratio(results["lammps"]["wall_s"], results["continuum"]["wall_s"])
+        reg = start_registry(results["lammps"], cont_scene, prov["n_carbon"])
+        if reg is not None:
+            out["md_start"] = reg
     plot_compare(out_dir, scene, results, cont_scene)
     atomic_write_text(out_dir / "compare.json", json.dumps(out, indent=1, default=str) + "\n")
     return out
@@ -441,6 +474,13 @@ def summary_lines(out: dict) -> list[str]:
         lines.append(f"  {key}: continuum {m['continuum']}, MD {m['lammps']}, ratio "
                      f"{'-' if r is None else f'{r:.4f}'} (tol {m['tolerance']:.0%}) "
                      f"{'' if m['pass'] is None else ('pass' if m['pass'] else 'FAIL')}")
+    reg = out.get("md_start")
+    if reg is not None:
+        k, o = reg["rigid_axial_stiffness_N_per_m"], reg["registry_offset_nm"]
+        lines.append(f"  MD start: relaxed {1e3 * o[0]:+.2f} / {1e3 * o[1]:+.2f} pm (axial / lateral) off the built "
+                     f"lattice; rigid axial interface stiffness MD built {k['md_built']:.4g}, relaxed "
+                     f"{k['md_relaxed']:.4g}, continuum {k['continuum']:.4g} ({k['continuum_at_md_offset']:.4g} at "
+                     "the MD offset) N/m")
     for e, r in out["runs"].items():
         lines.append(f"  {e}: {r['wall_s']:.3g} s{' (reused)' if r['reused'] else ''}")
     return lines

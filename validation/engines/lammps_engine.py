@@ -62,7 +62,7 @@ from pathlib import Path
 import numpy as np
 
 from atomistic import analysis
-from atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
+from atomistic.build import KC_AB_SPACINGS_NM, NM, build_system, write_extxyz, write_groups, write_lammps_data
 from atomistic.errors import AtomisticSetupError
 from atomistic.lammps_loader import lammps_module
 from atomistic.lammps_run import (EV_PER_A_IN_NN, LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, AdaptiveSteps,
@@ -294,6 +294,7 @@ class Session:
         except AtomisticSetupError as exc:
             raise SceneError(f"[atomistic] {exc}") from None
         self.writer = bool(writer) and self.sim.writer
+        self.built_A = self.sim.positions_A()          # the built lattice (collective gather: every rank)
         self.qs = QuasiStaticRun(self.sim, self.loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
                                  start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
                                  predictor=opts["predictor"], adaptive=_adaptive(opts))
@@ -387,7 +388,8 @@ class Session:
             "minimiser": {**qs.describe(), "max_net_residual_force_nN": self.max_net},
             "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
                       "ftol_eV_per_nm": opts["start_ftol_eV_per_nm"] or opts["ftol_eV_per_nm"],
-                      "why": "the initial stiffness is the tangent of a convex curve at zero displacement"},
+                      "why": "the initial stiffness is the tangent of a convex curve at zero displacement",
+                      **self._start_registry()},
             "grip": {"grip_nm": opts["grip_nm"], "grip_atoms": int(system.grip.sum()),
                      "grip_carbons": int((system.grip & (system.symbols == "C")).sum()),
                      "grip_length_nm": system.info["grip_length_nm"], "conditions": grip_conditions},
@@ -397,6 +399,22 @@ class Session:
             "engine_wall_s": float(time.perf_counter() - self.t_start),
         }
         return model, {}
+
+    def _start_registry(self) -> dict:
+        """Where the relaxed start sits against the built lattice, and what that does to the interface: the
+        carbons' mean relaxation (ribbon frame: axial, lateral, normal) and the rigid-translation stiffness along
+        the axis of the built and of the relaxed ribbon.  The ribbon's edges relax it off the ideal registry
+        (an edge-free continuum has no such offset), and a sharp AB well (full KC) feels picometres: the 1 nm
+        zigzag ribbon sits 7.2 pm sideways, which halves that stiffness (docs/compare.md).  Not for a periodic
+        box (its gathered coordinates are wrapped)."""
+        sim, qs = self.sim, self.qs
+        if sim.system.periodic_nm is not None or qs.ref_A is None:
+            return {}
+        c = sim.ribbon_idx[self.carbon]
+        offset = (qs.ref_A[c] - self.built_A[c]).mean(axis=0) / NM
+        return {"registry_offset_nm": [float(v) for v in offset],
+                "rigid_axial_stiffness_N_per_m": {"built": sim.rigid_translation_stiffness_N_per_m(self.built_A),
+                                                  "relaxed": sim.rigid_translation_stiffness_N_per_m(qs.ref_A)}}
 
     def close(self) -> None:
         # ranks other than 0 wait here until rank 0 has written the result: a rank that left early ended the
