@@ -38,12 +38,14 @@ import os
 import re
 import tempfile
 import time
+import warnings
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .build import NM, System, write_lammps_data
 from .errors import AtomisticSetupError, LammpsRunError
@@ -523,6 +525,73 @@ class RibbonSimulation(LammpsSession):
         return (time.perf_counter() - t) / repeats
 
 
+@dataclass
+class SaddleExit:
+    """The lowest stiffness mode of an accepted state, and the kick that leaves a saddle along it.
+
+    The mode: LOBPCG on the reduced Hessian over the load phase's generalised coordinates, its products by one-sided
+    finite differences of LAMMPS's forces (h_A along the normalised vector: one force call each; central
+    differences give the same eigenvalues to 1e-5), preconditioned by the Newton minimiser's Cholesky factor of K
+    (an earlier state's stiffness: ~14 products a check), warm-started with the last mode plus a random vector
+    (so a mode of another symmetry is not missed).  The soft mode is tiny: on the L = 5 nm unconstrained armchair
+    slide (CC.KC-full) the lowest eigenvalue goes +0.0010, +0.0004, -0.0002, -0.0008, -0.0014, -0.0020 eV/A^2 at
+    0.020, 0.0225, ..., 0.0325 nm on the symmetric path (the stiffness diagonal is ~70).  tol_eV_per_A2: a
+    lowest eigenvalue below minus it is a saddle; kick_A: the largest atom move of the kick along the mode."""
+
+    h_A: float = 1e-3
+    tol_eV_per_A2: float = 1e-4
+    kick_A: float = 0.05
+    max_iterations: int = 12
+    residual_tol: float = 5e-3
+    exits: int = 0
+    checks: int = 0
+    unconverged: int = 0
+    _last: np.ndarray | None = None
+
+    def lowest_mode(self, evaluate, x: np.ndarray, newton: NewtonMinimiser) -> tuple[float, np.ndarray]:
+        """(lowest eigenvalue eV/A^2, its mode as generalised coordinates scaled to a largest atom move of 1 A)."""
+        from scipy.linalg import cho_solve  # noqa: PLC0415
+        from scipy.sparse.linalg import LinearOperator, lobpcg  # noqa: PLC0415
+        dofs = newton.dofs
+        n = dofs.n
+        g0 = dofs.force(evaluate(x)[1])
+        self.checks += 1
+
+        def hv(V):
+            V = np.asarray(V).reshape(n, -1)
+            out = np.empty_like(V)
+            for j in range(V.shape[1]):
+                v = V[:, j]
+                nv = float(np.linalg.norm(v))
+                if nv == 0.0:
+                    out[:, j] = 0.0
+                    continue
+                g = dofs.force(evaluate(dofs.apply(x, (self.h_A / nv) * v))[1])
+                out[:, j] = -(g - g0) * (nv / self.h_A)          # H v: the gradient is minus the force
+            return out
+
+        A = LinearOperator((n, n), matvec=hv, matmat=hv, dtype=float)
+        M = None
+        if newton._factor is not None:
+            fac = newton._factor
+            M = LinearOperator((n, n), matvec=lambda r: cho_solve(fac, r, check_finite=False),
+                               matmat=lambda R: cho_solve(fac, R, check_finite=False), dtype=float)
+        rng = np.random.default_rng(self.checks)
+        X = rng.standard_normal((n, 2))
+        if self._last is not None and len(self._last) == n:
+            X[:, 0] = self._last
+        # residual tolerance 5e-3: the finite-difference products carry ~1e-3 of noise, near which LOBPCG stalls
+        # (it then returns its best iterate: counted in `unconverged`)
+        with threadpool_limits(1, user_api="blas"), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            lam, V = lobpcg(A, X, M=M, largest=False, tol=self.residual_tol, maxiter=self.max_iterations)
+        self.unconverged += any("not reaching the requested tolerance" in str(w.message) for w in caught)
+        i = int(np.argmin(lam))
+        v = V[:, i]
+        self._last = v.copy()
+        return float(lam[i]), v / max(dofs.largest_move_A(v), 1e-300)
+
+
 class QuasiStaticRun:
     """Drives one displacement-controlled run on a :class:`RibbonSimulation`.
 
@@ -538,7 +607,7 @@ class QuasiStaticRun:
 
     def __init__(self, sim: RibbonSimulation, loading: Loading, minimiser: Minimiser = Minimiser(), *,
                  slip_threshold_eV: float = 0.01, start_ftol_eV_per_nm: float | None = None,
-                 predictor: str = "none", adaptive: "AdaptiveSteps | None" = None):
+                 predictor: str = "none", adaptive: "AdaptiveSteps | None" = None, saddle_exit: bool = False):
         self.sim = sim
         self.loading = loading
         self.minimiser = minimiser
@@ -577,6 +646,14 @@ class QuasiStaticRun:
         # (not for a periodic box: its gathered coordinates are wrapped, LAMMPS CG runs there)
         self._use_newton = minimiser.style == "newton" and sim.system.periodic_nm is None
         self._newton_fallbacks = 0                 # minimisations LAMMPS CG finished after the Newton one failed
+        #: saddle exits (min_style "newton" only): every accepted state's lowest stiffness mode is checked, and a
+        #: state where it is negative is left along it (SaddleExit) -- the continuum's exits along negative
+        #: curvature.  A start exactly mirror-symmetric (an unconstrained armchair or zigzag slide) has no force
+        #: along an antisymmetric mode, so a minimiser climbs the symmetric branch past its bifurcation.
+        if saddle_exit and not self._use_newton:
+            raise AtomisticSetupError("saddle_exit needs min_style 'newton' (its stiffness matrix preconditions the "
+                                      "lowest-mode search) and a non-periodic box")
+        self.saddle = SaddleExit() if saddle_exit else None
         self.sim.command(f"min_modify norm max line {minimiser.line_search}")
 
     # --- fixes per phase ------------------------------------------------------------
@@ -876,8 +953,31 @@ class QuasiStaticRun:
                 self.newton.mark_stale()
             res, x = self._trial(k, grid_k, d_nm, None, False, newton_slips)
             res.iterations += first.iterations
+        if self.saddle is not None:
+            res, x = self._exit_saddle(k, d_nm, res, x)
         res.force_calls = self.sim.force_calls - self._calls_mark
         return self._commit(res, x)
+
+    def _exit_saddle(self, k: int, d_nm: float, res: StepResult, x: np.ndarray) -> tuple[StepResult, np.ndarray]:
+        """res (positions x) if its lowest stiffness mode is not negative, else the minimum reached from x moved
+        along that mode (the side of lower energy), measured as a step result (a slip where it releases energy)."""
+        if "load" not in self._newtons:          # no load step of the Newton minimiser yet: no preconditioner
+            return res, x
+        t = time.perf_counter()
+        newton = self._newtons["load"]
+        lam, mode = self.saddle.lowest_mode(self.sim.evaluate_positions, x, newton)
+        if lam >= -self.saddle.tol_eV_per_A2:
+            self.sim.set_positions_A(x)
+            return res, x
+        xs = [newton.dofs.apply(x, sgn * self.saddle.kick_A * mode) for sgn in (1.0, -1.0)]
+        x1 = min(xs, key=lambda y: self.sim.evaluate_positions(y)[0])
+        self.saddle.exits += 1
+        newton.mark_stale()                       # another branch: K of the saddle is no guide
+        self._at_accepted = False
+        with self._start_tolerance(k):
+            iters, energy, f, fmax = self._newton_minimise(k, x1, None)
+        out, x = self._measure(k, d_nm, res.iterations + iters, energy, f, fmax, res.wall_s + time.perf_counter() - t)
+        return out, x
 
     def step(self, k: int) -> StepResult:
         """Load step k of the scene's grid (after step k - 1 or a restore at it)."""
@@ -931,6 +1031,11 @@ class QuasiStaticRun:
                 ca, cb, _ = np.polyfit([d1, d2, d], [f1[a], f2[a], res.force_nN[a]], 2)
                 ok = (float(np.abs(np.asarray(res.force_nN) - expected).max()) <= ad.force_tol_nN
                       and (2 * ca * d2 + cb) * (2 * ca * d + cb) > 0)
+            if ok and self.saddle is not None and "load" in self._newtons:
+                # a long step that ends past a bifurcation is refined: the exit is taken one grid step long
+                lam, _ = self.saddle.lowest_mode(self.sim.evaluate_positions, x, self._newtons["load"])
+                self.sim.set_positions_A(x)
+                ok = lam >= -self.saddle.tol_eV_per_A2
             if ok:
                 res.iterations = iters
                 res.force_calls = self.sim.force_calls - self._calls_mark
@@ -1022,6 +1127,10 @@ class QuasiStaticRun:
                              "stiffness_force_calls": sum(n.hessian_calls for n in nw),
                              "shifted_stiffness_matrices": sum(n.shifts for n in nw),
                              "fallbacks": self._newton_fallbacks}
+        if self.saddle is not None:
+            out["saddle_exit"] = {"checks": self.saddle.checks, "exits": self.saddle.exits,
+                                  "unconverged": self.saddle.unconverged,
+                                  "tol_eV_per_A2": self.saddle.tol_eV_per_A2, "kick_A": self.saddle.kick_A}
         return out
 
 

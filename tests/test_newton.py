@@ -168,3 +168,29 @@ def test_newton_slips_where_fixed_step_cg_slips():
     print(f"\nforce calls: fixed-step CG {sum(r.force_calls for r in fixed)}, newton {sum(r.force_calls for r in new)};"
           f" {model['newton']}")
     assert sum(r.force_calls for r in new) < sum(r.force_calls for r in fixed)
+
+
+def test_saddle_exit_leaves_the_symmetric_path_where_its_lowest_mode_turns_negative():
+    """A mirror-symmetric start (an unconstrained armchair slide) has no force along the antisymmetric mode, so a
+    minimiser climbs the straight path past its bifurcation; with saddle_exit every accepted state's lowest
+    stiffness mode is checked and a negative one is followed, as the continuum does.  Measured on this 2.5 nm
+    ribbon: one exit, at 0.025 nm (where the lowest eigenvalue crosses zero); the curve leaves the axis (the
+    end 0.034 nm sideways at the peak) and peaks at 0.567 nN against 0.611 on the straight path.  Before the
+    exit both runs are the same: the check moves nothing."""
+    out = {}
+    for exit_ in (False, True):
+        s = build_system(2.5, 0.8, 90.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.1, 0.2, 0.1))
+        with RibbonSimulation(s) as sim:
+            qs = QuasiStaticRun(sim, Loading("axial", 0.045, 0.0025), Minimiser(style="newton"),
+                                predictor="quadratic", saddle_exit=exit_)
+            res = [qs.relax()] + [qs.step(k) for k in range(1, 19)]
+            out[exit_] = (np.array([r.force_nN[0] for r in res]), np.array([r.end_nm[1] for r in res]),
+                          qs.describe().get("saddle_exit"))
+    (f0, lat0, _), (f1, lat1, info) = out[False], out[True]
+    assert info["exits"] >= 1 and info["checks"] == 18
+    first = int(np.flatnonzero(np.abs(f1 - f0) > 1e-3)[0])
+    assert 6 <= first <= 12                                   # the bifurcation: 0.015-0.03 nm
+    assert np.abs(lat0[:first]).max() < 2e-3                  # the straight path keeps the end on the axis
+    i = int(np.argmax(f1))
+    assert abs(lat1[i]) > 0.01                                # the exit's branch leaves it
+    assert f1.max() < 0.97 * f0.max()

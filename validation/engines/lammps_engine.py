@@ -47,6 +47,9 @@
   start_step_nm     0.0025   the initial stiffness is the tangent at the start of a convex curve, read from its
   start_ftol_eV_per_nm 0.001 first <= 6 points (validation.metrics); start_steps 0 or start_step_nm 0 keep
                              step_nm, start_ftol_eV_per_nm 0 keeps ftol_eV_per_nm (the relaxation uses it too)
+  saddle_exit       false    (min_style "newton") check each accepted state's lowest stiffness mode and leave a
+                             saddle along it, as the continuum does (a mirror-symmetric start climbs past its
+                             bifurcation otherwise: the unconstrained armchair slide)
 
 ``ENGINE``'s sessions (``validation.runner``) drive ``atomistic.lammps_run.QuasiStaticRun`` step by step; the
 dump ``dump.lammpstrj`` gets a frame every ``dump_every`` steps.  Only MPI rank 0 writes (the runner's
@@ -81,7 +84,7 @@ DEFAULTS = {
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
     "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False,
     "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2,
-    "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001,
+    "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001, "saddle_exit": False,
 }
 _CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"), "substrate": ("atoms", "dc"),
             "min_style": STYLES, "slip_min_style": SLIP_STYLES, "min_fallback": ("fire", "cg", "sd", "none"),
@@ -186,6 +189,9 @@ def check(scene) -> None:
     if opts["substrate"] == "dc" and opts["hydrogen_interlayer"]:
         raise SceneError("[atomistic] substrate = 'dc' acts on the ribbon's carbons only: it needs "
                          "hydrogen_interlayer = false")
+    if opts["saddle_exit"] and opts["min_style"] != "newton":
+        raise SceneError(f"[atomistic] saddle_exit = true needs min_style = 'newton' (not {opts['min_style']!r}): "
+                         "the lowest-mode search is preconditioned by its stiffness matrix")
     if opts["adaptive_steps"] and opts["adaptive_max_step_nm"] > opts["max_step_nm"]:
         raise SceneError(f"[atomistic] adaptive_max_step_nm = {opts['adaptive_max_step_nm']!r}: must be "
                          f"<= max_step_nm = {opts['max_step_nm']!r}")
@@ -297,7 +303,8 @@ class Session:
         self.built_A = self.sim.positions_A()          # the built lattice (collective gather: every rank)
         self.qs = QuasiStaticRun(self.sim, self.loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
                                  start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
-                                 predictor=opts["predictor"], adaptive=_adaptive(opts))
+                                 predictor=opts["predictor"], adaptive=_adaptive(opts),
+                                 saddle_exit=opts["saddle_exit"])
         self.bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
         self.carbon = system.symbols[self.sim.ribbon_idx] == "C"
         self.dump = workdir / DUMP
