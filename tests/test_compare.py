@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from validation.compare import compare, matched_continuum
+from validation.compare import compare, matched_continuum, md_start_steps
 from validation.scene import dumps_scene, load_scene, scene_from_mapping
 from cli_helpers import gnrvdw_cmd as _gnrvdw
 
@@ -172,3 +172,21 @@ def test_matched_tiny_peel_agrees_with_md(tmp_path, cache):
     # past the peak both ribbons are partly detached: the falling branch is the interface's adhesion, not the grip
     late = np.asarray(m["end_displacement_nm"]) >= 0.2
     assert np.allclose(fc[late], fm[late], rtol=0.02)
+
+
+@pytest.mark.parametrize("first_peak_nm", [0.0375, 0.06, 0.12, 0.35])
+def test_md_start_steps_put_four_points_where_the_initial_stiffness_is_read(first_peak_nm):
+    """The MD's refined start steps for a compare: at least four MD points (zero included) within 10 % of the
+    continuum's first peak, where validation.metrics reads the tangent, on the scene's grid (its step halved)
+    and never coarser than asked; unchanged where the defaults already do (a late peak)."""
+    from validation.metrics import initial_stiffness
+    step, start = md_start_steps(0.0025, 0.0025, 6, first_peak_nm)
+    assert step <= 0.0025 and math.log2(0.0025 / step) == int(math.log2(0.0025 / step)) and start >= 6
+    d = np.concatenate([np.arange(start + 1) * step, start * step + 0.02 * np.arange(1, 40)])
+    assert (d <= 0.1 * first_peak_nm).sum() >= 4
+    if first_peak_nm >= 0.12:
+        assert step == 0.0025
+    # what the points buy: a convex curve f = k d + c d^2 peaking at first_peak_nm reads its tangent k
+    k, c = 20.0, 2000.0
+    f = np.where(d <= first_peak_nm, k * d + c * d * d, -1.0)
+    assert initial_stiffness(d, f) == pytest.approx(k, rel=1e-6)

@@ -238,6 +238,68 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
     return d, prov
 
 
+def md_start_steps(step_nm: float, start_step_nm: float, start_steps: int, first_peak_nm: float,
+                   window: float = 0.1, points: int = 4) -> tuple[float, int]:
+    """(start_step_nm, start_steps) that put ``points`` MD points (zero included) within ``window`` of the first
+    peak's displacement, where the initial-stiffness metric reads the tangent (validation.metrics; a line through
+    fewer reads the secant of a convex MD curve: the L = 20 nm unconstrained armchair slide, first peak at
+    0.0375 nm, read 37.2 N/m from 0.0025 nm steps and 33.2 from 0.001 nm steps, the continuum's tangent 33.6).
+    The step is the scene's step halved until it is fine enough (never coarser than start_step_nm), and the
+    refined steps number at least ``points - 1``.  (One interval to spare: a point at the window's edge would
+    be in or out by round-off.)"""
+    need = window * first_peak_nm / points
+    s = min(step_nm, start_step_nm) if start_steps and start_step_nm else step_nm
+    while s > need and s > step_nm / 64:
+        s /= 2.0
+    return s, max(start_steps, points - 1)
+
+
+def _md_scene(scene: Scene, scene_path: Path, out_dir: Path, cont_result: dict) -> tuple[Path, Scene, dict | None]:
+    """The scene the MD runs: the scene itself, or a copy (DIR/lammps_scene.toml, the potential files resolved)
+    with what a matched MD run needs and the scene leaves at its defaults:
+
+    * refined start steps (md_start_steps) where the continuum's first peak comes early;
+    * ``saddle_exit = true`` under min_style "newton": the continuum leaves a saddle along its negative-curvature
+      mode, and an MD started mirror-symmetric climbs past the bifurcation without it (the L = 5 nm unconstrained
+      armchair slide on CC.KC-full: peak continuum / MD 0.672 without, 0.942 with).
+
+    Returns (path, scene, {"set": the keys changed, "why": per key} or None)."""
+    from .engines import lammps_engine as le  # noqa: PLC0415
+    from .metrics import first_peak_index  # noqa: PLC0415
+    raw = _raw_tables(scene).get("atomistic", {})
+    opts = scene.atomistic
+    changes, why = {}, {}
+    c = cont_result["curve"]
+    d = np.asarray(c["end_displacement_nm"], float)
+    f = np.asarray(c["force_nN"][_controlled(scene)], float)
+    if "start_step_nm" not in raw and "start_steps" not in raw and len(d) >= 3:
+        peak = float(d[first_peak_index(d, f)] - d[0])
+        now = min(scene.loading.step_nm, opts["start_step_nm"])
+        s, n = md_start_steps(scene.loading.step_nm, opts["start_step_nm"], opts["start_steps"], peak)
+        if s < now or n > opts["start_steps"]:
+            changes.update(start_step_nm=s, start_steps=n)
+            why["start_step_nm"] = (f"the continuum's first peak at {peak:.4g} nm: {n} MD start steps of {s:.4g} nm "
+                                    f"put >= 4 points within 10 % of it, where the initial stiffness is read (the "
+                                    f"scene's {opts['start_steps']} x {now:.4g} nm would not)")
+    if "saddle_exit" not in raw and opts["min_style"] == "newton" and not opts["saddle_exit"]:
+        changes["saddle_exit"] = True
+        why["saddle_exit"] = "the continuum leaves a saddle along its negative-curvature mode; the MD does the same"
+    if not changes:
+        return scene_path, scene, None
+    m = scene.to_dict()
+    resolved = le._resolved(scene)
+    m["atomistic"] = {**m["atomistic"], **changes, **{k: resolved[k] for k in ("intralayer_file", "interlayer_file")}}
+    m.pop("version", None)
+    path = out_dir / "lammps_scene.toml"
+    atomic_write_text(path, "# the MD side of a matched comparison, written by gnrvdw compare\n" + dumps_scene(m))
+    return path, load_scene(path), {"file": path.name, "set": changes, "why": why}
+
+
+def _controlled(scene: Scene) -> str:
+    from continuum.loading import mode  # noqa: PLC0415
+    return mode(scene.loading.mode).controlled
+
+
 # --- running an engine without losing what was there --------------------------------------------------------------
 
 def _cli(np_: int, engine: str) -> list[str]:
@@ -441,9 +503,17 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
                       + dumps_scene(cont_map))
     cont_scene = load_scene(cont_path)
     results, reused = {}, {}
-    for eng in engines:
-        path, sc = (cont_path, cont_scene) if eng == "continuum" else (scene_path, scene)
+    md_scene = None
+    for eng in (e for e in ENGINES if e in engines):    # the continuum first: its first peak sets the MD's start
+        if eng == "continuum":
+            path, sc = cont_path, cont_scene
+        elif "continuum" in results:
+            path, sc, md_scene = _md_scene(scene, scene_path, out_dir, results["continuum"])
+        else:
+            path, sc = scene_path, scene
         results[eng], reused[eng] = run_engine(path, sc, eng, out_dir, np_=np_, progress=progress)
+    if md_scene is not None:
+        prov = {**prov, "md_scene": md_scene}
     out = {"schema": "gnrvdw.compare/1", "scene": scene.to_dict(), "scene_file": str(scene_path),
            "matched": prov, "parameters_s": t_params,
            "runs": {e: {"folder": str(out_dir / e), "wall_s": r["wall_s"], "reused": reused[e],
