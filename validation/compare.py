@@ -259,9 +259,10 @@ def _md_scene(scene: Scene, scene_path: Path, out_dir: Path, cont_result: dict) 
     with what a matched MD run needs and the scene leaves at its defaults:
 
     * refined start steps (md_start_steps) where the continuum's first peak comes early;
-    * ``saddle_exit = true`` under min_style "newton": the continuum leaves a saddle along its negative-curvature
-      mode, and an MD started mirror-symmetric climbs past the bifurcation without it (the L = 5 nm unconstrained
-      armchair slide on CC.KC-full: peak continuum / MD 0.672 without, 0.942 with).
+    * ``saddle_exit = true`` under min_style "newton" for a mirror-symmetric start (``_mirror``): the continuum
+      leaves a saddle along its negative-curvature mode, and an MD started mirror-symmetric climbs past the
+      bifurcation without it (the L = 5 nm unconstrained armchair slide on CC.KC-full: peak continuum / MD 0.672
+      without, 0.942 with).
 
     Returns (path, scene, {"set": the keys changed, "why": per key} or None)."""
     from .engines import lammps_engine as le  # noqa: PLC0415
@@ -281,9 +282,10 @@ def _md_scene(scene: Scene, scene_path: Path, out_dir: Path, cont_result: dict) 
             why["start_step_nm"] = (f"the continuum's first peak at {peak:.4g} nm: {n} MD start steps of {s:.4g} nm "
                                     f"put >= 4 points within 10 % of it, where the initial stiffness is read (the "
                                     f"scene's {opts['start_steps']} x {now:.4g} nm would not)")
-    if "saddle_exit" not in raw and opts["min_style"] == "newton" and not opts["saddle_exit"]:
+    if "saddle_exit" not in raw and opts["min_style"] == "newton" and not opts["saddle_exit"] and _mirror(scene):
         changes["saddle_exit"] = True
-        why["saddle_exit"] = "the continuum leaves a saddle along its negative-curvature mode; the MD does the same"
+        why["saddle_exit"] = ("a mirror-symmetric start (zigzag or armchair, lateral free): the continuum leaves a "
+                              "saddle along its negative-curvature mode; the MD does the same")
     if not changes:
         return scene_path, scene, None
     m = scene.to_dict()
@@ -293,6 +295,15 @@ def _md_scene(scene: Scene, scene_path: Path, out_dir: Path, cont_result: dict) 
     path = out_dir / "lammps_scene.toml"
     atomic_write_text(path, "# the MD side of a matched comparison, written by gnrvdw compare\n" + dumps_scene(m))
     return path, load_scene(path), {"file": path.name, "set": changes, "why": why}
+
+
+def _mirror(scene: Scene) -> bool:
+    """A start mirror-symmetric about the pulling axis, free to leave it: a zigzag or armchair ribbon (the lattice
+    and the ribbon symmetric about the axis) with the lateral direction free.  Only there can a minimiser sit on
+    a saddle (no force along the antisymmetric mode); elsewhere a saddle check costs a check per step for
+    nothing (the L = 20 nm unconstrained armchair slide: 134 s -> 639 s)."""
+    r = scene.ribbon.angle_deg % 30.0
+    return scene.constraints.lateral == "free" and (r < 1e-9 or 30.0 - r < 1e-9)
 
 
 def _controlled(scene: Scene) -> str:
