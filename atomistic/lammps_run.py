@@ -954,7 +954,10 @@ class QuasiStaticRun:
                 "history_disp_nm": np.array([h[0] for h in self._hist]),
                 "history_positions_A": np.array([h[1][r] for h in self._hist]),
                 "history_force_nN": np.array([h[2] for h in self._hist]),
-                "grid_index": self.grid_index, "m_try": self.m_try, "good_at_m": self._good_at_m}
+                "grid_index": self.grid_index, "m_try": self.m_try, "good_at_m": self._good_at_m,
+                "newton_fallbacks": self._newton_fallbacks,
+                "newton_phases": np.array(sorted(self._newtons), dtype=str),
+                **{f"newton_{ph}_{k}": v for ph, nw in self._newtons.items() for k, v in nw.state().items()}}
 
     def restore(self, state: dict) -> None:
         x = self.sim.positions_A()
@@ -983,8 +986,19 @@ class QuasiStaticRun:
         self._good_at_m = int(state.get("good_at_m", 0))
         self._calls_mark = self.sim.force_calls
         self._set_phase("load")
-        if self.newton is not None:
-            self.newton.mark_stale()
+        # the Newton minimisers as they were (stiffness, L-BFGS pairs, stale flag): without them the resumed
+        # run would recompute the stiffness where the uninterrupted one kept it and take another, equally
+        # converged path; a checkpoint without them (a CG run's, or from before they were stored) starts afresh
+        self._newtons = {}
+        self._newton_fallbacks = int(state.get("newton_fallbacks", 0))
+        for ph in (str(p) for p in np.atleast_1d(state.get("newton_phases", np.array([], dtype=str)))):
+            nw = NewtonMinimiser(self.sim.evaluate_positions, self._newton_dofs(ph))
+            pre = f"newton_{ph}_"
+            try:
+                nw.restore({k[len(pre):]: v for k, v in state.items() if k.startswith(pre)})
+            except (KeyError, ValueError) as exc:
+                raise LammpsRunError(f"the checkpoint's Newton state ({ph}) does not fit this run: {exc}") from None
+            self._newtons[ph] = nw
 
     def describe(self) -> dict:
         m = self.minimiser

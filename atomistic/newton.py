@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import sparse
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 from scipy.spatial import cKDTree
 from threadpoolctl import threadpool_limits
@@ -149,6 +150,11 @@ def fd_stiffness(evaluate, x0_A: np.ndarray, f0: np.ndarray, dofs: Dofs, distanc
     return 0.5 * (K + K.T), calls
 
 
+def _factorise(K: np.ndarray, sigma: float):
+    """The Cholesky factor of K + sigma I (K dense); LinAlgError where that is not positive definite."""
+    return cho_factor(K + sigma * np.eye(len(K)) if sigma else K, lower=True, check_finite=False)
+
+
 @dataclass
 class NewtonOptions:
     """colour_distance_A: twice the coupling range of the energy (see the module docstring; measured on the L = 5 nm
@@ -176,7 +182,9 @@ class NewtonMinimiser:
         self.evaluate = evaluate
         self.dofs = dofs
         self.options = options
-        self._factor = None            # Cholesky factor of K
+        self._factor = None            # Cholesky factor of K + sigma I
+        self._K = None                 # K (sparse: the colouring's pattern) and its shift: what the factor is of
+        self._sigma = 0.0
         self._pairs: list = []         # L-BFGS pairs (s, y, 1 / s.y), kept across solves until K is recomputed
         self.stale = True
         self.hessians = 0              # stiffness matrices computed
@@ -199,17 +207,55 @@ class NewtonMinimiser:
         self.hessian_calls += calls
         self.stale = False
         self._pairs = []
+        self._K = sparse.csr_matrix(K)
         scale = float(np.abs(np.diag(K)).max()) if len(K) else 1.0
         for sigma in (0.0, *(scale * 10.0 ** k for k in range(-4, 1))):
             try:
-                self._factor = cho_factor(K + sigma * np.eye(len(K)) if sigma else K, lower=True,
-                                          check_finite=False)
+                self._factor = _factorise(K, sigma)
+                self._sigma = sigma
                 self.shifts += sigma > 0
                 return True
             except LinAlgError:
                 continue
-        self._factor = None
+        self._factor, self._K = None, None
         return False
+
+    # --- the state a checkpoint carries: with it a resumed run takes the very iterations of the uninterrupted one
+    def state(self) -> dict:
+        """Plain arrays (an npz's): K as CSR (``K_data``, ``K_indices``, ``K_indptr``; none when there is no
+        factor) and its shift ``sigma``, the L-BFGS pairs (``pairs_s``, ``pairs_y``: (m, n); ``pairs_rho``),
+        ``stale`` and the counters.  The factor itself is not stored: ``restore`` refactorises K + sigma I, which
+        gives the same factor bit for bit (the same matrix, one BLAS thread)."""
+        n = self.dofs.n
+        K = self._K if self._factor is not None else None
+        out = {"n": n, "stale": self.stale, "has_factor": K is not None, "sigma": self._sigma,
+               "K_data": K.data if K is not None else np.zeros(0),
+               "K_indices": K.indices if K is not None else np.zeros(0, np.int32),
+               "K_indptr": K.indptr if K is not None else np.zeros(0, np.int32),
+               "pairs_s": np.array([p[0] for p in self._pairs]).reshape(-1, n),
+               "pairs_y": np.array([p[1] for p in self._pairs]).reshape(-1, n),
+               "pairs_rho": np.array([p[2] for p in self._pairs], float),
+               "hessians": self.hessians, "hessian_calls": self.hessian_calls, "shifts": self.shifts}
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Continue from ``state()``'s arrays (ValueError if they are of another set of coordinates)."""
+        n = self.dofs.n
+        if int(state["n"]) != n:
+            raise ValueError(f"the checkpoint's Newton state has {int(state['n'])} coordinates, the run {n}")
+        self.stale = bool(state["stale"])
+        self._sigma = float(state["sigma"])
+        self._K = self._factor = None
+        if bool(state["has_factor"]):
+            self._K = sparse.csr_matrix((np.asarray(state["K_data"], float), np.asarray(state["K_indices"]),
+                                         np.asarray(state["K_indptr"])), shape=(n, n))
+            with threadpool_limits(1, user_api="blas"):
+                self._factor = _factorise(self._K.toarray(), self._sigma)
+        self._pairs = [(np.array(s, float), np.array(y, float), float(rho))
+                       for s, y, rho in zip(state["pairs_s"], state["pairs_y"], state["pairs_rho"])]
+        self.hessians = int(state["hessians"])
+        self.hessian_calls = int(state["hessian_calls"])
+        self.shifts = int(state["shifts"])
 
     def solve(self, x_A: np.ndarray, converged, max_iterations: int | None = None):
         """Minimise from x_A until ``converged(forces)``; returns (converged, iterations, energy, forces, x).

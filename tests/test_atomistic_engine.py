@@ -91,13 +91,24 @@ def test_kill_and_resume_gives_the_same_curve(tmp_path, adaptive):
     text = SLIDE.replace("step_nm = 0.02", "step_nm = 0.01") if adaptive else SLIDE
     extra = ({"adaptive_steps": True, "adaptive_max_step_nm": 0.04, "predictor": "quadratic", "net_ftol_nN": 0.002}
              if adaptive else {})
-    scene = _scene(tmp_path, text, "slide", **extra)
+    a, _ = _killed_and_resumed_equals_uninterrupted(tmp_path, _scene(tmp_path, text, "slide", min_style="cg", **extra))
+    if adaptive:       # long steps were taken, every point on the scene's grid
+        d = np.asarray(a["end_displacement_nm"])
+        assert len(d) < 11 and d[-1] == pytest.approx(0.1)
+        assert np.allclose(d / 0.01, np.round(d / 0.01), atol=1e-9)
+
+
+def _killed_and_resumed_equals_uninterrupted(tmp_path, scene) -> tuple[dict, dict]:
+    """Run scene whole and killed after step 3 + resumed; assert the same curve (1e-6 nN) and dump; both curves."""
     full, cut = tmp_path / "full", tmp_path / "cut"
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(full), "--no-progress"]) == 0
-    # a real kill: the process SIGKILLs itself right after recording step 3 (checkpoint at n = 2)
-    p = lammps_run_killed_after(scene, cut, 3)
+    # a real kill: the process SIGKILLs itself right after recording step 3; checkpoints every 2 recorded steps
+    # however fast they come, so the last one holds steps 0-2 and the resumed run starts from step 2's state
+    p = lammps_run_killed_after(scene, cut, 3, checkpoint_interval_s=0.0)
     assert p.returncode == -9, p.stderr
     assert not (cut / "result.json").exists()
+    with np.load(cut / ".running" / "checkpoint.npz") as z:
+        assert int(z["_n_steps"]) == 3
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(cut), "--resume", "--no-progress"]) == 0
     a, b = _curve(full), _curve(cut)
     assert b["end_displacement_nm"] == pytest.approx(a["end_displacement_nm"])
@@ -105,10 +116,23 @@ def test_kill_and_resume_gives_the_same_curve(tmp_path, adaptive):
         assert np.allclose(a["force_nN"][comp], b["force_nN"][comp], atol=1e-6)
     assert np.allclose(a["energy_eV"], b["energy_eV"], atol=1e-7)
     assert list(read_dump(cut / "dump.lammpstrj").steps) == list(range(len(a["end_displacement_nm"])))
-    if adaptive:       # long steps were taken, every point on the scene's grid
-        d = np.asarray(a["end_displacement_nm"])
-        assert len(d) < 11 and d[-1] == pytest.approx(0.1)
-        assert np.allclose(d / 0.01, np.round(d / 0.01), atol=1e-9)
+    return a, b
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_kill_and_resume_under_newton_gives_the_same_curve(tmp_path, adaptive):
+    # the Newton minimiser keeps a stiffness matrix and L-BFGS pairs from step to step: the checkpoint carries
+    # them, so the resumed run takes the very iterations the uninterrupted one takes
+    text = SLIDE.replace("step_nm = 0.02", "step_nm = 0.01") if adaptive else SLIDE
+    extra = ({"adaptive_steps": True, "adaptive_max_step_nm": 0.04, "slip_min_style": "newton"} if adaptive else {})
+    scene = _scene(tmp_path, text, "slide", min_style="newton", **extra)
+    a, b = _killed_and_resumed_equals_uninterrupted(tmp_path, scene)
+    assert b["force_calls"] == a["force_calls"]       # the same iterations, not only an equally converged path
+    m = json.loads((tmp_path / "cut" / "result.json").read_text())["model"]["minimiser"]
+    assert m["newton"]["stiffness_matrices"] >= 1 and m["newton"]["fallbacks"] == 0
+    if adaptive:
+        assert len(a["end_displacement_nm"]) < 11
 
 
 @pytest.mark.slow
