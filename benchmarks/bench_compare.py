@@ -12,7 +12,8 @@ built up over several sessions and the table printed at once.  Each row: each me
 (continuum / MD) and each engine's wall time; the goals are those of ``validation.compare.TOLERANCES``.
 ``--step-nm`` sets the slides' load step (default 0.0125 nm; the MD's period and first slip are read to one step,
 so the period's 2 % goal needs 0.0025 nm); ``--atomistic`` adds [atomistic] keys to every scene, e.g.
-``--atomistic min_style=newton,adaptive_steps=true`` (values as TOML).
+``--atomistic min_style=cg,slip_min_style=cg,adaptive_steps=false`` (values as TOML: the engine's defaults before
+they became min_style newton with adaptive steps).
 """
 
 from __future__ import annotations

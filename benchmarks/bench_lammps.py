@@ -56,15 +56,15 @@ SCENES = {
 }
 #: the [atomistic] keys of each way; everything else is the scene's (engine defaults)
 WAYS = {
-    "old": {"predictor": "none", "net_ftol_nN": 0.0, "adaptive_steps": False},
+    "old": {"min_style": "cg", "predictor": "none", "net_ftol_nN": 0.0, "adaptive_steps": False},
     "new": {"min_style": "newton", "predictor": "quadratic", "net_ftol_nN": 0.002, "adaptive_steps": True,
             "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2},
     # the previous new way: the same schedule with LAMMPS CG and a looser per-atom tolerance
-    "cgnew": {"predictor": "quadratic", "net_ftol_nN": 0.002, "ftol_eV_per_nm": 0.05, "adaptive_steps": True,
-              "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2},
+    "cgnew": {"min_style": "cg", "predictor": "quadratic", "net_ftol_nN": 0.002, "ftol_eV_per_nm": 0.05,
+              "adaptive_steps": True, "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2},
     # the old way's steps and start, converged by the grip-force rule: what the old curve would be if its
     # minimiser had converged the grip force (expensive; to tell the old way's own error from the new way's)
-    "ref": {"predictor": "none", "net_ftol_nN": 0.002, "adaptive_steps": False},
+    "ref": {"min_style": "cg", "predictor": "none", "net_ftol_nN": 0.002, "adaptive_steps": False},
 }
 
 

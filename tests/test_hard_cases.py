@@ -375,9 +375,11 @@ def test_lammps_lost_atoms_is_a_clean_run_failure(tmp_path):
     """A grip jump of 1 nm in one load step (max_step_nm raised to allow it) after two small start steps tears
     the ribbon and flings atoms out of the fixed box: LAMMPS stops with 'Lost atoms'.  Expected: exit 1, one
     line 'gnrvdw: run failed: ...' naming it, the finished steps (0..2) kept in DIR/.running/progress.jsonl with
-    their checkpoint (--resume continues there), no result.json."""
+    their checkpoint (--resume continues there), no result.json.  LAMMPS CG's line search is what flings them out
+    (the Newton minimiser's capped moves stop it earlier, at 'too many neighbors', as cleanly)."""
     text = (LSLIDE.replace("end_displacement_nm = 0.1", "end_displacement_nm = 1.0")
-            .replace("step_nm = 0.02", "step_nm = 1.0").replace("start_steps = 0", "start_steps = 2\nmax_step_nm = 2.0")
+            .replace("step_nm = 0.02", "step_nm = 1.0")
+            .replace("start_steps = 0", 'start_steps = 2\nmax_step_nm = 2.0\nmin_style = "cg"')
             .replace("restart_every = 2", "restart_every = 1"))
     scene = _scene(tmp_path, "lost", text)
     out = tmp_path / "out"

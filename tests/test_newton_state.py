@@ -87,7 +87,7 @@ def test_a_restored_minimiser_takes_the_same_iterations_as_the_one_that_kept_run
             assert ok
             out.append((it, e, y))
         runs[name] = (calls[0], out, m.hessians)
-    (ca, oa, ha), (cb, ob, hb), (cf, of, hf) = runs["kept"], runs["restored"], runs["fresh"]
+    (ca, oa, ha), (cb, ob, hb), (cf, of, _) = runs["kept"], runs["restored"], runs["fresh"]
     assert cb == ca and hb == ha
     for (ia, ea, ya), (ib, eb, yb) in zip(oa, ob):
         assert ia == ib and ea == eb and np.array_equal(ya, yb)

@@ -25,10 +25,11 @@
                     superlubric -- not the scene the continuum model describes (the paper ignores edge effects)
   grip_nm           0.5      ribbon atoms within this of the pulled end form the grip
   spacing_nm        0.0      initial ribbon-substrate spacing; 0 = the KC minimum for these options
-  min_style         "cg" | "fire" | "sd" | "newton" (atomistic.newton: L-BFGS preconditioned by a finite-difference
-                    stiffness, LAMMPS evaluating; CG after a slip);  min_fallback "fire" | "cg" | "sd" | "none"
-  slip_min_style    "cg" | "newton"   under min_style "newton", who takes the steps at a slip (the redo of a
-                    slipped step and the step after it, from the plain start): CG as a fixed-step run, or Newton
+  min_style         "newton" (atomistic.newton: L-BFGS preconditioned by a finite-difference stiffness, LAMMPS
+                    evaluating; its state is in the checkpoint) | "cg" | "fire" | "sd" (LAMMPS's own);
+                    min_fallback "fire" | "cg" | "sd" | "none"
+  slip_min_style    "newton" | "cg"   under min_style "newton", who takes the steps at a slip (the redo of a
+                    slipped step and the step after it, from the plain start): Newton, or CG as a fixed-step run
   ftol_eV_per_nm    0.01     largest force left on any atom (LAMMPS ftol, norm max, etol = 0)
   max_iterations    20000;   max_evaluations 200000
   dump_every        1        ribbon dump frame every k load steps (dump.lammpstrj)
@@ -76,7 +77,7 @@ DEFAULTS = {
     "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
     "cutoff_nm": 1.6, "substrate": "atoms", "dc_normals": True,
     "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
-    "min_style": "cg", "min_fallback": "fire", "slip_min_style": "cg", "ftol_eV_per_nm": 0.01,
+    "min_style": "newton", "min_fallback": "fire", "slip_min_style": "newton", "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
     "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False,
