@@ -109,3 +109,16 @@ def test_a_short_ribbon_above_one_period_is_a_scene(tmp_path):
     """Peels of L < 1 nm are a hard case worth running, not nonsense."""
     scene = _scene(tmp_path, L=0.5, b=0.3, orientation="armchair", mode="peel")
     assert check_budget(scene, "continuum").time_s < 60.0
+
+
+def test_the_newton_minimisers_dense_matrices_are_counted_and_cg_needs_none(tmp_path):
+    # n = 3 x ribbon atoms coordinates: the stiffness matrix and its factor are dense n x n (atomistic.newton)
+    newton = estimate(_scene(tmp_path, L=150.0), "lammps")
+    cg = estimate(_scene(tmp_path, L=150.0, extra='[atomistic]\nmin_style = "cg"\n'), "lammps")
+    n = 3 * (150.0 * 1.0 / budget._A0_MD_NM2 + 2 * 150.0 / 0.2)      # carbons and edge hydrogens
+    assert newton.size["newton_dense_gb"] == pytest.approx(budget.NEWTON_DENSE_COPIES * 8 * n ** 2 / 1e9, rel=0.01)
+    assert cg.size["newton_dense_gb"] == 0 and cg.memory_gb < 2 < newton.memory_gb
+    with pytest.raises(SceneError) as exc:
+        check_budget(_scene(tmp_path, L=150.0), "lammps", max_memory_gb=4.0)
+    assert "min_style = 'cg' needs none" in str(exc.value)
+    check_budget(_scene(tmp_path, L=150.0, extra='[atomistic]\nmin_style = "cg"\n'), "lammps", max_memory_gb=4.0)
