@@ -771,6 +771,8 @@ class QuasiStaticRun:
         newton = self._use_newton
         with self._start_tolerance(0):
             iters, energy, f, fmax = (self._newton_minimise(0, self.ref_A, None) if newton else self._minimise(0))
+        if "relax" in self._newtons:        # its phase does not come back: only its counters are kept
+            self._newtons["relax"].release()
         self.ref_A = self.sim.positions_A()
         self.energy_ref_eV = energy
         if self.loading.lift_nm:

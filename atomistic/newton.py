@@ -195,6 +195,11 @@ class NewtonMinimiser:
         self.stale = True
         self._pairs = []
 
+    def release(self) -> None:
+        """Drop the matrices and pairs (a minimiser that will not be used again keeps only its counters)."""
+        self.mark_stale()
+        self._factor = self._K = None
+
     def _refresh(self, x: np.ndarray, f: np.ndarray) -> bool:
         """K at x (forces f there), factorised.  Where K is not positive definite -- a start away from the
         equilibrium, e.g. a predicted state of a partly detached peel, or a fold -- K + sigma I with the

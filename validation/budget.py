@@ -75,9 +75,9 @@ FORCE_CALLS_PER_STEP = 150
 #: Cholesky factorisations (n^3 / 3 flops, n = 3 x ribbon atoms) are not counted: ~1 s at n = 3000
 NEWTON_FORCE_CALLS_PER_STEP = 10
 #: dense n x n float64 matrices the Newton minimiser holds at its peak, per rank (atomistic.newton: the
-#: finite-difference K and its symmetrised copy, K + sigma I, the factor being made and the one it replaces, the
-#: relaxation's factor): what makes a long or wide ribbon refuse "newton" where LAMMPS CG fits
-NEWTON_DENSE_COPIES = 6
+#: finite-difference K and its symmetrised copy, K + sigma I, the factor being made and the one it replaces):
+#: what makes a long or wide ribbon refuse "newton" where LAMMPS CG fits
+NEWTON_DENSE_COPIES = 5
 #: wall seconds per force call and atom, one rank: 6-8 us on a quiet core, 15-90 us on this shared machine
 #: (the same 28 runs: wall_s / force_calls / n_atoms); rounded to the loaded median
 LAMMPS_S_PER_ATOM_CALL = 2.5e-5
