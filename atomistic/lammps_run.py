@@ -548,6 +548,18 @@ class SaddleExit:
     unconverged: int = 0
     _last: np.ndarray | None = None
 
+    def state(self) -> dict:
+        """The counters (the check count seeds its random start vector) and the last mode (the warm start): a
+        resumed run checks exactly as the uninterrupted one."""
+        return {"saddle_counts": np.array([self.checks, self.exits, self.unconverged]),
+                "saddle_last_mode": np.zeros(0) if self._last is None else self._last}
+
+    def restore(self, state: dict) -> None:
+        if "saddle_counts" in state:
+            self.checks, self.exits, self.unconverged = (int(v) for v in state["saddle_counts"])
+            last = np.asarray(state["saddle_last_mode"], float)
+            self._last = last if len(last) else None
+
     def lowest_mode(self, evaluate, x: np.ndarray, newton: NewtonMinimiser) -> tuple[float, np.ndarray]:
         """(lowest eigenvalue eV/A^2, its mode as generalised coordinates scaled to a largest atom move of 1 A)."""
         from scipy.linalg import cho_solve  # noqa: PLC0415
@@ -1078,7 +1090,8 @@ class QuasiStaticRun:
                 "grid_index": self.grid_index, "m_try": self.m_try, "good_at_m": self._good_at_m,
                 "newton_fallbacks": self._newton_fallbacks,
                 "newton_phases": np.array(sorted(self._newtons), dtype=str),
-                **{f"newton_{ph}_{k}": v for ph, nw in self._newtons.items() for k, v in nw.state().items()}}
+                **{f"newton_{ph}_{k}": v for ph, nw in self._newtons.items() for k, v in nw.state().items()},
+                **({} if self.saddle is None else self.saddle.state())}
 
     def restore(self, state: dict) -> None:
         x = self.sim.positions_A()
@@ -1120,6 +1133,8 @@ class QuasiStaticRun:
             except (KeyError, ValueError) as exc:
                 raise LammpsRunError(f"the checkpoint's Newton state ({ph}) does not fit this run: {exc}") from None
             self._newtons[ph] = nw
+        if self.saddle is not None:
+            self.saddle.restore(state)
 
     def describe(self) -> dict:
         m = self.minimiser

@@ -120,12 +120,15 @@ def _killed_and_resumed_equals_uninterrupted(tmp_path, scene) -> tuple[dict, dic
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("adaptive", [False, True])
-def test_kill_and_resume_under_newton_gives_the_same_curve(tmp_path, adaptive):
-    # the Newton minimiser keeps a stiffness matrix and L-BFGS pairs from step to step: the checkpoint carries
-    # them, so the resumed run takes the very iterations the uninterrupted one takes
+@pytest.mark.parametrize("way", ["fixed", "adaptive", "saddle_exit"])
+def test_kill_and_resume_under_newton_gives_the_same_curve(tmp_path, way):
+    # the Newton minimiser keeps a stiffness matrix and L-BFGS pairs from step to step, the saddle check its
+    # counters and last mode: the checkpoint carries them, so the resumed run takes the very iterations the
+    # uninterrupted one takes
+    adaptive = way == "adaptive"
     text = SLIDE.replace("step_nm = 0.02", "step_nm = 0.01") if adaptive else SLIDE
-    extra = ({"adaptive_steps": True, "adaptive_max_step_nm": 0.04, "slip_min_style": "newton"} if adaptive else {})
+    extra = ({"adaptive_steps": True, "adaptive_max_step_nm": 0.04, "slip_min_style": "newton"} if adaptive else
+             {"saddle_exit": True} if way == "saddle_exit" else {})
     scene = _scene(tmp_path, text, "slide", min_style="newton", **extra)
     a, b = _killed_and_resumed_equals_uninterrupted(tmp_path, scene)
     assert b["force_calls"] == a["force_calls"]       # the same iterations, not only an equally converged path
@@ -133,6 +136,8 @@ def test_kill_and_resume_under_newton_gives_the_same_curve(tmp_path, adaptive):
     assert m["newton"]["stiffness_matrices"] >= 1 and m["newton"]["fallbacks"] == 0
     if adaptive:
         assert len(a["end_displacement_nm"]) < 11
+    if way == "saddle_exit":
+        assert m["saddle_exit"]["checks"] == len(a["end_displacement_nm"]) - 1
 
 
 @pytest.mark.slow
