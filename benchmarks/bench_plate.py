@@ -2,20 +2,25 @@
 sizes, the growth exponent with the node count, the linear solvers measured for the choice, and the whole
 b = L = 100 nm zigzag curve.
 
-    python benchmarks/bench_plate.py              # four sizes, medians of 3 (~2-5 min on 2 shared cores)
+    python benchmarks/bench_plate.py              # five sizes, medians of 3 (~10 min on 2 shared cores)
     python benchmarks/bench_plate.py --quick      # one repetition, no solver table
     python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm, ~12 min)
 
-Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32, 56
-and 100 nm, i.e. ~1e2, 1e3, 3e3 and 1e4 nm^2 of sheet.  One load step = the solver's ``step`` at a requested
+Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32, 56,
+100 and 200 nm, i.e. ~1e2, 1e3, 3e3, 1e4 and 4e4 nm^2 of sheet (441 .. 43 681 nodes).  One load step = the solver's ``step`` at a requested
 increment a/8 = 0.0175 nm from the loaded state at 0.035 nm (before any slip); one Newton iteration = that
 step's time over its iterations (energy + gradient + sparse Hessian assembly, the linear algebra, the line
-search; the acceptance's stability test included).  Two algebras on the same states:
+search; the acceptance's stability test included).  Three algebras on the same states:
 
-* ``reuse`` (the path following's, :class:`continuum.plate.linalg.ReusedFactorIterates`): the Newton solves are
-  CG preconditioned by the last factorisation kept, the factorisation (LDL^T inertia) only at acceptance or
-  when CG stalls;
-* ``factorise`` (the previous one): every iterate is factorised (SuperLU, symmetric mode, minimum degree).
+* ``certify`` (the path following's, :class:`continuum.plate.linalg.ReusedFactorIterates`): the Newton solves
+  are CG preconditioned by the last factorisation kept; acceptance by the randomised Lanczos certificate with
+  that factorisation (:func:`continuum.plate.linalg.certify`), the exact LDL^T inertia where it is unsure;
+  a factorisation only there or when CG stalls;
+* ``exact``: the same, with the exact inertia (a factorisation) at every acceptance (the previous default);
+* ``factorise``: every iterate is factorised (SuperLU, symmetric mode, minimum degree).
+
+Also per size: one triangular solve with the factors (the CG's preconditioner and the certificate's step) and
+the factor's fill nnz(L + U), with their growth exponents.
 
 Every timing is printed with the machine's load average (os.getloadavg, 1 min) and its CPU time
 (time.process_time, less sensitive to the other jobs on a shared machine).
@@ -44,10 +49,13 @@ from continuum.plate import SparseAlgebra, build, solver_options  # noqa: E402
 from continuum.plate import linalg  # noqa: E402
 from continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
 
-SIZES = (10.0, 32.0, 56.0, 100.0)
+SIZES = (10.0, 32.0, 56.0, 100.0, 200.0)
 
-#: the previous algebra: the rod's FactorEveryIterate on the sparse matrices (no ``iterates`` of its own)
+#: the exact inertia at every acceptance (no certificate)
+Exact = type("Exact", (SparseAlgebra,), {"certify": False})
+#: the rod's FactorEveryIterate on the sparse matrices (no ``iterates`` of its own)
 Factorise = type("Factorise", (SparseAlgebra,), {"iterates": None})
+ALGEBRAS = (("certify", SparseAlgebra), ("exact", Exact), ("factorise", Factorise))
 
 
 def load() -> str:
@@ -137,10 +145,14 @@ def sizes(Ls, reps, with_solvers):
         if L == Ls[min(1, len(Ls) - 1)]:
             H_mid = H0
         t_ev, c_ev, _ = timed(lambda: model.evaluate(st.q, end), reps)
-        t_f, c_f, _ = timed(lambda: SparseAlgebra.factor(H0), reps)
-        row = dict(L=L, n=model.n_nodes, dofs=model.n_dofs, assembly=(t_ev, c_ev), factor=(t_f, c_f))
+        t_f, c_f, lu = timed(lambda: SparseAlgebra.factor(H0), reps)
+        b = np.ones(H0.shape[0])
+        t_s, c_s, _ = timed(lambda: lu.solve(b), max(reps, 5))
+        row = dict(L=L, n=model.n_nodes, dofs=model.n_dofs, assembly=(t_ev, c_ev), factor=(t_f, c_f),
+                   solve=(t_s, c_s), fill=lu.L.nnz + lu.U.nnz)
+        del lu
         Hst = model.evaluate(st.q, path.end(st.t))[2]
-        for name, alg in (("reuse", SparseAlgebra), ("factorise", Factorise)):
+        for name, alg in ALGEBRAS:
             model.algebra = alg
             store = linalg._store(model)
 
@@ -151,16 +163,18 @@ def sizes(Ls, reps, with_solvers):
             c1 = linalg.stats(model)
             nf = (c1["factor"] - c0["factor"]) / reps
             ncg = (c1["cg_iter"] - c0["cg_iter"]) / reps
-            row[name] = dict(step=(t_s, c_s), it=s1.iterations, factor=nf, cg=ncg)
+            ncert = (c1["certified"] - c0["certified"]) / reps
+            row[name] = dict(step=(t_s, c_s), it=s1.iterations, factor=nf, cg=ncg, cert=ncert)
         model.algebra = SparseAlgebra
         rows.append(row)
-        r, f = row["reuse"], row["factorise"]
         print(f"L = b = {L:5.0f} nm ({L * L:6.0f} nm^2): {row['n']:6d} nodes, {row['dofs']:6d} dofs | assembly "
-              f"{t_ev * 1e3:7.1f} ms (cpu {c_ev * 1e3:7.1f}), factorisation {t_f * 1e3:7.1f} ms (cpu {c_f * 1e3:7.1f}) | "
-              f"{load()}", flush=True)
-        for name, d in (("reuse", r), ("factorise", f)):
+              f"{t_ev * 1e3:7.1f} ms (cpu {c_ev * 1e3:7.1f}), factorisation {t_f * 1e3:7.1f} ms (cpu {c_f * 1e3:7.1f}), "
+              f"solve {row['solve'][0] * 1e3:6.2f} ms (cpu {row['solve'][1] * 1e3:6.2f}), nnz(L+U) {row['fill']} | {load()}", flush=True)
+        for name, _ in ALGEBRAS:
+            d = row[name]
             it = max(d["it"], 1)
-            extra = f", {d['factor']:.0f} factorisations, {d['cg']:.0f} CG iterations" if name == "reuse" else ""
+            extra = "" if name == "factorise" else \
+                f", {d['factor']:.0f} factorisations, {d['cg']:.0f} CG iterations, {d['cert']:.0f} certified"
             print(f"    {name:9s}: load step {d['step'][0]:7.3f} s (cpu {d['step'][1]:7.3f}), {d['it']} iterations "
                   f"-> Newton iteration {d['step'][0] / it * 1e3:7.1f} ms (cpu {d['step'][1] / it * 1e3:7.1f}){extra}",
                   flush=True)
@@ -169,8 +183,10 @@ def sizes(Ls, reps, with_solvers):
         nlogn = 1 + 1 / math.log(math.sqrt(n[0] * n[-1]))
         print(f"growth t ~ N^k over {len(rows)} sizes ({int(n[0])}..{int(n[-1])} nodes; N log N would be "
               f"k ~ {nlogn:.2f}):  [wall / cpu]")
-        series = [("assembly", [r["assembly"] for r in rows]), ("factorisation", [r["factor"] for r in rows])]
-        for name in ("reuse", "factorise"):
+        series = [("assembly", [r["assembly"] for r in rows]), ("factorisation", [r["factor"] for r in rows]),
+                  ("triangular solve", [r["solve"] for r in rows]),
+                  ("fill nnz(L+U) [count]", [(r["fill"], r["fill"]) for r in rows])]
+        for name, _ in ALGEBRAS:
             series.append((f"load step, {name}", [r[name]["step"] for r in rows]))
             series.append((f"Newton iteration, {name}",
                            [tuple(x / max(r[name]["it"], 1) for x in r[name]["step"]) for r in rows]))

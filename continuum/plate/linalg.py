@@ -14,15 +14,21 @@ the iterate-level algebra that reuses one factorisation over many Newton iterati
   below the spectrum: sigma = -s where H + s I factors as positive definite (s grown by 4 from a tiny
   value, as the rod's ``lowest_eigenpair``), so the eigenvalue nearest sigma is lambda_min.
 * ``iterates(model, factor)``: what :func:`~continuum.ribbon.solver.minimize` runs on,
-  :class:`ReusedFactorIterates` -- a modified Newton: the factorisation of an earlier iterate (or of the last
-  accepted state) is kept and preconditions CG for the Newton solves (inexact Newton, quadratic forcing), the
-  exact inertia is computed only where the path following accepts a point (converged, or the Newton-decrement
-  stop) or when CG stalls, and a direction of negative curvature met by CG, or a negative Rayleigh quotient of
-  LOBPCG's lowest mode (preconditioned by the same factorisation), proves an iterate unstable without one.
-  Exits along negative curvature therefore happen where they did (a saddle is still recognised by its exact
-  inertia before it could be accepted); what changes is the path between accepted points, by the CG's
-  tolerance: the accepted states agree with factorising every iterate to 1e-6 relative in the grip force
-  (``tests/test_plate_linalg.py``; 1e-4 of the peak force at the landing point of a 100 x 100 nm slip).
+  :class:`ReusedFactorIterates` -- a modified Newton: the factorisation of an earlier iterate (or of an earlier
+  accepted state) is kept and preconditions CG for the Newton solves (inexact Newton, quadratic forcing); a
+  direction of negative curvature met by CG, or a negative Rayleigh quotient of LOBPCG's lowest mode
+  (preconditioned by the same factorisation), proves an iterate unstable without a factorisation.
+* stability where the path following accepts a point (converged, or the Newton-decrement stop):
+  :func:`certify`, k ~ 21 Lanczos steps on the pencil (H, M), M the kept factorisation's matrix, from a Gaussian
+  start: "stable" when the lowest Ritz value is at least half the largest, which for a Hessian that is not
+  positive definite needs one of two Lanczos estimates of a largest eigenvalue to be off by 1/4 relative --
+  Kuczynski & Wozniakowski's bound for a random start makes that chance < CERT_FAIL = 1e-6 per test (the
+  start is isotropic: every symmetry class is in it, the armchair's mirror-antisymmetric mode included);
+  "unsure" (near a fold, or a factorisation far from this iterate) -> the exact LDL^T inertia, as before.  So
+  factorisations happen only where CG needs more than its cap, after a long CG, or near instability.
+  Exits along negative curvature happen where they did (a saddle is still refused before it could be
+  accepted); what changes is the path between accepted points, by the CG's tolerance: the accepted states
+  agree with factorising every iterate to the loose stop's tolerance (``tests/test_plate_linalg.py``).
 
 Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CPU times, SuperLU at the
 100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8 s, one solve with its factors 21 ms):
@@ -50,6 +56,7 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -60,11 +67,13 @@ _OPTS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(Sym
 
 class SparseAlgebra:
     _last_shift = 0.0
+    #: acceptance by the randomised certificate where it is sure (else, and if False, the exact inertia)
+    certify = True
 
-    @staticmethod
-    def iterates(model, factor):
+    @classmethod
+    def iterates(cls, model, factor):
         """The iterate-level algebra of the path following (see :class:`ReusedFactorIterates`)."""
-        return ReusedFactorIterates(model, factor)
+        return ReusedFactorIterates(model, factor, certify=cls.certify)
 
     @staticmethod
     def factor(H):
@@ -155,7 +164,9 @@ class _Store:
         self.mode = None           # last lowest eigenvector (LOBPCG's warm start)
         self.prev_unstable = False # the previous iterate was shown not positive definite
         self.last_cg = 0           # iterations of the last CG on the kept factorisation
-        self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0)
+        self.sqrt = None           # (pre, its square_root_factor) for the certificates
+        self.rng = np.random.default_rng(2022)  # the certificates' start vectors (reproducible runs)
+        self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0, certify=0, certified=0)
 
 
 def stats(model) -> dict:
@@ -245,6 +256,73 @@ def _lobpcg1(H, x, M, tol, maxiter):
     return lam, x, maxiter
 
 
+#: the randomised stability certificate at acceptance (:func:`certify`): the bound on its chance of calling a
+#: Hessian that is not positive definite positive definite, per test
+CERT_FAIL = 1e-6
+
+
+def lanczos_steps(n: int, fail: float = CERT_FAIL) -> int:
+    """Lanczos steps k with 2 * 1.648 sqrt(n) exp(-sqrt(1/4) (2k - 1)) <= fail: Kuczynski & Wozniakowski (SIAM
+    J. Matrix Anal. Appl. 13, 1992, Thm 4.2) bound the chance that k Lanczos steps from a random start
+    (uniform on the sphere) underestimate the largest eigenvalue of an n x n positive semidefinite matrix by a
+    relative error >= eps by 1.648 sqrt(n) exp(-sqrt(eps) (2k - 1)); :func:`certify` needs two such events
+    not to happen, each with eps = 1/4."""
+    return int(np.ceil(0.5 * (2.0 * np.log(2 * 1.648 * np.sqrt(n) / fail) + 1.0)))
+
+
+def square_root_factor(lu):
+    """(L, sqrt(d), perm) with M = F F^T, F = P^T L D^(1/2), of a factorisation from :meth:`SparseAlgebra.factor`
+    (symmetric mode: U = D L^T and equal row and column permutations P)."""
+    return lu.L.tocsr(), np.sqrt(lu.U.diagonal()), np.asarray(lu.perm_r)
+
+
+def certify(H, lu, k: int, rng, sqrt_factor=None) -> tuple[str, float, float]:
+    """Is H positive definite?  k Lanczos steps on the pencil (H, M), M the positive definite matrix that ``lu``
+    factorises, without factorising H.
+
+    The pencil's eigenvalues mu are those of C = F^-1 H F^-T (M = F F^T), whose inertia is H's (Sylvester).
+    Lanczos on C from y0 = g (g Gaussian: uniform direction) is CG on H x = F g preconditioned by M (its
+    coefficients give the tridiagonal; 1 solve with ``lu`` and one product with H per step).  Verdicts:
+
+    * "unstable": CG met p.H p <= 0 -- H is not positive definite, for certain;
+    * "stable": the Ritz values satisfy theta_1 >= theta_k / 2.  If H is not positive definite (mu_1 <= 0)
+      that needs, for the positive semidefinite  mu_n I - C  or  C - mu_1 I , a top Ritz value off by a relative
+      1/4 or more (if theta_k >= mu_n / 2: theta_1 >= mu_n / 4, and the first one's relative error
+      (theta_1 - mu_1) / (mu_n - mu_1) >= theta_1 / mu_n; else the second's (mu_n - theta_k) / (mu_n - mu_1)
+      >= 1/4 when -mu_1 <= mu_n, and the first's >= 1/2 when not): with k = lanczos_steps(n), a chance below
+      CERT_FAIL (exact arithmetic; the kept factorisation and H are fixed before g is drawn);
+    * "unsure": neither -- the caller computes the exact inertia.
+    Returns (verdict, theta_1, theta_k); ``sqrt_factor``: :func:`square_root_factor` of ``lu`` if known."""
+    Lf, sd, perm = sqrt_factor or square_root_factor(lu)
+    r = (Lf @ (sd * rng.standard_normal(H.shape[0])))[perm]  # F g
+    z = lu.solve(r)
+    p = z.copy()
+    rz = _dot(r, z)
+    alphas, betas = [], []
+    for _ in range(k):
+        Hp = H @ p
+        pHp = _dot(p, Hp)
+        if not pHp > 0.0:
+            return "unstable", -np.inf, np.nan
+        a = rz / pHp
+        alphas.append(a)
+        if len(alphas) == k:
+            break
+        r = r - a * Hp
+        z = lu.solve(r)
+        rz, rz_old = _dot(r, z), rz
+        if not rz > 0.0:  # pragma: no cover - an invariant subspace: its Ritz values say nothing of the rest
+            return "unsure", np.nan, np.nan
+        betas.append(rz / rz_old)
+        p = z + betas[-1] * p
+    a, bt = np.array(alphas), np.array(betas)
+    diag = 1.0 / a
+    diag[1:] += bt / a[:-1]
+    theta = sla.eigvalsh_tridiagonal(diag, np.sqrt(bt) / a[:-1]) if len(a) > 1 else diag
+    lo, hi = float(theta[0]), float(theta[-1])
+    return ("stable" if lo >= 0.5 * hi else "unsure"), lo, hi
+
+
 class ReusedFactorIterates:
     """:class:`continuum.ribbon.solver.FactorEveryIterate`'s interface, factorising only when needed.
 
@@ -252,15 +330,18 @@ class ReusedFactorIterates:
       preconditioned by the kept factorisation, and a direction of negative curvature in it proves the iterate
       unstable (``newton`` -> None); after an unstable one: a negative Rayleigh quotient of LOBPCG's lowest
       mode proves it unstable again, else the iterate is factorised (exact).
-    * ``stable()`` (acceptance: converged, or the Newton-decrement stop): exact, the LDL^T inertia.
+    * ``stable()`` (acceptance: converged, or the Newton-decrement stop): the randomised certificate with the
+      kept factorisation (:func:`certify`; failure chance < CERT_FAIL) where the last CG on it was short, the
+      exact LDL^T inertia where the certificate is unsure, where that CG was long, or with ``certify=False``.
     * ``shifted_newton``: CG on H + sigma I with the kept factorisation; ``lowest``: LOBPCG with it.
     Whenever CG needs more than CG_MAXITER iterations (the kept factorisation is too far from this iterate),
     or the last CG needed more than CG_REFACTOR, the iterate is factorised afresh and that factorisation kept.
     """
 
-    def __init__(self, model, factor):
+    def __init__(self, model, factor, certify: bool = True):
         self.st = _store(model)
         self.factor = factor
+        self.certify = certify
         self.H = None
         self.st.prev_unstable = False  # a minimisation starts from an accepted (stable) state or near one
 
@@ -289,6 +370,21 @@ class ReusedFactorIterates:
     def stable(self) -> bool:
         if self.unstable:
             return False
+        if self.certify and self.exact is None and self._reuse():
+            # the randomised certificate with the kept factorisation (a factorisation too far from this
+            # iterate -- its last CG was long -- would leave it unsure: then factorise at once)
+            c = self.st.counts
+            c["certify"] += 1
+            if self.st.sqrt is None or self.st.sqrt[0] is not self.st.pre:
+                self.st.sqrt = (self.st.pre, square_root_factor(self.st.pre))
+            verdict, _, _ = certify(self.H, self.st.pre, lanczos_steps(self.H.shape[0]), self.st.rng,
+                                    self.st.sqrt[1])
+            if verdict == "unstable":
+                self.unstable = True
+                return False
+            if verdict == "stable":
+                c["certified"] += 1
+                return True
         return self._factor() is not False
 
     def probably_stable(self) -> bool:
