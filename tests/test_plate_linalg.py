@@ -132,7 +132,7 @@ def test_certificate_refuses_a_negative_mode_of_the_other_mirror_class():
 
 def test_lanczos_steps_meet_the_stated_failure_bound():
     for n in (100, 3572, 32762, 131_000):
-        k = linalg.lanczos_steps(n)
+        k = linalg.lanczos_steps(n) - 1  # the Krylov dimension k + 1 (one step more than the bound's k)
         bound = lambda k: 2 * 1.648 * np.sqrt(n) * np.exp(-0.5 * (2 * k - 1))  # noqa: E731
         assert bound(k) <= linalg.CERT_FAIL < bound(k - 1)
 

@@ -19,7 +19,7 @@ the iterate-level algebra that reuses one factorisation over many Newton iterati
   direction of negative curvature met by CG, or a negative Rayleigh quotient of LOBPCG's lowest mode
   (preconditioned by the same factorisation), proves an iterate unstable without a factorisation.
 * stability where the path following accepts a point (converged, or the Newton-decrement stop):
-  :func:`certify`, k ~ 21 Lanczos steps on the pencil (H, M), M the kept factorisation's matrix, from a Gaussian
+  :func:`certify`, ~22 Lanczos steps on the pencil (H, M), M the kept factorisation's matrix, from a Gaussian
   start: "stable" when the lowest Ritz value is at least half the largest, which for a Hessian that is not
   positive definite needs one of two Lanczos estimates of a largest eigenvalue to be off by 1/4 relative --
   Kuczynski & Wozniakowski's bound for a random start makes that chance < CERT_FAIL = 1e-6 per test (the
@@ -164,7 +164,6 @@ class _Store:
         self.mode = None           # last lowest eigenvector (LOBPCG's warm start)
         self.prev_unstable = False # the previous iterate was shown not positive definite
         self.last_cg = 0           # iterations of the last CG on the kept factorisation
-        self.sqrt = None           # (pre, its square_root_factor) for the certificates
         self.rng = np.random.default_rng(2022)  # the certificates' start vectors (reproducible runs)
         self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0, certify=0, certified=0)
 
@@ -262,21 +261,17 @@ CERT_FAIL = 1e-6
 
 
 def lanczos_steps(n: int, fail: float = CERT_FAIL) -> int:
-    """Lanczos steps k with 2 * 1.648 sqrt(n) exp(-sqrt(1/4) (2k - 1)) <= fail: Kuczynski & Wozniakowski (SIAM
-    J. Matrix Anal. Appl. 13, 1992, Thm 4.2) bound the chance that k Lanczos steps from a random start
-    (uniform on the sphere) underestimate the largest eigenvalue of an n x n positive semidefinite matrix by a
-    relative error >= eps by 1.648 sqrt(n) exp(-sqrt(eps) (2k - 1)); :func:`certify` needs two such events
-    not to happen, each with eps = 1/4."""
-    return int(np.ceil(0.5 * (2.0 * np.log(2 * 1.648 * np.sqrt(n) / fail) + 1.0)))
+    """Lanczos steps (the Krylov dimension) for a certificate on n unknowns: k + 1, k the least with
+    2 * 1.648 sqrt(n) exp(-sqrt(1/4) (2k - 1)) <= fail.  Kuczynski & Wozniakowski (SIAM J. Matrix Anal. Appl. 13,
+    1992) bound the chance that the Lanczos algorithm with the Krylov information [b, A b, .., A^k b] from a random
+    start b (uniform on the sphere) underestimates the largest eigenvalue of an n x n positive semidefinite
+    matrix by a relative error >= eps by 1.648 sqrt(n) exp(-sqrt(eps) (2k - 1)); :func:`certify` needs two such
+    events not to happen, each with eps = 1/4.  The one extra step: k read as the products after b (the Krylov
+    dimension k + 1), whichever way the paper counts."""
+    return int(np.ceil(0.5 * (2.0 * np.log(2 * 1.648 * np.sqrt(n) / fail) + 1.0))) + 1
 
 
-def square_root_factor(lu):
-    """(L, sqrt(d), perm) with M = F F^T, F = P^T L D^(1/2), of a factorisation from :meth:`SparseAlgebra.factor`
-    (symmetric mode: U = D L^T and equal row and column permutations P)."""
-    return lu.L.tocsr(), np.sqrt(lu.U.diagonal()), np.asarray(lu.perm_r)
-
-
-def certify(H, lu, k: int, rng, sqrt_factor=None) -> tuple[str, float, float]:
+def certify(H, lu, k: int, rng) -> tuple[str, float, float]:
     """Is H positive definite?  k Lanczos steps on the pencil (H, M), M the positive definite matrix that ``lu``
     factorises, without factorising H.
 
@@ -292,9 +287,9 @@ def certify(H, lu, k: int, rng, sqrt_factor=None) -> tuple[str, float, float]:
       >= 1/4 when -mu_1 <= mu_n, and the first's >= 1/2 when not): with k = lanczos_steps(n), a chance below
       CERT_FAIL (exact arithmetic; the kept factorisation and H are fixed before g is drawn);
     * "unsure": neither -- the caller computes the exact inertia.
-    Returns (verdict, theta_1, theta_k); ``sqrt_factor``: :func:`square_root_factor` of ``lu`` if known."""
-    Lf, sd, perm = sqrt_factor or square_root_factor(lu)
-    r = (Lf @ (sd * rng.standard_normal(H.shape[0])))[perm]  # F g
+    Returns (verdict, theta_1, theta_k)."""
+    # F = P^T L D^(1/2): SuperLU's symmetric mode gives U = D L^T and equal row and column permutations P
+    r = (lu.L @ (np.sqrt(lu.U.diagonal()) * rng.standard_normal(H.shape[0])))[lu.perm_r]  # F g
     z = lu.solve(r)
     p = z.copy()
     rz = _dot(r, z)
@@ -311,11 +306,13 @@ def certify(H, lu, k: int, rng, sqrt_factor=None) -> tuple[str, float, float]:
         r = r - a * Hp
         z = lu.solve(r)
         rz, rz_old = _dot(r, z), rz
-        if not rz > 0.0:  # pragma: no cover - an invariant subspace: its Ritz values say nothing of the rest
-            return "unsure", np.nan, np.nan
+        if not rz > 0.0:
+            # the Krylov space is invariant (to round-off; M = H, say): from a random start (components along
+            # every eigenvector) its Ritz values are then all of C's distinct eigenvalues
+            break
         betas.append(rz / rz_old)
         p = z + betas[-1] * p
-    a, bt = np.array(alphas), np.array(betas)
+    a, bt = np.array(alphas), np.array(betas[:len(alphas) - 1])
     diag = 1.0 / a
     diag[1:] += bt / a[:-1]
     theta = sla.eigvalsh_tridiagonal(diag, np.sqrt(bt) / a[:-1]) if len(a) > 1 else diag
@@ -375,10 +372,7 @@ class ReusedFactorIterates:
             # iterate -- its last CG was long -- would leave it unsure: then factorise at once)
             c = self.st.counts
             c["certify"] += 1
-            if self.st.sqrt is None or self.st.sqrt[0] is not self.st.pre:
-                self.st.sqrt = (self.st.pre, square_root_factor(self.st.pre))
-            verdict, _, _ = certify(self.H, self.st.pre, lanczos_steps(self.H.shape[0]), self.st.rng,
-                                    self.st.sqrt[1])
+            verdict, _, _ = certify(self.H, self.st.pre, lanczos_steps(self.H.shape[0]), self.st.rng)
             if verdict == "unstable":
                 self.unstable = True
                 return False
