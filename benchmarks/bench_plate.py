@@ -2,15 +2,15 @@
 sizes, the growth exponent with the node count, the linear solvers measured for the choice, and the whole
 b = L = 100 nm zigzag curve.
 
-    python benchmarks/bench_plate.py              # five sizes, medians of 3 (~10 min on 2 shared cores)
+    python benchmarks/bench_plate.py              # five sizes, medians of 3 (~8 min on 2 shared cores)
     python benchmarks/bench_plate.py --quick      # one repetition, no solver table
     python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm, ~12 min)
 
 Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32, 56,
-100 and 200 nm, i.e. ~1e2, 1e3, 3e3, 1e4 and 4e4 nm^2 of sheet (441 .. 43 681 nodes).  One load step = the solver's ``step`` at a requested
-increment a/8 = 0.0175 nm from the loaded state at 0.035 nm (before any slip); one Newton iteration = that
-step's time over its iterations (energy + gradient + sparse Hessian assembly, the linear algebra, the line
-search; the acceptance's stability test included).  Three algebras on the same states:
+100 and 200 nm, i.e. ~1e2, 1e3, 3e3, 1e4 and 4e4 nm^2 of sheet (441 .. 43 264 nodes).  One load step = the
+solver's ``step`` at a requested increment a/8 = 0.0175 nm from the loaded state at 0.035 nm (before any
+slip); one Newton iteration = that step's time over its iterations (energy + gradient + sparse Hessian
+assembly, the linear algebra, the line search; the acceptance's stability test included).  Three algebras on the same states:
 
 * ``certify`` (the path following's, :class:`continuum.plate.linalg.ReusedFactorIterates`): the Newton solves
   are CG preconditioned by the last factorisation kept; acceptance by the randomised Lanczos certificate with
@@ -150,7 +150,7 @@ def sizes(Ls, reps, with_solvers):
         t_s, c_s, _ = timed(lambda: lu.solve(b), max(reps, 5))
         row = dict(L=L, n=model.n_nodes, dofs=model.n_dofs, assembly=(t_ev, c_ev), factor=(t_f, c_f),
                    solve=(t_s, c_s), fill=lu.L.nnz + lu.U.nnz)
-        del lu
+        lu = None  # its memory back before the step timings (the 200 nm factor is ~0.7 GB)
         Hst = model.evaluate(st.q, path.end(st.t))[2]
         for name, alg in ALGEBRAS:
             model.algebra = alg
@@ -168,8 +168,9 @@ def sizes(Ls, reps, with_solvers):
         model.algebra = SparseAlgebra
         rows.append(row)
         print(f"L = b = {L:5.0f} nm ({L * L:6.0f} nm^2): {row['n']:6d} nodes, {row['dofs']:6d} dofs | assembly "
-              f"{t_ev * 1e3:7.1f} ms (cpu {c_ev * 1e3:7.1f}), factorisation {t_f * 1e3:7.1f} ms (cpu {c_f * 1e3:7.1f}), "
-              f"solve {row['solve'][0] * 1e3:6.2f} ms (cpu {row['solve'][1] * 1e3:6.2f}), nnz(L+U) {row['fill']} | {load()}", flush=True)
+              f"{t_ev * 1e3:7.1f} ms (cpu {c_ev * 1e3:7.1f}), factorisation {t_f * 1e3:7.1f} ms "
+              f"(cpu {c_f * 1e3:7.1f}), solve {row['solve'][0] * 1e3:6.2f} ms (cpu {row['solve'][1] * 1e3:6.2f}), "
+              f"nnz(L+U) {row['fill']} | {load()}", flush=True)
         for name, _ in ALGEBRAS:
             d = row[name]
             it = max(d["it"], 1)

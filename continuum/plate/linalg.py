@@ -31,15 +31,31 @@ the iterate-level algebra that reuses one factorisation over many Newton iterati
   agree with factorising every iterate to the loose stop's tolerance (``tests/test_plate_linalg.py``).
 
 Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CPU times, SuperLU at the
-100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8 s, one solve with its factors 21 ms):
+100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8-0.9 s, one solve with its factors 15 ms):
 
-* reusing factorisations (chosen): a smooth load step (2 Newton iterations) at 11 025 nodes 1.30 s wall,
-  1.23 s CPU, against 2.52 s / 2.49 s factorising every iterate (``benchmarks/bench_plate.py``, load ~5; an
-  earlier run 1.78 / 1.16 s against 4.11 / 2.74 s); growth over 441..11 025 nodes N^1.34-1.36 against
-  N^1.40-1.45 (CPU) -- the acceptance's factorisation, N^1.5, dominates; the whole b = L = 100 nm zigzag curve
-  (42 steps, six slips) in 11 min 35 s wall, CPU 420 s, under load 4.5-6.3;
-  factorising every iterate, its first 0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton
-  iterations, CPU 252 s, against 59 and 173 s with a first version of the reuse;
+* acceptance by the certificate (chosen): a smooth load step (2 Newton iterations, 6 CG iterations, one
+  certificate of 22 Lanczos steps) CPU 28 ms, 47 ms, 0.26 s, 0.88 s, 4.6 s at 441, 1 225, 3 481, 11 025 and
+  43 264 nodes, against 26 ms, 53 ms, 0.30 s, 1.38 s, 9.7 s with the exact inertia at each acceptance and 29 ms,
+  90 ms, 0.55 s, 2.7 s, 25 s factorising every iterate (``benchmarks/bench_plate.py``, median of 3, load 3.7-5.0):
+  growth N^1.16 (largest three sizes N^1.15; N log N would be N^1.12 / N^1.11) against N^1.33 (1.38) and
+  N^1.49 (1.53).  Its parts: assembly N^1.03 (largest three 1.21), one triangular solve with the factors
+  N^1.22 (1.33) -- the minimum-degree fill nnz(L + U) grows N^1.31 (1.28; 148k .. 61M, 117 .. 474 per unknown),
+  faster than N log N over these sizes, and the solve is memory-bound -- and the factorisation N^1.52 (1.59),
+  now only where the certificate is unsure (near a fold), after a long CG, or when CG stalls; a nested-dissection
+  ordering (METIS by pymetis 2025.2, on the unknowns' graph) had 17 % less fill at 33k unknowns
+  (nnz(L + U) / (N ln N) 26.3 against 31.7, growing alike: 20.2, 23.0, 26.3 at 3.6k, 10k, 33k) and no faster
+  solves (15.6 against 16.5 ms): not adopted.  The whole b = L = 100 nm zigzag curve (42 steps, six slips, the
+  same load steps, slips and metrics as before, forces within 0.016 nN): 9 min 00 s wall, CPU 388 s, load ~4
+  (``gnrvdw run``), against 11 min 35 s, CPU 420 s at load 4.5-6.3 with the exact inertia at each acceptance;
+  along it 37 certificates, 22 "stable", and 210 factorisations, nearly all around the slips (383 of the 432
+  Newton iterations are in the 21 steps around them), about half the curve's CPU time: the slips still grow as the factorisation, N^1.5;
+* the exact inertia at each acceptance (the previous default, ``SparseAlgebra.certify = False``): its
+  factorisation, N^1.5 for a 2D mesh, dominated the smooth step; factorising every iterate, the curve's first
+  0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton iterations, CPU 252 s, against 59
+  and 173 s with a first version of the reuse;
+* a block LOBPCG at acceptance (4-8 vectors, the last lowest mode and random ones) on the same pencil: 9-12
+  iterations to 1e-3 at 33k unknowns, CPU 0.56-0.75 s, as much as the factorisation (the pencil's eigenvalues
+  cluster near 1, which slows each Ritz vector) and with no bound on missing a mode: not adopted;
 * pyamg (smoothed aggregation, 5.4) as the CG preconditioner: 20 iterations to 1e-8 at 3.6k and at 33k
   unknowns (O(N) indeed), but at 33k its setup costs 1.2 s and the 20 V-cycles 1.4 s -- 3x a SuperLU
   factorisation and solve -- and it gives no inertia; LOBPCG with it for the lowest mode 2.4 s against

@@ -49,7 +49,8 @@ end components, see :class:`LoadPath`.
 The linear algebra above is the rod's banded one (:class:`BandedAlgebra`), every iterate factorised
 (:class:`FactorEveryIterate`); a model that carries its own ``algebra`` (and ``side_sign``) runs through the same
 code -- the plate of :mod:`continuum.plate`, with sparse matrices, whose ``iterates`` reuse one factorisation
-over many iterates and compute the exact stability only where a point is accepted.
+over many iterates and test stability only where a point is accepted (a randomised certificate, the exact
+inertia where it is unsure).
 """
 
 from __future__ import annotations

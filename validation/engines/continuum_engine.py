@@ -164,7 +164,8 @@ class Session:
             self.opts = SolverOptions(step_nm=step_nm)
         self.t_rec0 = self.path.lift_nm if self.path.kind == "lift-then-axial" else 0.0
         self.info = {**info, "solver": ("Newton, CG preconditioned by a kept sparse LDL^T (SuperLU, symmetric mode; "
-                                        "its inertia at acceptance), LOBPCG for the lowest mode"
+                                        "acceptance by a randomised Lanczos certificate with it, its "
+                                        "inertia where that is unsure), LOBPCG for the lowest mode"
                                         if self.plate else "Newton, banded Cholesky")
                      + ", eigen-direction exits from saddles, adaptive steps", "step_nm": self.opts.step_nm}
         if self.path.kind == "lift-then-axial":
