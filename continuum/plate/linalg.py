@@ -48,7 +48,10 @@ Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CP
   same load steps, slips and metrics as before, forces within 0.016 nN): 9 min 00 s wall, CPU 388 s, load ~4
   (``gnrvdw run``), against 11 min 35 s, CPU 420 s at load 4.5-6.3 with the exact inertia at each acceptance;
   along it 37 certificates, 22 "stable", and 210 factorisations, nearly all around the slips (383 of the 432
-  Newton iterations are in the 21 steps around them), about half the curve's CPU time: the slips still grow as the factorisation, N^1.5;
+  Newton iterations are in the 21 steps around them), about half the curve's CPU time: the slips still grow
+  as the factorisation, N^1.5.  Allowing the CG more iterations there (CG_MAXITER 24, CG_REFACTOR 16) halved
+  the factorisations to the first slip (58 -> 28) for 30 % more CG iterations and the same CPU time (104 s):
+  not adopted;
 * the exact inertia at each acceptance (the previous default, ``SparseAlgebra.certify = False``): its
   factorisation, N^1.5 for a 2D mesh, dominated the smooth step; factorising every iterate, the curve's first
   0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton iterations, CPU 252 s, against 59
