@@ -14,26 +14,51 @@ the iterate-level algebra that reuses one factorisation over many Newton iterati
   below the spectrum: sigma = -s where H + s I factors as positive definite (s grown by 4 from a tiny
   value, as the rod's ``lowest_eigenpair``), so the eigenvalue nearest sigma is lambda_min.
 * ``iterates(model, factor)``: what :func:`~continuum.ribbon.solver.minimize` runs on,
-  :class:`ReusedFactorIterates` -- a modified Newton: the factorisation of an earlier iterate (or of the last
-  accepted state) is kept and preconditions CG for the Newton solves (inexact Newton, quadratic forcing), the
-  exact inertia is computed only where the path following accepts a point (converged, or the Newton-decrement
-  stop) or when CG stalls, and a direction of negative curvature met by CG, or a negative Rayleigh quotient of
-  LOBPCG's lowest mode (preconditioned by the same factorisation), proves an iterate unstable without one.
-  Exits along negative curvature therefore happen where they did (a saddle is still recognised by its exact
-  inertia before it could be accepted); what changes is the path between accepted points, by the CG's
-  tolerance: the accepted states agree with factorising every iterate to 1e-6 relative in the grip force
-  (``tests/test_plate_linalg.py``; 1e-4 of the peak force at the landing point of a 100 x 100 nm slip).
+  :class:`ReusedFactorIterates` -- a modified Newton: the factorisation of an earlier iterate (or of an earlier
+  accepted state) is kept and preconditions CG for the Newton solves (inexact Newton, quadratic forcing); a
+  direction of negative curvature met by CG, or a negative Rayleigh quotient of LOBPCG's lowest mode
+  (preconditioned by the same factorisation), proves an iterate unstable without a factorisation.
+* stability where the path following accepts a point (converged, or the Newton-decrement stop):
+  :func:`certify`, ~22 Lanczos steps on the pencil (H, M), M the kept factorisation's matrix, from a Gaussian
+  start: "stable" when the lowest Ritz value is at least half the largest, which for a Hessian that is not
+  positive definite needs one of two Lanczos estimates of a largest eigenvalue to be off by 1/4 relative --
+  Kuczynski & Wozniakowski's bound for a random start makes that chance < CERT_FAIL = 1e-6 per test (the
+  start is isotropic: every symmetry class is in it, the armchair's mirror-antisymmetric mode included);
+  "unsure" (near a fold, or a factorisation far from this iterate) -> the exact LDL^T inertia, as before.  So
+  factorisations happen only where CG needs more than its cap, after a long CG, or near instability.
+  Exits along negative curvature happen where they did (a saddle is still refused before it could be
+  accepted); what changes is the path between accepted points, by the CG's tolerance: the accepted states
+  agree with factorising every iterate to the loose stop's tolerance (``tests/test_plate_linalg.py``).
 
 Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CPU times, SuperLU at the
-100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8 s, one solve with its factors 21 ms):
+100 x 100 nm sheet, 11 025 nodes, 32 762 unknowns: factorisation 0.8-0.9 s, one solve with its factors 15 ms):
 
-* reusing factorisations (chosen): a smooth load step (2 Newton iterations) at 11 025 nodes 1.30 s wall,
-  1.23 s CPU, against 2.52 s / 2.49 s factorising every iterate (``benchmarks/bench_plate.py``, load ~5; an
-  earlier run 1.78 / 1.16 s against 4.11 / 2.74 s); growth over 441..11 025 nodes N^1.34-1.36 against
-  N^1.40-1.45 (CPU) -- the acceptance's factorisation, N^1.5, dominates; the whole b = L = 100 nm zigzag curve
-  (42 steps, six slips) in 11 min 35 s wall, CPU 420 s, under load 4.5-6.3;
-  factorising every iterate, its first 0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton
-  iterations, CPU 252 s, against 59 and 173 s with a first version of the reuse;
+* acceptance by the certificate (chosen): a smooth load step (2 Newton iterations, 6 CG iterations, one
+  certificate of 22 Lanczos steps) CPU 28 ms, 47 ms, 0.26 s, 0.88 s, 4.6 s at 441, 1 225, 3 481, 11 025 and
+  43 264 nodes, against 26 ms, 53 ms, 0.30 s, 1.38 s, 9.7 s with the exact inertia at each acceptance and 29 ms,
+  90 ms, 0.55 s, 2.7 s, 25 s factorising every iterate (``benchmarks/bench_plate.py``, median of 3, load 3.7-5.0):
+  growth N^1.16 (largest three sizes N^1.15; N log N would be N^1.12 / N^1.11) against N^1.33 (1.38) and
+  N^1.49 (1.53).  Its parts: assembly N^1.03 (largest three 1.21), one triangular solve with the factors
+  N^1.22 (1.33) -- the minimum-degree fill nnz(L + U) grows N^1.31 (1.28; 148k .. 61M, 117 .. 474 per unknown),
+  faster than N log N over these sizes, and the solve is memory-bound -- and the factorisation N^1.52 (1.59),
+  now only where the certificate is unsure (near a fold), after a long CG, or when CG stalls; a nested-dissection
+  ordering (METIS by pymetis 2025.2, on the unknowns' graph) had 17 % less fill at 33k unknowns
+  (nnz(L + U) / (N ln N) 26.3 against 31.7, growing alike: 20.2, 23.0, 26.3 at 3.6k, 10k, 33k) and no faster
+  solves (15.6 against 16.5 ms): not adopted.  The whole b = L = 100 nm zigzag curve (42 steps, six slips, the
+  same load steps, slips and metrics as before, forces within 0.016 nN): 9 min 00 s wall, CPU 388 s, load ~4
+  (``gnrvdw run``), against 11 min 35 s, CPU 420 s at load 4.5-6.3 with the exact inertia at each acceptance;
+  along it 37 certificates, 22 "stable", and 210 factorisations, nearly all around the slips (383 of the 432
+  Newton iterations are in the 21 steps around them), about half the curve's CPU time: the slips still grow
+  as the factorisation, N^1.5.  Allowing the CG more iterations there (CG_MAXITER 24, CG_REFACTOR 16) halved
+  the factorisations to the first slip (58 -> 28) for 30 % more CG iterations and the same CPU time (104 s):
+  not adopted;
+* the exact inertia at each acceptance (the previous default, ``SparseAlgebra.certify = False``): its
+  factorisation, N^1.5 for a 2D mesh, dominated the smooth step; factorising every iterate, the curve's first
+  0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton iterations, CPU 252 s, against 59
+  and 173 s with a first version of the reuse;
+* a block LOBPCG at acceptance (4-8 vectors, the last lowest mode and random ones) on the same pencil: 9-12
+  iterations to 1e-3 at 33k unknowns, CPU 0.56-0.75 s, as much as the factorisation (the pencil's eigenvalues
+  cluster near 1, which slows each Ritz vector) and with no bound on missing a mode: not adopted;
 * pyamg (smoothed aggregation, 5.4) as the CG preconditioner: 20 iterations to 1e-8 at 3.6k and at 33k
   unknowns (O(N) indeed), but at 33k its setup costs 1.2 s and the 20 V-cycles 1.4 s -- 3x a SuperLU
   factorisation and solve -- and it gives no inertia; LOBPCG with it for the lowest mode 2.4 s against
@@ -50,6 +75,7 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -60,11 +86,13 @@ _OPTS = dict(permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options=dict(Sym
 
 class SparseAlgebra:
     _last_shift = 0.0
+    #: acceptance by the randomised certificate where it is sure (else, and if False, the exact inertia)
+    certify = True
 
-    @staticmethod
-    def iterates(model, factor):
+    @classmethod
+    def iterates(cls, model, factor):
         """The iterate-level algebra of the path following (see :class:`ReusedFactorIterates`)."""
-        return ReusedFactorIterates(model, factor)
+        return ReusedFactorIterates(model, factor, certify=cls.certify)
 
     @staticmethod
     def factor(H):
@@ -155,7 +183,8 @@ class _Store:
         self.mode = None           # last lowest eigenvector (LOBPCG's warm start)
         self.prev_unstable = False # the previous iterate was shown not positive definite
         self.last_cg = 0           # iterations of the last CG on the kept factorisation
-        self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0)
+        self.rng = np.random.default_rng(2022)  # the certificates' start vectors (reproducible runs)
+        self.counts = dict(factor=0, cg=0, cg_iter=0, lobpcg=0, lobpcg_iter=0, lanczos=0, certify=0, certified=0)
 
 
 def stats(model) -> dict:
@@ -245,6 +274,71 @@ def _lobpcg1(H, x, M, tol, maxiter):
     return lam, x, maxiter
 
 
+#: the randomised stability certificate at acceptance (:func:`certify`): the bound on its chance of calling a
+#: Hessian that is not positive definite positive definite, per test
+CERT_FAIL = 1e-6
+
+
+def lanczos_steps(n: int, fail: float = CERT_FAIL) -> int:
+    """Lanczos steps (the Krylov dimension) for a certificate on n unknowns: k + 1, k the least with
+    2 * 1.648 sqrt(n) exp(-sqrt(1/4) (2k - 1)) <= fail.  Kuczynski & Wozniakowski (SIAM J. Matrix Anal. Appl. 13,
+    1992) bound the chance that the Lanczos algorithm with the Krylov information [b, A b, .., A^k b] from a random
+    start b (uniform on the sphere) underestimates the largest eigenvalue of an n x n positive semidefinite
+    matrix by a relative error >= eps by 1.648 sqrt(n) exp(-sqrt(eps) (2k - 1)); :func:`certify` needs two such
+    events not to happen, each with eps = 1/4.  The one extra step: k read as the products after b (the Krylov
+    dimension k + 1), whichever way the paper counts."""
+    return int(np.ceil(0.5 * (2.0 * np.log(2 * 1.648 * np.sqrt(n) / fail) + 1.0))) + 1
+
+
+def certify(H, lu, k: int, rng) -> tuple[str, float, float]:
+    """Is H positive definite?  k Lanczos steps on the pencil (H, M), M the positive definite matrix that ``lu``
+    factorises, without factorising H.
+
+    The pencil's eigenvalues mu are those of C = F^-1 H F^-T (M = F F^T), whose inertia is H's (Sylvester).
+    Lanczos on C from y0 = g (g Gaussian: uniform direction) is CG on H x = F g preconditioned by M (its
+    coefficients give the tridiagonal; 1 solve with ``lu`` and one product with H per step).  Verdicts:
+
+    * "unstable": CG met p.H p <= 0 -- H is not positive definite, for certain;
+    * "stable": the Ritz values satisfy theta_1 >= theta_k / 2.  If H is not positive definite (mu_1 <= 0)
+      that needs, for the positive semidefinite  mu_n I - C  or  C - mu_1 I , a top Ritz value off by a relative
+      1/4 or more (if theta_k >= mu_n / 2: theta_1 >= mu_n / 4, and the first one's relative error
+      (theta_1 - mu_1) / (mu_n - mu_1) >= theta_1 / mu_n; else the second's (mu_n - theta_k) / (mu_n - mu_1)
+      >= 1/4 when -mu_1 <= mu_n, and the first's >= 1/2 when not): with k = lanczos_steps(n), a chance below
+      CERT_FAIL (exact arithmetic; the kept factorisation and H are fixed before g is drawn);
+    * "unsure": neither -- the caller computes the exact inertia.
+    Returns (verdict, theta_1, theta_k)."""
+    # F = P^T L D^(1/2): SuperLU's symmetric mode gives U = D L^T and equal row and column permutations P
+    r = (lu.L @ (np.sqrt(lu.U.diagonal()) * rng.standard_normal(H.shape[0])))[lu.perm_r]  # F g
+    z = lu.solve(r)
+    p = z.copy()
+    rz = _dot(r, z)
+    alphas, betas = [], []
+    for _ in range(k):
+        Hp = H @ p
+        pHp = _dot(p, Hp)
+        if not pHp > 0.0:
+            return "unstable", -np.inf, np.nan
+        a = rz / pHp
+        alphas.append(a)
+        if len(alphas) == k:
+            break
+        r = r - a * Hp
+        z = lu.solve(r)
+        rz, rz_old = _dot(r, z), rz
+        if not rz > 0.0:
+            # the Krylov space is invariant (to round-off; M = H, say): from a random start (components along
+            # every eigenvector) its Ritz values are then all of C's distinct eigenvalues
+            break
+        betas.append(rz / rz_old)
+        p = z + betas[-1] * p
+    a, bt = np.array(alphas), np.array(betas[:len(alphas) - 1])
+    diag = 1.0 / a
+    diag[1:] += bt / a[:-1]
+    theta = sla.eigvalsh_tridiagonal(diag, np.sqrt(bt) / a[:-1]) if len(a) > 1 else diag
+    lo, hi = float(theta[0]), float(theta[-1])
+    return ("stable" if lo >= 0.5 * hi else "unsure"), lo, hi
+
+
 class ReusedFactorIterates:
     """:class:`continuum.ribbon.solver.FactorEveryIterate`'s interface, factorising only when needed.
 
@@ -252,15 +346,18 @@ class ReusedFactorIterates:
       preconditioned by the kept factorisation, and a direction of negative curvature in it proves the iterate
       unstable (``newton`` -> None); after an unstable one: a negative Rayleigh quotient of LOBPCG's lowest
       mode proves it unstable again, else the iterate is factorised (exact).
-    * ``stable()`` (acceptance: converged, or the Newton-decrement stop): exact, the LDL^T inertia.
+    * ``stable()`` (acceptance: converged, or the Newton-decrement stop): the randomised certificate with the
+      kept factorisation (:func:`certify`; failure chance < CERT_FAIL) where the last CG on it was short, the
+      exact LDL^T inertia where the certificate is unsure, where that CG was long, or with ``certify=False``.
     * ``shifted_newton``: CG on H + sigma I with the kept factorisation; ``lowest``: LOBPCG with it.
     Whenever CG needs more than CG_MAXITER iterations (the kept factorisation is too far from this iterate),
     or the last CG needed more than CG_REFACTOR, the iterate is factorised afresh and that factorisation kept.
     """
 
-    def __init__(self, model, factor):
+    def __init__(self, model, factor, certify: bool = True):
         self.st = _store(model)
         self.factor = factor
+        self.certify = certify
         self.H = None
         self.st.prev_unstable = False  # a minimisation starts from an accepted (stable) state or near one
 
@@ -289,6 +386,18 @@ class ReusedFactorIterates:
     def stable(self) -> bool:
         if self.unstable:
             return False
+        if self.certify and self.exact is None and self._reuse():
+            # the randomised certificate with the kept factorisation (a factorisation too far from this
+            # iterate -- its last CG was long -- would leave it unsure: then factorise at once)
+            c = self.st.counts
+            c["certify"] += 1
+            verdict, _, _ = certify(self.H, self.st.pre, lanczos_steps(self.H.shape[0]), self.st.rng)
+            if verdict == "unstable":
+                self.unstable = True
+                return False
+            if verdict == "stable":
+                c["certified"] += 1
+                return True
         return self._factor() is not False
 
     def probably_stable(self) -> bool:
