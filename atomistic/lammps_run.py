@@ -562,7 +562,6 @@ class SaddleExit:
 
     def lowest_mode(self, evaluate, x: np.ndarray, newton: NewtonMinimiser) -> tuple[float, np.ndarray]:
         """(lowest eigenvalue eV/A^2, its mode as generalised coordinates scaled to a largest atom move of 1 A)."""
-        from scipy.linalg import cho_solve  # noqa: PLC0415
         from scipy.sparse.linalg import LinearOperator, lobpcg  # noqa: PLC0415
         dofs = newton.dofs
         n = dofs.n
@@ -584,10 +583,8 @@ class SaddleExit:
 
         A = LinearOperator((n, n), matvec=hv, matmat=hv, dtype=float)
         M = None
-        if newton._factor is not None:
-            fac = newton._factor
-            M = LinearOperator((n, n), matvec=lambda r: cho_solve(fac, r, check_finite=False),
-                               matmat=lambda R: cho_solve(fac, R, check_finite=False), dtype=float)
+        if newton.has_stiffness:
+            M = LinearOperator((n, n), matvec=newton.solve_stiffness, matmat=newton.solve_stiffness, dtype=float)
         rng = np.random.default_rng(self.checks)
         X = rng.standard_normal((n, 2))
         if self._last is not None and len(self._last) == n:

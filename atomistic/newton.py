@@ -191,6 +191,14 @@ class NewtonMinimiser:
         self.hessian_calls = 0         # force calls spent on them
         self.shifts = 0                # of them not positive definite (shifted)
 
+    @property
+    def has_stiffness(self) -> bool:
+        return self._factor is not None
+
+    def solve_stiffness(self, r: np.ndarray) -> np.ndarray:
+        """K^-1 r with the kept factor (r: (n,) or (n, m); see has_stiffness)."""
+        return cho_solve(self._factor, r, check_finite=False)
+
     def mark_stale(self) -> None:
         self.stale = True
         self._pairs = []
