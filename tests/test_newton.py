@@ -194,3 +194,17 @@ def test_saddle_exit_leaves_the_symmetric_path_where_its_lowest_mode_turns_negat
     i = int(np.argmax(f1))
     assert abs(lat1[i]) > 0.01                                # the exit's branch leaves it
     assert f1.max() < 0.97 * f0.max()
+
+
+def test_saddle_exit_without_the_newton_minimiser_is_refused_before_any_work(tmp_path):
+    import subprocess
+    import textwrap
+
+    from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd, one_line, repo_env
+    path = tmp_path / "s.toml"
+    path.write_text(textwrap.dedent(TINY_LAMMPS_SLIDE) + 'min_style = "cg"\nsaddle_exit = true\n')
+    p = subprocess.run(gnrvdw_cmd() + ["run", str(path), "--engine", "lammps", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, env=repo_env(), timeout=120)
+    line = one_line(p.stderr)
+    assert p.returncode == 2 and "saddle_exit" in line and "newton" in line, line
+    assert not (tmp_path / "out").exists()

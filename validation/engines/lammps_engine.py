@@ -302,10 +302,14 @@ class Session:
             raise SceneError(f"[atomistic] {exc}") from None
         self.writer = bool(writer) and self.sim.writer
         self.built_A = self.sim.positions_A()          # the built lattice (collective gather: every rank)
-        self.qs = QuasiStaticRun(self.sim, self.loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
-                                 start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
-                                 predictor=opts["predictor"], adaptive=_adaptive(opts),
-                                 saddle_exit=opts["saddle_exit"])
+        try:
+            self.qs = QuasiStaticRun(self.sim, self.loading, mini, slip_threshold_eV=opts["slip_threshold_eV"],
+                                     start_ftol_eV_per_nm=opts["start_ftol_eV_per_nm"] or None,
+                                     predictor=opts["predictor"], adaptive=_adaptive(opts),
+                                     saddle_exit=opts["saddle_exit"])
+        except AtomisticSetupError as exc:
+            self.sim.close()
+            raise SceneError(f"[atomistic] {exc}") from None
         self.bin_nm = opts["bin_nm"] or analysis.lattice_period_nm(system.angle_deg, system.bond_nm)
         self.carbon = system.symbols[self.sim.ribbon_idx] == "C"
         self.dump = workdir / DUMP
