@@ -969,17 +969,24 @@ class QuasiStaticRun:
         res.force_calls = self.sim.force_calls - self._calls_mark
         return self._commit(res, x)
 
+    def _saddle_mode(self, x: np.ndarray) -> np.ndarray | None:
+        """The lowest stiffness mode at positions x where it is negative (x is a saddle), else None; LAMMPS is left
+        at x.  None too before the Newton minimiser's first load step (no preconditioner yet)."""
+        newton = self._newtons.get("load")
+        if self.saddle is None or newton is None:
+            return None
+        lam, mode = self.saddle.lowest_mode(self.sim.evaluate_positions, x, newton)
+        self.sim.set_positions_A(x)
+        return mode if lam < -self.saddle.tol_eV_per_A2 else None
+
     def _exit_saddle(self, k: int, d_nm: float, res: StepResult, x: np.ndarray) -> tuple[StepResult, np.ndarray]:
         """res (positions x) if its lowest stiffness mode is not negative, else the minimum reached from x moved
         along that mode (the side of lower energy), measured as a step result (a slip where it releases energy)."""
-        if "load" not in self._newtons:          # no load step of the Newton minimiser yet: no preconditioner
-            return res, x
         t = time.perf_counter()
-        newton = self._newtons["load"]
-        lam, mode = self.saddle.lowest_mode(self.sim.evaluate_positions, x, newton)
-        if lam >= -self.saddle.tol_eV_per_A2:
-            self.sim.set_positions_A(x)
+        mode = self._saddle_mode(x)
+        if mode is None:
             return res, x
+        newton = self._newtons["load"]
         xs = [newton.dofs.apply(x, sgn * self.saddle.kick_A * mode) for sgn in (1.0, -1.0)]
         x1 = min(xs, key=lambda y: self.sim.evaluate_positions(y)[0])
         self.saddle.exits += 1
@@ -1042,11 +1049,8 @@ class QuasiStaticRun:
                 ca, cb, _ = np.polyfit([d1, d2, d], [f1[a], f2[a], res.force_nN[a]], 2)
                 ok = (float(np.abs(np.asarray(res.force_nN) - expected).max()) <= ad.force_tol_nN
                       and (2 * ca * d2 + cb) * (2 * ca * d + cb) > 0)
-            if ok and self.saddle is not None and "load" in self._newtons:
-                # a long step that ends past a bifurcation is refined: the exit is taken one grid step long
-                lam, _ = self.saddle.lowest_mode(self.sim.evaluate_positions, x, self._newtons["load"])
-                self.sim.set_positions_A(x)
-                ok = lam >= -self.saddle.tol_eV_per_A2
+            if ok and self._saddle_mode(x) is not None:
+                ok = False          # a long step that ends past a bifurcation is refined: the exit is one grid step
             if ok:
                 res.iterations = iters
                 res.force_calls = self.sim.force_calls - self._calls_mark
