@@ -272,7 +272,7 @@ def _md_scene(scene: Scene, scene_path: Path, out_dir: Path, cont_result: dict) 
     changes, why = {}, {}
     c = cont_result["curve"]
     d = np.asarray(c["end_displacement_nm"], float)
-    f = np.asarray(c["force_nN"][_controlled(scene)], float)
+    f = np.asarray(c["force_nN"][scene.loading.controlled], float)
     if "start_step_nm" not in raw and "start_steps" not in raw and len(d) >= 3:
         peak = float(d[first_peak_index(d, f)] - d[0])
         now = min(scene.loading.step_nm, opts["start_step_nm"])
@@ -304,11 +304,6 @@ def _mirror(scene: Scene) -> bool:
     nothing (the L = 20 nm unconstrained armchair slide: 134 s -> 639 s)."""
     r = scene.ribbon.angle_deg % 30.0
     return scene.constraints.lateral == "free" and (r < 1e-9 or 30.0 - r < 1e-9)
-
-
-def _controlled(scene: Scene) -> str:
-    from continuum.loading import mode  # noqa: PLC0415
-    return mode(scene.loading.mode).controlled
 
 
 # --- running an engine without losing what was there --------------------------------------------------------------
