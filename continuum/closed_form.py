@@ -363,6 +363,56 @@ def rigid_flake_peak(b: float, L: float, mode: str = "constrained-zigzag", ip: I
     return tau[mode] * _positive("width_nm", b) * _positive("length_nm", L)
 
 
+# --- 5.2.3 wide ribbons: the orientation of a 2D strain soliton ---------------------------
+
+def _band_modulus_ratio(mp: MaterialParams) -> float:
+    """G / C11 = (1 - nu) / 2: the shear modulus over the uniaxial-strain (plane-stress sheet) modulus."""
+    return 0.5 * (1.0 - mp.poisson)
+
+
+def soliton_line_energy_ratio(band_angle_deg, jump_angle_deg: float, mp: MaterialParams = _M):
+    """sqrt(M(theta) / C11): a straight soliton's energy per unit length relative to a tensile one's.
+
+    A straight band at angle phi (from the pulling direction x) across which the ribbon's displacement
+    jumps by a fixed vector at angle beta: the displacement varies only across the band, so the strains
+    are e_nn = d'_n, g_nt = d'_t and e_tt = 0, the strain energy density 1/2 M(theta) |d'|^2 with
+    M(theta) = C11 sin^2 theta + G cos^2 theta, theta = phi - beta (C11 = Et / (1 - nu^2), G = Et / (2 (1 + nu))).
+    The interface energy along the jump's straight path (AB -> SP -> BA) does not depend on phi, so the
+    soliton's first integral (Sec. 5.1, Eq 20's sqrt(2 Et dU) with M for Et) gives a line energy proportional
+    to sqrt(M(theta)).  Dimensionless; Et drops out.
+    """
+    r = _band_modulus_ratio(mp)
+    theta = np.radians(np.asarray(band_angle_deg, float) - float(jump_angle_deg))
+    return np.sqrt(np.sin(theta) ** 2 + r * np.cos(theta) ** 2)
+
+
+def soliton_band_angle_deg(jump_angle_deg: float, mp: MaterialParams = _M) -> float:
+    """The band angle (deg from the pulling direction, in (-90, 90]) of least soliton energy per unit width.
+
+    A band at angle phi crosses a ribbon of width b over a length b / sin phi, so a soliton that lets the
+    ribbon slip by the jump (angle beta from x) costs b sqrt(M(phi - beta)) / sin phi (see
+    :func:`soliton_line_energy_ratio`).  With x = cot phi that is b sqrt(C11) times
+    sqrt(r (1 + x^2) + (1 - r) (cos beta - x sin beta)^2), r = G / C11 = (1 - nu) / 2, a quadratic in x
+    whose minimum is exact:
+
+        cot phi = (1 - r) sin beta cos beta / (r + (1 - r) sin^2 beta).
+
+    The paper (Sec. 5.2, Fig. 14) reads the band of a wide ribbon as "+-60 deg" from the pulling direction
+    and the jump as ~30 deg (zigzag sliding); this criterion gives 66.0 deg for beta = 30 deg and 73.6 deg
+    for the armchair shear soliton's beta = 60 deg at nu = 0.16, and the band follows nu (55.5 ... 78.4
+    deg for nu = 0.45 ... -0.3, zigzag).  Only a pure shear (beta = 0 or 90 deg) or a pure tensile jump has
+    the band along or across it.
+    """
+    if not math.isfinite(jump_angle_deg):
+        raise ParameterError(f"jump_angle_deg = {jump_angle_deg!r}: must be a finite angle in degrees")
+    r = _band_modulus_ratio(mp)
+    beta = math.radians(jump_angle_deg)
+    s, c = math.sin(beta), math.cos(beta)
+    cot = (1.0 - r) * s * c / (r + (1.0 - r) * s * s)
+    phi = math.degrees(math.atan2(1.0, cot))  # in (0, 180)
+    return phi - 180.0 if phi > 90.0 else phi  # a direction, as soliton_angle_deg: in (-90, 90]
+
+
 # --- 5.3.1 peeling with sliding -------------------------------------------------------
 
 def resultant_peel_force(theta_rad, b: float, ip: InterfaceParams = _I):

@@ -101,6 +101,40 @@ def test_unconstrained_narrow_ribbon_eqs_34_to_41():
         == pytest.approx(0.568, abs=0.001)                              # "0.568 tau_ym"
 
 
+@pytest.mark.parametrize("nu", [-0.5, 0.0, 0.16, 0.45])
+@pytest.mark.parametrize("jump_deg", [-30.0, 10.0, 30.0, 60.0, 80.0])
+def test_soliton_band_angle_minimises_the_line_energy_per_width(nu, jump_deg):
+    # the band crossing the width at phi costs sqrt(M(phi - beta)) / sin(phi) per unit width: the closed form is
+    # its minimum over a dense scan of directions, and a stationary point (central difference)
+    mp = MaterialParams(poisson=nu)
+    phi = np.linspace(-89.99, 90.0, 180001)
+    per_width = cf.soliton_line_energy_ratio(phi, jump_deg, mp) / np.abs(np.sin(np.radians(phi)))
+    best = cf.soliton_band_angle_deg(jump_deg, mp)
+    assert -90.0 < best <= 90.0
+    assert best == pytest.approx(phi[np.argmin(per_width)], abs=2e-3)
+    h = 1e-3
+    f = [float(cf.soliton_line_energy_ratio(best + s * h, jump_deg, mp) / abs(math.sin(math.radians(best + s * h))))
+         for s in (-1, 0, 1)]
+    assert abs(f[2] - f[0]) / (2 * h) < 1e-6 and f[0] > f[1] < f[2]
+
+
+def test_soliton_band_angle_limits_and_the_papers_bands():
+    # a jump along or across the pull leaves the band across the ribbon (pure tensile / pure shear)
+    assert cf.soliton_band_angle_deg(0.0) == pytest.approx(90.0) and cf.soliton_band_angle_deg(90.0) == 90.0
+    # mirror symmetry: a jump at -beta turns the band to -phi
+    assert cf.soliton_band_angle_deg(-30.0) == pytest.approx(-cf.soliton_band_angle_deg(30.0))
+    # an orientation-independent line energy (G = C11, nu -> -1) takes the shortest line, across the ribbon
+    assert cf.soliton_band_angle_deg(30.0, MaterialParams(poisson=-0.999)) == pytest.approx(90.0, abs=0.1)
+    # the paper's zigzag band (jump ~30 deg) and armchair shear band (jump 60 deg from the pull) at nu = 0.16:
+    # 66.0 and 73.6 deg, not its "+-60"; the softer the shear (larger nu), the closer to 60 deg
+    assert cf.soliton_band_angle_deg(30.0) == pytest.approx(66.03, abs=0.01)
+    assert cf.soliton_band_angle_deg(60.0) == pytest.approx(73.63, abs=0.01)
+    angles = [cf.soliton_band_angle_deg(30.0, MaterialParams(poisson=nu)) for nu in (-0.3, 0.0, 0.16, 0.3, 0.45)]
+    assert np.all(np.diff(angles) < 0) and angles[-1] < 60.0 < angles[-2]
+    with pytest.raises(ParameterError, match="jump_angle_deg"):
+        cf.soliton_band_angle_deg(float("nan"))
+
+
 def test_peeling_with_sliding_eqs_42_to_45():
     fx = eV_per_nm_from_nN(2.7)                                        # F_x^peak = 2.7 N/m x b, b = 1 nm
     assert cf.critical_angle_deg(fx, 1.0) == pytest.approx(24.0, abs=0.5)

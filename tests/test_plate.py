@@ -10,12 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from continuum import ParameterError
+from continuum import MaterialParams, ParameterError
 from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, auto_choice, solver_options
 from continuum.plate import build as plate_build
 from continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, init_path, minimize, solve_path, step
 from continuum import closed_form as cf
 from continuum.units import N_per_m_from_eV_per_nm2
+from validation.engines import plate_fields
 from validation.metrics import initial_stiffness, soliton_2d
 from cli_helpers import gnrvdw_cmd as _gnrvdw
 
@@ -118,27 +119,77 @@ def test_auto_choice_and_refusals():
         build(Case(2000.0, 2000.0, fidelity="plate"))
 
 
-def test_soliton_metrics_of_a_synthetic_band():
-    # a shear band at +60 deg from x: displacement jump along the band, Gaussian profile of FWHM 10 nm
-    x, y = np.meshgrid(np.linspace(0, 100, 201), np.linspace(-50, 50, 201), indexing="ij")
+def _synthetic_band(angle_deg, length, width, fwhm=13.0, jump=0.246, tensile=False):
+    """Cell centres, strains and displacements of a straight band (Gaussian profile) across a strip: the
+    displacement jumps along the band (shear) or along its normal (tensile)."""
+    x, y = np.meshgrid(np.linspace(0, length, 2 * int(length) + 1), np.linspace(-width / 2, width / 2,
+                       2 * int(width) + 1), indexing="ij")
     xy = np.column_stack([x.ravel(), y.ravel()])
-    t = np.array([math.cos(math.radians(60)), math.sin(math.radians(60))])
+    t = np.array([math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))])
     n = np.array([-t[1], t[0]])
-    s = (xy - [50, 0]) @ n
-    sig = 10.0 / (2 * math.sqrt(2 * math.log(2)))
-    jump = 0.246
-    g = jump * np.exp(-0.5 * (s / sig) ** 2) / (sig * math.sqrt(2 * math.pi))  # d(u.t)/ds
-    u = np.outer(0.5 * jump * (1 + np.vectorize(math.erf)(s / (sig * math.sqrt(2)))), t)
-    # strains of u = f(s) t: e_ij = (f' / 2)(t_i n_j + t_j n_i)
-    e = np.column_stack([g * t[0] * n[0], g * t[1] * n[1], g * (t[0] * n[1] + t[1] * n[0])])
+    d = n if tensile else t
+    s = (xy - [length / 2, 0]) @ n
+    sig = fwhm / (2 * math.sqrt(2 * math.log(2)))
+    g = jump * np.exp(-0.5 * (s / sig) ** 2) / (sig * math.sqrt(2 * math.pi))  # d(u.d)/ds
+    u = np.outer(0.5 * jump * (1 + np.vectorize(math.erf)(s / (sig * math.sqrt(2)))), d)
+    # strains of u = f(s) d: e_ij = (f' / 2)(d_i n_j + d_j n_i)
+    return xy, np.column_stack([g * d[0] * n[0], g * d[1] * n[1], g * (d[0] * n[1] + d[1] * n[0])]), u
+
+
+def test_soliton_metrics_of_a_synthetic_band():
+    # a shear band at +60 deg from x across a 100 nm square, FWHM 10 nm; then the same band tensile
+    xy, e, u = _synthetic_band(60.0, 100.0, 100.0, fwhm=10.0)
     m = soliton_2d(xy, e, xy, u)
     assert m["soliton_angle_deg"] == pytest.approx(60.0, abs=1.0)
     assert m["soliton_fwhm_nm"] == pytest.approx(10.0, rel=0.1)
     assert m["soliton_type"] == "shear"
-    # the same band, tensile: the jump along the normal
-    u2 = np.outer(0.5 * jump * (1 + np.vectorize(math.erf)(s / (sig * math.sqrt(2)))), n)
-    e2 = np.column_stack([g * n[0] * n[0], g * n[1] * n[1], 2 * g * n[0] * n[1]])
-    assert soliton_2d(xy, e2, xy, u2)["soliton_type"] == "tensile"
+    xy, e, u = _synthetic_band(60.0, 100.0, 100.0, fwhm=10.0, tensile=True)
+    assert soliton_2d(xy, e, xy, u)["soliton_type"] == "tensile"
+
+
+@pytest.mark.parametrize("angle", [10.0, 55.0, 66.0, 75.0, -66.0])
+def test_soliton_angle_of_a_band_cut_by_the_ribbons_edges(angle):
+    # a band crossing a 30 nm strip: the cells above half its peak form a parallelogram whose ends are the free
+    # edges, so their second moment leans toward the slices (62.4 deg for a 66 deg band); the centre line does not
+    xy, e, u = _synthetic_band(angle, 50.0, 30.0)
+    m = soliton_2d(xy, e, xy, u)
+    assert m["soliton_angle_deg"] == pytest.approx(angle, abs=0.2)
+    assert m["soliton_fwhm_nm"] == pytest.approx(13.0, rel=0.02)
+
+
+def _band_angles(poisson, slips, length=50.0, width=30.0):
+    """(band angle, jump angle) after each of the first ``slips`` slips of an unconstrained zigzag plate slide."""
+    case = Case(length, width, 0.0, "slide", 0.3, lateral="free", normal="free",
+                material=MaterialParams(poisson=poisson))
+    model, path, _ = plate_build(case, fields_for(case)[0])
+    opts = solver_options(0.0175)
+    st, out = init_path(model, path, opts), []
+    while len(out) < slips and st.t < path.t_end - 1e-12:
+        st = step(model, path, st, opts)
+        if st.slip:
+            m = plate_fields.soliton_metrics(model, model.full(st.q, path.end(st.t)))
+            if m["soliton_fwhm_nm"] is not None:  # a band, not the small relaxation slips between them
+                out.append((m["soliton_angle_deg"], m["soliton_jump_angle_deg"]))
+    return out
+
+
+@pytest.mark.slow
+def test_the_band_takes_the_angle_of_least_line_energy_and_follows_poissons_ratio():
+    # b = 30 nm, L = 50 nm, zigzag: the band nucleates at a corner; its angle is the minimum over phi of
+    # sqrt(M(phi - beta)) / sin(phi) (closed_form.soliton_band_angle_deg, with the band's own jump angle beta),
+    # which depends on nu only: 70.8 deg at nu = 0, 55.9 deg at nu = 0.45 (the paper's "+-60" is neither)
+    (phi0, beta0), = _band_angles(0.0, 1)
+    assert 29.0 < beta0 < 33.0                                  # the jump AB -> BA, ~30 deg from the pull
+    assert phi0 == pytest.approx(cf.soliton_band_angle_deg(beta0, MaterialParams(poisson=0.0)), abs=1.0)
+    soft = _band_angles(0.45, 3)
+    best = [cf.soliton_band_angle_deg(b, MaterialParams(poisson=0.45)) for _, b in soft]
+    phis = [p for p, _ in soft]
+    # nucleated steeper, the band turns toward its least-energy angle as it glides (measured 62.1, 60.3, 59.2
+    # against 55.9; a longer ribbon, L = 100 nm, reaches 57.1 after seven slips)
+    assert np.all(np.diff(phis) < 0) and all(p > b for p, b in zip(phis, best))
+    assert phis[-1] - best[-1] < 4.0
+    assert phi0 - phis[-1] > 0.7 * (cf.soliton_band_angle_deg(30.0, MaterialParams(poisson=0.0))
+                                    - cf.soliton_band_angle_deg(30.0, MaterialParams(poisson=0.45)))
 
 
 SCENE = """

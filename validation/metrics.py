@@ -257,6 +257,30 @@ def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> 
     return out
 
 
+def _centre_line_direction(xy, inten, peak, guess):
+    """Unit direction of a band's centre line (see :func:`soliton_2d`); ``guess`` where too few slices hold it."""
+    steep = abs(guess[1]) >= abs(guess[0])
+    across, along = (xy[:, 1], xy[:, 0]) if steep else (xy[:, 0], xy[:, 1])
+    lo, hi = float(across.min()), float(across.max())
+    keys = np.round(across, 6)
+    levels = np.unique(keys)
+    if levels.size > 200:  # scattered points: slices of equal width instead of the grid's own rows
+        levels = np.linspace(lo, hi, 201)
+        keys = levels[np.clip(np.searchsorted(levels, across), 0, 200)]
+    pts = []
+    for v in levels:
+        if not (lo + 0.2 * (hi - lo) <= v <= hi - 0.2 * (hi - lo)):
+            continue
+        row = (keys == v) & (inten >= 0.5 * peak)
+        if row.sum() >= 1:
+            pts.append((v, float(np.average(along[row], weights=inten[row]))))
+    if len(pts) < 3:
+        return guess
+    slope = np.polyfit(*np.array(pts).T, 1)[0]  # d(along) / d(across)
+    t = np.array([slope, 1.0]) if steep else np.array([1.0, slope])
+    return t / np.linalg.norm(t)
+
+
 def soliton_2d(xy: np.ndarray, strain: np.ndarray, node_xy: np.ndarray, node_u: np.ndarray) -> dict:
     """Orientation, type, width and peak strain of a strain soliton in a sheet (plate runs, Fig. 14).
 
@@ -264,8 +288,13 @@ def soliton_2d(xy: np.ndarray, strain: np.ndarray, node_xy: np.ndarray, node_u: 
     node_xy / node_u: (n, 2) / (n, >= 2) node positions and in-plane displacements (axial, lateral).
 
     * intensity: the largest principal strain magnitude of each cell;
-    * ``soliton_angle_deg``: the band's direction from the pulling (x) direction, in (-90, 90]: the major axis
-      of the intensity-weighted second moment of the cells above half the peak;
+    * ``soliton_angle_deg``: the band's direction from the pulling (x) direction, in (-90, 90]: the slope of its
+      centre line, a straight line fitted through the intensity-weighted centroid of the cells above half the
+      peak in each slice across the ribbon (slices along x for a band steeper than 45 deg, else along y),
+      leaving out the outer 20 % at either end, where the free edges turn the band (the paper: "primarily
+      tensile near the free edges").  The second moment of those cells, used for a first guess, is biased
+      toward the slice direction where the ribbon's edges cut the band (a straight band at 66 deg across a
+      30 nm wide strip: 62.4 deg by the moment, 66.0 by the centre line);
     * ``soliton_fwhm_nm``: FWHM of the intensity profile across the band (cells binned by their distance
       from the band's centre line along its normal);
     * ``soliton_type``: from the relative displacement across the band (mean displacement of the nodes
@@ -288,7 +317,7 @@ def soliton_2d(xy: np.ndarray, strain: np.ndarray, node_xy: np.ndarray, node_u: 
     d = xy[sel] - c
     M = (w[:, None, None] * d[:, :, None] * d[:, None, :]).sum(axis=0) / w.sum()
     vals, vecs = np.linalg.eigh(M)
-    t = vecs[:, 1]  # band direction
+    t = _centre_line_direction(xy, inten, peak, vecs[:, 1])  # band direction
     ang = math.degrees(math.atan2(t[1], t[0]))
     ang = (ang + 90.0) % 180.0 - 90.0
     if ang <= -90.0 + 1e-9:
