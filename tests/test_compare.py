@@ -90,6 +90,13 @@ def test_continuum_only_compare_writes_the_folder_and_reuses_a_finished_run(tmp_
     again = compare(_scene(tmp_path), out, engines=("continuum",), progress=False)
     assert again["runs"]["continuum"]["reused"] is True
     assert json.loads((out / "continuum" / "result.json").read_text())["wall_s"] == first["wall_s"]
+    # a finished run made by other code (an older version, an edited engine) is not reused: it is made again
+    assert first["code"]["source"] and first["code"]["version"]
+    stale = first | {"code": first["code"] | {"source": "0" * 16}}
+    (out / "continuum" / "result.json").write_text(json.dumps(stale))
+    third = compare(_scene(tmp_path), out, engines=("continuum",), progress=False)
+    assert third["runs"]["continuum"]["reused"] is False
+    assert json.loads((out / "continuum" / "result.json").read_text())["code"] == first["code"]
     # the continuum result is the matched scene's: its width is the carbon-count width
     assert first["scene"]["ribbon"]["width_nm"] == pytest.approx(res["matched"]["matched_width_nm"])
 

@@ -23,7 +23,7 @@ Output (``DIR``): ``compare.json`` (per metric each engine's value, the ratio, t
 times; the parameters used and where they came from), ``compare.png`` (both force-displacement curves and the
 profiles at matching displacements), ``continuum_scene.toml`` (the matched scene, runnable on its own) and each
 engine's run folder ``DIR/continuum``, ``DIR/lammps``.  A run whose folder already holds a finished result of the
-same scene is reused; a new run writes into ``DIR/<engine>/.running`` (the runner's staging folder) and replaces the old run only when it
+same scene, made by the same code (result.json's ``code``), is reused; a new run writes into ``DIR/<engine>/.running`` (the runner's staging folder) and replaces the old run only when it
 has finished, so a failed or killed compare loses no earlier result (rerun: the LAMMPS run resumes).
 """
 
@@ -44,6 +44,7 @@ import numpy as np
 
 from continuum import InterfaceParams, MaterialParams, load_parameter_file
 
+from .provenance import REPO, code_of, source_hash
 from .recorder import atomic_write_text
 from .scene import Scene, SceneError, dumps_scene, load_scene
 
@@ -51,7 +52,6 @@ ENGINES = ("continuum", "lammps")
 #: relative tolerances of the matched comparison (the goals of a validation: peak 3 %, stiffness 5 %, period 2 %, steady peel 3 %); the first slip: within two load steps
 TOLERANCES = {"peak_force_nN": 0.03, "initial_stiffness_N_per_m": 0.05, "period_nm": 0.02, "steady_force_nN": 0.03}
 SLIP_STEPS = 2
-REPO = Path(__file__).resolve().parents[1]
 BUNDLED_FITS = REPO / "docs" / "fits"
 
 
@@ -67,19 +67,6 @@ def cache_dir() -> Path:
 
 def _sha(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
-
-
-def source_hash(rel_paths) -> str:
-    """Hash of the .py files under each repository-relative path (a file or a folder): the code that computes a
-    cached result, so that changed code is a new cache entry."""
-    h = hashlib.sha256()
-    for rel in rel_paths:
-        p = REPO / rel
-        for f in (sorted(p.rglob("*.py")) if p.is_dir() else [p]):
-            if "__pycache__" not in f.parts:
-                h.update(str(f.relative_to(REPO)).encode())
-                h.update(f.read_bytes())
-    return h.hexdigest()[:16]
 
 
 def _seed(cached: Path, bundled: Path) -> None:
@@ -315,7 +302,8 @@ def _cli(np_: int, engine: str) -> list[str]:
     return base
 
 
-def _finished(folder: Path, scene_dict: dict) -> dict | None:
+def _finished(folder: Path, scene_dict: dict, engine: str) -> dict | None:
+    """The folder's result.json when it is a finished run of this scene made by the current code, else None."""
     path = folder / "result.json"
     if not path.is_file():
         return None
@@ -325,7 +313,9 @@ def _finished(folder: Path, scene_dict: dict) -> dict | None:
         return None
     mine = {k: v for k, v in scene_dict.items() if k not in ("name", "output")}
     theirs = {k: v for k, v in res.get("scene", {}).items() if k not in ("name", "output")}
-    return res if json.dumps(mine, sort_keys=True, default=str) == json.dumps(theirs, sort_keys=True, default=str) else None
+    if json.dumps(mine, sort_keys=True, default=str) != json.dumps(theirs, sort_keys=True, default=str):
+        return None
+    return res if res.get("code") == code_of(engine) else None
 
 
 def run_engine(scene_path: Path, scene: Scene, engine: str, out_dir: Path, *, np_: int = 1,
@@ -336,7 +326,7 @@ def run_engine(scene_path: Path, scene: Scene, engine: str, out_dir: Path, *, np
     an interrupted run (``out_dir/engine/.running``) is resumed, or started over when its scene changed."""
     from .runner import MANIFEST, RUNNING  # noqa: PLC0415
     final = out_dir / engine
-    done = _finished(final, scene.to_dict())
+    done = _finished(final, scene.to_dict(), engine)
     if done is not None:
         return done, True
     resume = (final / RUNNING / MANIFEST).is_file()

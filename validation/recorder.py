@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .metrics import curve_metrics
+from .provenance import code_of
 from .scene import Scene
 
 SCHEMA = "gnrvdw.result/1"
@@ -255,7 +256,8 @@ class RunRecorder:
         metrics.update(self.extra_metrics)  # engine-specific (the plate's soliton geometry)
         slips = [s for s in self._steps if s["slip"]]
         result = _clean({
-            "schema": SCHEMA, "engine": self.engine, "scene": scene.to_dict(), "model": model,
+            "schema": SCHEMA, "engine": self.engine, "code": code_of(self.engine), "scene": scene.to_dict(),
+            "model": model,
             "wall_s": float(wall_s), "curve": curve, "metrics": metrics,
             "slips": {"end_displacement_nm": [s["end_displacement_nm"] for s in slips],
                       "released_eV": [s["released_eV"] for s in slips]},

@@ -21,37 +21,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .compare import REPO  # noqa: F401 - the report reads it from here
-from .compare import source_hash as hash_sources
+from .provenance import REPO, code_of, package_version  # noqa: F401 - the report reads REPO from here
 from .recorder import atomic_write_text
 from .scene import dumps_scene, scene_from_mapping
 
-#: the code each kind of job depends on (a change there changes the key)
-SOURCES = {
-    "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py", "validation/runner.py",
-                  "validation/metrics.py", "validation/scene.py"],
-    "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py", "validation/runner.py",
-               "validation/metrics.py", "validation/scene.py", "fitting/dc.py", "validation/compare.py"],
-}
-SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
-
-
-def package_version() -> str:
-    try:
-        from importlib.metadata import version  # noqa: PLC0415
-        return version("gnrvdw")
-    except Exception:  # noqa: BLE001 - not installed (a plain checkout on PYTHONPATH)
-        return "0+unknown"
-
-
-_SOURCE_HASH: dict[str, str] = {}
-
-
 def source_hash(kind: str) -> str:
     """Hash of the .py files a job kind depends on."""
-    if kind not in _SOURCE_HASH:
-        _SOURCE_HASH[kind] = hash_sources(SOURCES[kind])
-    return _SOURCE_HASH[kind]
+    return code_of(kind)["source"]
 
 
 @dataclass
