@@ -5,6 +5,7 @@ b = L = 100 nm zigzag curve.
     python benchmarks/bench_plate.py              # five sizes, medians of 3 (~8 min on 2 shared cores)
     python benchmarks/bench_plate.py --quick      # one repetition, no solver table
     python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm, ~12 min)
+    python benchmarks/bench_plate.py --curve-sizes 25 50 100   # whole curves at three sizes, their growth
 
 Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32, 56,
 100 and 200 nm, i.e. ~1e2, 1e3, 3e3, 1e4 and 4e4 nm^2 of sheet (441 .. 43 264 nodes).  One load step = the
@@ -125,11 +126,16 @@ def main(argv=None):
     ap.add_argument("--full-curve", action="store_true")
     ap.add_argument("--only-curve", action="store_true", help="just the whole b = L = 100 nm curve")
     ap.add_argument("--sizes", type=float, nargs="+", default=list(SIZES), help="L = b of the sheets (nm)")
+    ap.add_argument("--curve-sizes", type=float, nargs="+", metavar="L",
+                    help="only whole curves at these L = b (nm), and their growth with the node count")
     args = ap.parse_args(argv)
     reps = 1 if args.quick else 3
     warnings.simplefilter("ignore")  # LOBPCG's "not reaching the requested tolerance" (handled, see linalg)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, {load()}")
+    if args.curve_sizes:
+        curve_growth(args.curve_sizes)
+        return
     if not args.only_curve:
         sizes(args.sizes, reps, not args.quick)
     if args.full_curve or args.only_curve:
@@ -204,12 +210,13 @@ def sizes(Ls, reps, with_solvers):
             print(f"  {name:18s} {t * 1e3:9.1f} ms  cpu {c * 1e3:9.1f} ms  ({note})")
 
 
-def full_curve():
-    """The whole b = L = 100 nm zigzag curve, the scene examples/slide_plate_zigzag_b100.toml's path."""
-    case = Case(100.0, 100.0, 0.0, "slide", 0.3)
+def full_curve(L=100.0, verbose=True):
+    """The whole b = L zigzag curve 0 -> 0.3 nm (L = 100: the scene examples/slide_plate_zigzag_b100.toml's path);
+    returns (nodes, wall s, cpu s, steps, Newton iterations, slips, factorisations)."""
+    case = Case(L, L, 0.0, "slide", 0.3)
     model, path, _ = build(case, fields_for(case)[0])
     opts = solver_options(0.0175)
-    print(f"whole b = L = 100 nm zigzag curve 0 -> {path.t_end} nm ({model.n_nodes} nodes), start {load()}", flush=True)
+    print(f"whole b = L = {L:g} nm zigzag curve 0 -> {path.t_end} nm ({model.n_nodes} nodes), start {load()}", flush=True)
     w0, c0 = time.perf_counter(), time.process_time()
     st = init_path(model, path, opts)
     nst, nit, slips = 1, st.iterations, 0
@@ -218,10 +225,29 @@ def full_curve():
         nst += 1
         nit += st.iterations
         slips += st.slip
-        print(f"  t = {st.t:.5f} nm  force {st.reaction[0]:9.3f} eV/nm  {st.iterations:3d} iterations"
-              f"{'  slip' if st.slip else ''}  [{time.perf_counter() - w0:6.0f} s, {load()}]", flush=True)
-    print(f"whole curve: wall {time.perf_counter() - w0:.0f} s, cpu {time.process_time() - c0:.0f} s, {nst} steps, "
-          f"{nit} Newton iterations, {slips} slips, {linalg.stats(model)}, end {load()}")
+        if verbose:
+            print(f"  t = {st.t:.5f} nm  force {st.reaction[0]:9.3f} eV/nm  {st.iterations:3d} iterations"
+                  f"{'  slip' if st.slip else ''}  [{time.perf_counter() - w0:6.0f} s, {load()}]", flush=True)
+    wall, cpu, stats = time.perf_counter() - w0, time.process_time() - c0, linalg.stats(model)
+    print(f"whole curve b = L = {L:g} nm: wall {wall:.0f} s, cpu {cpu:.0f} s, {nst} steps, {nit} Newton iterations, "
+          f"{slips} slips, {stats}, end {load()}", flush=True)
+    return model.n_nodes, wall, cpu, nst, nit, slips, stats["factor"]
+
+
+def curve_growth(Ls):
+    """Whole curves at several sizes: how the cost of a whole path (slips included) grows with the node count."""
+    rows = [full_curve(L, verbose=False) for L in Ls]
+    n = np.array([r[0] for r in rows], float)
+    print("whole curves (b = L zigzag, 0 -> 0.3 nm):")
+    for L, r in zip(Ls, rows):
+        print(f"  L = b = {L:5.0f} nm: {r[0]:6d} nodes, wall {r[1]:7.1f} s, cpu {r[2]:7.1f} s, {r[3]} steps, "
+              f"{r[4]} Newton iterations ({r[4] / r[3]:.1f} a step), {r[5]} slips, {r[6]} factorisations")
+    if len(rows) >= 2:
+        nlogn = 1 + 1 / math.log(math.sqrt(n[0] * n[-1]))
+        print(f"  growth (N log N would be k ~ {nlogn:.2f}): wall k = {fit(n, [r[1] for r in rows]):.2f}, cpu k = "
+              f"{fit(n, [r[2] for r in rows]):.2f}, cpu per Newton iteration k = "
+              f"{fit(n, [r[2] / r[4] for r in rows]):.2f}, Newton iterations k = {fit(n, [r[4] for r in rows]):.2f}, "
+              f"factorisations k = {fit(n, [max(r[6], 1) for r in rows]):.2f}")
 
 
 if __name__ == "__main__":
