@@ -347,3 +347,16 @@ def test_grip_strip_stiffens_the_plate_as_the_rods_grip_segment():
     # plane strain of the plate with lateral fixed: 1/sqrt(1 - nu^2) stiffer than the rod (see the b = 1 nm test)
     assert k_plate == pytest.approx(k_rod, rel=0.02)
     assert k_plate > k0(plain, True) * 1.01 and k_rod > k0(plain, False) * 1.01
+
+
+@pytest.mark.parametrize("length,grip,mesh", [(19.986, 0.5502, "auto"), (10.0, 1.0, 0.5), (20.0, 0.7, 0.3),
+                                              (100.0, 2.5, "auto")])
+def test_the_grip_strip_is_whole_cells_no_longer_than_asked(length, grip, mesh):
+    # the strip is the grip's length to the rounding of L into whole cells (< h^2 / L), with cells no longer
+    # than the auto or pinned size: a strip shorter than one auto cell refines the axis (it used to be dropped)
+    case = Case(length, 4.0, 90.0, "slide", 0.01, grip_nm=grip, mesh_nm=mesh)
+    model, _, info = plate_build(case, fields_for(case)[0])
+    h_asked = plate_build(Case(length, 4.0, 90.0, "slide", 0.01, mesh_nm=mesh), ("axial",))[0].grid.hx
+    hx = model.grid.hx
+    assert hx <= h_asked * (1 + hx / length) and model.grip_cells_along >= 1
+    assert info["grip_strip_nm"] == pytest.approx(grip, abs=hx * hx / length)

@@ -66,11 +66,18 @@ class Grid:
         return self.node(i, np.arange(self.ny + 1))
 
 
-def grid_for(length_nm: float, width_nm: float, h_nm: float, min_across: int = 2) -> Grid:
-    """Cells of size <= h_nm along x; across the width at least ``min_across`` cells and hy <= hx."""
+def grid_for(length_nm: float, width_nm: float, h_nm: float, min_across: int = 2, strip_nm: float = 0.0) -> Grid:
+    """Cells of size <= h_nm along x; across the width at least ``min_across`` cells and hy <= hx.
+
+    strip_nm > 0: the cells along x are also sized so that a whole number of them spans strip_nm (the grip
+    strip: ceil(strip_nm / h_nm) cells of strip_nm / k, to the rounding of L into whole cells, < h^2 / (2 L))."""
     if not (h_nm > 0 and math.isfinite(h_nm)):
         raise ParameterError(f"plate mesh: h_nm = {h_nm!r}: must be > 0")
-    nx = max(2, int(math.ceil(length_nm / h_nm - 1e-9)))
+    if strip_nm > 0:
+        k = max(1, int(math.ceil(strip_nm / h_nm - 1e-9)))
+        nx = max(2, int(round(length_nm * k / strip_nm)))
+    else:
+        nx = max(2, int(math.ceil(length_nm / h_nm - 1e-9)))
     hx = length_nm / nx
     ny = max(min_across, int(math.ceil(width_nm / hx - 1e-9)))
     return Grid(length_nm, width_nm, nx, ny)

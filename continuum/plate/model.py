@@ -54,7 +54,8 @@ class PlateSpec:
     edge: str = "rigid"
     #: length of the grip strip (nm): the nodes within grip_nm of the pulled edge move with it as one group (the
     #: rod's rigid grip segment ``RibbonSpec.grip_nm``, the MD grip's rigid patch); the strip holds the whole
-    #: cross-sections x >= L - grip_nm of the mesh, i.e. grip_nm rounded down to whole cells (0: the edge only)
+    #: cross-sections x >= L - grip_nm of the mesh, i.e. grip_nm rounded to the nearest whole number of cells (0:
+    #: the edge only; ``plan.grid_of`` sizes the cells so that the strip is whole cells)
     grip_nm: float = 0.0
 
     def __post_init__(self):
@@ -91,7 +92,7 @@ class PlateModel:
 
         # full dof -> reduced index (-1: zero or prescribed)
         # the grip group: the pulled edge, and the cross-sections of the grip strip
-        strip = min(int(np.floor(spec.grip_nm / g.hx + 1e-9)), g.nx - 1)
+        strip = min(int(round(spec.grip_nm / g.hx)), g.nx - 1)
         edge = np.concatenate([g.edge(i) for i in range(g.nx - strip, g.nx + 1)])
         self.edge = edge
         self.grip_cells_along = strip

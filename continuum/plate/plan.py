@@ -63,7 +63,9 @@ def grid_of(case):
         h = min(H_OVER_LAMBDA_X * lx, case.length_nm / 20.0) * scale
         why = (f"cells <= {h:.4g} nm = min(lambda_x/5, L/20) (lambda_x = {lx:.3g} nm), >= 2 across the width"
                f"{note}")
-    g = grid_for(case.length_nm, case.width_nm, h)
+    g = grid_for(case.length_nm, case.width_nm, h, strip_nm=case.grip_nm)
+    if case.grip_nm > 0:
+        why += f", {case.grip_nm:.4g} nm grip strip in whole cells"
     return g, why
 
 
