@@ -360,3 +360,30 @@ def test_the_grip_strip_is_whole_cells_no_longer_than_asked(length, grip, mesh):
     hx = model.grid.hx
     assert hx <= h_asked * (1 + hx / length) and model.grip_cells_along >= 1
     assert info["grip_strip_nm"] == pytest.approx(grip, abs=hx * hx / length)
+
+
+def _wide_limit():
+    import importlib.util  # noqa: PLC0415
+    path = Path(__file__).resolve().parents[1] / "docs" / "plate" / "wide_limit.py"
+    spec = importlib.util.spec_from_file_location("wide_limit", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.slow
+def test_the_wide_sheet_limit_lies_between_the_closed_forms():
+    # docs/plate/wide_limit.py, Fig. 13's b -> infinity: with the lateral motion locked (G -> infinity) and the
+    # closed forms' assumptions (u_z = 0, C11 = Et) it is Eq 32 and Eq 22 exactly; the real shear modulus puts
+    # the armchair peak between the unconstrained (Eq 41) and the locked one, the zigzag's near Eq 36's
+    w = _wide_limit()
+    locked = w.first_peak(90.0, **w.CASES["check_armchair_locked"][1])[0]
+    assert locked == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_y_max(1.0)), rel=1e-4)
+    zz_locked = w.first_peak(0.0, **w.CASES["check_zigzag_locked"][1])[0]
+    assert zz_locked == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max(1.0)), rel=1e-4)
+    arm = w.first_peak(90.0)[0]
+    arm_locked = w.first_peak(90.0, Gfac=1e4)[0]
+    free = N_per_m_from_eV_per_nm2(cf.F_y_max(1.0) / 3.0)  # Eq 41's primary peak
+    assert 1.5 * free < arm < 0.85 * arm_locked
+    zz = w.first_peak(0.0)[0]
+    assert zz == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max(1.0) / 2.0), rel=0.1)
