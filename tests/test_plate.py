@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from continuum import MaterialParams, ParameterError
-from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, auto_choice, solver_options
+from continuum.plate import (Grid, PlateModel, PlateSpec, SparseAlgebra, WideSheet, auto_choice, solver_options,
+                             wide_sheet_peak)
 from continuum.plate import build as plate_build
 from continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, init_path, minimize, solve_path, step
 from continuum import closed_form as cf
@@ -362,28 +363,41 @@ def test_the_grip_strip_is_whole_cells_no_longer_than_asked(length, grip, mesh):
     assert info["grip_strip_nm"] == pytest.approx(grip, abs=hx * hx / length)
 
 
-def _wide_limit():
-    import importlib.util  # noqa: PLC0415
-    path = Path(__file__).resolve().parents[1] / "docs" / "plate" / "wide_limit.py"
-    spec = importlib.util.spec_from_file_location("wide_limit", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+
+@pytest.mark.parametrize("angle", [0.0, 90.0])
+def test_wide_sheet_gradient_and_banded_hessian_match_finite_differences(angle):
+    w = WideSheet(4.0, 0.5, angle)
+    rng = np.random.default_rng(3)
+    x = rng.normal(scale=0.03, size=w.n)
+    E, g, ab = w.energy(x, hess=True)
+    H = np.zeros((w.n, w.n))
+    for k in range(ab.shape[0]):  # lower band -> dense symmetric
+        i = np.arange(w.n - k)
+        H[i + k, i] = ab[k, : w.n - k]
+        H[i, i + k] = ab[k, : w.n - k]
+    h = 1e-6
+    eye = np.eye(w.n)
+    g_fd = np.array([(w.energy(x + h * e, grad=False)[0] - w.energy(x - h * e, grad=False)[0]) / (2 * h) for e in eye])
+    H_fd = np.array([(w.energy(x + h * e)[1] - w.energy(x - h * e)[1]) / (2 * h) for e in eye])
+    assert np.abs(g_fd - g).max() < 1e-7 * np.abs(g).max()
+    assert np.abs(H_fd - H).max() < 1e-6 * np.abs(H).max()
 
 
 @pytest.mark.slow
 def test_the_wide_sheet_limit_lies_between_the_closed_forms():
-    # docs/plate/wide_limit.py, Fig. 13's b -> infinity: with the lateral motion locked (G -> infinity) and the
-    # closed forms' assumptions (u_z = 0, C11 = Et) it is Eq 32 and Eq 22 exactly; the real shear modulus puts
-    # the armchair peak between the unconstrained (Eq 41) and the locked one, the zigzag's near Eq 36's
-    w = _wide_limit()
-    locked = w.first_peak(90.0, **w.CASES["check_armchair_locked"][1])[0]
+    # Fig. 13's b -> infinity (continuum.plate.wide): with the lateral motion locked (G -> infinity) and the closed
+    # forms' assumptions (u_z = 0, C11 = Et) it is Eq 32 and Eq 22 exactly; the real shear modulus puts the
+    # armchair peak between the unconstrained (Eq 41) and the locked one, the zigzag's near Eq 36's
+    Et = MaterialParams().youngs_2d_eV_per_nm2
+    locked = wide_sheet_peak(90.0, shear_factor=1e4, c11_eV_per_nm2=Et, normal=False).peak_per_width_N_per_m
     assert locked == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_y_max(1.0)), rel=1e-4)
-    zz_locked = w.first_peak(0.0, **w.CASES["check_zigzag_locked"][1])[0]
-    assert zz_locked == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max(1.0)), rel=1e-4)
-    arm = w.first_peak(90.0)[0]
-    arm_locked = w.first_peak(90.0, Gfac=1e4)[0]
+    zz_locked = wide_sheet_peak(0.0, shear_factor=1e4, c11_eV_per_nm2=Et, normal=False, lateral=False)
+    assert zz_locked.peak_per_width_N_per_m == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max(1.0)), rel=1e-4)
+    arm = wide_sheet_peak(90.0, h_nm=0.5, tol_nm=1e-5).peak_per_width_N_per_m
+    arm_locked = wide_sheet_peak(90.0, shear_factor=1e4).peak_per_width_N_per_m
     free = N_per_m_from_eV_per_nm2(cf.F_y_max(1.0) / 3.0)  # Eq 41's primary peak
     assert 1.5 * free < arm < 0.85 * arm_locked
-    zz = w.first_peak(0.0)[0]
+    zz = wide_sheet_peak(0.0).peak_per_width_N_per_m
     assert zz == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max(1.0) / 2.0), rel=0.1)
+    with pytest.raises(ParameterError, match="h_nm"):
+        wide_sheet_peak(0.0, h_nm=-1.0)

@@ -13,6 +13,7 @@ Tolerances of the paper rows are those of tests/test_ribbon_*.py and tests/test_
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -698,6 +699,7 @@ def _fig13(R: Results, figs: list) -> list[dict]:
                     "continuum.plate is not importable here")]
     rows, series = [], []
     for orient, paper, label in (("zigzag", 2.7, "F_x^peak / b"), ("armchair", 3.83, "F_y^peak / b")):
+        limit = _wide_sheet_limit_N_per_m(orient)
         by = {}
         for n in R.o:
             if n.startswith(f"fig13_{orient}_b") and R.get(n) is not None:
@@ -707,17 +709,26 @@ def _fig13(R: Results, figs: list) -> list[dict]:
         bs = sorted(by)
         per_b = [by[b][1] / b for b in bs]
         series += [pts(f"{orient}, ours (nN/nm = N/m)", bs, per_b),
-                   line(f"{orient}, paper ~{paper} N/m", bs, [paper] * len(bs), dashed=True)]
+                   line(f"{orient}, paper ~{paper} N/m", bs, [paper] * len(bs), dashed=True),
+                   line(f"{orient}, b -> infinity limit {limit:.3g} N/m", bs, [limit] * len(bs), dashed=True)]
         # the paper gives "around" values and a slight rise with width (Fig S10): no tolerance is claimed
         rows.append(row(f"fig13:{orient}", "Fig 13", f"{orient}: peak per width at b = {bs[-1]:g} nm (N/m)", paper,
                         per_b[-1], unit="N/m", status="note", run=R.src(*(by[b][0] for b in bs)),
                         note="the paper: ~2.7 (zigzag) and ~3.83 N/m (armchair), quasi-linear in b; "
                              f"ours over b = {', '.join(f'{b:g}' for b in bs)} nm: "
-                             + ", ".join(f"{v:.3g}" for v in per_b)))
+                             + ", ".join(f"{v:.3g}" for v in per_b)
+                             + f"; the infinitely wide sheet's limit (continuum.plate.wide_sheet_peak): {limit:.3g}"))
     if series:
         figs.append(fig("fig13", "Fig 13: peak force per width vs width (plate model, L = 100 nm)", "b (nm)",
                         "peak / b (N/m)", series=series))
     return rows
+
+
+@functools.lru_cache(maxsize=None)
+def _wide_sheet_limit_N_per_m(orient: str) -> float:
+    """Fig. 13's b -> infinity: the first peak per width of the sheet uniform across its width (~3 s armchair)."""
+    from continuum.plate import wide_sheet_peak  # noqa: PLC0415
+    return wide_sheet_peak(0.0 if orient == "zigzag" else 90.0, h_nm=0.5, tol_nm=1e-5).peak_per_width_N_per_m
 
 
 def _sweep(R: Results, prefix: str) -> dict[float, str]:

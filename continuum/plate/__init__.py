@@ -3,7 +3,8 @@
 Laid out as the math goes: :mod:`.mesh` (structured grid) -> :mod:`.element` (membrane, bending,
 interface energies per cell, with exact derivatives) -> :mod:`.model` (assembly into E, gradient and
 sparse Hessian over the reduced unknowns) -> :mod:`.linalg` (sparse factorisation/eigen-solver for the
-rod's path following, :mod:`continuum.ribbon.solver`) -> :mod:`.plan` (case -> model, mesh, why).
+rod's path following, :mod:`continuum.ribbon.solver`) -> :mod:`.plan` (case -> model, mesh, why);
+:mod:`.wide`: the infinitely wide sheet's 1D limit (Fig. 13's b -> infinity, ``wide_sheet_peak``).
 
     from continuum.ribbon import Case, solve_path
     from continuum.plate import build, solver_options
@@ -17,7 +18,8 @@ import importlib
 #: whether a plate is needed, and should not pay for scipy.sparse and the plate's assembly (0.24 s) to hear no
 _EXPORTS = {"SparseAlgebra": ".linalg", "Grid": ".mesh", "grid_for": ".mesh", "FIELDS": ".model",
             "PlateModel": ".model", "PlateSpec": ".model", "auto_choice": ".plan", "build": ".plan",
-            "check": ".plan", "solver_options": ".plan"}
+            "check": ".plan", "solver_options": ".plan", "WideSheet": ".wide", "WidePeak": ".wide",
+            "wide_sheet_peak": ".wide"}
 
 
 def __getattr__(name: str):
@@ -27,4 +29,4 @@ def __getattr__(name: str):
 
 
 __all__ = ["Grid", "grid_for", "PlateModel", "PlateSpec", "FIELDS", "SparseAlgebra", "build", "check",
-           "auto_choice", "solver_options"]
+           "auto_choice", "solver_options", "WideSheet", "WidePeak", "wide_sheet_peak"]

@@ -1,5 +1,6 @@
 """Fig. 13: peak pulling force per width of unconstrained slides (L = 100 nm) against the width, plate model,
-zigzag and armchair, with the rod at the same widths for reference.  Writes docs/plate/fig13.json (updated after
+zigzag and armchair, with the rod at the same widths and the infinitely wide sheet's limit
+(``continuum.plate.wide_sheet_peak``) for reference.  Writes docs/plate/fig13.json (updated after
 every run, so that a partial sweep is kept) and docs/plate/fig13.png.
 
     nice -n 10 python docs/plate/make_fig13.py [--widths 1 2 5 10 20] [--length 100] [--edge rigid|axial] [--plot-only]
@@ -19,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.plate import build as plate_build, solver_options  # noqa: E402
+from continuum.plate import build as plate_build, solver_options, wide_sheet_peak  # noqa: E402
 from continuum.ribbon import Case, SolverOptions, build, fields_for, solve_path  # noqa: E402
 from continuum.units import EV_PER_NM_IN_NN  # noqa: E402
 from validation.metrics import initial_stiffness  # noqa: E402
@@ -52,7 +53,7 @@ def plot(rows, out):
     import matplotlib  # noqa: PLC0415
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    fig, ax = plt.subplots(figsize=(8, 4))
     for orient, c in (("zigzag", "C0"), ("armchair", "C3")):
         for kind, edge, mk, ls in (("plate", "rigid", "o", "-"), ("plate", "axial", "s", "--"), ("rod", None, "x", ":")):
             r = sorted((x for x in rows if x["orientation"] == orient and x["model"] == kind
@@ -64,11 +65,15 @@ def plot(rows, out):
         ax.axhline(PAPER[orient], color=c, lw=0.8, ls="--")
         ax.text(0.98, PAPER[orient], f"paper ~{PAPER[orient]} N/m", color=c, ha="right", va="bottom", fontsize=8,
                 transform=ax.get_yaxis_transform())
+        limit = wide_sheet_peak(ANGLE[orient]).peak_per_width_N_per_m  # the infinitely wide sheet
+        ax.axhline(limit, color=c, lw=0.8, ls=":")
+        ax.text(0.02, limit, f"b -> infinity {limit:.3g} N/m", color=c, ha="left", va="bottom", fontsize=8,
+                transform=ax.get_yaxis_transform())
     ax.set_xscale("log")
     ax.set_xlabel("ribbon width b (nm)")
     ax.set_ylabel("peak pulling force / b (N/m)")
     ax.set_title("Fig. 13: unconstrained sliding, L = 100 nm", fontsize=10)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     plt.close(fig)
