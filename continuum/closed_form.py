@@ -363,7 +363,7 @@ def rigid_flake_peak(b: float, L: float, mode: str = "constrained-zigzag", ip: I
     return tau[mode] * _positive("width_nm", b) * _positive("length_nm", L)
 
 
-# --- 5.2.3 wide ribbons: the orientation of a 2D strain soliton ---------------------------
+# --- 5.2 wide ribbons (Fig. 14): the orientation of a 2D strain soliton ------------------------
 
 def _band_modulus_ratio(mp: MaterialParams) -> float:
     """G / C11 = (1 - nu) / 2: the shear modulus over the uniaxial-strain (plane-stress sheet) modulus."""
@@ -400,8 +400,8 @@ def soliton_band_angle_deg(jump_angle_deg: float, mp: MaterialParams = _M) -> fl
     The paper (Sec. 5.2, Fig. 14) reads the band of a wide ribbon as "+-60 deg" from the pulling direction
     and the jump as ~30 deg (zigzag sliding); this criterion gives 66.0 deg for beta = 30 deg and 73.6 deg
     for the armchair shear soliton's beta = 60 deg at nu = 0.16, and the band follows nu (55.5 ... 78.4
-    deg for nu = 0.45 ... -0.3, zigzag).  Only a pure shear (beta = 0 or 90 deg) or a pure tensile jump has
-    the band along or across it.
+    deg for nu = 0.45 ... -0.3, zigzag).  A jump along or across the pull (beta = 0 or 90 deg) leaves the band
+    across the ribbon (90 deg: tensile, shear).
     """
     if not math.isfinite(jump_angle_deg):
         raise ParameterError(f"jump_angle_deg = {jump_angle_deg!r}: must be a finite angle in degrees")

@@ -699,7 +699,6 @@ def _fig13(R: Results, figs: list) -> list[dict]:
                     "continuum.plate is not importable here")]
     rows, series = [], []
     for orient, paper, label in (("zigzag", 2.7, "F_x^peak / b"), ("armchair", 3.83, "F_y^peak / b")):
-        limit = _wide_sheet_limit_N_per_m(orient)
         by = {}
         for n in R.o:
             if n.startswith(f"fig13_{orient}_b") and R.get(n) is not None:
@@ -708,6 +707,7 @@ def _fig13(R: Results, figs: list) -> list[dict]:
             continue
         bs = sorted(by)
         per_b = [by[b][1] / b for b in bs]
+        limit = _wide_sheet_limit_N_per_m(orient)
         series += [pts(f"{orient}, ours (nN/nm = N/m)", bs, per_b),
                    line(f"{orient}, paper ~{paper} N/m", bs, [paper] * len(bs), dashed=True),
                    line(f"{orient}, b -> infinity limit {limit:.3g} N/m", bs, [limit] * len(bs), dashed=True)]

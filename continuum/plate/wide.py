@@ -141,6 +141,7 @@ class WideSheet:
         return E, gfull, ab
 
     def constrain(self, g, ab):
+        """Gradient and banded Hessian with the fixed dofs' rows and columns replaced by the identity."""
         g = g.copy(); g[self.fixed] = 0.0
         ab = ab.copy()
         for p in self.fixed:
@@ -151,10 +152,15 @@ class WideSheet:
         return g, ab
 
     def lowest(self, ab):
+        """Lowest eigenpair of a lower-banded symmetric matrix."""
         w, v = eig_banded(ab, lower=True, select="i", select_range=(0, 0))
         return w[0], v[:, 0]
 
     def solve(self, x, d, tol=1e-10, maxit=20000):
+        """Equilibrium at grip displacement d (nm) from the state x: Newton with a backtracking line search; a
+        Hessian that is not positive definite is shifted and the step leaves along its lowest mode (toward the
+        lower energy, or the positive lateral side when the gradient has no component along it).
+        Returns (x, Newton iterations, saddle steps); SolverError after maxit iterations."""
         x = x.copy(); x[self.p] = d
         fixmask = np.zeros(self.n, bool); fixmask[self.fixed] = True
         nsaddle = 0
@@ -197,6 +203,7 @@ class WideSheet:
         raise SolverError(f"wide sheet: no convergence at d = {d:g} nm")
 
     def reaction(self, x):
+        """The grip force per unit width dE/dd (eV/nm^2)."""
         return self.energy(x)[1][self.p]  # eV/nm^2 = dE/dd per width
 
 
