@@ -170,6 +170,8 @@ def _band_angles(poisson, slips, length=50.0, width=30.0):
         if st.slip:
             m = plate_fields.soliton_metrics(model, model.full(st.q, path.end(st.t)))
             if m["soliton_fwhm_nm"] is not None:  # a band, not the small relaxation slips between them
+                assert m["soliton_least_energy_angle_deg"] == cf.soliton_band_angle_deg(
+                    m["soliton_jump_angle_deg"], MaterialParams(poisson=poisson))
                 out.append((m["soliton_angle_deg"], m["soliton_jump_angle_deg"]))
     return out
 

@@ -3,8 +3,8 @@
 Runs (or reads) docs/plate/run_case.py outputs and writes, for each orientation, the strain maps around the
 first slips (``fig14_<orientation>_slipK.png``, the layout of Fig. 14: axial / lateral / shear strain in per
 cent) and ``fig14.json``: for every slip the soliton metrics of ``validation.metrics.soliton_2d`` (angle from
-the pulling direction, type from the relative displacement across the band, FWHM across it, peak strain) and
-the band angle of least line energy for the band's jump (``closed_form.soliton_band_angle_deg``).
+the pulling direction, type from the relative displacement across the band, FWHM across it, peak strain, the
+band angle of least line energy for the band's jump).
 
     nice -n 10 python docs/plate/run_case.py /tmp/z100.npz 100 100 0 free free 0.3 0.0175
     nice -n 10 python docs/plate/run_case.py /tmp/a100.npz 100 100 90 free free 0.3 0.0175
@@ -23,7 +23,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.closed_form import soliton_band_angle_deg  # noqa: E402
 from continuum.plate import Grid, PlateModel, PlateSpec  # noqa: E402
 from validation.engines import plate_fields  # noqa: E402
 
@@ -51,10 +50,6 @@ def analyse(orient, npz):
             # the peak strains of the maps themselves (Fig. 14 shows e_xx and the engineering shear g_xy)
             rec[tag]["max_abs_e_xx"] = float(np.abs(st["axial"]).max())
             rec[tag]["max_abs_g_xy"] = float(np.abs(st["shear"]).max())
-            jump = rec[tag]["soliton_jump_angle_deg"]
-            # the band angle of least line energy for the band's own jump (README: "Why the bands are at ...")
-            rec[tag]["least_energy_angle_deg"] = (None if jump is None or rec[tag]["soliton_fwhm_nm"] is None
-                                                  else soliton_band_angle_deg(jump, model.spec.material))
         out["slips"].append(rec)
         if k <= MAX_MAPS:
             plate_fields._png(model, [("before slip", z[f"pre_{s}"]), ("after slip", z[f"post_{s}"])],
@@ -77,7 +72,7 @@ def main(argv):
         for s in r["slips"]:
             m = s["post"]
             print(f"  slip at {s['end_nm']:.4g} nm: angle {m['soliton_angle_deg']} (least line energy "
-                  f"{m['least_energy_angle_deg']}), type {m['soliton_type']}, "
+                  f"{m['soliton_least_energy_angle_deg']}), type {m['soliton_type']}, "
                   f"jump angle {m['soliton_jump_angle_deg']}, FWHM {m['soliton_fwhm_nm']}, peak {m['soliton_max_strain']}, "
                   f"max |e_xx| {m['max_abs_e_xx']:.4g}, max |g_xy| {m['max_abs_g_xy']:.4g}")
 

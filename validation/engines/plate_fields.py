@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum.closed_form import soliton_band_angle_deg
+
 from ..metrics import soliton_2d
 
 N_SLIPS_PLOTTED = 2
@@ -102,6 +104,12 @@ def finish(model, recorder, scene_name: str) -> dict:
 
 
 def soliton_metrics(model, Q) -> dict:
+    """``metrics.soliton_2d`` of the state Q, and the band angle of least line energy for the band's own jump
+    (``closed_form.soliton_band_angle_deg``; None where no band was found)."""
     st = model.strains_full(Q)
     e = np.column_stack([st["axial"], st["lateral"], st["shear"]])
-    return soliton_2d(_cells_xy(model), e, model.grid.xy(), Q)
+    m = soliton_2d(_cells_xy(model), e, model.grid.xy(), Q)
+    jump = m["soliton_jump_angle_deg"]
+    m["soliton_least_energy_angle_deg"] = (None if jump is None or m["soliton_fwhm_nm"] is None
+                                           else soliton_band_angle_deg(jump, model.spec.material))
+    return m
