@@ -67,7 +67,8 @@ class WideSheet:
         # bending: constant banded matrix on w
         Kb = np.zeros((BW + 1, self.n))
         if normal:
-            s = np.array([1.0, -2.0, 1.0]); k = self.D / h**3
+            s = np.array([1.0, -2.0, 1.0])
+            k = self.D / h**3
             for i in range(1, N):
                 idx = [3 * (i - 1) + 2, 3 * i + 2, 3 * (i + 1) + 2]
                 for a in range(3):
@@ -77,26 +78,33 @@ class WideSheet:
         # scatter tables for element 6x6 into lower band
         ii, jj = np.meshgrid(np.arange(6), np.arange(6), indexing="ij")
         low = ii >= jj
-        gi = self.edofs[:, ii[low]]; gj = self.edofs[:, jj[low]]
+        gi = self.edofs[:, ii[low]]
+        gj = self.edofs[:, jj[low]]
         self.sc = (gi - gj, gj, low)
-        self.E0 = 0.0
+        self.E0 = 0.0  # the flat start's energy, subtracted from every energy (set by the call below)
         self.E0 = self.energy(np.zeros(self.n), grad=False)[0]
 
     def bend_apply(self, x):
-        # y = Kb x (symmetric banded lower)
+        """Kb x: the constant bending matrix (symmetric, lower band) applied to x."""
         y = np.zeros_like(x)
         for k in range(BW + 1):
             d = self.Kb[k, : self.n - k]
-            if not d.any(): continue
+            if not d.any():
+                continue
             y[k:] += d * x[: self.n - k]
-            if k: y[: self.n - k] += d * x[k:]
+            if k:
+                y[: self.n - k] += d * x[k:]
         return y
 
     def energy(self, x, grad=True, hess=False):
+        """(E, gradient (n,), lower-banded Hessian (BW + 1, n)) per unit width at x, relative to the flat start
+        (eV/nm, eV/nm^2, eV/nm^3); gradient / Hessian None unless asked (grad, hess)."""
         h, N = self.h, self.N
         X = x.reshape(N + 1, 3)
         A, B = X[:-1], X[1:]
-        uxp = (B[:, 0] - A[:, 0]) / h; vp = (B[:, 1] - A[:, 1]) / h; wp = (B[:, 2] - A[:, 2]) / h
+        uxp = (B[:, 0] - A[:, 0]) / h
+        vp = (B[:, 1] - A[:, 1]) / h
+        wp = (B[:, 2] - A[:, 2]) / h
         eps = uxp + 0.5 * wp * wp
         E = h * np.sum(0.5 * self.C11 * eps**2 + 0.5 * self.G * vp**2)
         xi, wq = self.xi, self.wq
@@ -113,9 +121,12 @@ class WideSheet:
             return E, None, None
         ge = np.zeros((N, 6))
         c = self.C11 * eps  # h * C11 eps * deps
-        ge[:, 0] -= c; ge[:, 3] += c
-        ge[:, 2] -= c * wp; ge[:, 5] += c * wp
-        ge[:, 1] -= self.G * vp; ge[:, 4] += self.G * vp
+        ge[:, 0] -= c
+        ge[:, 3] += c
+        ge[:, 2] -= c * wp
+        ge[:, 5] += c * wp
+        ge[:, 1] -= self.G * vp
+        ge[:, 4] += self.G * vp
         gw = h * g * wq[None, :, None]  # (N,q,3)
         ge[:, 0:3] += np.sum((1 - xi)[None, :, None] * gw, axis=1)
         ge[:, 3:6] += np.sum(xi[None, :, None] * gw, axis=1)
@@ -125,16 +136,29 @@ class WideSheet:
         if not hess:
             return E, gfull, None
         He = np.zeros((N, 6, 6))
-        dep = np.zeros((N, 6)); dep[:, 0] = -1 / h; dep[:, 3] = 1 / h; dep[:, 2] = -wp / h; dep[:, 5] = wp / h
+        dep = np.zeros((N, 6))
+        dep[:, 0] = -1 / h
+        dep[:, 3] = 1 / h
+        dep[:, 2] = -wp / h
+        dep[:, 5] = wp / h
         He += h * self.C11 * dep[:, :, None] * dep[:, None, :]
         cw = h * self.C11 * eps / h**2
-        He[:, 2, 2] += cw; He[:, 5, 5] += cw; He[:, 2, 5] -= cw; He[:, 5, 2] -= cw
+        He[:, 2, 2] += cw
+        He[:, 5, 5] += cw
+        He[:, 2, 5] -= cw
+        He[:, 5, 2] -= cw
         kg = h * self.G / h**2
-        He[:, 1, 1] += kg; He[:, 4, 4] += kg; He[:, 1, 4] -= kg; He[:, 4, 1] -= kg
+        He[:, 1, 1] += kg
+        He[:, 4, 4] += kg
+        He[:, 1, 4] -= kg
+        He[:, 4, 1] -= kg
         Hw = h * H * wq[None, :, None, None]
         a, b_ = (1 - xi)[None, :, None, None], xi[None, :, None, None]
-        He[:, :3, :3] += np.sum(a * a * Hw, 1); He[:, 3:, 3:] += np.sum(b_ * b_ * Hw, 1)
-        off = np.sum(a * b_ * Hw, 1); He[:, :3, 3:] += off; He[:, 3:, :3] += np.transpose(off, (0, 2, 1))
+        He[:, :3, :3] += np.sum(a * a * Hw, 1)
+        He[:, 3:, 3:] += np.sum(b_ * b_ * Hw, 1)
+        off = np.sum(a * b_ * Hw, 1)
+        He[:, :3, 3:] += off
+        He[:, 3:, :3] += np.transpose(off, (0, 2, 1))
         r, cc, low = self.sc
         ab = self.Kb.copy()
         np.add.at(ab, (r.ravel(), cc.ravel()), He[:, low].ravel())
@@ -142,12 +166,14 @@ class WideSheet:
 
     def constrain(self, g, ab):
         """Gradient and banded Hessian with the fixed dofs' rows and columns replaced by the identity."""
-        g = g.copy(); g[self.fixed] = 0.0
+        g = g.copy()
+        g[self.fixed] = 0.0
         ab = ab.copy()
         for p in self.fixed:
             ab[:, p] = 0.0
             for k in range(1, BW + 1):
-                if p - k >= 0: ab[k, p - k] = 0.0
+                if p - k >= 0:
+                    ab[k, p - k] = 0.0
             ab[0, p] = 1.0
         return g, ab
 
@@ -161,14 +187,17 @@ class WideSheet:
         Hessian that is not positive definite is shifted and the step leaves along its lowest mode (toward the
         lower energy, or the positive lateral side when the gradient has no component along it).
         Returns (x, Newton iterations, saddle steps); SolverError after maxit iterations."""
-        x = x.copy(); x[self.p] = d
-        fixmask = np.zeros(self.n, bool); fixmask[self.fixed] = True
+        x = x.copy()
+        x[self.p] = d
+        fixmask = np.zeros(self.n, bool)
+        fixmask[self.fixed] = True
         nsaddle = 0
         for it in range(maxit):
             E, g, ab = self.energy(x, hess=True)
             g, ab = self.constrain(g, ab)
             try:
-                cf = cholesky_banded(ab, lower=True); pd = True
+                cf = cholesky_banded(ab, lower=True)
+                pd = True
             except np.linalg.LinAlgError:
                 pd = False
             if pd:
@@ -184,7 +213,8 @@ class WideSheet:
                 nsaddle += 1
                 lam, v = self.lowest(ab)
                 v[fixmask] = 0
-                ab2 = ab.copy(); ab2[0] += 2 * abs(lam) + 1e-8
+                ab2 = ab.copy()
+                ab2[0] += 2 * abs(lam) + 1e-8
                 step = -cho_solve_banded((cholesky_banded(ab2, lower=True), True), g)
                 s = np.sign(g @ v)
                 if abs(g @ v) < 1e-12 * (np.abs(g).max() + 1e-30) or s == 0:
