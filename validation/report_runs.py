@@ -21,13 +21,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .provenance import REPO, code_of, package_version  # noqa: F401 - the report reads REPO from here
+from .provenance import REPO, code_of, package_version  # noqa: F401 - the report reads REPO, package_version here
 from .recorder import atomic_write_text
 from .scene import dumps_scene, scene_from_mapping
-
-def source_hash(kind: str) -> str:
-    """Hash of the .py files a job kind depends on."""
-    return code_of(kind)["source"]
 
 
 @dataclass
@@ -44,8 +40,8 @@ class Job:
         full = scene_from_mapping(self.scene).to_dict()
         full.pop("name", None)
         what = self.engine if self.kind == "run" else "compare"
-        payload = {"kind": self.kind, "engine": what, "scene": full, "version": package_version(),
-                   "source": source_hash(what)}
+        # the code's version and source hash, as the result.json of such a run records it
+        payload = {"kind": self.kind, "engine": what, "scene": full, **code_of(what)}
         self.key = hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
     def folder(self, cache: Path) -> Path:
