@@ -239,6 +239,11 @@ class WideSheet:
 
 
 
+#: how far (in bond lengths) the grip may travel before a first peak must have come: the longest sliding period,
+#: the constrained armchair's 3a, twice over
+MAX_TRAVEL_BONDS = 6.0
+
+
 @dataclass(frozen=True)
 class WidePeak:
     """The first peak of the wide sheet's pulling force: per unit width (N/m) and where (grip displacement, nm)."""
@@ -281,7 +286,7 @@ def wide_sheet_peak(angle_deg: float, *, h_nm: float = 0.25, length_nm: float = 
         if Fn < F:
             break
         x, d, F = xn, d + step_nm, Fn
-        if d > 2.0 * interface.bond_nm * 3.0:
+        if d > MAX_TRAVEL_BONDS * interface.bond_nm:
             raise SolverError(f"wide sheet: the force did not drop up to {d:g} nm")
     lo, hi, xlo, Flo = d, d + step_nm, x, F
     while hi - lo > tol_nm:
