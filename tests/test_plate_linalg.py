@@ -1,7 +1,10 @@
 """The plate's path-following algebra that reuses factorisations (continuum.plate.linalg): CG with negative
 curvature detection, the stability test and lowest mode against dense linear algebra, the randomised stability
 certificate against a hidden negative mode of the other mirror class, and the same accepted states as factorising
-every iterate along paths through slips (zigzag, and the armchair's mirror-antisymmetric exit)."""
+every iterate along paths through slips (zigzag, and the armchair's mirror-antisymmetric exit), and the step
+control that holds the step after a retry."""
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -149,3 +152,27 @@ def test_a_shift_from_a_non_lowest_eigenvalue_is_corrected_by_the_exact_lowest()
     s = -1.5 * low + 1e-8 + 1e-3 * abs(low)
     assert np.linalg.norm(SparseAlgebra.shifted(Hs, s) @ p + g) < 1e-8 * np.linalg.norm(g)
     assert its.lowest()[0] == pytest.approx(low, rel=1e-6)
+
+
+def test_holding_the_step_after_a_retry_keeps_slips_and_forces_for_fewer_factorisations():
+    """The plate's step control (``SolverOptions.hold_step_after_retry``, on in ``solver_options``): after a step
+    that had to be retried smaller, or a slip, the next step first tries the size that was accepted, not twice it
+    (or the requested step).  On an armchair slide through four slips: the same slip loads, the same grip force at
+    every load both runs reach (to the loose stop's tolerance, as above), and fewer factorisations -- the aborted
+    trials it saves are where they happen, around the slips."""
+    runs = {}
+    for hold in (False, True):
+        case = Case(20.0, 4.0, 90.0, "slide", 0.3)
+        model, path, _ = build(case, fields_for(case)[0])
+        opts = dataclasses.replace(solver_options(0.0175), hold_step_after_retry=hold)
+        runs[hold] = (solve_path(model, path, opts), linalg.stats(model)["factor"])
+    assert solver_options(0.0175).hold_step_after_retry
+    old, new = runs[False][0], runs[True][0]
+    slips = [s.t for s in old if s.slip]
+    assert len(slips) >= 3 and [s.t for s in new if s.slip] == pytest.approx(slips, abs=1e-12)
+    force_old = {round(s.t, 9): s.reaction[0] for s in old}
+    common = [(force_old[round(s.t, 9)], s.reaction[0]) for s in new if round(s.t, 9) in force_old]
+    assert len(common) >= 0.8 * len(old)
+    fmax = max(abs(f) for f in force_old.values())
+    assert max(abs(a - b) for a, b in common) < 3e-5 * fmax
+    assert runs[True][1] < runs[False][1]

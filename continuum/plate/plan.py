@@ -38,8 +38,11 @@ EDGE_WHY = {"rigid": "the pulled edge displaced as a whole (plate_edge = 'rigid'
 
 
 def solver_options(step_nm: float) -> SolverOptions:
-    """The rod's path-following options with the plate's slip tolerance (see RELEASE_REL)."""
-    return SolverOptions(step_nm=step_nm, release_rel=RELEASE_REL)
+    """The rod's path-following options with the plate's slip tolerance (see RELEASE_REL) and step control: after
+    a retried step or a slip the next trial keeps the accepted size (``hold_step_after_retry``).  Each aborted
+    trial on a sheet costs factorisations; along the b = L = 100 nm zigzag curve this saves 58 of 210 (CPU -17 %,
+    the same slips and forces to 1.4e-4 of the peak; ``benchmarks/bench_plate.py --curve-sizes``)."""
+    return SolverOptions(step_nm=step_nm, release_rel=RELEASE_REL, hold_step_after_retry=True)
 
 
 def refuse(mode: str) -> None:

@@ -41,7 +41,10 @@ Newton method on the banded Hessian:
   until the step is ``dt_min``; that last step is the slip: the branch ended,
   the solver descends to the next stable equilibrium and records the energy
   released.  After a good step the trial step doubles again (never beyond the
-  requested one).
+  requested one).  With ``hold_step_after_retry`` (the plate's) a step that had
+  to be retried smaller, or a slip, is followed by a trial of the accepted size:
+  in a cascade of slips each step otherwise walks the halvings again, and on a
+  sheet each aborted trial costs factorisations.
 
 A path maps the load parameter t (nm) to the grip's values on the prescribed
 end components, see :class:`LoadPath`.
@@ -111,6 +114,11 @@ class SolverOptions:
     release_tol_eV: float = 2e-5
     release_rel: float = 2e-3        # relative to |W| of the step
     predictor: bool = True
+    #: after a step that had to be retried smaller, or a slip, the next step first tries the size that was
+    #: accepted (then doubling again after each step that succeeded at once); False: twice that size, and the
+    #: requested step after a slip (the rod's, where a trial is cheap).  A trial that aborts costs
+    #: ``trial_iterations`` Newton iterations: around a cascade of slips every step otherwise re-walks the halvings
+    hold_step_after_retry: bool = False
     #: False gives a plain globalised Newton that never follows negative curvature and may stop on saddles
     #: (the symmetric saddle of the unconstrained armchair slide); for comparison in tests only
     negative_curvature: bool = True
@@ -521,6 +529,7 @@ def step(model: RibbonModel, path: LoadPath, state: PathState, opts: SolverOptio
     dt = min(max(state.dt_try, dt_min), target - state.t)
     end0 = path.end(state.t)
     use_pred = opts.predictor and state.q_prev is not None and state.dt_prev > 0 and not state.slip
+    retried = False
     while True:
         # decided before snapping to the grid point: a minimum-size attempt that snaps up to the target
         # (at most 1.5 dt_min) is still the last one; deciding after the snap retried it forever
@@ -546,12 +555,16 @@ def step(model: RibbonModel, path: LoadPath, state: PathState, opts: SolverOptio
             continue
         if suspicious and not final:
             dt = max(0.5 * dt, dt_min)
+            retried = True
             continue
         if not res.converged or (not res.stable and opts.negative_curvature):
             raise SolverError(f"no stable equilibrium found at load {path.controlled(t_new):.5g} nm "
                               f"after {res.iterations} iterations")
         slip = bool(released > tol)
-        dt_next = opts.step_nm if slip else min(2.0 * dt, opts.step_nm)
+        if opts.hold_step_after_retry and (slip or retried):
+            dt_next = dt
+        else:
+            dt_next = opts.step_nm if slip else min(2.0 * dt, opts.step_nm)
         return PathState(state.step + 1, t_new, res.q, res.energy, res.reaction, res.stable,
                          res.iterations, slip, float(released),
                          work, dt_next, state.q, dt, res.left_saddle)
