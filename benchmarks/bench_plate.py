@@ -212,26 +212,28 @@ def sizes(Ls, reps, with_solvers):
 
 def full_curve(L=100.0, verbose=True):
     """The whole b = L zigzag curve 0 -> 0.3 nm (L = 100: the scene examples/slide_plate_zigzag_b100.toml's path);
-    returns (nodes, wall s, cpu s, steps, Newton iterations, slips, factorisations)."""
+    returns (nodes, wall s, cpu s, steps, Newton iterations, slips, factorisations, the most Newton iterations of
+    one step)."""
     case = Case(L, L, 0.0, "slide", 0.3)
     model, path, _ = build(case, fields_for(case)[0])
     opts = solver_options(0.0175)
     print(f"whole b = L = {L:g} nm zigzag curve 0 -> {path.t_end} nm ({model.n_nodes} nodes), start {load()}", flush=True)
     w0, c0 = time.perf_counter(), time.process_time()
     st = init_path(model, path, opts)
-    nst, nit, slips = 1, st.iterations, 0
+    nst, nit, slips, most = 1, st.iterations, 0, st.iterations
     while st.t < path.t_end - 1e-12:
         st = step(model, path, st, opts)
         nst += 1
         nit += st.iterations
         slips += st.slip
+        most = max(most, st.iterations)
         if verbose:
             print(f"  t = {st.t:.5f} nm  force {st.reaction[0]:9.3f} eV/nm  {st.iterations:3d} iterations"
                   f"{'  slip' if st.slip else ''}  [{time.perf_counter() - w0:6.0f} s, {load()}]", flush=True)
     wall, cpu, stats = time.perf_counter() - w0, time.process_time() - c0, linalg.stats(model)
     print(f"whole curve b = L = {L:g} nm: wall {wall:.0f} s, cpu {cpu:.0f} s, {nst} steps, {nit} Newton iterations, "
           f"{slips} slips, {stats}, end {load()}", flush=True)
-    return model.n_nodes, wall, cpu, nst, nit, slips, stats["factor"]
+    return model.n_nodes, wall, cpu, nst, nit, slips, stats["factor"], most
 
 
 def curve_growth(Ls):
@@ -241,13 +243,15 @@ def curve_growth(Ls):
     print("whole curves (b = L zigzag, 0 -> 0.3 nm):")
     for L, r in zip(Ls, rows):
         print(f"  L = b = {L:5.0f} nm: {r[0]:6d} nodes, wall {r[1]:7.1f} s, cpu {r[2]:7.1f} s, {r[3]} steps, "
-              f"{r[4]} Newton iterations ({r[4] / r[3]:.1f} a step), {r[5]} slips, {r[6]} factorisations")
+              f"{r[4]} Newton iterations ({r[4] / r[3]:.1f} a step, at most {r[7]} in one), {r[5]} slips, "
+              f"{r[6]} factorisations")
     if len(rows) >= 2:
         nlogn = 1 + 1 / math.log(math.sqrt(n[0] * n[-1]))
         print(f"  growth (N log N would be k ~ {nlogn:.2f}): wall k = {fit(n, [r[1] for r in rows]):.2f}, cpu k = "
               f"{fit(n, [r[2] for r in rows]):.2f}, cpu per Newton iteration k = "
               f"{fit(n, [r[2] / r[4] for r in rows]):.2f}, Newton iterations k = {fit(n, [r[4] for r in rows]):.2f}, "
-              f"factorisations k = {fit(n, [max(r[6], 1) for r in rows]):.2f}")
+              f"factorisations k = {fit(n, [max(r[6], 1) for r in rows]):.2f}, the most iterations of one step k = "
+              f"{fit(n, [r[7] for r in rows]):.2f} (L^{2 * fit(n, [r[7] for r in rows]):.2f})")
 
 
 if __name__ == "__main__":

@@ -51,7 +51,10 @@ Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CP
   Newton iterations are in the 21 steps around them), about half the curve's CPU time: the slips still grow
   as the factorisation, N^1.5.  Allowing the CG more iterations there (CG_MAXITER 24, CG_REFACTOR 16) halved
   the factorisations to the first slip (58 -> 28) for 30 % more CG iterations and the same CPU time (104 s):
-  not adopted;
+  not adopted.  With the plate's step control (``hold_step_after_retry`` in ``plan.solver_options``: no
+  re-walked halvings after a retry or a slip) the curve takes 152 factorisations and 4 min 15 s wall on an
+  idle machine (``benchmarks/bench_plate.py --curve-sizes``); what grows faster than N log N is then the number
+  of Newton iterations, those of a soliton gliding inside the sheet (docs/plate/README.md);
 * the exact inertia at each acceptance (the previous default, ``SparseAlgebra.certify = False``): its
   factorisation, N^1.5 for a 2D mesh, dominated the smooth step; factorising every iterate, the curve's first
   0.116 nm (19 steps, the first slip) took 226 factorisations for 79 Newton iterations, CPU 252 s, against 59
