@@ -56,6 +56,11 @@ class Membrane:
         self.wq = (w2[:, None] * w2[None, :]).ravel() * hx * hy  # (4,)
         _, self.Sx, self.Sy = q1_tables(hx, hy, np.array([0.5]), np.array([0.5]))
         self.ws = hx * hy
+        # products of shape-function derivatives for the geometric stiffness: (points, 16) and (4, 4)
+        self.NxNx = (self.Nx[:, :, None] * self.Nx[:, None, :]).reshape(-1, 16)
+        self.NyNy = (self.Ny[:, :, None] * self.Ny[:, None, :]).reshape(-1, 16)
+        gs = np.outer(self.Sx[0], self.Sy[0])
+        self.SxSy = gs + gs.T
         self.C11 = Et / (1.0 - nu * nu)
         self.C12 = nu * self.C11
         self.G = 0.5 * Et / (1.0 + nu)
@@ -88,49 +93,31 @@ class Membrane:
         g[..., 2] = (Nxx * wx) @ Nx + (Nyy * wy) @ Ny + Nxy[:, None] * (swy[:, None] * Sx[None] + swx[:, None] * Sy[None])
         if order == 1:
             return E, g.reshape(nc, 12), None
-        # --- Hessian: sum_q w_q B^T C B + N : d2e
-        # B rows per point: exx -> (u: Nx, w: wx Nx); eyy -> (v: Ny, w: wy Ny)
-        H = np.zeros((nc, 4, 3, 4, 3))
-        Bxx_w = wx[..., None] * Nx[None]  # (nc, q, 4)
-        Byy_w = wy[..., None] * Ny[None]
-        A = wq * C11
-        Bc = wq * C12
-        # exx-exx
-        H[:, :, 0, :, 0] += np.einsum("q,qa,qb->ab", A, Nx, Nx)[None]
-        t = np.einsum("q,qa,cqb->cab", A, Nx, Bxx_w)
-        H[:, :, 0, :, 2] += t
-        H[:, :, 2, :, 0] += np.swapaxes(t, 1, 2)
-        H[:, :, 2, :, 2] += np.einsum("q,cqa,cqb->cab", A, Bxx_w, Bxx_w)
-        # eyy-eyy
-        H[:, :, 1, :, 1] += np.einsum("q,qa,qb->ab", A, Ny, Ny)[None]
-        t = np.einsum("q,qa,cqb->cab", A, Ny, Byy_w)
-        H[:, :, 1, :, 2] += t
-        H[:, :, 2, :, 1] += np.swapaxes(t, 1, 2)
-        H[:, :, 2, :, 2] += np.einsum("q,cqa,cqb->cab", A, Byy_w, Byy_w)
-        # exx-eyy coupling (C12), both orders
-        t = np.einsum("q,qa,qb->ab", Bc, Nx, Ny)
-        H[:, :, 0, :, 1] += t[None]
-        H[:, :, 1, :, 0] += t.T[None]
-        t = np.einsum("q,qa,cqb->cab", Bc, Nx, Byy_w)  # u-w via eyy's w part
-        H[:, :, 0, :, 2] += t
-        H[:, :, 2, :, 0] += np.swapaxes(t, 1, 2)
-        t = np.einsum("q,qa,cqb->cab", Bc, Ny, Bxx_w)  # v-w via exx's w part
-        H[:, :, 1, :, 2] += t
-        H[:, :, 2, :, 1] += np.swapaxes(t, 1, 2)
-        t = np.einsum("q,cqa,cqb->cab", Bc, Bxx_w, Byy_w)
-        H[:, :, 2, :, 2] += t + np.swapaxes(t, 1, 2)
-        # geometric part of the normal strains: Nxx Nx Nx^T + Nyy Ny Ny^T on w-w
-        H[:, :, 2, :, 2] += np.einsum("cq,qa,qb->cab", Nxx, Nx, Nx) + np.einsum("cq,qa,qb->cab", Nyy, Ny, Ny)
-        # shear: B = (u: Sy, v: Sx, w: swy Sx + swx Sy)
+        # --- Hessian: sum_q w_q B_q^T C B_q + the shear's B_s^T G B_s + N : d2e.  B_q holds the rows of e_xx
+        # (u: Nx, w: w_x Nx) and e_yy (v: Ny, w: w_y Ny) at point q; one batched product B^T (w C B) over the points
+        # (a dozen strided per-block updates cost ~25x the gradient)
+        nq = wq.size
+        B = np.zeros((nc, nq, 2, 4, 3))
+        B[:, :, 0, :, 0] = Nx
+        B[:, :, 0, :, 2] = wx[..., None] * Nx
+        B[:, :, 1, :, 1] = Ny
+        B[:, :, 1, :, 2] = wy[..., None] * Ny
+        B = B.reshape(nc, nq, 2, 12)
+        CB = np.empty_like(B)
+        CB[:, :, 0] = wq[:, None] * (C11 * B[:, :, 0] + C12 * B[:, :, 1])
+        CB[:, :, 1] = wq[:, None] * (C12 * B[:, :, 0] + C11 * B[:, :, 1])
+        Hm = np.matmul(B.reshape(nc, 2 * nq, 12).transpose(0, 2, 1), CB.reshape(nc, 2 * nq, 12))
+        # shear: B_s = (u: Sy, v: Sx, w: swy Sx + swx Sy)
         Bs = np.zeros((nc, 4, 3))
-        Bs[..., 0] = Sy[None]
-        Bs[..., 1] = Sx[None]
-        Bs[..., 2] = swy[:, None] * Sx[None] + swx[:, None] * Sy[None]
+        Bs[..., 0] = Sy
+        Bs[..., 1] = Sx
+        Bs[..., 2] = swy[:, None] * Sx + swx[:, None] * Sy
         Bs = Bs.reshape(nc, 12)
-        Hm = H.reshape(nc, 12, 12)
         Hm += (self.ws * self.G) * Bs[:, :, None] * Bs[:, None, :]
-        gs = np.outer(Sx, Sy)
-        Hm.reshape(nc, 4, 3, 4, 3)[:, :, 2, :, 2] += Nxy[:, None, None] * (gs + gs.T)[None]
+        # geometric (stress) part, on w-w only: Nxx Nx Nx^T + Nyy Ny Ny^T at the points, Nxy (Sx Sy^T + Sy Sx^T)
+        Hww = (Nxx @ self.NxNx + Nyy @ self.NyNy).reshape(nc, 4, 4)
+        Hww += Nxy[:, None, None] * self.SxSy[None]
+        Hm.reshape(nc, 4, 3, 4, 3)[:, :, 2, :, 2] += Hww
         return E, g.reshape(nc, 12), Hm
 
 
@@ -196,6 +183,8 @@ class Interface:
         g = np.einsum("qa,cqi->cai", self.N, Wg).reshape(nc, 12)
         if order == 1:
             return E, g, None
-        NN = self.N[:, :, None] * self.N[:, None, :] * self.wq[:, None, None]  # (q, 4, 4)
-        H = np.einsum("qab,cqij->caibj", NN, HU).reshape(nc, 12, 12)
-        return E, g, H
+        # H[c, (a, i), (b, j)] = sum_q w_q N_qa N_qb HU[c, q, i, j]: one product over the points, then the order
+        # node-major (a, i) (an einsum over the five indices is 3x slower)
+        NN = (self.N[:, :, None] * self.N[:, None, :] * self.wq[:, None, None]).reshape(-1, 16)  # (q, 16)
+        H = np.matmul(NN.T, HU.reshape(nc, -1, 9)).reshape(nc, 4, 4, 3, 3)
+        return E, g, H.transpose(0, 1, 3, 2, 4).reshape(nc, 12, 12)
