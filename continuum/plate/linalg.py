@@ -38,7 +38,8 @@ Choice (measured on this 2-core machine shared with 4-6 other jobs, load 4-9; CP
   43 264 nodes, against 26 ms, 53 ms, 0.30 s, 1.38 s, 9.7 s with the exact inertia at each acceptance and 29 ms,
   90 ms, 0.55 s, 2.7 s, 25 s factorising every iterate (``benchmarks/bench_plate.py``, median of 3, load 3.7-5.0):
   growth N^1.16 (largest three sizes N^1.15; N log N would be N^1.12 / N^1.11) against N^1.33 (1.38) and
-  N^1.49 (1.53).  Its parts: assembly N^1.03 (largest three 1.21), one triangular solve with the factors
+  N^1.49 (1.53).  Idle, with the batched element Hessians (``element``): 24 ms, 79 ms, 0.30 s, 1.00 s, 3.8 s
+  wall, growth N^1.11 wall / N^1.15 CPU (docs/plate/README.md has the table).  Its parts: assembly N^1.03 (largest three 1.21), one triangular solve with the factors
   N^1.22 (1.33) -- the minimum-degree fill nnz(L + U) grows N^1.31 (1.28; 148k .. 61M, 117 .. 474 per unknown),
   faster than N log N over these sizes, and the solve is memory-bound -- and the factorisation N^1.52 (1.59),
   now only where the certificate is unsure (near a fold), after a long CG, or when CG stalls; a nested-dissection
