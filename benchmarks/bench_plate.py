@@ -4,7 +4,7 @@ b = L = 100 nm zigzag curve.
 
     python benchmarks/bench_plate.py              # five sizes, medians of 3 (~8 min on 2 shared cores)
     python benchmarks/bench_plate.py --quick      # one repetition, no solver table
-    python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm, ~12 min)
+    python benchmarks/bench_plate.py --full-curve # also the whole b = L = 100 nm zigzag curve (0 -> 0.3 nm, ~4 min idle)
     python benchmarks/bench_plate.py --curve-sizes 25 50 100   # whole curves at three sizes, their growth
 
 Sizes (unconstrained zigzag slide, the paper's parameters, cells ~lambda_x / 5 = 0.97 nm): L = b = 10, 32, 56,
