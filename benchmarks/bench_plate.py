@@ -247,11 +247,12 @@ def curve_growth(Ls):
               f"{r[6]} factorisations")
     if len(rows) >= 2:
         nlogn = 1 + 1 / math.log(math.sqrt(n[0] * n[-1]))
+        k_most = fit(n, [r[7] for r in rows])
         print(f"  growth (N log N would be k ~ {nlogn:.2f}): wall k = {fit(n, [r[1] for r in rows]):.2f}, cpu k = "
               f"{fit(n, [r[2] for r in rows]):.2f}, cpu per Newton iteration k = "
               f"{fit(n, [r[2] / r[4] for r in rows]):.2f}, Newton iterations k = {fit(n, [r[4] for r in rows]):.2f}, "
               f"factorisations k = {fit(n, [max(r[6], 1) for r in rows]):.2f}, the most iterations of one step k = "
-              f"{fit(n, [r[7] for r in rows]):.2f} (L^{2 * fit(n, [r[7] for r in rows]):.2f})")
+              f"{k_most:.2f} (L^{2 * k_most:.2f})")
 
 
 if __name__ == "__main__":

@@ -168,6 +168,8 @@ class Interface:
         self.N, _, _ = q1_tables(hx, hy, p, p)  # (q, 4)
         self.wq = (w[:, None] * w[None, :]).ravel() * hx * hy
         self.pot = potential
+        # w_q N_qa N_qb, flattened over (a, b): the Hessian's product over the points (points, 16)
+        self.NN = (self.N[:, :, None] * self.N[:, None, :] * self.wq[:, None, None]).reshape(-1, 16)
 
     def points(self, X):
         return np.einsum("qa,cai->cqi", self.N, X)  # (nc, q, 3)
@@ -185,6 +187,5 @@ class Interface:
             return E, g, None
         # H[c, (a, i), (b, j)] = sum_q w_q N_qa N_qb HU[c, q, i, j]: one product over the points, then the order
         # node-major (a, i) (an einsum over the five indices is 3x slower)
-        NN = (self.N[:, :, None] * self.N[:, None, :] * self.wq[:, None, None]).reshape(-1, 16)  # (q, 16)
-        H = np.matmul(NN.T, HU.reshape(nc, -1, 9)).reshape(nc, 4, 4, 3, 3)
+        H = np.matmul(self.NN.T, HU.reshape(nc, -1, 9)).reshape(nc, 4, 4, 3, 3)
         return E, g, H.transpose(0, 1, 3, 2, 4).reshape(nc, 12, 12)
