@@ -31,11 +31,12 @@ from continuum import closed_form as cf
 from continuum.units import EV_PER_NM_IN_NN, N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
 from . import report_runs as rr
+from .provenance import REPO, package_version
 from .report_runs import Job
 
 TIERS = ("test", "quick", "standard", "full")
 SCHEMA = "gnrvdw.report/1"
-EXAMPLES = rr.REPO / "examples"
+EXAMPLES = REPO / "examples"
 IP = InterfaceParams()
 A = IP.bond_nm
 Z0 = IP.z0_nm
@@ -205,7 +206,7 @@ MD_DC = "md_dc_zigzag_constrained_L2.5"
 def _bench_matrix(kc: str | None, lengths: list[float]) -> dict[str, dict]:
     """The compare matrix of benchmarks/bench_compare.py (its ``scenes()``, imported, not copied)."""
     import importlib.util  # noqa: PLC0415
-    path = rr.REPO / "benchmarks" / "bench_compare.py"
+    path = REPO / "benchmarks" / "bench_compare.py"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: the compare matrix of the standard tier is defined there")
     spec = importlib.util.spec_from_file_location("_bench_compare", path)
@@ -397,7 +398,7 @@ def _closed_form_rows() -> list[dict]:
 
 def _appendix_rows() -> list[dict]:
     """The Appendix fit: our DC fit of CC.KC-full beside the paper's numbers, and the paper against itself."""
-    fit = rr.REPO / "docs" / "fits" / "interface_CC.KC-full" / "fit.json"
+    fit = REPO / "docs" / "fits" / "interface_CC.KC-full" / "fit.json"
     if not fit.is_file():
         return [row("appendix:missing", "Appendix", "interface fit", None, None, status="not available",
                     note=f"{fit} is missing")]
@@ -1061,10 +1062,10 @@ def environment(load_before) -> dict:
 
     def git(*a):
         try:
-            return subprocess.run(["git", *a], cwd=rr.REPO, capture_output=True, text=True, timeout=10).stdout.strip()
+            return subprocess.run(["git", *a], cwd=REPO, capture_output=True, text=True, timeout=10).stdout.strip()
         except (OSError, subprocess.SubprocessError):
             return ""
-    return {"python": sys.version.split()[0], "gnrvdw": rr.package_version(), "packages": pk,
+    return {"python": sys.version.split()[0], "gnrvdw": package_version(), "packages": pk,
             "platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(), "usable_cores": rr.cpu_count(),
             "load_average_start": load_before, "load_average_end": list(os.getloadavg()),
             "git_commit": git("rev-parse", "HEAD"), "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),

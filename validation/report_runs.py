@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .provenance import REPO, code_of, package_version  # noqa: F401 - the report reads REPO, package_version here
+from .provenance import code_of
 from .recorder import atomic_write_text
 from .scene import dumps_scene, scene_from_mapping
 
