@@ -20,9 +20,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from validation.accuracy import error_estimate  # noqa: E402
-from validation.runner import run_in_memory  # noqa: E402
-from validation.scene import scene_from_mapping  # noqa: E402
+from gnrvdw.validation.accuracy import error_estimate  # noqa: E402
+from gnrvdw.validation.runner import run_in_memory  # noqa: E402
+from gnrvdw.validation.scene import scene_from_mapping  # noqa: E402
 
 DEFAULT = ["peel_L7", "peel_fixed_zigzag_L100", "slide_zigzag_constrained", "slide_zigzag_unconstrained",
            "slide_zigzag_unconstrained_L5", "slide_armchair_unconstrained"]

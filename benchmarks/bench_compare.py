@@ -74,7 +74,7 @@ def main() -> int:
     extra = "".join(f"{kv.split('=', 1)[0].strip()} = {kv.split('=', 1)[1].strip()}\n"
                     for kv in args.atomistic.split(",") if kv.strip())
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from validation.compare import TOLERANCES, compare  # noqa: PLC0415
+    from gnrvdw.validation.compare import TOLERANCES, compare  # noqa: PLC0415
 
     all_scenes = scenes(args.kc.split(","), [float(x) for x in args.lengths.split(",")], args.step_nm, extra)
     names = [n for n in all_scenes if not args.only or n in args.only.split(",")]

@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
-from fitting.dc import AtomMonolayer, make_variant
-from fitting.kc import read_kc_file
+from gnrvdw.fitting.dc import AtomMonolayer, make_variant
+from gnrvdw.fitting.kc import read_kc_file
 
 
 def _points(n, seed=0):
@@ -57,7 +57,7 @@ def main():
         print(f"W_DC {name:6s} (r_cut {W.variant.rcut_A:g} A, {len(W.atoms)} sheet atoms): {row}; "
               f"time ~ N^{slope:.2f}")
     try:
-        from atomistic.references import KCSetup, atom_monolayer_energies_eV
+        from gnrvdw.atomistic.references import KCSetup, atom_monolayer_energies_eV
     except ImportError as exc:  # pragma: no cover
         print(f"LAMMPS unavailable: {exc}")
         return

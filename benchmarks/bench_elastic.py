@@ -16,8 +16,8 @@ import statistics
 import tempfile
 import time
 
-from atomistic import elastic_runs as er
-from fitting.elastic import fit_elastic
+from gnrvdw.atomistic import elastic_runs as er
+from gnrvdw.fitting.elastic import fit_elastic
 
 
 def median_time(fn, repeat: int) -> float:

@@ -89,7 +89,7 @@ def run_scene(name: str, way_name: str, out: Path, nprocs: int, end_nm: float | 
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}_{way_name}.toml"
     path.write_text(scene_text(name, end_nm, WAYS[way_name]))
-    cmd = [sys.executable, "-m", "validation.cli", "run", str(path), "--engine", "lammps",
+    cmd = [sys.executable, "-m", "gnrvdw.validation.cli", "run", str(path), "--engine", "lammps",
            "--out", str(out / f"{name}_{way_name}"), "--no-progress"]
     if nprocs > 1:
         cmd = [str(Path(sys.executable).parent / "mpirun"), "-np", str(nprocs)] + cmd
@@ -148,8 +148,8 @@ def comparison_line(scene: str, label: str, c: dict) -> str:
 
 
 def force_call_costs(lengths=(2.5, 5.0, 10.0, 20.0), repeats=5) -> list[dict]:
-    from atomistic.build import build_system
-    from atomistic.lammps_run import RibbonSimulation
+    from gnrvdw.atomistic.build import build_system
+    from gnrvdw.atomistic.lammps_run import RibbonSimulation
 
     rows = []
     for L in lengths:

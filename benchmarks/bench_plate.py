@@ -46,9 +46,9 @@ import scipy.linalg as sla  # noqa: E402
 import scipy.sparse as sp  # noqa: E402
 import scipy.sparse.linalg as spla  # noqa: E402
 
-from continuum.plate import SparseAlgebra, build, solver_options  # noqa: E402
-from continuum.plate import linalg  # noqa: E402
-from continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
+from gnrvdw.continuum.plate import SparseAlgebra, build, solver_options  # noqa: E402
+from gnrvdw.continuum.plate import linalg  # noqa: E402
+from gnrvdw.continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
 
 SIZES = (10.0, 32.0, 56.0, 100.0, 200.0)
 

@@ -24,10 +24,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from continuum.ribbon import SolverOptions, build, solve_path  # noqa: E402
-from validation import runner  # noqa: E402
-from validation.engines.continuum_engine import case_of  # noqa: E402
-from validation.scene import load_scene, scene_from_mapping  # noqa: E402
+from gnrvdw.continuum.ribbon import SolverOptions, build, solve_path  # noqa: E402
+from gnrvdw.validation import runner  # noqa: E402
+from gnrvdw.validation.engines.continuum_engine import case_of  # noqa: E402
+from gnrvdw.validation.scene import load_scene, scene_from_mapping  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "slide_zigzag_constrained.toml"
 

@@ -41,7 +41,7 @@ def main() -> int:
         final, tmp = HERE / "fits" / name, HERE / "fits" / f".{name}.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         t = time.perf_counter()
-        cmd = [sys.executable, "-m", "validation.cli", *FITS[name], "--out", str(tmp), "--no-progress"]
+        cmd = [sys.executable, "-m", "gnrvdw.validation.cli", *FITS[name], "--out", str(tmp), "--no-progress"]
         p = subprocess.run(cmd, cwd=HERE.parent, capture_output=True, text=True)
         if p.returncode != 0:
             print(f"{name}: FAILED ({p.stderr.strip().splitlines()[-1:]})", file=sys.stderr)

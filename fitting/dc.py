@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from atomistic import lattice
+from gnrvdw.atomistic import lattice
 
 from .errors import FitError
 from .kc import KCParams, kc_repulsive_meV

@@ -53,9 +53,9 @@ from pathlib import Path
 
 import numpy as np
 
-from atomistic import elastic_runs as er
-from continuum.parameters import MaterialParams, write_parameter_file
-from continuum.units import EV_PER_NM_IN_NN
+from gnrvdw.atomistic import elastic_runs as er
+from gnrvdw.continuum.parameters import MaterialParams, write_parameter_file
+from gnrvdw.continuum.units import EV_PER_NM_IN_NN
 
 from .errors import FitConvergenceError, FitError
 

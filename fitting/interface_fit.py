@@ -41,8 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum import InterfaceParams, MaterialParams, write_parameter_file
-from continuum.units import EV_PER_NM_IN_NN
+from gnrvdw.continuum import InterfaceParams, MaterialParams, write_parameter_file
+from gnrvdw.continuum.units import EV_PER_NM_IN_NN
 
 from .dc import (BOND_A, AtomMonolayer, areal_density_per_A2, bilayer_shells_meV, make_variant, sheet_atoms_A,
                  stacking_shift_A)
@@ -443,7 +443,7 @@ def landscape_checks(energy_meV, grad_meV_per_A, bond_A: float = BOND_A, z_bound
 
 def model_checks(ip: InterfaceParams) -> dict:
     """The checks of the continuum potential itself (E per atom = A0 U)."""
-    from continuum import potential as cpot  # noqa: PLC0415
+    from gnrvdw.continuum import potential as cpot  # noqa: PLC0415
 
     A0 = ip.cell_area_nm2
 
@@ -471,7 +471,7 @@ def dc_checks(W: AtomMonolayer) -> dict:
 
 def lammps_checks(kc_path: str, rcut_A: float, taper: bool, bond_A: float = BOND_A):
     """The checks from pair kolmogorov/crespi/full itself (LAMMPS forces for the gradient); (dict, seconds)."""
-    from atomistic.references import KCSetup, RigidBilayer  # noqa: PLC0415
+    from gnrvdw.atomistic.references import KCSetup, RigidBilayer  # noqa: PLC0415
 
     t = time.perf_counter()
     a = 0.1 * bond_A
@@ -736,7 +736,7 @@ def _plots(out_dir: Path, z, w0, w1, f0, f1, alts, W, z0_A, direct):
 def _lammps_references(kc_path: str, W: AtomMonolayer, z_ref_A: float, lammps_variant):
     """LAMMPS KC-full (the lammps variant's cutoff and taper) beside the DC at z_ref; None without LAMMPS."""
     try:
-        from atomistic.references import KCSetup, atom_monolayer_energies_eV, bilayer_energies_eV_per_atom  # noqa
+        from gnrvdw.atomistic.references import KCSetup, atom_monolayer_energies_eV, bilayer_energies_eV_per_atom  # noqa
         v = lammps_variant
         setup = KCSetup(kc_file=kc_path, rcut_nm=0.1 * v.rcut_A, taper=int(v.taper), bond_nm=0.1 * W.bond_A)
         t = time.perf_counter()

@@ -73,7 +73,7 @@ def _resolve(name: str | Path) -> Path:
     if path.is_file():
         return path.resolve()
     try:
-        from atomistic import potential_file  # noqa: PLC0415 - only names need the wheel
+        from gnrvdw.atomistic import potential_file  # noqa: PLC0415 - only names need the wheel
         return potential_file(str(name))
     except FileNotFoundError:
         raise FitError(f"KC file {str(name)!r} not found (give a path or a name such as "

@@ -35,7 +35,7 @@ start_steps = 0
 def gnrvdw_cmd() -> list[str]:
     """The console script next to this interpreter, or the module when it is not installed."""
     exe = Path(sys.executable).parent / "gnrvdw"
-    return [str(exe)] if exe.exists() else [sys.executable, "-m", "validation.cli"]
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "gnrvdw.validation.cli"]
 
 
 def repo_env() -> dict:
@@ -62,9 +62,9 @@ def lammps_run_killed_after(scene: Path, out_dir: Path, step: int = 3, **run_kwa
     extra = "".join(f", {k}={v!r}" for k, v in run_kwargs.items())
     script = textwrap.dedent(f"""
         import os, signal
-        from validation import runner
-        from validation.engines import lammps_engine
-        from validation.scene import load_scene
+        from gnrvdw.validation import runner
+        from gnrvdw.validation.engines import lammps_engine
+        from gnrvdw.validation.scene import load_scene
         orig = lammps_engine.Session.after_record
         def after_record(self, out_dir, k, step):
             orig(self, out_dir, k, step)

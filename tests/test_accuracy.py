@@ -6,13 +6,13 @@ import math
 
 import pytest
 
-from continuum import InterfaceParams, MaterialParams, ParameterError
-from continuum import closed_form as cf
-from continuum.ribbon import Case, build
-from continuum.ribbon import plan
-from validation.accuracy import error_estimate
-from validation.runner import run_in_memory
-from validation.scene import SceneError, scene_from_mapping
+from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.ribbon import Case, build
+from gnrvdw.continuum.ribbon import plan
+from gnrvdw.validation.accuracy import error_estimate
+from gnrvdw.validation.runner import run_in_memory
+from gnrvdw.validation.scene import SceneError, scene_from_mapping
 
 LZ = cf.lambda_z(InterfaceParams(), MaterialParams())
 LX = cf.lambda_x(InterfaceParams(), MaterialParams())
@@ -99,8 +99,8 @@ def test_without_corrugation_lambda_x_is_infinite_and_only_the_length_limits_the
 @pytest.mark.parametrize("mode,limit", [("peel", InterfaceParams().z0_nm / 25.0), ("peel-fixed", InterfaceParams().z0_nm / 25.0),
                                         ("slide", InterfaceParams().bond_nm / 8.0)])
 def test_a_step_past_the_limit_is_refined_with_a_note(mode, limit):
-    from validation.engines import continuum_engine as ce
-    from validation.scene import Loading, Ribbon, Scene
+    from gnrvdw.validation.engines import continuum_engine as ce
+    from gnrvdw.validation.scene import Loading, Ribbon, Scene
 
     def scene(step):
         return Scene(ribbon=Ribbon(10.0, 1.0, "zigzag"), loading=Loading(mode, 1.0, step),

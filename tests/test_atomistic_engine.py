@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from atomistic.analysis import analyse, read_dump
-from atomistic.build import build_system
-from atomistic.errors import LammpsRunError
+from gnrvdw.atomistic.analysis import analyse, read_dump
+from gnrvdw.atomistic.build import build_system
+from gnrvdw.atomistic.errors import LammpsRunError
 from cli_helpers import TINY_LAMMPS_SLIDE, lammps_run_killed_after
-from validation.cli import main
-from validation.engines import lammps_engine
-from validation.scene import SceneError, load_scene
+from gnrvdw.validation.cli import main
+from gnrvdw.validation.engines import lammps_engine
+from gnrvdw.validation.scene import SceneError, load_scene
 
 pytestmark = pytest.mark.lammps
 
@@ -148,7 +148,7 @@ def test_mpi_two_ranks_agree_with_one(tmp_path):
     scene = _scene(tmp_path, SLIDE.replace("end_displacement_nm = 0.1", "end_displacement_nm = 0.04"), "slide")
     one, two = tmp_path / "np1", tmp_path / "np2"
     assert main(["run", str(scene), "--engine", "lammps", "--out", str(one), "--no-progress"]) == 0
-    p = subprocess.run([str(mpirun), "-np", "2", sys.executable, "-m", "validation.cli", "run", str(scene),
+    p = subprocess.run([str(mpirun), "-np", "2", sys.executable, "-m", "gnrvdw.validation.cli", "run", str(scene),
                         "--engine", "lammps", "--out", str(two), "--no-progress"],
                        cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr[-2000:]
@@ -207,7 +207,7 @@ def test_build_writes_structure_and_groups(tmp_path):
 @pytest.mark.slow
 def test_run_failure_keeps_finished_steps(tmp_path, monkeypatch):
     """Lost atoms at step 2 (a box too low for the lift): one-line error, steps 0-1 and a checkpoint stay."""
-    from validation import runner
+    from gnrvdw.validation import runner
 
     scene = load_scene(_scene(tmp_path, PEEL, "peel"))
     out = tmp_path / "fail"

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from atomistic.build import KC_AB_SPACING_NM, KC_AB_SPACINGS_NM, build_system, shift_ribbon
-from atomistic.errors import AtomisticSetupError, LammpsRunError
-from atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
+from gnrvdw.atomistic.build import KC_AB_SPACING_NM, KC_AB_SPACINGS_NM, build_system, shift_ribbon
+from gnrvdw.atomistic.errors import AtomisticSetupError, LammpsRunError
+from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
                                   RibbonSimulation, kc_equilibrium_spacing_nm)
 
 pytestmark = pytest.mark.lammps

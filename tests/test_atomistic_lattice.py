@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from atomistic import lattice
+from gnrvdw.atomistic import lattice
 
 A = 1.42
 

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from continuum.ribbon import build
-from validation import budget
-from validation.budget import check_budget, estimate
-from validation.scene import SceneError, load_scene
+from gnrvdw.continuum.ribbon import build
+from gnrvdw.validation import budget
+from gnrvdw.validation.budget import check_budget, estimate
+from gnrvdw.validation.scene import SceneError, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -72,7 +72,7 @@ def test_default_limits():
 
 def test_every_example_fits_and_the_rod_count_matches_the_built_mesh():
     """The counted nodes follow continuum.ribbon.plan's mesh rules (if those change, this test says so)."""
-    from validation.budget import _case  # noqa: PLC0415
+    from gnrvdw.validation.budget import _case  # noqa: PLC0415
 
     for f in sorted(glob.glob(str(ROOT / "examples/*.toml"))):
         scene = load_scene(f)

@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-from continuum import InterfaceParams, write_parameter_file
-from validation.cli import main
+from gnrvdw.continuum import InterfaceParams, write_parameter_file
+from gnrvdw.validation.cli import main
 
 REQUIRED_KEYS = ("lambda_z_nm", "lambda_x_nm", "k_z_N_per_m3", "K_z_N_per_m", "F_z_ss_nN", "tau_xm_GPa", "eps_xm",
                  "F_xmax_nN", "F_ymax_nN", "eps_ym", "K_x_N_per_m", "theta_c_deg", "F_z_peak_nN")

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from validation.compare import compare, matched_continuum, md_start_steps
-from validation.scene import dumps_scene, load_scene, scene_from_mapping
+from gnrvdw.validation.compare import compare, matched_continuum, md_start_steps
+from gnrvdw.validation.scene import dumps_scene, load_scene, scene_from_mapping
 from cli_helpers import gnrvdw_cmd as _gnrvdw
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,7 +46,7 @@ def _scene(tmp_path, text=SLIDE, name="scene.toml"):
 def test_matched_continuum_takes_the_md_ribbons_carbon_count_grip_and_fitted_potentials(tmp_path, cache):
     scene = load_scene(_scene(tmp_path))
     mapping, prov = matched_continuum(scene)
-    from validation.engines import lammps_engine as le
+    from gnrvdw.validation.engines import lammps_engine as le
     system = le.system_for(scene)
     n_c = int((system.ribbon & (system.symbols == "C")).sum())
     assert prov["n_carbon"] == n_c
@@ -186,7 +186,7 @@ def test_md_start_steps_put_four_points_where_the_initial_stiffness_is_read(firs
     """The MD's refined start steps for a compare: at least four MD points (zero included) within 10 % of the
     continuum's first peak, where validation.metrics reads the tangent, on the scene's grid (its step halved)
     and never coarser than asked; unchanged where the defaults already do (a late peak)."""
-    from validation.metrics import initial_stiffness
+    from gnrvdw.validation.metrics import initial_stiffness
     step, start = md_start_steps(0.0025, 0.0025, 6, first_peak_nm)
     assert step <= 0.0025 and math.log2(0.0025 / step) == int(math.log2(0.0025 / step)) and start >= 6
     d = np.concatenate([np.arange(start + 1) * step, start * step + 0.02 * np.arange(1, 40)])

@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from atomistic import elastic_runs as er
-from continuum import load_parameter_file
-from fitting.elastic import fit_elastic, fit_uniaxial
-from fitting.errors import FitConvergenceError, FitError
+from gnrvdw.atomistic import elastic_runs as er
+from gnrvdw.continuum import load_parameter_file
+from gnrvdw.fitting.elastic import fit_elastic, fit_uniaxial
+from gnrvdw.fitting.errors import FitConvergenceError, FitError
 
 pytestmark = pytest.mark.lammps
 

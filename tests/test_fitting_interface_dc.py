@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from fitting.dc import (AtomMonolayer, DCVariant, areal_density_per_A2, lattice_vectors_A, make_variant,
+from gnrvdw.fitting.dc import (AtomMonolayer, DCVariant, areal_density_per_A2, lattice_vectors_A, make_variant,
                         stacking_shift_A)
-from fitting.errors import FitError
-from fitting.kc import PAPER_KC, read_kc_file
+from gnrvdw.fitting.errors import FitError
+from gnrvdw.fitting.kc import PAPER_KC, read_kc_file
 
 A = 1.42
 

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from continuum import InterfaceParams, load_parameter_file
-from continuum.potential import registry as continuum_registry
-from fitting import interface_fit as fi
-from fitting.dc import AtomMonolayer
-from fitting.errors import FitConvergenceError, FitError
-from fitting.kc import read_kc_file
+from gnrvdw.continuum import InterfaceParams, load_parameter_file
+from gnrvdw.continuum.potential import registry as continuum_registry
+from gnrvdw.fitting import interface_fit as fi
+from gnrvdw.fitting.dc import AtomMonolayer
+from gnrvdw.fitting.errors import FitConvergenceError, FitError
+from gnrvdw.fitting.kc import read_kc_file
 
 Z = fi.Z_GRID_A
 

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from atomistic.references import (KCSetup, atom_monolayer_energies_eV, bilayer_energies_eV_per_atom,
+from gnrvdw.atomistic.references import (KCSetup, atom_monolayer_energies_eV, bilayer_energies_eV_per_atom,
                                   single_atom_energy_eV)
-from fitting.dc import AtomMonolayer, make_variant
-from fitting.kc import read_kc_file
+from gnrvdw.fitting.dc import AtomMonolayer, make_variant
+from gnrvdw.fitting.kc import read_kc_file
 
 TOL_MEV = 1e-4
 

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from continuum import InterfaceParams, load_parameter_file, write_parameter_file
-from continuum import closed_form as cf
-from continuum import potential as P
-from fitting import interface_fit as fi
-from fitting.dc import AtomMonolayer, bilayer_shells_meV, make_variant
-from fitting.errors import FitError
-from fitting.kc import read_kc_file
+from gnrvdw.continuum import InterfaceParams, load_parameter_file, write_parameter_file
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum import potential as P
+from gnrvdw.fitting import interface_fit as fi
+from gnrvdw.fitting.dc import AtomMonolayer, bilayer_shells_meV, make_variant
+from gnrvdw.fitting.errors import FitError
+from gnrvdw.fitting.kc import read_kc_file
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +74,7 @@ def test_shell_parameters_round_trip_through_toml(tmp_path):
     (dict(curvature0_meV=-30.0), "curvature0_meV"),
 ])
 def test_bad_shell_parameters_one_line(kw, needle):
-    from continuum import ParameterError
+    from gnrvdw.continuum import ParameterError
     with pytest.raises(ParameterError, match=needle) as e:
         InterfaceParams(**kw)
     assert "\n" not in str(e.value)
@@ -105,7 +105,7 @@ def test_cc_kc_full_md_fit_meets_every_check_within_2_percent(W_md):
 
 @pytest.mark.parametrize("value", ["99", "0", "many"])
 def test_cli_rejects_a_bad_harmonics_value_in_one_line(value, tmp_path, capsys):
-    from validation.cli import main
+    from gnrvdw.validation.cli import main
     assert main(["fit", "interface", "--harmonics", value, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip()
     assert "--harmonics" in err and len(err.splitlines()) == 1

@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from continuum import closed_form as cf
-from continuum import potential as pot
-from continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
-from validation.runner import RUNNING
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum import potential as pot
+from gnrvdw.continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
+from gnrvdw.validation.runner import RUNNING
 
 from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, lammps_run_killed_after, one_line as _one_line, repo_env as _env
 from cli_helpers import write_scene as _scene
@@ -494,8 +494,8 @@ def test_a_coarse_step_on_the_armchair_bifurcation_is_refined():
     jump (Sec. 5.2.2) a fold the load grid has to land near.  At step a/8 the library's solve is 2.4 % low with 9
     slips instead of 5; the engine refines the step to a/28 (said in model.why) and gives the fine step's curve:
     peak within 0.5 % of a run at 0.0025 nm and the same number of slips."""
-    from validation.runner import run_in_memory  # noqa: PLC0415
-    from validation.scene import scene_from_mapping  # noqa: PLC0415
+    from gnrvdw.validation.runner import run_in_memory  # noqa: PLC0415
+    from gnrvdw.validation.scene import scene_from_mapping  # noqa: PLC0415
 
     def go(step):
         return run_in_memory(scene_from_mapping({

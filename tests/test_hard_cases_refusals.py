@@ -30,7 +30,7 @@ from test_scene_properties import (IMPLAUSIBLE_PARAM_FILES, check_one, mutation,
 
 from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, one_line as _one_line, repo_env as _env
 from cli_helpers import write_scene as _scene
-from continuum.units import EV_PER_NM_IN_NN as NN
+from gnrvdw.continuum.units import EV_PER_NM_IN_NN as NN
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -57,7 +57,7 @@ def test_np1_vs_np2_same_curve_summary_line_and_plot(tmp_path):
     one, two = tmp_path / "np1", tmp_path / "np2"
     p1 = _run(["run", str(scene), "--engine", "lammps", "--out", str(one), "--no-progress"])
     assert p1.returncode == 0, p1.stderr
-    p2 = subprocess.run([str(mpirun), "-np", "2", sys.executable, "-m", "validation.cli", "run", str(scene),
+    p2 = subprocess.run([str(mpirun), "-np", "2", sys.executable, "-m", "gnrvdw.validation.cli", "run", str(scene),
                          "--engine", "lammps", "--out", str(two), "--no-progress"],
                         capture_output=True, text=True, timeout=300, env=_env())
     assert p2.returncode == 0, p2.stderr[-2000:]

@@ -17,16 +17,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from continuum import load_parameter_file
-from continuum.potential import InterfacePotential
+from gnrvdw.continuum import load_parameter_file
+from gnrvdw.continuum.potential import InterfacePotential
 
 ROOT = Path(__file__).resolve().parents[1]
 A = 0.142
 
 
 def _md_profile(angle, u_nm):
-    from atomistic.build import KC_AB_SPACINGS_NM, build_system, registry_distances_nm
-    from atomistic.lammps_run import RibbonSimulation
+    from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, build_system, registry_distances_nm
+    from gnrvdw.atomistic.lammps_run import RibbonSimulation
     spacing = KC_AB_SPACINGS_NM[("CC.KC-full", 1.6, True)]
     s = build_system(3.0, 0.8, angle, edges="hydrogen", spacing_nm=spacing, travel_nm=(3 * A, 0.0, 0.0))
     d = registry_distances_nm(s)

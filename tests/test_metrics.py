@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from continuum import InterfaceParams, MaterialParams
-from continuum import closed_form as cf
-from continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
-from validation import metrics
+from gnrvdw.continuum import InterfaceParams, MaterialParams
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
+from gnrvdw.validation import metrics
 
 IP, MP = InterfaceParams(), MaterialParams()
 A = IP.bond_nm
@@ -61,7 +61,7 @@ def test_prominent_peaks_is_scipys_find_peaks():
     flat tops and the -inf end marker the metrics append."""
     from scipy.signal import find_peaks
 
-    from validation.metrics import prominent_peaks
+    from gnrvdw.validation.metrics import prominent_peaks
     rng = np.random.default_rng(7)
     for trial in range(200):
         n = int(rng.integers(3, 400))

@@ -7,9 +7,9 @@ coloured K is the dense finite-difference K; and the minimiser reproduces the fi
 import numpy as np
 import pytest
 
-from atomistic.build import build_system
-from atomistic.lammps_run import AdaptiveSteps, Loading, Minimiser, QuasiStaticRun, RibbonSimulation
-from atomistic.newton import NewtonOptions, colour_atoms, fd_stiffness
+from gnrvdw.atomistic.build import build_system
+from gnrvdw.atomistic.lammps_run import AdaptiveSteps, Loading, Minimiser, QuasiStaticRun, RibbonSimulation
+from gnrvdw.atomistic.newton import NewtonOptions, colour_atoms, fd_stiffness
 
 pytestmark = pytest.mark.lammps
 

@@ -10,7 +10,7 @@ import io
 import numpy as np
 import pytest
 
-from atomistic.newton import Dofs, NewtonMinimiser
+from gnrvdw.atomistic.newton import Dofs, NewtonMinimiser
 
 
 def _network():

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
-from continuum.parameters import PLAUSIBLE
-from validation.scene import SceneError, load_scene
+from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+from gnrvdw.continuum.parameters import PLAUSIBLE
+from gnrvdw.validation.scene import SceneError, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -73,7 +73,7 @@ def test_the_same_check_in_a_scene(tmp_path, how):
 def test_the_same_check_in_analytic_params(tmp_path):
     f = tmp_path / "p.toml"
     f.write_text(_toml("interface", "z0_nm", 3.34))
-    r = subprocess.run([sys.executable, "-m", "validation.cli", "analytic", "--params", str(f)],
+    r = subprocess.run([sys.executable, "-m", "gnrvdw.validation.cli", "analytic", "--params", str(f)],
                        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert r.returncode == 2
     assert "z0_nm = 3.34" in r.stderr and "Angstrom" in r.stderr and "Traceback" not in r.stderr

@@ -10,15 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from continuum import MaterialParams, ParameterError
-from continuum.plate import (Grid, PlateModel, PlateSpec, SparseAlgebra, WideSheet, auto_choice, solver_options,
+from gnrvdw.continuum import MaterialParams, ParameterError
+from gnrvdw.continuum.plate import (Grid, PlateModel, PlateSpec, SparseAlgebra, WideSheet, auto_choice, solver_options,
                              wide_sheet_peak)
-from continuum.plate import build as plate_build
-from continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, init_path, minimize, solve_path, step
-from continuum import closed_form as cf
-from continuum.units import N_per_m_from_eV_per_nm2
-from validation.engines import plate_fields
-from validation.metrics import initial_stiffness, soliton_2d
+from gnrvdw.continuum.plate import build as plate_build
+from gnrvdw.continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, init_path, minimize, solve_path, step
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2
+from gnrvdw.validation.engines import plate_fields
+from gnrvdw.validation.metrics import initial_stiffness, soliton_2d
 from cli_helpers import gnrvdw_cmd as _gnrvdw
 
 ALL = ("axial", "lateral", "normal")
@@ -313,8 +313,8 @@ def test_plate_edge_scene_option():
     assert plate_build(Case(20.0, 8.0, 90.0, "slide", 0.1), ALL)[2]["plate_edge"] == "rigid"
     with pytest.raises(ParameterError, match="plate_edge = 'loose'"):
         Case(20.0, 8.0, plate_edge="loose")
-    from validation.engines.continuum_engine import parse_options
-    from validation.scene import SceneError
+    from gnrvdw.validation.engines.continuum_engine import parse_options
+    from gnrvdw.validation.scene import SceneError
     assert parse_options({})["plate_edge"] == "rigid"
     with pytest.raises(SceneError, match=r"plate_edge = 'x': allowed 'rigid', 'axial'"):
         parse_options({"plate_edge": "x"})

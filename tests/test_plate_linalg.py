@@ -12,9 +12,9 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, build, solver_options
-from continuum.plate import linalg
-from continuum.ribbon import Case, LoadPath, fields_for, init_path, solve_path, step
+from gnrvdw.continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, build, solver_options
+from gnrvdw.continuum.plate import linalg
+from gnrvdw.continuum.ribbon import Case, LoadPath, fields_for, init_path, solve_path, step
 
 
 def _hessian():

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from continuum import InterfaceParams, InterfacePotential, ParameterError
-from continuum import potential as P
+from gnrvdw.continuum import InterfaceParams, InterfacePotential, ParameterError
+from gnrvdw.continuum import potential as P
 
 IP = InterfaceParams()
 A = IP.bond_nm

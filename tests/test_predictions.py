@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from continuum import closed_form as cf
-from continuum.units import nN_from_eV_per_nm
-from validation.predictions import direction, force_curve
-from validation.runner import run_in_memory
-from validation.scene import scene_from_mapping
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.units import nN_from_eV_per_nm
+from gnrvdw.validation.predictions import direction, force_curve
+from gnrvdw.validation.runner import run_in_memory
+from gnrvdw.validation.scene import scene_from_mapping
 
 D = np.linspace(0.0, 0.6, 1201)
 
@@ -79,7 +79,7 @@ def test_the_peel_is_drawn_against_eq_14_and_the_lifted_modes_against_none():
 
 
 def test_the_reference_peak_is_that_of_the_closed_form_drawn():
-    from validation.predictions import reference_values
+    from gnrvdw.validation.predictions import reference_values
     short, long_ = _scene(5.0), _scene(100.0, "armchair", lateral="free", normal="free")
     assert reference_values(short)["peak_force_nN"] == pytest.approx(
         nN_from_eV_per_nm(cf.rigid_flake_peak(1.0, 5.0, "constrained-zigzag")), rel=1e-4)

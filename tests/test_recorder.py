@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from continuum import closed_form as cf
-from continuum.units import nN_from_eV_per_nm
-from validation.recorder import RunRecorder, StepFields
-from validation.scene import Constraints, Loading, Ribbon, Scene
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.units import nN_from_eV_per_nm
+from gnrvdw.validation.recorder import RunRecorder, StepFields
+from gnrvdw.validation.scene import Constraints, Loading, Ribbon, Scene
 
 
 def slide_scene():

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from validation import report as rp
-from validation.report_html import fmt
+from gnrvdw.validation import report as rp
+from gnrvdw.validation.report_html import fmt
 
 REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -188,14 +188,14 @@ def test_a_killed_report_reruns_only_the_missing_runs_and_gives_the_same_numbers
 
 def test_report_cli_bad_workers_is_a_one_line_usage_error(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
-    p = subprocess.run([sys.executable, "-m", "validation.cli", "report", "--workers", "0", "--out", str(tmp_path)],
+    p = subprocess.run([sys.executable, "-m", "gnrvdw.validation.cli", "report", "--workers", "0", "--out", str(tmp_path)],
                        capture_output=True, text=True, env=env)
     assert p.returncode == 2
     assert p.stderr.count("\n") == 1 and "--workers" in p.stderr
 
 
 def test_a_continuum_value_is_shown_with_its_run_s_error_estimate():
-    from validation.report_html import _paper
+    from gnrvdw.validation.report_html import _paper
     result = {"error_estimate": {"metrics": {"peak_force_nN": {"abs": 0.004}, "period_nm": {"abs": None}}}}
     assert rp.est(result, "peak_force_nN", 2.0) == pytest.approx(0.002)
     assert rp.est(result, "period_nm") is None and rp.est({}, "peak_force_nN") is None

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from continuum import closed_form as cf
-from continuum.units import EV_PER_NM_IN_NN as NN
-from validation import runner
-from validation.engines import continuum_engine as ce
-from validation.scene import Constraints, Loading, Output, Ribbon, Scene, SceneError
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.units import EV_PER_NM_IN_NN as NN
+from gnrvdw.validation import runner
+from gnrvdw.validation.engines import continuum_engine as ce
+from gnrvdw.validation.scene import Constraints, Loading, Output, Ribbon, Scene, SceneError
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
 

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from continuum import closed_form as cf
-from continuum.ribbon import Case, LoadPath, RibbonModel, RibbonSpec, SolverOptions, build, minimize, solve_path, uniform
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.ribbon import Case, LoadPath, RibbonModel, RibbonSpec, SolverOptions, build, minimize, solve_path, uniform
 
 A = 0.142  # bond length (nm)
 FX = cf.F_x_max(1.0)

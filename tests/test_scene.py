@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from continuum import InterfaceParams, MaterialParams, write_parameter_file
-from validation.scene import SceneError, load_scene, scene_from_mapping
+from gnrvdw.continuum import InterfaceParams, MaterialParams, write_parameter_file
+from gnrvdw.validation.scene import SceneError, load_scene, scene_from_mapping
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
 

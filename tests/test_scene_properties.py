@@ -35,7 +35,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, note, settings
 from hypothesis import strategies as st
 
-from validation.cli import main
+from gnrvdw.validation.cli import main
 
 MODES = ("peel", "peel-fixed", "slide", "slide-lifted")
 ORIENTATIONS = ("zigzag", "armchair", "chiral")

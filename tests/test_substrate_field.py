@@ -12,11 +12,11 @@ import textwrap
 import numpy as np
 import pytest
 
-from atomistic.build import build_system, shift_ribbon
-from atomistic.errors import AtomisticSetupError
-from atomistic.substrate_field import SubstrateField, for_system, without_substrate
-from fitting.dc import AtomMonolayer, make_variant, substrate_field_mapping
-from fitting.kc import read_kc_file
+from gnrvdw.atomistic.build import build_system, shift_ribbon
+from gnrvdw.atomistic.errors import AtomisticSetupError
+from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without_substrate
+from gnrvdw.fitting.dc import AtomMonolayer, make_variant, substrate_field_mapping
+from gnrvdw.fitting.kc import read_kc_file
 
 TOL_MEV = 1e-4       # tests/test_fitting_interface_lammps.py: W_DC (lammps variant) against LAMMPS, meV per atom
 
@@ -52,8 +52,8 @@ def test_tilt_series_reproduces_the_dc_tilt_derivative(W, field):
     V = field.tilt_derivative(x)
     assert np.abs(1e3 * V - W.tilt_gradient_meV(x[:, 0], x[:, 1], x[:, 2])).max() < 0.2 * TOL_MEV
     # and that is the derivative of the tilted-normal KC sum (Eq A1 with rho_ij against the tilted n_i)
-    from fitting.dc import lammps_taper
-    from fitting.kc import kc_attractive_meV, kc_repulsive_meV
+    from gnrvdw.fitting.dc import lammps_taper
+    from gnrvdw.fitting.kc import kc_attractive_meV, kc_repulsive_meV
 
     p, q = W.kc, np.array([0.4, 0.3, 3.4])
 
@@ -126,7 +126,7 @@ def _flat_only(fld):
 
 
 def _sims(system, fld):
-    from atomistic.lammps_run import RibbonSimulation
+    from gnrvdw.atomistic.lammps_run import RibbonSimulation
 
     return (RibbonSimulation(system),
             RibbonSimulation(without_substrate(system), substrate_field=for_system(fld, system.angle_deg,
@@ -203,7 +203,7 @@ def test_tiny_slide_follows_full_kc(tmp_path, monkeypatch):
     """The engine's substrate = 'dc' against full KC.  The relaxed ribbon is not flat (~0.04 A rms ripple over
     the registry) and KC's repulsion depends on its tilted normals: with their first-order term the curve is
     full KC's within ~2 % (peak 0.8050 vs 0.8050 nN), without it (dc_normals = false) +8 % (0.867)."""
-    from validation.cli import main
+    from gnrvdw.validation.cli import main
 
     monkeypatch.setenv("GNRVDW_CACHE", str(tmp_path / "cache"))
     curves = {}
@@ -226,8 +226,8 @@ def test_tiny_slide_follows_full_kc(tmp_path, monkeypatch):
 
 
 def test_scene_options():
-    from validation.engines import lammps_engine
-    from validation.scene import SceneError
+    from gnrvdw.validation.engines import lammps_engine
+    from gnrvdw.validation.scene import SceneError
 
     assert lammps_engine.parse_options({})["substrate"] == "atoms"
     assert lammps_engine.parse_options({"substrate": "dc"})["substrate"] == "dc"
@@ -236,8 +236,8 @@ def test_scene_options():
 
 
 def test_dc_needs_carbon_only_interface(tmp_path):
-    from validation.engines import lammps_engine
-    from validation.scene import SceneError, load_scene
+    from gnrvdw.validation.engines import lammps_engine
+    from gnrvdw.validation.scene import SceneError, load_scene
 
     path = tmp_path / "s.toml"
     path.write_text(textwrap.dedent(SLIDE) + 'substrate = "dc"\nhydrogen_interlayer = true\n'

@@ -11,10 +11,10 @@ import math
 import numpy as np
 import pytest
 
-from continuum import InterfaceParams, ParameterError
-from continuum import closed_form as cf
-from continuum.ribbon import Case, SolverOptions, build, solve_path
-from validation import analytic
+from gnrvdw.continuum import InterfaceParams, ParameterError
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.ribbon import Case, SolverOptions, build, solve_path
+from gnrvdw.validation import analytic
 
 IP0 = InterfaceParams(epsilon1_meV=0.0)
 GAMMA0_B = IP0.gamma0_eV_per_nm2 * 1.0  # b = 1 nm, eV/nm

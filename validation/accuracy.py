@@ -34,9 +34,9 @@ import math
 import tempfile
 import time
 
-from continuum import ParameterError, SolverError
-from continuum.loading import mode as loading_mode
-from continuum.ribbon.plan import coarsened
+from gnrvdw.continuum import ParameterError, SolverError
+from gnrvdw.continuum.loading import mode as loading_mode
+from gnrvdw.continuum.ribbon.plan import coarsened
 
 #: the headline metrics and the order of their error under the combined refinement (see the module docstring)
 ORDERS = {"peak_force_nN": 2.0, "initial_stiffness_N_per_m": 2.0, "steady_force_nN": 2.0}

@@ -17,8 +17,8 @@ import math
 import os
 from dataclasses import dataclass, field
 
-from continuum.plate import plan as plate_plan
-from continuum.ribbon import plan as rod_plan
+from gnrvdw.continuum.plate import plan as plate_plan
+from gnrvdw.continuum.ribbon import plan as rod_plan
 
 from .scene import Scene, SceneError
 
@@ -187,7 +187,7 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
 def estimate(scene: Scene, engine: str = "continuum", *, ranks: int = 1) -> Estimate:
     """Memory and time of running ``scene`` on ``engine`` ("continuum" or "lammps"; ``ranks`` MPI ranks)."""
     if engine == "continuum":
-        from continuum import ParameterError  # noqa: PLC0415
+        from gnrvdw.continuum import ParameterError  # noqa: PLC0415
         try:
             return _continuum(scene)
         except ParameterError as exc:     # a case the continuum cannot build (e.g. a fidelity without a needed field)

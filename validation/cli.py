@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
 
 EXIT_USAGE = 2
 EXIT_RUN = 1
@@ -181,14 +181,14 @@ def cmd_fit(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "interface":
-        from fitting.interface_fit import fit_interface  # noqa: PLC0415
+        from gnrvdw.fitting.interface_fit import fit_interface  # noqa: PLC0415
         summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress,
                                 lammps_rcut_A=None if args.cutoff_nm is None else 10.0 * args.cutoff_nm,
                                 lammps_taper=None if args.taper is None else bool(args.taper),
                                 harmonics=args.harmonics)
         toml_name = "interface.toml"
     else:
-        from fitting.elastic import fit_elastic  # noqa: PLC0415
+        from gnrvdw.fitting.elastic import fit_elastic  # noqa: PLC0415
         summary = fit_elastic(intralayer=args.intralayer, out_dir=out, progress=not args.no_progress)
         toml_name = "material.toml"
     print(f"wrote {out / toml_name} and {out / 'fit.json'}")

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum import InterfaceParams, MaterialParams, load_parameter_file
+from gnrvdw.continuum import InterfaceParams, MaterialParams, load_parameter_file
 
 from .provenance import REPO, code_of, source_hash
 from .recorder import atomic_write_text
@@ -104,7 +104,7 @@ def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: 
         if bundled is not None:
             _seed(cached, bundled)
         else:
-            from fitting.interface_fit import fit_interface  # noqa: PLC0415 - a refit only when needed
+            from gnrvdw.fitting.interface_fit import fit_interface  # noqa: PLC0415 - a refit only when needed
             tmp = cached.parent.with_name(cached.parent.name + ".tmp")
             shutil.rmtree(tmp, ignore_errors=True)
             fit_interface(kc=str(kc_file), variant="lammps", out_dir=tmp, progress=progress,
@@ -128,8 +128,8 @@ def fitted_substrate_field(kc_file: Path, cutoff_nm: float, taper: bool) -> tupl
     key = f"substrate_field_{kc_file.name}_{_sha(kc_file)}_rc{rcut_A:g}_t{int(bool(taper))}_{code}"
     cached = cache_dir() / "fits" / key / "substrate_field.json"
     if not cached.is_file():
-        from fitting.dc import AtomMonolayer, make_variant, substrate_field_mapping  # noqa: PLC0415
-        from fitting.kc import read_kc_file  # noqa: PLC0415
+        from gnrvdw.fitting.dc import AtomMonolayer, make_variant, substrate_field_mapping  # noqa: PLC0415
+        from gnrvdw.fitting.kc import read_kc_file  # noqa: PLC0415
 
         W = AtomMonolayer(read_kc_file(kc_file), make_variant("lammps", rcut_A=rcut_A, taper=bool(taper)))
         mapping = substrate_field_mapping(W)
@@ -146,14 +146,14 @@ def fitted_material(intralayer: str, intralayer_file: Path, *, progress: bool = 
            f"{source_hash(['fitting/elastic.py', 'atomistic/elastic_runs.py'])}")
     cached = cache_dir() / "fits" / key / "material.toml"
     if not cached.is_file():
-        from atomistic.elastic_runs import intralayer as fitted_potential  # noqa: PLC0415
+        from gnrvdw.atomistic.elastic_runs import intralayer as fitted_potential  # noqa: PLC0415
         bundled = BUNDLED_FITS / f"elastic_{intralayer}" / "material.toml"
         # docs/fits holds the fit of the file `gnrvdw fit elastic` uses, the style's default one
         if bundled.is_file() and intralayer_file.name == fitted_potential(intralayer).file_name:
             _seed(cached, bundled)
         else:
             cached.parent.mkdir(parents=True, exist_ok=True)
-            from fitting.elastic import fit_elastic  # noqa: PLC0415
+            from gnrvdw.fitting.elastic import fit_elastic  # noqa: PLC0415
             fit_elastic(intralayer=intralayer, out_dir=cached.parent, progress=progress)
             (cached.parent / "source.txt").write_text(f"gnrvdw fit elastic --intralayer {intralayer}\n")
     mp = load_parameter_file(cached)[1]
@@ -296,7 +296,7 @@ def _mirror(scene: Scene) -> bool:
 # --- running an engine without losing what was there --------------------------------------------------------------
 
 def _cli(np_: int, engine: str) -> list[str]:
-    base = [sys.executable, "-m", "validation.cli"]
+    base = [sys.executable, "-m", "gnrvdw.validation.cli"]
     if engine == "lammps" and np_ > 1:
         return [str(Path(sys.executable).parent / "mpirun"), "-np", str(np_)] + base
     return base
@@ -384,8 +384,8 @@ def start_registry(md_result: dict, cont_scene: Scene, n_carbon: int) -> dict | 
         return None
     from scipy.optimize import minimize_scalar  # noqa: PLC0415
 
-    from continuum.potential import InterfacePotential  # noqa: PLC0415
-    from continuum.units import N_per_m_from_eV_per_nm2  # noqa: PLC0415
+    from gnrvdw.continuum.potential import InterfacePotential  # noqa: PLC0415
+    from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2  # noqa: PLC0415
     ip = cont_scene.interface
     pot = InterfacePotential(ip, cont_scene.ribbon.angle_deg)
     uz = minimize_scalar(lambda z: float(pot.energy(np.array([0.0, 0.0, z]))), bounds=(-0.05, 0.05),

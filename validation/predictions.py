@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from continuum import ParameterError, potential
-from continuum import closed_form as cf
-from continuum.loading import mode as loading_mode
-from continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
+from gnrvdw.continuum import ParameterError, potential
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.loading import mode as loading_mode
+from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
 from .scene import Scene
 

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum import InterfaceParams
-from continuum import closed_form as cf
-from continuum.units import EV_PER_NM_IN_NN, N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
+from gnrvdw.continuum import InterfaceParams
+from gnrvdw.continuum import closed_form as cf
+from gnrvdw.continuum.units import EV_PER_NM_IN_NN, N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
 from . import report_runs as rr
 from .provenance import REPO, package_version
@@ -123,7 +123,7 @@ def _sweeps(tier: str) -> dict[str, dict]:
 def plate_available() -> bool:
     """Whether the plate model exists (continuum.plate importable and the engine accepts fidelity = "plate")."""
     try:
-        import continuum.plate  # noqa: F401, PLC0415
+        import gnrvdw.continuum.plate  # noqa: F401, PLC0415
         from .engines import continuum_engine  # noqa: PLC0415
     except ImportError:
         return False
@@ -728,7 +728,7 @@ def _fig13(R: Results, figs: list) -> list[dict]:
 @functools.lru_cache(maxsize=None)
 def _wide_sheet_limit_N_per_m(orient: str) -> float:
     """Fig. 13's b -> infinity: the first peak per width of the sheet uniform across its width (~3 s armchair)."""
-    from continuum.plate import wide_sheet_peak  # noqa: PLC0415
+    from gnrvdw.continuum.plate import wide_sheet_peak  # noqa: PLC0415
     return wide_sheet_peak(0.0 if orient == "zigzag" else 90.0, h_nm=0.5, tol_nm=1e-5).peak_per_width_N_per_m
 
 

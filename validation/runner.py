@@ -378,7 +378,7 @@ def _resumes(work: Path, resumed_from, writer) -> list[int]:
 
 
 def _controlled_force(scene: Scene, st: Step) -> float:
-    from continuum.loading import mode  # noqa: PLC0415
+    from gnrvdw.continuum.loading import mode  # noqa: PLC0415
     return float(st.force_nN[mode(scene.loading.mode).controlled_index])
 
 

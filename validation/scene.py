@@ -19,8 +19,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
-from continuum.loading import MODES as LOADING_MODES
+from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+from gnrvdw.continuum.loading import MODES as LOADING_MODES
 
 ORIENTATIONS = ("zigzag", "armchair", "chiral")
 MODES = tuple(LOADING_MODES)

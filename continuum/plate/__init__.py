@@ -6,8 +6,8 @@ sparse Hessian over the reduced unknowns) -> :mod:`.linalg` (sparse factorisatio
 rod's path following, :mod:`continuum.ribbon.solver`) -> :mod:`.plan` (case -> model, mesh, why);
 :mod:`.wide`: the infinitely wide sheet's 1D limit (Fig. 13's b -> infinity, ``wide_sheet_peak``).
 
-    from continuum.ribbon import Case, solve_path
-    from continuum.plate import build, solver_options
+    from gnrvdw.continuum.ribbon import Case, solve_path
+    from gnrvdw.continuum.plate import build, solver_options
     model, path, info = build(Case(20, 10, 0, "slide", 0.3), ("axial", "lateral", "normal"))
     states = solve_path(model, path, solver_options(step_nm=0.0025))
 """

@@ -13,7 +13,7 @@ plate).  Grip: the node x = L pulled by +d with u_y, u_z free (the plate's rigid
 free.  Quasi-static Newton with a banded Cholesky and a backtracking line search; at a saddle (the armchair's
 straight path losing stability to a lateral mode) the step leaves along the lowest eigenvector.
 
-    from continuum.plate import wide_sheet_peak
+    from gnrvdw.continuum.plate import wide_sheet_peak
     wide_sheet_peak(90.0)   # WidePeak(peak_per_width_N_per_m=5.3526, end_displacement_nm=0.0760, ...)
 
 Measured (h = 0.25 nm; h / 2 moves the peaks < 0.003 %, L = 200 nm not at all): armchair 5.352 N/m at 0.0760

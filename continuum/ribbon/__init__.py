@@ -2,7 +2,7 @@
 
 Library API::
 
-    from continuum.ribbon import Case, build, solve_path, SolverOptions
+    from gnrvdw.continuum.ribbon import Case, build, solve_path, SolverOptions
     model, path, info = build(Case(length_nm=150, width_nm=1, mode="slide", end_displacement_nm=0.6,
                                    lateral="fixed", normal="fixed"))
     states = solve_path(model, path, SolverOptions(step_nm=0.0025))

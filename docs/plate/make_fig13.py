@@ -20,10 +20,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.plate import build as plate_build, solver_options, wide_sheet_peak  # noqa: E402
-from continuum.ribbon import Case, SolverOptions, build, fields_for, solve_path  # noqa: E402
-from continuum.units import EV_PER_NM_IN_NN  # noqa: E402
-from validation.metrics import initial_stiffness  # noqa: E402
+from gnrvdw.continuum.plate import build as plate_build, solver_options, wide_sheet_peak  # noqa: E402
+from gnrvdw.continuum.ribbon import Case, SolverOptions, build, fields_for, solve_path  # noqa: E402
+from gnrvdw.continuum.units import EV_PER_NM_IN_NN  # noqa: E402
+from gnrvdw.validation.metrics import initial_stiffness  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 PAPER = {"zigzag": 2.7, "armchair": 3.83}  # N/m, Sec. 5.2.2 (L > 20 nm)

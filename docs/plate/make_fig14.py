@@ -23,8 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.plate import Grid, PlateModel, PlateSpec  # noqa: E402
-from validation.engines import plate_fields  # noqa: E402
+from gnrvdw.continuum.plate import Grid, PlateModel, PlateSpec  # noqa: E402
+from gnrvdw.validation.engines import plate_fields  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 #: strain maps for the first slips (the armchair proxy b = 30 nm: shear soliton after slip 1, tensile after slip 3)

@@ -21,8 +21,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum.plate import build, solver_options  # noqa: E402
-from continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
+from gnrvdw.continuum.plate import build, solver_options  # noqa: E402
+from gnrvdw.continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
 
 
 def mirror(grid, Q):

@@ -18,10 +18,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 import numpy as np  # noqa: E402
 
-from continuum import closed_form as cf  # noqa: E402
-from continuum.parameters import MaterialParams  # noqa: E402
-from continuum.plate import wide_sheet_peak  # noqa: E402
-from continuum.units import N_per_m_from_eV_per_nm2  # noqa: E402
+from gnrvdw.continuum import closed_form as cf  # noqa: E402
+from gnrvdw.continuum.parameters import MaterialParams  # noqa: E402
+from gnrvdw.continuum.plate import wide_sheet_peak  # noqa: E402
+from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2  # noqa: E402
 
 ET = MaterialParams().youngs_2d_eV_per_nm2
 #: name -> (angle_deg, wide_sheet_peak options); "check_*": the closed forms' assumptions (u_z locked, C11 = Et)

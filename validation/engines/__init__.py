@@ -14,8 +14,8 @@ from types import ModuleType
 
 #: engine name (CLI ``--engine``) -> (adapter module, scene table it owns)
 ENGINES = {
-    "continuum": ("validation.engines.continuum_engine", "continuum"),
-    "lammps": ("validation.engines.lammps_engine", "atomistic"),
+    "continuum": ("gnrvdw.validation.engines.continuum_engine", "continuum"),
+    "lammps": ("gnrvdw.validation.engines.lammps_engine", "atomistic"),
 }
 
 

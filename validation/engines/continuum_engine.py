@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum import ParameterError, SolverError
-from continuum.loading import mode as loading_mode
-from continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
-from continuum.units import EV_PER_NM_IN_NN
+from gnrvdw.continuum import ParameterError, SolverError
+from gnrvdw.continuum.loading import mode as loading_mode
+from gnrvdw.continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
+from gnrvdw.continuum.units import EV_PER_NM_IN_NN
 
 from ..scene import SceneError
 from . import plate_fields
@@ -158,7 +158,7 @@ class Session:
         step_nm, refined = step_for(scene)
         info = {**info, "why": info["why"] + refined}
         if self.plate:
-            from continuum.plate import solver_options as plate_solver_options  # noqa: PLC0415
+            from gnrvdw.continuum.plate import solver_options as plate_solver_options  # noqa: PLC0415
             self.opts = plate_solver_options(step_nm)
         else:
             self.opts = SolverOptions(step_nm=step_nm)

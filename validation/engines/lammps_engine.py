@@ -65,16 +65,16 @@ from pathlib import Path
 
 import numpy as np
 
-from atomistic import analysis
-from atomistic.build import KC_AB_SPACINGS_NM, NM, build_system, write_extxyz, write_groups, write_lammps_data
-from atomistic.errors import AtomisticSetupError
-from atomistic.lammps_loader import lammps_module
-from atomistic.lammps_run import (EV_PER_A_IN_NN, LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, AdaptiveSteps,
+from gnrvdw.atomistic import analysis
+from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, NM, build_system, write_extxyz, write_groups, write_lammps_data
+from gnrvdw.atomistic.errors import AtomisticSetupError
+from gnrvdw.atomistic.lammps_loader import lammps_module
+from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, AdaptiveSteps,
                                   Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
                                   kc_equilibrium_spacing_nm)
-from atomistic.substrate_field import SubstrateField, for_system, without_substrate
-from continuum.loading import mode
-from validation.scene import SceneError
+from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without_substrate
+from gnrvdw.continuum.loading import mode
+from gnrvdw.validation.scene import SceneError
 
 DEFAULTS = {
     "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
@@ -258,7 +258,7 @@ def checkpoint_every(scene) -> int:
 
 
 def _fields(ref_c, x_c, bin_nm):
-    from validation.recorder import StepFields  # noqa: PLC0415
+    from gnrvdw.validation.recorder import StepFields  # noqa: PLC0415
 
     f = analysis.binned_fields(ref_c, x_c, bin_nm)
     return StepFields(f.s_nm, f.u_nm, f.axial_strain)
@@ -266,7 +266,7 @@ def _fields(ref_c, x_c, bin_nm):
 
 def _substrate_field(opts: dict, system):
     """(the SubstrateField in the run's ribbon frame, where its numbers came from) for substrate = 'dc'."""
-    from validation.compare import fitted_substrate_field  # noqa: PLC0415
+    from gnrvdw.validation.compare import fitted_substrate_field  # noqa: PLC0415
 
     kc = _interactions(opts).files()[1]
     mapping, source = fitted_substrate_field(kc, float(opts["cutoff_nm"]), bool(opts["taper"]))
@@ -350,7 +350,7 @@ class Session:
             self.sim.write_dump(self.dump, k)       # collective: every rank calls it, LAMMPS writes on rank 0
 
     def _step(self, res, k, wants, grid_steps):
-        from validation.runner import Step  # noqa: PLC0415
+        from gnrvdw.validation.runner import Step  # noqa: PLC0415
         k = res.step if k is None else k
         ref_c = self.qs.ref_A[self.sim.ribbon_idx][self.carbon]
         x = res.positions_A

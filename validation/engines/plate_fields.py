@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum.closed_form import soliton_band_angle_deg
+from gnrvdw.continuum.closed_form import soliton_band_angle_deg
 
 from ..metrics import soliton_2d
 
