@@ -1,6 +1,6 @@
 """gnrvdw.continuum: the periodic interlayer potential, closed forms, ribbon models and solvers.
 
-Imports no sibling package.  Internal units: nm and eV (see :mod:`continuum.units`).
+Imports no sibling package.  Internal units: nm and eV (see :mod:`gnrvdw.units`).
 """
 
 from .errors import ParameterError, SolverError

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import ParameterError
-from .units import MEV_IN_EV, eV_per_nm2_from_N_per_m
+from gnrvdw.units import MEV_IN_EV, eV_per_nm2_from_N_per_m
 
 
 def _check_number(table: str, key: str, value: Any, *, positive: bool = True, lo=None, hi=None) -> float:

@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .parameters import InterfaceParams
-from .units import MEV_IN_EV
+from gnrvdw.units import MEV_IN_EV
 
 _DEFAULT = InterfaceParams()
 SQRT3 = math.sqrt(3.0)

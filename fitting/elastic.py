@@ -55,7 +55,7 @@ import numpy as np
 
 from gnrvdw.atomistic import elastic_runs as er
 from gnrvdw.continuum.parameters import MaterialParams, write_parameter_file
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN
+from gnrvdw.units import EV_PER_NM_IN_NN
 
 from .errors import FitConvergenceError, FitError
 

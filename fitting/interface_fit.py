@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams, write_parameter_file
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN
+from gnrvdw.units import EV_PER_NM_IN_NN
 
 from .dc import (BOND_A, AtomMonolayer, areal_density_per_A2, bilayer_shells_meV, make_variant, sheet_atoms_A,
                  stacking_shift_A)

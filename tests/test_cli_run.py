@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN as NN
+from gnrvdw.units import EV_PER_NM_IN_NN as NN
 from cli_helpers import gnrvdw_cmd as _gnrvdw
 
 SCENE = """

@@ -8,7 +8,7 @@ import pytest
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum import potential as P
-from gnrvdw.continuum.units import GPa_from_eV_per_nm3, N_per_m_from_eV_per_nm2, eV_per_nm_from_nN, nN_from_eV_per_nm
+from gnrvdw.units import GPa_from_eV_per_nm3, N_per_m_from_eV_per_nm2, eV_per_nm_from_nN, nN_from_eV_per_nm
 
 IP, MP = InterfaceParams(), MaterialParams()
 A = IP.bond_nm

@@ -30,7 +30,7 @@ from test_scene_properties import (IMPLAUSIBLE_PARAM_FILES, check_one, mutation,
 
 from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, one_line as _one_line, repo_env as _env
 from cli_helpers import write_scene as _scene
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN as NN
+from gnrvdw.units import EV_PER_NM_IN_NN as NN
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,7 @@ import pytest
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
+from gnrvdw.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 from gnrvdw.validation import metrics
 
 IP, MP = InterfaceParams(), MaterialParams()

@@ -16,7 +16,7 @@ from gnrvdw.continuum.plate import (Grid, PlateModel, PlateSpec, SparseAlgebra, 
 from gnrvdw.continuum.plate import build as plate_build
 from gnrvdw.continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, init_path, minimize, solve_path, step
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2
+from gnrvdw.units import N_per_m_from_eV_per_nm2
 from gnrvdw.validation.engines import plate_fields
 from gnrvdw.validation.metrics import initial_stiffness, soliton_2d
 from cli_helpers import gnrvdw_cmd as _gnrvdw

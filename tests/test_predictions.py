@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import nN_from_eV_per_nm
+from gnrvdw.units import nN_from_eV_per_nm
 from gnrvdw.validation.predictions import direction, force_curve
 from gnrvdw.validation.runner import run_in_memory
 from gnrvdw.validation.scene import scene_from_mapping

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import nN_from_eV_per_nm
+from gnrvdw.units import nN_from_eV_per_nm
 from gnrvdw.validation.recorder import RunRecorder, StepFields
 from gnrvdw.validation.scene import Constraints, Loading, Ribbon, Scene
 

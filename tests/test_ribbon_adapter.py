@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN as NN
+from gnrvdw.units import EV_PER_NM_IN_NN as NN
 from gnrvdw.validation import runner
 from gnrvdw.validation.engines import continuum_engine as ce
 from gnrvdw.validation.scene import Constraints, Loading, Output, Ribbon, Scene, SceneError

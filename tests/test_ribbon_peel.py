@@ -7,7 +7,7 @@ import pytest
 
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN as NN
+from gnrvdw.units import EV_PER_NM_IN_NN as NN
 
 Z0 = 0.334
 G0B = cf.F_z_steady(1.0)  # Gamma0 b, eV/nm

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import (GPa_from_eV_per_nm3, N_per_m3_from_eV_per_nm4, N_per_m_from_eV_per_nm2,
+from gnrvdw.units import (GPa_from_eV_per_nm3, N_per_m3_from_eV_per_nm4, N_per_m_from_eV_per_nm2,
                              nN_from_eV_per_nm)
 
 

@@ -385,7 +385,7 @@ def start_registry(md_result: dict, cont_scene: Scene, n_carbon: int) -> dict | 
     from scipy.optimize import minimize_scalar  # noqa: PLC0415
 
     from gnrvdw.continuum.potential import InterfacePotential  # noqa: PLC0415
-    from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2  # noqa: PLC0415
+    from gnrvdw.units import N_per_m_from_eV_per_nm2  # noqa: PLC0415
     ip = cont_scene.interface
     pot = InterfacePotential(ip, cont_scene.ribbon.angle_deg)
     uz = minimize_scalar(lambda z: float(pot.energy(np.array([0.0, 0.0, z]))), bounds=(-0.05, 0.05),

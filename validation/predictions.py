@@ -11,7 +11,7 @@ import numpy as np
 from gnrvdw.continuum import ParameterError, potential
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum.loading import mode as loading_mode
-from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
+from gnrvdw.units import N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
 from .scene import Scene
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from gnrvdw.continuum import InterfaceParams
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN, N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
+from gnrvdw.units import EV_PER_NM_IN_NN, N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
 from . import report_runs as rr
 from .provenance import REPO, package_version

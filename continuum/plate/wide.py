@@ -32,7 +32,7 @@ from scipy.linalg import cho_solve_banded, cholesky_banded, eig_banded
 from ..errors import ParameterError, SolverError
 from ..parameters import InterfaceParams, MaterialParams
 from ..potential import InterfacePotential
-from ..units import N_per_m_from_eV_per_nm2
+from gnrvdw.units import N_per_m_from_eV_per_nm2
 from .element import gauss
 
 BW = 6  # lower bandwidth (node-major dofs, bending reaches 2 nodes = 6 dofs)

@@ -18,7 +18,7 @@ import numpy as np  # noqa: E402
 
 from gnrvdw.continuum.plate import build as plate_build, solver_options  # noqa: E402
 from gnrvdw.continuum.ribbon import Case, SolverOptions, build, fields_for, solve_path  # noqa: E402
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN  # noqa: E402
+from gnrvdw.units import EV_PER_NM_IN_NN  # noqa: E402
 from gnrvdw.validation.metrics import initial_stiffness  # noqa: E402
 
 CASES = [("zigzag", 0.0, "fixed", 0.3), ("zigzag", 0.0, "free", 0.3), ("armchair", 90.0, "fixed", 0.45),

@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 from gnrvdw.continuum import closed_form as cf  # noqa: E402
 from gnrvdw.continuum.parameters import MaterialParams  # noqa: E402
 from gnrvdw.continuum.plate import wide_sheet_peak  # noqa: E402
-from gnrvdw.continuum.units import N_per_m_from_eV_per_nm2  # noqa: E402
+from gnrvdw.units import N_per_m_from_eV_per_nm2  # noqa: E402
 
 ET = MaterialParams().youngs_2d_eV_per_nm2
 #: name -> (angle_deg, wide_sheet_peak options); "check_*": the closed forms' assumptions (u_z locked, C11 = Et)

@@ -36,7 +36,7 @@ import numpy as np
 from gnrvdw.continuum import ParameterError, SolverError
 from gnrvdw.continuum.loading import mode as loading_mode
 from gnrvdw.continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
-from gnrvdw.continuum.units import EV_PER_NM_IN_NN
+from gnrvdw.units import EV_PER_NM_IN_NN
 
 from ..scene import SceneError
 from . import plate_fields

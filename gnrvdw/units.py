@@ -1,4 +1,4 @@
-"""The one internal unit system of gnrvdw and the conversions at its edges.
+"""The one internal unit system of gnrvdw and the conversions at its edges (imports nothing of gnrvdw).
 
 Internally every length is in nm and every energy in eV, so that
 
@@ -18,6 +18,10 @@ EV_J = 1.602176634e-19
 EV_PER_NM_IN_NN = EV_J / 1e-9 * 1e9  # = 0.1602176634
 
 NM_PER_ANGSTROM = 0.1
+#: LAMMPS's metal units work in Angstrom: Angstrom per nm, the factor at the atomistic edge.
+ANGSTROM_PER_NM = 10.0
+#: 1 eV/Angstrom in nN (LAMMPS metal-unit forces).
+EV_PER_ANGSTROM_IN_NN = EV_PER_NM_IN_NN * ANGSTROM_PER_NM
 MEV_IN_EV = 1e-3
 
 

@@ -1,0 +1,52 @@
+"""Files written whole or not at all: a temporary file beside the target, then one rename (imports nothing).
+
+A reader never sees a half-written file, and a kill mid-write leaves the previous version in place.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+
+def _temporary(path: Path) -> Path:
+    # hidden, and unique per process, so two writers of one target never share a temporary file
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` atomically; ``durable`` also fsyncs it, so it survives a power cut."""
+    path = Path(path)
+    tmp = _temporary(path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            if durable:
+                os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str, durable: bool = True) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    atomic_write_bytes(path, text.encode(), durable)
+
+
+def atomic_write_json(path: str | os.PathLike, obj, durable: bool = True) -> None:
+    """Write ``obj`` as indented JSON (keys in their order, NaN refused) to ``path`` atomically."""
+    atomic_write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n", durable)
+
+
+def atomic_savefig(fig, path: str | os.PathLike, **savefig_kwargs) -> None:
+    """Save a matplotlib figure to ``path`` atomically (the format from the suffix unless given)."""
+    path = Path(path)
+    tmp = _temporary(path)
+    savefig_kwargs.setdefault("format", path.suffix.lstrip(".") or "png")
+    try:
+        fig.savefig(tmp, **savefig_kwargs)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
