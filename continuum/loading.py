@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-COMPONENTS = ("axial", "lateral", "normal")
+from gnrvdw.constants import COMPONENTS
 
 
 @dataclass(frozen=True)

@@ -55,7 +55,7 @@ _ABOVE_ADHESION = "above the adhesion scale itself (eps0 <= 500 meV): ueV writte
 
 #: Plausibility ranges of the parameter-file keys (checked on input: ``from_mapping``, so parameter files,
 #: scene tables and ``gnrvdw analytic --params`` alike; a program may still build any value it likes).
-#: Each range admits the paper's values and the bundled fits (docs/fits) with a wide margin.
+#: Each range admits the paper's values and the bundled fits (fitting/fits) with a wide margin.
 PLAUSIBLE: dict[str, Plausible] = {
     # adhesion per atom: graphite/hBN/MoS2 bilayers bind with 0.1-0.4 J/m^2, 15-60 meV per atom of area A0
     # (paper 41.1, the KC fits 36.7-49.7); 1 meV (0.006 J/m^2) to 500 meV (3 J/m^2, beyond any vdW contact)

@@ -1,4 +1,4 @@
-"""Regenerate the parameter fits kept in docs/fits/ (parameter TOML, fit.json and plots of each).
+"""Regenerate the parameter fits kept in fitting/fits/ (parameter TOML, fit.json and plots of each).
 
     python docs/make_fits.py [--only interface_CC.KC-full,elastic_rebo]
 
@@ -14,6 +14,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from gnrvdw.fitting.bundled import BUNDLED_FITS
 
 HERE = Path(__file__).resolve().parent
 FITS = {
@@ -38,7 +40,7 @@ def main() -> int:
     args = ap.parse_args()
     names = [n for n in FITS if not args.only or n in args.only.split(",")]
     for name in names:
-        final, tmp = HERE / "fits" / name, HERE / "fits" / f".{name}.tmp"
+        final, tmp = BUNDLED_FITS / name, BUNDLED_FITS / f".{name}.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         t = time.perf_counter()
         cmd = [sys.executable, "-m", "gnrvdw.validation.cli", *FITS[name], "--out", str(tmp), "--no-progress"]
@@ -48,7 +50,7 @@ def main() -> int:
             return 1
         shutil.rmtree(final, ignore_errors=True)
         tmp.rename(final)
-        print(f"{name}: {time.perf_counter() - t:.0f} s -> {final.relative_to(HERE.parent)}")
+        print(f"{name}: {time.perf_counter() - t:.0f} s -> {final}")
         print("  " + p.stdout.strip().replace(str(tmp), str(final)).replace("\n", "\n  "))
     return 0
 

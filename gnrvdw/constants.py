@@ -9,3 +9,6 @@ BOND_NM = 0.142
 CH_BOND_NM = 0.109
 #: area per carbon of a graphene sheet at BOND_NM: 3 sqrt(3) a^2 / 4 (nm^2).
 AREA_PER_ATOM_NM2 = 3.0 * 3.0 ** 0.5 / 4.0 * BOND_NM ** 2
+
+#: the ribbon frame's components, x y z: along the ribbon's axis, across it in its plane, and out of the plane.
+COMPONENTS = ("axial", "lateral", "normal")

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 from gnrvdw.continuum import load_parameter_file
+from gnrvdw.fitting.bundled import BUNDLED_FITS
 from gnrvdw.continuum.potential import InterfacePotential
 
-ROOT = Path(__file__).resolve().parents[1]
 A = 0.142
 
 
@@ -46,7 +46,7 @@ def _md_profile(angle, u_nm):
 @pytest.mark.lammps
 @pytest.mark.parametrize("angle", [0.0, 30.0, 45.0, 90.0])
 def test_rigid_axial_translation_energy_md_vs_continuum(angle):
-    ip = load_parameter_file(ROOT / "docs/fits/interface_CC.KC-full_md/interface.toml")[0]
+    ip = load_parameter_file(BUNDLED_FITS / "interface_CC.KC-full_md" / "interface.toml")[0]
     u = np.linspace(0.0, 3.0 * A, 25)
     e_md, n_c, spacing = _md_profile(angle, u)
     pot = InterfacePotential(ip, angle)

@@ -11,6 +11,8 @@ import pytest
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
 from gnrvdw.continuum.parameters import PLAUSIBLE
+from gnrvdw.examples import EXAMPLES_DIR
+from gnrvdw.fitting.bundled import BUNDLED_FITS
 from gnrvdw.validation.scene import SceneError, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,11 +82,11 @@ def test_the_same_check_in_analytic_params(tmp_path):
 
 
 def test_every_bundled_file_and_the_papers_values_are_accepted():
-    files = glob.glob(str(ROOT / "docs/fits/**/*.toml"), recursive=True)
+    files = glob.glob(str(BUNDLED_FITS / "**" / "*.toml"), recursive=True)
     assert len(files) >= 5
     for f in files:
         load_parameter_file(f)  # the multi-shell fits: shell_* arrays, curvature0_meV, anharmonicity0_meV
-    scenes = glob.glob(str(ROOT / "examples/*.toml"))
+    scenes = glob.glob(str(EXAMPLES_DIR / "*.toml"))
     assert scenes
     for f in scenes:
         load_scene(f)

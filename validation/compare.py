@@ -17,7 +17,7 @@ Matched terms (what makes the two runs the same physical scene):
 
 A scene that pins ``[interface]`` or ``[material]`` (has the table) keeps its own values for that table.
 Fits are cached by potential file content and settings (``$GNRVDW_CACHE``, default ``~/.cache/gnrvdw``); the
-fits kept in ``docs/fits`` seed the cache when their settings match, so the default scenes need no refit.
+fits kept in ``fitting/fits`` seed the cache when their settings match, so the default scenes need no refit.
 
 Output (``DIR``): ``compare.json`` (per metric each engine's value, the ratio, the tolerance, pass or fail; wall
 times; the parameters used and where they came from), ``compare.png`` (both force-displacement curves and the
@@ -44,6 +44,8 @@ import numpy as np
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams, load_parameter_file
 
+from gnrvdw.fitting.bundled import BUNDLED_FITS
+
 from .provenance import REPO, code_of, source_hash
 from .recorder import atomic_write_text
 from .scene import Scene, SceneError, dumps_scene, load_scene
@@ -52,7 +54,6 @@ ENGINES = ("continuum", "lammps")
 #: relative tolerances of the matched comparison (the goals of a validation: peak 3 %, stiffness 5 %, period 2 %, steady peel 3 %); the first slip: within two load steps
 TOLERANCES = {"peak_force_nN": 0.03, "initial_stiffness_N_per_m": 0.05, "period_nm": 0.02, "steady_force_nN": 0.03}
 SLIP_STEPS = 2
-BUNDLED_FITS = REPO / "docs" / "fits"
 
 
 class CompareError(RuntimeError):
@@ -70,7 +71,7 @@ def _sha(path: Path) -> str:
 
 
 def _seed(cached: Path, bundled: Path) -> None:
-    """Put a bundled docs/fits parameter file into the cache entry (atomically), noting where it came from."""
+    """Put a bundled fitting/fits parameter file into the cache entry (atomically), noting where it came from."""
     cached.parent.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(bundled, cached.with_suffix(".tmp"))
     os.replace(cached.with_suffix(".tmp"), cached)
@@ -78,7 +79,7 @@ def _seed(cached: Path, bundled: Path) -> None:
 
 
 def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
-    """A docs/fits interface fit made with these settings (variant lammps, same cutoff and taper), or None."""
+    """A fitting/fits interface fit made with these settings (variant lammps, same cutoff and taper), or None."""
     for fit in sorted(BUNDLED_FITS.glob("interface_*/fit.json")):
         try:
             d = json.loads(fit.read_text())
@@ -148,7 +149,7 @@ def fitted_material(intralayer: str, intralayer_file: Path, *, progress: bool = 
     if not cached.is_file():
         from gnrvdw.atomistic.elastic_runs import intralayer as fitted_potential  # noqa: PLC0415
         bundled = BUNDLED_FITS / f"elastic_{intralayer}" / "material.toml"
-        # docs/fits holds the fit of the file `gnrvdw fit elastic` uses, the style's default one
+        # fitting/fits holds the fit of the file `gnrvdw fit elastic` uses, the style's default one
         if bundled.is_file() and intralayer_file.name == fitted_potential(intralayer).file_name:
             _seed(cached, bundled)
         else:

@@ -28,6 +28,8 @@ import numpy as np
 
 from gnrvdw.continuum import InterfaceParams
 from gnrvdw.continuum import closed_form as cf
+from gnrvdw.examples import EXAMPLES_DIR
+from gnrvdw.fitting.bundled import BUNDLED_FITS
 from gnrvdw.units import EV_PER_NM_IN_NN, N_per_m_from_eV_per_nm2, nN_from_eV_per_nm
 
 from . import report_runs as rr
@@ -36,7 +38,6 @@ from .report_runs import Job
 
 TIERS = ("test", "quick", "standard", "full")
 SCHEMA = "gnrvdw.report/1"
-EXAMPLES = REPO / "examples"
 IP = InterfaceParams()
 A = IP.bond_nm
 Z0 = IP.z0_nm
@@ -69,7 +70,7 @@ def scene(name: str, L: float, orientation: str, mode: str, end: float, step: fl
 
 
 def example(name: str) -> dict:
-    d = tomllib.loads((EXAMPLES / f"{name}.toml").read_text())
+    d = tomllib.loads((EXAMPLES_DIR / f"{name}.toml").read_text())
     d["name"] = name
     return d
 
@@ -321,7 +322,7 @@ def _src(o: rr.Outcome | None, cache: Path) -> dict:
     folder = o.job.folder(cache)
     res = "result.json" if o.job.kind == "run" else "compare.json"
     scene_file = folder / "scene.toml"
-    ex = EXAMPLES / f"{o.job.name}.toml"
+    ex = EXAMPLES_DIR / f"{o.job.name}.toml"
     return {"run": o.job.name, "scene_file": str(ex if ex.is_file() and o.job.scene == example(o.job.name)
                                                  else scene_file),
             "result_file": str(folder / res)}
@@ -398,7 +399,7 @@ def _closed_form_rows() -> list[dict]:
 
 def _appendix_rows() -> list[dict]:
     """The Appendix fit: our DC fit of CC.KC-full beside the paper's numbers, and the paper against itself."""
-    fit = REPO / "docs" / "fits" / "interface_CC.KC-full" / "fit.json"
+    fit = BUNDLED_FITS / "interface_CC.KC-full" / "fit.json"
     if not fit.is_file():
         return [row("appendix:missing", "Appendix", "interface fit", None, None, status="not available",
                     note=f"{fit} is missing")]

@@ -439,7 +439,7 @@ def _neutral_factor(alg):
 
 
 #: the corrugation at which the loose stop's tolerances were validated: half the paper's U1e = (beta - 1) eps1 / A0
-#: (the KC fits of docs/fits, U1e 0.7-0.85 of the paper's, keep the options' values)
+#: (the KC fits of fitting/fits, U1e 0.7-0.85 of the paper's, keep the options' values)
 _U1E_REF_EV_PER_NM2 = 0.5 * InterfaceParams().u1e_eV_per_nm2
 
 
