@@ -203,9 +203,50 @@ class Scene:
             "atomistic": dict(self.atomistic), "output": asdict(self.output),
         }
 
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Scene":
+        """Read and check a scene file (``docs/scene.md``); a :class:`SceneError` with one line if it is bad."""
+        return load_scene(path)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Scene":
+        """Check a scene given as the mapping a scene file parses to (tables as dicts)."""
+        if not isinstance(data, Mapping):
+            raise SceneError(f"scene = {data!r}: must be a mapping of tables")
+        return scene_from_mapping(data)
+
+    @classmethod
+    def from_keywords(cls, *, name: str = "", continuum: Mapping | None = None, atomistic: Mapping | None = None,
+                      material: Mapping | None = None, interface: Mapping | None = None, **keys: Any) -> "Scene":
+        """A scene from the keys of its tables, each under its own name (``length_nm=5, mode="slide", ...``).
+
+        The keys of ``[ribbon]``, ``[loading]``, ``[constraints]`` and ``[output]`` go flat (no two tables share a
+        key); the engine and parameter tables are mappings.  ``Scene.from_keywords(length_nm=5, width_nm=1,
+        orientation="zigzag", mode="slide", end_displacement_nm=0.3)`` is the scene file with those keys.
+        """
+        data: dict[str, Any] = {"name": name} if name else {}
+        for key, value in keys.items():
+            table = _TABLE_OF_KEY.get(key)
+            if table is None:
+                raise SceneError(f"unknown scene key {key!r}; allowed: {', '.join(_TABLE_OF_KEY)}, name, "
+                                 "continuum, atomistic, material, interface")
+            data.setdefault(table, {})[key] = value
+        for table, value in (("continuum", continuum), ("atomistic", atomistic), ("material", material),
+                             ("interface", interface)):
+            if value is not None:
+                data[table] = dict(value)
+        data.setdefault("ribbon", {})
+        data.setdefault("loading", {})
+        return scene_from_mapping(data)
+
 
 _TOP_KEYS = ("version", "name", "ribbon", "loading", "constraints", "material", "interface",
              "continuum", "atomistic", "output")
+#: the keys of the tables the scene itself checks (the engines check theirs); no two tables share a key
+_TABLE_KEYS = {"ribbon": ("length_nm", "width_nm", "orientation", "chiral_angle_deg"),
+               "loading": ("mode", "end_displacement_nm", "step_nm", "lift_nm"),
+               "constraints": ("lateral", "normal"), "output": ("fields_every",)}
+_TABLE_OF_KEY = {key: table for table, keys in _TABLE_KEYS.items() for key in keys}
 
 
 def _table(data: Mapping[str, Any], key: str) -> dict:
@@ -250,14 +291,14 @@ def scene_from_mapping(data: Mapping[str, Any], source_path: Path | None = None)
     base = source_path.parent if source_path else Path.cwd()
 
     ribbon = _table(data, "ribbon")
-    _keys("ribbon", ribbon, ("length_nm", "width_nm", "orientation", "chiral_angle_deg"),
+    _keys("ribbon", ribbon, _TABLE_KEYS["ribbon"],
           required=("length_nm", "width_nm", "orientation"))
     loading = _table(data, "loading")
-    _keys("loading", loading, ("mode", "end_displacement_nm", "step_nm", "lift_nm"), required=("mode",))
+    _keys("loading", loading, _TABLE_KEYS["loading"], required=("mode",))
     constraints = _table(data, "constraints")
-    _keys("constraints", constraints, ("lateral", "normal"))
+    _keys("constraints", constraints, _TABLE_KEYS["constraints"])
     output = _table(data, "output")
-    _keys("output", output, ("fields_every",))
+    _keys("output", output, _TABLE_KEYS["output"])
 
     scene = Scene(
         ribbon=Ribbon(**ribbon), loading=Loading(**loading), constraints=Constraints(**constraints),
