@@ -79,6 +79,7 @@ def test_a_pinned_interface_table_is_kept(tmp_path, cache):
     assert "pinned" in prov["sources"]["interface"]
 
 
+@pytest.mark.slow
 def test_continuum_only_compare_writes_the_folder_and_reuses_a_finished_run(tmp_path, cache):
     out = tmp_path / "cmp"
     res = compare(_scene(tmp_path), out, engines=("continuum",), progress=False)

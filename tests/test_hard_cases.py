@@ -348,6 +348,7 @@ fields_every = 1
 
 
 @pytest.mark.parametrize("name,text,kill_after", [("rod", ROD, 60), ("plate", PLATE, 20)])
+@pytest.mark.slow
 def test_kill_9_and_resume_continuum(tmp_path, name, text, kill_after):
     """SIGKILL a continuum run part-way, then --resume.  Expected: the kill leaves only whole files; the
     resumed run's curve equals the uninterrupted one to round-off (the checkpoint holds the full path state:

@@ -212,6 +212,7 @@ def test_known_bad_scene_runs_or_is_refused_keeping_the_earlier_result(what, set
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                  HealthCheck.function_scoped_fixture])
 @given(scene=tiny_scene(any_fidelity=True), muts=st.lists(mutation(wild_costs=True), max_size=3))
+@pytest.mark.slow
 def test_every_scene_even_an_expensive_one_runs_or_is_refused(scene, muts, previous_result, tmp_path):
     """The property of tests/test_scene_properties.py over every fidelity-mode pair and over valid but huge
     values of the keys that set a run's cost: needs the memory and time estimate and the checks of the

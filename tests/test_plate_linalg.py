@@ -35,6 +35,7 @@ def test_cg_solves_spd_systems_and_proves_indefiniteness():
 
 
 @pytest.mark.parametrize("shift", [0.5, 1.5, 3.0])  # in units of the lowest gap: 0, 1 and 2 negative eigenvalues
+@pytest.mark.slow
 def test_stability_and_lowest_mode_match_dense(shift):
     model, H = _hessian()
     lam = np.linalg.eigvalsh(H.toarray())
@@ -62,6 +63,7 @@ def _armchair_8x6nm():
 
 
 @pytest.mark.parametrize("sheet", [_zigzag_10nm, _armchair_8x6nm])
+@pytest.mark.slow
 def test_reusing_factorisations_gives_the_states_of_factorising_every_iterate(sheet):
     """Slides through slips: the same accepted states, slips and forces as factorising every iterate (which takes
     every stability verdict from the exact inertia), with acceptances certified without a factorisation."""

@@ -58,6 +58,7 @@ def test_the_short_unconstrained_armchair_keeps_eq_41():
 
 
 @pytest.mark.parametrize("lateral", ["fixed", "free"])
+@pytest.mark.slow
 def test_chiral_30_is_drawn_as_the_armchair_in_phase(lateral):
     # both engines start a 30-degree ribbon in BA (continuum.start_stacking), so it meets the stackings of the
     # 90-degree one in the same order: the same curve, and the runs agree to round-off

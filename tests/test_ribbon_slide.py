@@ -91,6 +91,7 @@ def test_constrained_armchair_normal_free_is_about_20_percent_lower():
 
 # ------------------------------------------------------------------ unconstrained sliding (Figs 8-11)
 
+@pytest.mark.slow
 def test_unconstrained_zigzag_snake_sliding():
     model, path, states, d, F = slide(150.0, 0.0, end=0.3)
     assert F.max() / FX == pytest.approx(0.485, rel=0.04)             # Fig. 8a
@@ -131,6 +132,7 @@ def test_unconstrained_armchair_leaves_the_symmetric_saddle_deterministically():
     assert sec / FY == pytest.approx(1 / 3, rel=0.05)
 
 
+@pytest.mark.slow
 def test_chiral_45_peak_is_about_half_fx_max():
     model, path, states, d, F = slide(150.0, 45.0, end=0.25)
     assert F.max() / FX == pytest.approx(0.5, rel=0.04)               # Fig. 11a: F_theta^peak ~ 0.5 Fx^max
@@ -208,6 +210,7 @@ def test_mesh_convergence_orders():
     assert abs(g[2] - g[1]) / g[2] < 2e-4
 
 
+@pytest.mark.slow
 def test_plain_newton_stays_on_the_symmetric_saddle_ours_leaves_it():
     # unconstrained armchair: on the straight path the lateral gradient vanishes by symmetry (f is even in
     # the lateral displacement), so Newton without negative-curvature handling stays there, through states
@@ -226,6 +229,7 @@ def test_plain_newton_stays_on_the_symmetric_saddle_ours_leaves_it():
     assert all(s.stable for s in states)
 
 
+@pytest.mark.slow
 def test_a_free_grip_rotation_lets_the_armchair_ribbon_jump_earlier():
     """The pulled end's in-plane rotation matters for the symmetric bifurcation (and only there).
 

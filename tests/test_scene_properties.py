@@ -352,6 +352,7 @@ def check_one(scene: dict, muts, previous: Path, work: Path, *, in_hypothesis: b
 @settings(max_examples=120, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                                                   HealthCheck.function_scoped_fixture])
 @given(scene=tiny_scene(), muts=st.lists(mutation(wild_costs=False), max_size=3))
+@pytest.mark.slow
 def test_every_scene_runs_or_is_refused_in_one_line(scene, muts, previous_result, tmp_path):
     check_one(scene, muts, previous_result, tmp_path)
 

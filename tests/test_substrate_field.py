@@ -36,6 +36,7 @@ def field(mapping):
     return SubstrateField.from_mapping(mapping)
 
 
+@pytest.mark.slow
 def test_series_reproduces_the_dc_energy(W, field):
     rng = np.random.default_rng(3)
     x = np.column_stack([rng.uniform(-6, 6, 3000), rng.uniform(-6, 6, 3000), rng.uniform(2.9, 17.0, 3000)])
@@ -46,6 +47,7 @@ def test_series_reproduces_the_dc_energy(W, field):
     assert far[0] == 0.0 and not far[1].any()
 
 
+@pytest.mark.slow
 def test_tilt_series_reproduces_the_dc_tilt_derivative(W, field):
     rng = np.random.default_rng(6)
     x = np.column_stack([rng.uniform(-6, 6, 1000), rng.uniform(-6, 6, 1000), rng.uniform(2.9, 8.0, 1000)])
@@ -71,6 +73,7 @@ def test_tilt_series_reproduces_the_dc_tilt_derivative(W, field):
     np.testing.assert_allclose(W.tilt_gradient_meV(*q), fd, rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_forces_are_minus_the_energy_gradient(field):
     rng = np.random.default_rng(4)
     x = np.column_stack([rng.uniform(-3, 3, 40), rng.uniform(-3, 3, 40), rng.uniform(2.0, 8.0, 40)])
@@ -88,6 +91,7 @@ def test_forces_are_minus_the_energy_gradient(field):
             np.testing.assert_allclose(f[:, d], fd, atol=1e-8 * max(1.0, np.abs(fd).max()))
 
 
+@pytest.mark.slow
 def test_mapping_round_trip_and_placement(mapping, field):
     again = SubstrateField.from_mapping(json.loads(json.dumps(field.to_mapping())))
     p = np.array([[0.4, -0.7, 3.3], [1.9, 2.2, 4.1]])

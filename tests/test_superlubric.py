@@ -53,6 +53,7 @@ def test_closed_forms_take_their_limits_at_eps1_zero():
 
 
 @pytest.mark.parametrize("constraints", ["fixed", "free"])
+@pytest.mark.slow
 def test_slide_without_corrugation_is_a_free_translation(constraints):
     d, E, F, states, info = _run(0.0, 20.0, constraints=constraints)
     assert "L/20" in info["why"]  # the mesh: no lambda_x to resolve
@@ -64,6 +65,7 @@ def test_slide_without_corrugation_is_a_free_translation(constraints):
 
 
 @pytest.mark.parametrize("mode", ["peel", "peel-fixed"])
+@pytest.mark.slow
 def test_peel_without_corrugation_tends_to_gamma0_b(mode):
     """Eq 15 (peel) and Eq 45 with F_x^peak = 0 (peel-fixed): the force after the peel front has formed is
     Gamma0 b; peel-fixed's axial reaction vanishes (theta_c = 90 deg, Eq 44).  The transient peak at ~0.41 z0
@@ -85,6 +87,7 @@ def _energy_consistency(d, E, F, states):
 
 
 @pytest.mark.parametrize("eps1,L,constraints", [(1e-6, 150.0, "fixed"), (1e-6, 20.0, "free"), (1e-3, 20.0, "free")])
+@pytest.mark.slow
 def test_force_is_dE_ddelta_down_to_vanishing_corrugation(eps1, L, constraints):
     """Recorded force against the finite difference of the recorded energy (trapezoid rule per step).
 
