@@ -3,7 +3,7 @@
 Units at this edge are LAMMPS ``metal`` units as in the KC files and the
 paper's Appendix: lengths in Angstrom, energies in meV (the names say so).
 Conversion to the package's nm/eV happens where parameters reach
-:mod:`continuum` (see :mod:`fitting.interface_fit`).
+:mod:`continuum` (see :mod:`fitting.interface`).
 
 A LAMMPS KC file has one line per element pair::
 

@@ -23,6 +23,14 @@ ANGSTROM_PER_NM = 10.0
 #: 1 eV/Angstrom in nN (LAMMPS metal-unit forces).
 EV_PER_ANGSTROM_IN_NN = EV_PER_NM_IN_NN * ANGSTROM_PER_NM
 MEV_IN_EV = 1e-3
+#: 1 eV in meV (the Appendix's and the KC files' energies are in meV).
+EV_IN_MEV = 1e3
+#: 1 meV/Angstrom in eV/nm (a force per atom at the KC edge).
+MEV_PER_ANGSTROM_IN_EV_PER_NM = MEV_IN_EV * ANGSTROM_PER_NM  # = 0.01
+#: 1 eV/nm in meV/Angstrom.
+EV_PER_NM_IN_MEV_PER_ANGSTROM = EV_IN_MEV * NM_PER_ANGSTROM  # = 100.0
+#: 1 meV/Angstrom^2 in eV/nm^2 (a stiffness per atom at the KC edge).
+MEV_PER_ANGSTROM2_IN_EV_PER_NM2 = MEV_IN_EV * ANGSTROM_PER_NM ** 2  # = 0.1
 
 
 def nN_from_eV_per_nm(x):

@@ -8,12 +8,17 @@ import pytest
 
 from gnrvdw.continuum import InterfaceParams, load_parameter_file
 from gnrvdw.continuum.potential import registry as continuum_registry
-from gnrvdw.fitting import interface_fit as fi
 from gnrvdw.fitting.dc import AtomMonolayer
 from gnrvdw.fitting.errors import FitConvergenceError, FitError
+from gnrvdw.fitting.interface.appendix import (WEIGHTINGS, Z_GRID_A, ExpFit, PowerFit, a9_model_meV,
+                                               appendix_parameters, bilayer_dataset, derived_quantities,
+                                               fit_bilayer_direct, fit_exponential, fit_power, registry_f,
+                                               window_mask)
+from gnrvdw.fitting.interface.driver import fit_interface
+from gnrvdw.fitting.interface.references import paper_consistency
 from gnrvdw.fitting.kc import read_kc_file
 
-Z = fi.Z_GRID_A
+Z = Z_GRID_A
 
 
 @pytest.fixture(scope="module")
@@ -25,26 +30,26 @@ def dc():
 
 # --- the small fits on synthetic data (closed forms) -------------------------------------
 
-@pytest.mark.parametrize("weighting", fi.WEIGHTINGS)
+@pytest.mark.parametrize("weighting", WEIGHTINGS)
 def test_power_fit_recovers_exact_coefficients(weighting):
     a, b = -9.1, 6100.0
     w = 1e3 * (a / Z**4 + b / Z**10)
-    f = fi.fit_power(Z, w, (3.0, 5.0), weighting)
+    f = fit_power(Z, w, (3.0, 5.0), weighting)
     assert f.a_eV_A4 == pytest.approx(a, rel=1e-9) and f.b_eV_A10 == pytest.approx(b, rel=1e-9)
     assert f.max_abs_meV < 1e-9
 
 
 def test_exponential_fits_recover_their_parameters():
-    true = fi.ExpFit("exp_pow", 3.3, 3.6, -0.5, 3.34, (3.0, 5.0), "uniform", 0, 0, 0)
-    f = fi.fit_exponential(Z, true(Z), "exp_pow", (3.0, 6.0))
+    true = ExpFit("exp_pow", 3.3, 3.6, -0.5, 3.34, (3.0, 5.0), "uniform", 0, 0, 0)
+    f = fit_exponential(Z, true(Z), "exp_pow", (3.0, 6.0))
     assert (f.B_meV, f.kappa_per_A, f.n) == pytest.approx((3.3, 3.6, -0.5), rel=1e-7)
-    g = fi.fit_exponential(Z, -2.0 * np.exp(-3.1 * (Z - 3.34)), "exp", (3.0, 6.0), "relative")
+    g = fit_exponential(Z, -2.0 * np.exp(-3.1 * (Z - 3.34)), "exp", (3.0, 6.0), "relative")
     assert (g.B_meV, g.kappa_per_A) == pytest.approx((2.0, 3.1), rel=1e-9)
 
 
 def test_fit_derivatives_match_finite_differences():
-    p = fi.PowerFit(-9.0, 6000.0, (3, 5), "uniform", 0, 0, 0)
-    e = fi.ExpFit("exp_pow", 3.3, 3.6, -0.5, 3.34, (3, 5), "uniform", 0, 0, 0)
+    p = PowerFit(-9.0, 6000.0, (3, 5), "uniform", 0, 0, 0)
+    e = ExpFit("exp_pow", 3.3, 3.6, -0.5, 3.34, (3, 5), "uniform", 0, 0, 0)
     z, h = np.array([3.1, 3.34, 4.2]), 1e-5
     for f in (p, e):
         np.testing.assert_allclose(f.derivative(z), (f(z + h) - f(z - h)) / (2 * h), rtol=1e-7)
@@ -52,28 +57,28 @@ def test_fit_derivatives_match_finite_differences():
 
 def test_direct_a9_fit_recovers_synthetic_parameters(dc):
     W = dc[0]
-    ux, uy, z, _ = fi.bilayer_dataset(W, (3.0, 5.0))
+    ux, uy, z, _ = bilayer_dataset(W, (3.0, 5.0))
     truth = {"epsilon0_meV": 43.0, "epsilon1_meV": 0.5, "beta": 8.0, "z0_A": 3.37}
-    e = fi.a9_model_meV(truth, ux, uy, z)
-    got = fi.fit_bilayer_direct(ux, uy, z, e)
+    e = a9_model_meV(truth, ux, uy, z)
+    got = fit_bilayer_direct(ux, uy, z, e)
     for k, v in truth.items():
         assert got[k] == pytest.approx(v, rel=1e-7)
-    fixed = fi.fit_bilayer_direct(ux, uy, z, e, z0_A=3.37)
+    fixed = fit_bilayer_direct(ux, uy, z, e, z0_A=3.37)
     assert fixed["beta"] == pytest.approx(8.0, rel=1e-9) and fixed["max_abs_meV_per_atom"] < 1e-9
 
 
 def test_registry_is_eq_a10_and_matches_the_continuum_package():
     a = 1.42
-    assert fi.registry_f(0.0, 0.0) == pytest.approx(0.0, abs=1e-12)                      # AB
-    assert fi.registry_f(0.0, a) == pytest.approx(4.5)                                  # AA
-    assert fi.registry_f(0.5 * math.sqrt(3) * a, a) == pytest.approx(0.5)                # SP
+    assert registry_f(0.0, 0.0) == pytest.approx(0.0, abs=1e-12)                      # AB
+    assert registry_f(0.0, a) == pytest.approx(4.5)                                  # AA
+    assert registry_f(0.5 * math.sqrt(3) * a, a) == pytest.approx(0.5)                # SP
     rng = np.random.default_rng(5)
     ux, uy = rng.uniform(-3, 3, 30), rng.uniform(-3, 3, 30)
-    np.testing.assert_allclose(fi.registry_f(ux, uy), continuum_registry(ux / 10, uy / 10), atol=1e-12)
+    np.testing.assert_allclose(registry_f(ux, uy), continuum_registry(ux / 10, uy / 10), atol=1e-12)
 
 
 def test_derived_quantities_reproduce_the_papers_gamma0_and_fxmax():
-    d = fi.derived_quantities(41.1, 0.133, 28.7, 3.34)
+    d = derived_quantities(41.1, 0.133, 28.7, 3.34)
     assert d["Gamma0_J_per_m2"] == pytest.approx(0.25, abs=0.005)       # Sec 2.1
     assert d["Fx_max_N_per_m"] == pytest.approx(5.6, abs=0.05)          # Eq 22, ~5.6 N/m
     p = InterfaceParams()
@@ -82,7 +87,7 @@ def test_derived_quantities_reproduce_the_papers_gamma0_and_fxmax():
 
 
 def test_paper_self_consistency_arithmetic():
-    c = fi.paper_consistency()
+    c = paper_consistency()
     z0 = 3.34
     assert c["A7_at_z0_from_a1_b1_meV"] == pytest.approx(1e3 * (0.01651 / z0**4 - 658.1 / z0**10), rel=1e-12)
     assert c["A7_at_z0_from_a1_b1_meV"] == pytest.approx(-3.676, abs=0.002)       # not the stated -3.3
@@ -97,22 +102,22 @@ def test_paper_self_consistency_arithmetic():
 
 def test_each_fit_reproduces_its_data_within_its_stated_residual(dc):
     W, w0, w1 = dc
-    m = fi.window_mask(Z, (3.0, 5.0))
-    for w, fit in ((w0, fi.fit_power(Z, w0)), (w1, fi.fit_power(Z, w1)),
-                   (w1, fi.fit_exponential(Z, w1, "exp")), (w1, fi.fit_exponential(Z, w1, "exp_pow"))):
+    m = window_mask(Z, (3.0, 5.0))
+    for w, fit in ((w0, fit_power(Z, w0)), (w1, fit_power(Z, w1)),
+                   (w1, fit_exponential(Z, w1, "exp")), (w1, fit_exponential(Z, w1, "exp_pow"))):
         r = np.abs(fit(Z[m]) - w[m])
         assert r.max() <= fit.max_abs_meV * (1 + 1e-9) + 1e-12
         assert np.sqrt(np.mean(r**2)) == pytest.approx(fit.rms_meV, rel=1e-9)
     # the exponential forms fit W1 better than A7 does (by > 10x in rms)
-    assert fi.fit_exponential(Z, w1, "exp").rms_meV < 0.1 * fi.fit_power(Z, w1).rms_meV
-    ux, uy, z, e = fi.bilayer_dataset(W, (3.0, 5.0))
-    d = fi.fit_bilayer_direct(ux, uy, z, e)
-    assert np.abs(fi.a9_model_meV(d, ux, uy, z) - e).max() <= d["max_abs_meV_per_atom"] * (1 + 1e-9)
+    assert fit_exponential(Z, w1, "exp").rms_meV < 0.1 * fit_power(Z, w1).rms_meV
+    ux, uy, z, e = bilayer_dataset(W, (3.0, 5.0))
+    d = fit_bilayer_direct(ux, uy, z, e)
+    assert np.abs(a9_model_meV(d, ux, uy, z) - e).max() <= d["max_abs_meV_per_atom"] * (1 + 1e-9)
     # and at spacings between the fitted ones (held out), within the same bound
     zh = np.array([3.125, 3.375, 4.125])
     for name, (sx, sy) in (("AB", (0.0, 0.0)), ("AA", (0.0, 1.42))):
         eh = W.bilayer_meV_per_atom(sx, sy - 1.42, zh)
-        assert np.abs(fi.a9_model_meV(d, sx, sy, zh) - eh).max() <= d["max_abs_meV_per_atom"]
+        assert np.abs(a9_model_meV(d, sx, sy, zh) - eh).max() <= d["max_abs_meV_per_atom"]
 
 
 # --- bad input --------------------------------------------------------------------------
@@ -121,32 +126,32 @@ def test_each_fit_reproduces_its_data_within_its_stated_residual(dc):
                                             (("a", 3.0), "two numbers"), ((3.0, 3.03), "holds 2")])
 def test_bad_window_one_line(window, needle):
     with pytest.raises(FitError) as err:
-        fi.fit_power(Z, np.ones_like(Z), window)
+        fit_power(Z, np.ones_like(Z), window)
     assert needle in str(err.value) and "\n" not in str(err.value)
 
 
 def test_bad_weighting_nonfinite_data_and_nonconvergence(dc):
     _, _, w1 = dc
     with pytest.raises(FitError, match="allowed: uniform"):
-        fi.fit_power(Z, w1, (3.0, 5.0), "l1")
+        fit_power(Z, w1, (3.0, 5.0), "l1")
     bad = w1.copy()
     bad[40] = np.nan
     with pytest.raises(FitError, match="non-finite"):
-        fi.fit_power(Z, bad)
+        fit_power(Z, bad)
     with pytest.raises(FitConvergenceError, match="did not converge"):
-        fi.fit_exponential(Z, w1 * (1 + 0.05 * np.sin(7 * Z)), "exp_pow", max_nfev=2)
+        fit_exponential(Z, w1 * (1 + 0.05 * np.sin(7 * Z)), "exp_pow", max_nfev=2)
     with pytest.raises(FitError, match="changes sign"):
-        fi.fit_exponential(Z, -w1 * np.sign(Z - 4.0), "exp")
+        fit_exponential(Z, -w1 * np.sign(Z - 4.0), "exp")
 
 
 def test_fit_interface_rejects_bad_input_early(tmp_path):
     (tmp_path / "bad.KC").write_text("C C 1 2 3\n")
     with pytest.raises(FitError, match="fields"):
-        fi.fit_interface(kc=str(tmp_path / "bad.KC"), out_dir=tmp_path / "o", progress=False)
+        fit_interface(kc=str(tmp_path / "bad.KC"), out_dir=tmp_path / "o", progress=False)
     with pytest.raises(FitError, match="variant"):
-        fi.fit_interface(variant="exact", out_dir=tmp_path / "o", progress=False)
+        fit_interface(variant="exact", out_dir=tmp_path / "o", progress=False)
     with pytest.raises(FitError, match="holds 0"):
-        fi.fit_interface(window_A=(9.0, 9.5), out_dir=tmp_path / "o", progress=False)
+        fit_interface(window_A=(9.0, 9.5), out_dir=tmp_path / "o", progress=False)
     assert not (tmp_path / "o" / "fit.json").exists()
 
 
@@ -155,7 +160,7 @@ def test_fit_interface_rejects_bad_input_early(tmp_path):
 @pytest.fixture(scope="module")
 def paper_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("fit_paper")
-    return out, fi.fit_interface("CC.KC-full", "paper", out, progress=False)
+    return out, fit_interface("CC.KC-full", "paper", out, progress=False)
 
 
 @pytest.mark.lammps
@@ -189,13 +194,13 @@ def test_refit_on_an_unlisted_window_stays_within_the_reported_spread(paper_run)
     """(beta-1) eps1 and Gamma0 refitted on a window not in the sensitivity list fall in the reported range."""
     _, rep = paper_run
     W = AtomMonolayer(read_kc_file("CC.KC-full"), "paper")
-    d = fi.fit_bilayer_direct(*fi.bilayer_dataset(W, (3.05, 4.8)))
+    d = fit_bilayer_direct(*bilayer_dataset(W, (3.05, 4.8)))
     spread = rep["sensitivity"]["direct_A9_spread"]
     for key in ("beta_minus_1_times_epsilon1_meV", "Gamma0_J_per_m2"):
         assert spread[key]["min"] <= d[key] <= spread[key]["max"]
     w0, w1 = W.two_point_W0_W1_meV(Z)
-    for wt in fi.WEIGHTINGS:
-        ap = fi.appendix_parameters(fi.fit_power(Z, w0, (3.05, 4.8), wt), fi.fit_power(Z, w1, (3.05, 4.8), wt), 3.34)
+    for wt in WEIGHTINGS:
+        ap = appendix_parameters(fit_power(Z, w0, (3.05, 4.8), wt), fit_power(Z, w1, (3.05, 4.8), wt), 3.34)
         sp = rep["sensitivity"]["appendix_route_spread"]
         for key in ("beta_minus_1_times_epsilon1_meV", "Gamma0_J_per_m2"):
             assert sp[key]["min"] <= ap[key] <= sp[key]["max"]
@@ -204,7 +209,7 @@ def test_refit_on_an_unlisted_window_stays_within_the_reported_spread(paper_run)
 @pytest.mark.lammps
 @pytest.mark.slow
 def test_fit_interface_lammps_variant_agrees_with_lammps(tmp_path):
-    rep = fi.fit_interface("CH_taper.KC", "lammps", tmp_path, progress=False, lammps_taper=True)
+    rep = fit_interface("CH_taper.KC", "lammps", tmp_path, progress=False, lammps_taper=True)
     bl = rep["bilayer_meV_per_atom"]
     for s in ("AA", "AB", "SP"):
         assert bl["dc"][s] == pytest.approx(bl["lammps"][s], abs=1e-4)

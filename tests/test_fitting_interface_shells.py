@@ -8,9 +8,11 @@ import pytest
 from gnrvdw.continuum import InterfaceParams, load_parameter_file, write_parameter_file
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum import potential as P
-from gnrvdw.fitting import interface_fit as fi
 from gnrvdw.fitting.dc import AtomMonolayer, bilayer_shells_meV, make_variant
 from gnrvdw.fitting.errors import FitError
+from gnrvdw.fitting.interface.checks import compare_checks, dc_checks, lammps_checks, model_checks
+from gnrvdw.fitting.interface.driver import fit_interface
+from gnrvdw.fitting.interface.shells import choose_harmonics, fit_shells
 from gnrvdw.fitting.kc import read_kc_file
 
 
@@ -22,7 +24,7 @@ def W_md():
 
 def test_checks_of_the_papers_model_are_its_closed_forms():
     ip = InterfaceParams()
-    c = fi.model_checks(ip)
+    c = model_checks(ip)
     A0, u1e = ip.cell_area_nm2, ip.u1e_eV_per_nm2
     assert c["AA_minus_AB_meV_per_atom"] == pytest.approx(1e3 * 4.5 * u1e * A0, rel=1e-6)
     assert c["SP_minus_AB_meV_per_atom"] == pytest.approx(1e3 * 0.5 * u1e * A0, rel=1e-6)
@@ -82,20 +84,20 @@ def test_bad_shell_parameters_one_line(kw, needle):
 
 def test_bad_harmonics_request(tmp_path):
     with pytest.raises(FitError, match="harmonics"):
-        fi.fit_interface(out_dir=tmp_path / "o", progress=False, harmonics="many")
+        fit_interface(out_dir=tmp_path / "o", progress=False, harmonics="many")
 
 
 @pytest.mark.lammps
 @pytest.mark.slow
 def test_cc_kc_full_md_fit_meets_every_check_within_2_percent(W_md):
     """CC.KC-full at 1.6 nm with the taper: the auto-chosen shells reproduce LAMMPS's rigid-flake checks."""
-    ref, _ = fi.lammps_checks(str(read_kc_file("CC.KC-full").source), 16.0, True)
-    dc = fi.dc_checks(W_md)
+    ref, _ = lammps_checks(str(read_kc_file("CC.KC-full").source), 16.0, True)
+    dc = dc_checks(W_md)
     for k in ref:  # the DC lattice sum is LAMMPS's energy to round-off
         assert dc[k] == pytest.approx(ref[k], rel=1e-5), k
-    sh = fi.fit_shells(W_md, 8)
-    n, ip, model, worst = fi.choose_harmonics(sh, ref, "auto")
-    rows = fi.compare_checks(ref, model)
+    sh = fit_shells(W_md, 8)
+    n, ip, model, worst = choose_harmonics(sh, ref, "auto")
+    rows = compare_checks(ref, model)
     assert all(abs(r["rel_error"]) <= 0.02 for r in rows.values()), rows
     assert n >= 5  # one shell misses the AB well's shear stiffness by a factor 2.7
     assert worst[1] > 1.0

@@ -181,7 +181,7 @@ def cmd_fit(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "interface":
-        from gnrvdw.fitting.interface_fit import fit_interface  # noqa: PLC0415
+        from gnrvdw.fitting.interface.driver import fit_interface  # noqa: PLC0415
         summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress,
                                 lammps_rcut_A=None if args.cutoff_nm is None else 10.0 * args.cutoff_nm,
                                 lammps_taper=None if args.taper is None else bool(args.taper),

@@ -3,7 +3,7 @@
 Matched terms (what makes the two runs the same physical scene):
 
 * **interface**: the continuum's interface potential is fitted to the very KC file, cutoff and taper the MD run
-  uses (``fitting.interface_fit.fit_interface``, lammps variant);
+  uses (``fitting.interface.driver.fit_interface``, lammps variant);
 * **material**: Et, nu, D of the MD's intralayer potential (``fitting.elastic.fit_elastic``);
 * **ribbon**: the continuum's length is the built ribbon's (its carbons' axial extent plus one row spacing) and its
   width the MD ribbon's carbon count times the area per atom over that length, ``N_C A0 / L`` (a zigzag
@@ -96,7 +96,7 @@ def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
 def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: bool = False) -> tuple[InterfaceParams, str]:
     """The continuum interface fitted to a KC file as pair kolmogorov/crespi/full runs it; (params, source)."""
     settings = {"rcut_A": 10.0 * cutoff_nm, "taper": bool(taper)}
-    code = source_hash(["fitting/interface_fit.py", "fitting/dc.py", "continuum/potential.py",
+    code = source_hash(["fitting/interface", "fitting/dc.py", "fitting/kc.py", "continuum/potential.py",
                         "continuum/parameters.py"])
     key = f"interface_{kc_file.name}_{_sha(kc_file)}_rc{settings['rcut_A']:g}_t{int(taper)}_{code}"
     cached = cache_dir() / "fits" / key / "interface.toml"
@@ -105,7 +105,7 @@ def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: 
         if bundled is not None:
             _seed(cached, bundled)
         else:
-            from gnrvdw.fitting.interface_fit import fit_interface  # noqa: PLC0415 - a refit only when needed
+            from gnrvdw.fitting.interface.driver import fit_interface  # noqa: PLC0415 - a refit only when needed
             tmp = cached.parent.with_name(cached.parent.name + ".tmp")
             shutil.rmtree(tmp, ignore_errors=True)
             fit_interface(kc=str(kc_file), variant="lammps", out_dir=tmp, progress=progress,
