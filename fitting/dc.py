@@ -43,11 +43,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from gnrvdw.atomistic import lattice
+from gnrvdw.constants import BOND_NM
+from gnrvdw.units import ANGSTROM_PER_NM, MEV_IN_EV
 
 from .errors import FitError
 from .kc import KCParams, kc_repulsive_meV
 
-BOND_A = 1.42
+BOND_A = BOND_NM * ANGSTROM_PER_NM   # the C-C bond in the Appendix's Angstrom
 VARIANTS = ("paper", "lammps")
 
 
@@ -421,9 +423,9 @@ def substrate_field_mapping(W: AtomMonolayer, grid: int = 24, tol_meV: float = 1
         tilt[:, k, :] = -2.0 * CT[:, a, b, :].imag
     amp = np.column_stack([s[1] for s in shells]) if shells else np.zeros((len(z), 0))
     v = W.variant
-    return {"format": "gnrvdw substrate field 1", "z_A": z.tolist(), "w0_eV": (1e-3 * C[:, 0, 0]).tolist(),
-            "amp_eV": (1e-3 * amp).tolist(), "g_per_A": g_list, "g_shell": g_shell, "origin_A": [0.0, 0.0],
-            "lattice_A": L.tolist(), "bond_A": W.bond_A, "tilt_eV": (1e-3 * tilt).tolist(),
+    return {"format": "gnrvdw substrate field 1", "z_A": z.tolist(), "w0_eV": (MEV_IN_EV * C[:, 0, 0]).tolist(),
+            "amp_eV": (MEV_IN_EV * amp).tolist(), "g_per_A": g_list, "g_shell": g_shell, "origin_A": [0.0, 0.0],
+            "lattice_A": L.tolist(), "bond_A": W.bond_A, "tilt_eV": (MEV_IN_EV * tilt).tolist(),
             "normal_cutoff_A": W.kc.rcut_normal_A,
             "info": {"kc_source": W.kc.source, "variant": v.name, "rcut_A": v.rcut_A, "taper": v.taper,
                      "grid": grid, "tol_meV": tol_meV, "z_check_A": z_check_A,

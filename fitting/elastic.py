@@ -47,20 +47,19 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+from tqdm import tqdm
 
 from gnrvdw.atomistic import elastic_runs as er
 from gnrvdw.continuum.parameters import MaterialParams, write_parameter_file
-from gnrvdw.units import EV_PER_NM_IN_NN
+from gnrvdw.files import atomic_savefig, atomic_write_text
+from gnrvdw.units import N_per_m_from_eV_per_nm2
 
 from .errors import FitConvergenceError, FitError
-
-#: 1 eV/nm^2 in N/m.
-_EV_NM2_IN_N_PER_M = EV_PER_NM_IN_NN
 
 PAPER = {"Et_N_per_m": 345.0, "poisson": 0.16, "bending_eV": 1.5,
          "source": "Xue et al. JMPS 2022, Sec. 5.1 (after Akinwande et al. 2017)"}
@@ -196,7 +195,7 @@ def fit_energy_grid(grid: er.StrainEnergyGrid, windows=STRAIN_WINDOWS,
     grid.energy_eV_per_nm2 : (n, m) energy above the flat sheet per undeformed area.
     """
     A, T = np.meshgrid(grid.strain_axial, grid.strain_transverse, indexing="ij")
-    E = grid.energy_eV_per_nm2 * _EV_NM2_IN_N_PER_M  # N/m (= J/m^2)
+    E = N_per_m_from_eV_per_nm2(grid.energy_eV_per_nm2)  # N/m (= J/m^2)
     et_fits, nu_fits, cij = [], [], {}
     for w in windows:
         m = _in_window(A, w) & _in_window(T, w)
@@ -287,12 +286,6 @@ def fit_bending(series: er.TubeSeries, rmins=TUBE_RMIN_NM, primary: float = PRIM
 # entry point
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def _check_out_dir(out_dir) -> Path:
     if out_dir is None:
         raise FitError("out_dir: required (a directory for material.toml, fit.json and the plots)")
@@ -316,8 +309,6 @@ def measure(intralayer: str = "rebo", progress: bool = False) -> dict:
         pot = er.intralayer(intralayer)
     except er.ElasticRunError as exc:
         raise FitError(str(exc)) from None
-    from tqdm import tqdm  # noqa: PLC0415
-
     steps = 1 + 2 * len(er.DIRECTIONS) + len(er.TUBE_KINDS)
     data = {"grid": {}, "uniaxial": {}, "tubes": {}}
     try:
@@ -440,7 +431,7 @@ def fit_elastic(intralayer: str = "rebo", out_dir: Path | str | None = None, pro
     write_parameter_file(out / "material.toml", material=material, comment=comment)
     files = ["material.toml", "fit.json"] + _plots(data, fitted, out)
     result["files"] = files
-    _atomic_write_text(out / "fit.json", json.dumps(result, indent=2, sort_keys=False) + "\n")
+    atomic_write_text(out / "fit.json", json.dumps(result, indent=2, sort_keys=False) + "\n")
     return result
 
 
@@ -448,28 +439,22 @@ def fit_elastic(intralayer: str = "rebo", out_dir: Path | str | None = None, pro
 # plots
 
 
-def _savefig(fig, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, format="png", dpi=120)
-    os.replace(tmp, path)
+def _savefig(fig: Figure, path: Path) -> None:
+    atomic_savefig(fig, path, format="png", dpi=120)
 
 
 def _plots(data: dict, fitted: dict, out: Path) -> list[str]:
-    import matplotlib  # noqa: PLC0415
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
     est = fitted["estimates"]
     res = fitted["json"]
     et, nu, dd = res["Et_N_per_m"], res["poisson"], res["bending_eV"]
     names = []
 
     # energy vs strain: the uniaxial path energies (transverse relaxed) and 1/2 Et eps^2
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))
+    ax1, ax2 = fig.subplots(1, 2)
     for d, mk in zip(er.DIRECTIONS, "os"):
         c = data["uniaxial"][d]
-        e_nm = c.energy_eV_per_nm2 * _EV_NM2_IN_N_PER_M
+        e_nm = N_per_m_from_eV_per_nm2(c.energy_eV_per_nm2)
         ax1.plot(c.strain_axial * 100, e_nm * 1e3, mk, mfc="none", label=f"LAMMPS, {d}")
         nz = c.strain_axial != 0
         ax2.plot(c.strain_axial[nz] * 100, 2 * e_nm[nz] / c.strain_axial[nz] ** 2, mk, mfc="none",
@@ -487,11 +472,11 @@ def _plots(data: dict, fitted: dict, out: Path) -> list[str]:
     ax2.legend(fontsize=8)
     fig.tight_layout()
     _savefig(fig, out / "energy_strain.png")
-    plt.close(fig)
     names.append("energy_strain.png")
 
     # stress vs strain, and the transverse strain
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))
+    ax1, ax2 = fig.subplots(1, 2)
     for d, mk in zip(er.DIRECTIONS, "os"):
         c = data["uniaxial"][d]
         ax1.plot(c.strain_axial * 100, c.stress_axial_N_per_m, mk, mfc="none", label=f"LAMMPS, {d}")
@@ -504,11 +489,11 @@ def _plots(data: dict, fitted: dict, out: Path) -> list[str]:
     ax2.legend(fontsize=8)
     fig.tight_layout()
     _savefig(fig, out / "stress_strain.png")
-    plt.close(fig)
     names.append("stress_strain.png")
 
     # bending energy vs curvature
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))
+    ax1, ax2 = fig.subplots(1, 2)
     for i, (k, mk) in enumerate(zip(er.TUBE_KINDS, "os")):
         s = data["tubes"][k]
         kappa = 1.0 / s.radius_nm
@@ -532,6 +517,5 @@ def _plots(data: dict, fitted: dict, out: Path) -> list[str]:
     ax2.legend(fontsize=8)
     fig.tight_layout()
     _savefig(fig, out / "bending.png")
-    plt.close(fig)
     names.append("bending.png")
     return names

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gnrvdw.atomistic import potential_file
+
 from .errors import FitError
 
 _FIELDS = ("z0", "C0", "C2", "C4", "C", "delta", "lambda", "A", "S", "rcut")
@@ -72,8 +74,7 @@ def _resolve(name: str | Path) -> Path:
     path = Path(name)
     if path.is_file():
         return path.resolve()
-    try:
-        from gnrvdw.atomistic import potential_file  # noqa: PLC0415 - only names need the wheel
+    try:   # a name (not a path) needs LAMMPS's potentials directory, so the wheel
         return potential_file(str(name))
     except FileNotFoundError:
         raise FitError(f"KC file {str(name)!r} not found (give a path or a name such as "
@@ -143,13 +144,3 @@ def kc_attractive_meV(r_A, p: KCParams):
     """The -A (r/z0)^-6 part of Eq A1 (meV)."""
     r = np.asarray(r_A, dtype=float)
     return -p.A_meV * (p.z0_A / r) ** 6
-
-
-def kc_flat_pair_meV(dx_A, dy_A, dz_A, p: KCParams):
-    """Eq A1 for two atoms in parallel flat layers (both normals along z).
-
-    Then rho_ij = rho_ji = in-plane distance.  Inputs broadcast; returns meV.
-    """
-    rho2 = np.asarray(dx_A, dtype=float) ** 2 + np.asarray(dy_A, dtype=float) ** 2
-    r = np.sqrt(rho2 + np.asarray(dz_A, dtype=float) ** 2)
-    return kc_repulsive_meV(r, rho2, rho2, p) + kc_attractive_meV(r, p)
