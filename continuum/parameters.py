@@ -15,8 +15,10 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
-from .errors import ParameterError
+from gnrvdw.constants import BOND_NM
 from gnrvdw.units import MEV_IN_EV, eV_per_nm2_from_N_per_m
+
+from .errors import ParameterError
 
 
 def _check_number(table: str, key: str, value: Any, *, positive: bool = True, lo=None, hi=None) -> float:
@@ -173,7 +175,7 @@ class InterfaceParams(_TomlTable):
     epsilon1_meV: float = 0.133
     beta: float = 28.7
     z0_nm: float = 0.334
-    bond_nm: float = 0.142
+    bond_nm: float = BOND_NM
     curvature0_meV: float = 0.0
     anharmonicity0_meV: float = 0.0
     epsilon1_s16_meV: float = 0.0
