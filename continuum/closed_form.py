@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from . import potential
 from .errors import ParameterError
 from .parameters import InterfaceParams, MaterialParams
 
@@ -40,23 +41,17 @@ SQRT3 = math.sqrt(3.0)
 
 def _landscape_dU(ip: InterfaceParams, ux, uy):
     """U(ux, uy, 0) - U(0) (eV/nm^2) on the actual landscape (any number of shells)."""
-    from . import potential  # noqa: PLC0415 - potential imports parameters only; kept local for clarity
-
     ux, uy = np.broadcast_arrays(np.asarray(ux, float), np.asarray(uy, float))
     u = np.stack([ux, uy, np.zeros_like(ux)], axis=-1)
     return potential.energy_density(u, ip) + ip.gamma0_eV_per_nm2
 
 
 def _landscape_grad(ip: InterfaceParams, ux, uy):
-    from . import potential  # noqa: PLC0415
-
     ux, uy = np.broadcast_arrays(np.asarray(ux, float), np.asarray(uy, float))
     return potential.evaluate(np.stack([ux, uy, np.zeros_like(ux)], axis=-1), ip, order=1)[1]
 
 
 def _landscape_hessian0(ip: InterfaceParams):
-    from . import potential  # noqa: PLC0415
-
     return potential.hessian(np.zeros(3), ip)
 
 

@@ -417,9 +417,6 @@ class InterfacePotential:
         R = self.R
         return None if np.allclose(R, np.eye(3), rtol=0.0, atol=1e-15) else R
 
-    def to_substrate(self, u_ribbon):
-        return np.asarray(u_ribbon, dtype=float) @ self.R.T
-
     def evaluate(self, u_ribbon, order: int = 2):
         """(U, grad, hess) in the ribbon frame; shapes (...), (..., 3), (..., 3, 3)."""
         R = self._R_or_none

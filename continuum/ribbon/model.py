@@ -418,14 +418,6 @@ class RibbonModel:
         """E (eV) relative to the flat AB start."""
         return self._energy_full(self.full(q, end))
 
-    def energy_parts(self, q, end) -> dict:
-        """The energy split by term (eV): stretch, bending, inplane, interface (interface relative to -Gamma0 b L)."""
-        Q = self.full(q, end)
-        P = self._pieces(Q, 0)
-        ref = self._iface(np.zeros_like(Q), 0)[0]
-        return {"stretch": P["seg"][0], "bending": P.get("turn", (0.0,))[0],
-                "inplane": P.get("inpl", (0.0,))[0], "interface": P["el"][0] - ref}
-
     def evaluate(self, q, end, order: int = 2):
         """(E, g, H_band, reaction) at q.
 
