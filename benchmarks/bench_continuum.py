@@ -25,7 +25,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
-from gnrvdw.continuum.ribbon import Case, SolverOptions, build, solve_path  # noqa: E402
+from gnrvdw.continuum.case import Case  # noqa: E402
+from gnrvdw.continuum.plan import build  # noqa: E402
+from gnrvdw.continuum.solver import SolverOptions, solve_path  # noqa: E402
 
 CASES = {
     "fig4 constrained zigzag slide": (dict(length_nm=150.0, width_nm=1.0, angle_deg=0.0, mode="slide",

@@ -48,7 +48,9 @@ import scipy.sparse.linalg as spla  # noqa: E402
 
 from gnrvdw.continuum.plate import SparseAlgebra, build, solver_options  # noqa: E402
 from gnrvdw.continuum.plate import linalg  # noqa: E402
-from gnrvdw.continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
+from gnrvdw.continuum.case import Case  # noqa: E402
+from gnrvdw.continuum.ribbon import fields_for  # noqa: E402
+from gnrvdw.continuum.solver import init_path, step  # noqa: E402
 
 SIZES = (10.0, 32.0, 56.0, 100.0, 200.0)
 

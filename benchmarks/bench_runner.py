@@ -24,7 +24,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from gnrvdw.continuum.ribbon import SolverOptions, build, solve_path  # noqa: E402
+from gnrvdw.continuum.plan import build  # noqa: E402
+from gnrvdw.continuum.solver import SolverOptions, solve_path  # noqa: E402
 from gnrvdw.validation import runner  # noqa: E402
 from gnrvdw.validation.engines.continuum_engine import case_of  # noqa: E402
 from gnrvdw.validation.scene import load_scene, scene_from_mapping  # noqa: E402

@@ -1,4 +1,5 @@
-"""Quasi-static displacement control of a :class:`RibbonModel`: init/step over an immutable path state.
+"""Quasi-static displacement control of a model (:class:`PathModel`: the rod's or the plate's): init/step over an
+immutable path state.
 
 Each load step minimises the energy from the last state with a globalised
 Newton method on the banded Hessian:
@@ -49,9 +50,9 @@ Newton method on the banded Hessian:
 A path maps the load parameter t (nm) to the grip's values on the prescribed
 end components, see :class:`LoadPath`.
 
-The linear algebra above is the rod's banded one (:class:`BandedAlgebra`), every iterate factorised
-(:class:`FactorEveryIterate`); a model that carries its own ``algebra`` (and ``side_sign``) runs through the same
-code -- the plate of :mod:`continuum.plate`, with sparse matrices, whose ``iterates`` reuse one factorisation
+The linear algebra above is the rod's banded one (:class:`continuum.banded.BandedAlgebra`), every iterate
+factorised (:class:`continuum.banded.FactorEveryIterate`); a model that carries its own ``algebra`` (and
+``side_sign``) runs through the same code -- the plate of :mod:`continuum.plate`, with sparse matrices, whose ``iterates`` reuse one factorisation
 over many iterates and test stability only where a point is accepted (a randomised certificate, the exact
 inertia where it is unsure).
 """
@@ -59,16 +60,15 @@ inertia where it is unsure).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_solve_banded, cholesky_banded, solve_banded
 
-from ..errors import SolverError
-from ..parameters import InterfaceParams
-from .model import RibbonModel
-
-_DEBUG = False  # set True to print every Newton iterate
+from .banded import BandedAlgebra, FactorEveryIterate
+from .errors import ParameterError, SolverError
+from .parameters import InterfaceParams
 
 
 @dataclass(frozen=True)
@@ -102,6 +102,42 @@ class LoadPath:
 
 @dataclass(frozen=True)
 class SolverOptions:
+    """How :func:`minimize` and the path following (:func:`init_path`, :func:`step`, :func:`solve_path`) run.
+
+    Load steps (lengths in nm of the path parameter t, see :class:`LoadPath`):
+
+    * ``step_nm`` (nm, > 0): the requested load increment; the accepted states land on its grid, refined
+      sub-steps in between, never a coarser one.
+    * ``min_step_fraction`` (of step_nm, in (0, 1]): the smallest sub-step; a trial that is still suspicious at
+      this size is accepted as a slip.
+    * ``first_step_fraction`` (of step_nm, in (0, 1]): the first trial step of a path (then doubling): the start
+      is where the curve is most nonlinear against its slope.
+    * ``predictor`` (bool): start a trial from the secant extrapolation of the last two states (never for a
+      final, slip-size attempt or after a slip).
+    * ``hold_step_after_retry`` (bool): see the field's comment.
+
+    Equilibrium (per Newton minimisation; gradients in eV/nm of the reduced unknowns, energies in eV):
+
+    * ``gtol`` (eV/nm, > 0): max |dE/dq| of an equilibrium, with a positive definite Hessian.
+    * ``etol_eV`` (eV, > 0) and ``gtol_loose`` (eV/nm, > 0): the loose stop, Newton decrement -g.p/2 < etol_eV
+      while max |g| < gtol_loose (a soliton gliding on an almost flat landscape).  On a slide all three shrink
+      with the corrugation (:func:`_corrugation_scale`).
+    * ``max_move_nm`` (nm, > 0): the cap on the largest nodal move of one Newton iteration.
+    * ``trial_iterations`` (int >= 1): a trial step that needs more Newton iterations is retried smaller (a
+      possible slip).
+    * ``max_iterations`` (int >= 1): the Newton iterations allowed for an accepted step (slips may need many);
+      more raise SolverError.
+    * ``negative_curvature`` (bool): see the field's comment.
+
+    Slips (the energy a step releases, ``W - dE``: grip work by the trapezoid rule minus the change of stored
+    energy):
+
+    * ``release_tol_eV`` (eV, >= 0) + ``release_rel`` (>= 0, relative to |W| of the step): a trial that releases
+      more is retried smaller; at the smallest step it is a slip.
+
+    Every value is checked when the options are made (one-line ParameterError naming the option).
+    """
+
     step_nm: float = 0.0025          # requested load increment (never coarsened)
     min_step_fraction: float = 1.0 / 8.0
     first_step_fraction: float = 1.0 / 16.0
@@ -124,8 +160,51 @@ class SolverOptions:
     negative_curvature: bool = True
 
     def __post_init__(self):
-        if not (self.step_nm > 0 and math.isfinite(self.step_nm)):
-            raise ValueError(f"step_nm = {self.step_nm!r}: must be > 0")
+        if not (_is_number(self.step_nm) and self.step_nm > 0 and math.isfinite(self.step_nm)):
+            raise ParameterError(f"step_nm = {self.step_nm!r}: must be > 0")
+        for k in ("min_step_fraction", "first_step_fraction"):
+            v = getattr(self, k)
+            if not (_is_number(v) and 0.0 < v <= 1.0):
+                raise ParameterError(f"{k} = {v!r}: must be a number in (0, 1] (a fraction of step_nm)")
+        for k in ("gtol", "etol_eV", "gtol_loose", "max_move_nm"):
+            v = getattr(self, k)
+            if not (_is_number(v) and v > 0 and math.isfinite(v)):
+                raise ParameterError(f"{k} = {v!r}: must be a finite number > 0")
+        for k in ("release_tol_eV", "release_rel"):
+            v = getattr(self, k)
+            if not (_is_number(v) and v >= 0 and math.isfinite(v)):
+                raise ParameterError(f"{k} = {v!r}: must be a finite number >= 0")
+        for k in ("trial_iterations", "max_iterations"):
+            v = getattr(self, k)
+            if not (isinstance(v, numbers.Integral) and not isinstance(v, bool) and v >= 1):
+                raise ParameterError(f"{k} = {v!r}: must be an integer >= 1")
+        for k in ("predictor", "hold_step_after_retry", "negative_curvature"):
+            v = getattr(self, k)
+            if not isinstance(v, bool):
+                raise ParameterError(f"{k} = {v!r}: must be True or False")
+
+
+def _is_number(value) -> bool:
+    """A real number (int, float, numpy scalar), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+class PathModel(Protocol):
+    """What the solver needs of a model: the rod's :class:`continuum.ribbon.model.RibbonModel` or the plate's
+    :class:`continuum.plate.model.PlateModel`.
+
+    ``evaluate(q, end)`` -> (energy eV, gradient, Hessian in the algebra's storage, reaction (3,) eV/nm);
+    ``energy(q, end)``; ``n_dofs``; ``pres_comp`` (the prescribed end components' indices); ``spec.interface``
+    (the corrugation scale of the stopping tolerances).  Optional: ``algebra`` (default :class:`BandedAlgebra`)
+    and ``side_sign(d)`` (default :func:`_side_sign`, which reads the rod's ``red``, ``n_nodes`` and ``has``).
+    """
+
+    n_dofs: int
+    pres_comp: Any
+
+    def energy(self, q: np.ndarray, end: np.ndarray) -> float: ...
+
+    def evaluate(self, q: np.ndarray, end: np.ndarray) -> tuple: ...
 
 
 @dataclass(frozen=True)
@@ -162,7 +241,7 @@ class PathState:
 
 # ----------------------------------------------------------------------------- minimiser
 
-def _side_sign(model: RibbonModel, d: np.ndarray) -> float:
+def _side_sign(model: PathModel, d: np.ndarray) -> float:
     """Deterministic side for a symmetric saddle: the pulled end's lateral motion positive (see module doc)."""
     red = model.red.reshape(-1, 3)
     n = model.n_nodes
@@ -184,133 +263,6 @@ def _side_sign(model: RibbonModel, d: np.ndarray) -> float:
     return 1.0 if d[nz[0]] > 0 else -1.0
 
 
-def band_matvec(Hb: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """y = H x for H in upper band storage (bw+1, n)."""
-    bw = Hb.shape[0] - 1
-    y = Hb[bw] * x
-    for k in range(1, bw + 1):
-        a = Hb[bw - k, k:]  # H[i, i+k] for i = 0..n-k-1
-        y[:-k] += a * x[k:]
-        y[k:] += a * x[:-k]
-    return y
-
-
-def lowest_eigenpair(Hb: np.ndarray, tol: float = 1e-8, max_iter: int = 60):
-    """Smallest eigenvalue and unit eigenvector of a banded symmetric H (upper storage), cheaply.
-
-    ``eig_banded(select='i')`` forms an n x n transformation (O(n^2) memory and time), too slow on every
-    indefinite Newton iterate of a long ribbon; instead: shifted inverse iteration with banded Cholesky,
-    the shift sigma > -lambda_min found by trial factorisations and then tightened with the Rayleigh
-    quotient.  Deterministic start vector.  Returns (lambda, v).
-    """
-    n = Hb.shape[1]
-    scale = max(float(np.abs(Hb).max()), 1e-300)
-    sigma = 1e-9 * scale
-    for _ in range(80):
-        Hs = Hb.copy()
-        Hs[-1] += sigma
-        c = _is_pd(Hs)
-        if c is not None:
-            break
-        sigma *= 4.0
-    else:
-        raise SolverError("could not shift the Hessian to positive definite")
-    x = np.ones(n) + np.linspace(0.0, 0.5, n)
-    x /= np.linalg.norm(x)
-    lam_old = np.inf
-    for k in range(max_iter):
-        y = cho_solve_banded((c, False), x, check_finite=False)
-        x = y / np.linalg.norm(y)
-        lam = float(x @ band_matvec(Hb, x))
-        if abs(lam - lam_old) <= tol * scale and k > 2:
-            break
-        if k in (3, 10, 25):
-            # tighten the shift toward -lambda (faster convergence); keep it positive definite
-            trial = -lam + 1e-3 * abs(lam) + 1e-12 * scale
-            if trial < sigma:
-                Hs = Hb.copy()
-                Hs[-1] += trial
-                c2 = _is_pd(Hs)
-                if c2 is not None:
-                    c, sigma = c2, trial
-        lam_old = lam
-    return lam, x
-
-
-def _lowest_eig(Hb):
-    return lowest_eigenpair(Hb)
-
-
-def _is_pd(Hb):
-    try:
-        return cholesky_banded(Hb, lower=False, check_finite=False)
-    except LinAlgError:
-        return None
-
-
-class BandedAlgebra:
-    """The linear algebra :func:`minimize` needs, on the rod's upper band storage.
-
-    A model can carry another one as ``model.algebra`` (the plate's sparse matrices); the methods are:
-    ``factor(H)`` -> a factorisation, or None when H is not positive definite (the stability test);
-    ``solve(f, g)`` -> H^-1 g; ``shifted(H, sigma)`` -> H + sigma I (a copy); ``lowest(H)`` -> (lambda_min, unit
-    eigenvector); ``solve_indefinite(H, g)`` (plain-Newton comparison mode only).
-    """
-
-    factor = staticmethod(_is_pd)
-    lowest = staticmethod(_lowest_eig)
-
-    @staticmethod
-    def solve(f, g):
-        return cho_solve_banded((f, False), g, check_finite=False)
-
-    @staticmethod
-    def shifted(H, sigma):
-        Hs = H.copy()
-        Hs[-1] += sigma
-        return Hs
-
-    @staticmethod
-    def solve_indefinite(H, g):
-        return _solve_indefinite(H, g)
-
-
-class FactorEveryIterate:
-    """The iterate-level algebra :func:`minimize` runs on: here every iterate is factorised (the rod's).
-
-    ``set(H)`` takes a new iterate's Hessian; ``stable()`` is the exact stability test (H positive definite);
-    ``probably_stable()`` decides between a Newton and a negative-curvature step and may be cheaper than exact
-    (it is exact here); ``newton(g)`` -> -H^-1 g, or None when the solve found H not positive definite after
-    all; ``lowest()`` -> (lambda_min, unit eigenvector); ``shifted_newton(sigma, g)`` -> -(H + sigma I)^-1 g for
-    sigma > -lambda_min.  An algebra with an ``iterates(model, factor)`` method supplies its own (the plate's
-    reuses factorisations across iterates, :mod:`continuum.plate.linalg`).
-    """
-
-    def __init__(self, alg, factor):
-        self.alg, self.factor = alg, factor
-
-    def set(self, H):
-        self.H, self.f = H, self.factor(H)
-
-    def stable(self) -> bool:
-        return self.f is not None
-
-    probably_stable = stable
-
-    def newton(self, g):
-        return -self.alg.solve(self.f, g)
-
-    def lowest(self):
-        return self.alg.lowest(self.H)
-
-    def shifted_newton(self, sigma, g):
-        alg = self.alg
-        c2 = alg.factor(alg.shifted(self.H, sigma))
-        if c2 is None:
-            c2 = alg.factor(alg.shifted(self.H, 11 * sigma))
-        return -alg.solve(c2, g)
-
-
 def _alg(model):
     return getattr(model, "algebra", BandedAlgebra)
 
@@ -320,7 +272,7 @@ def _iterates(model, alg, factor):
     return make(model, factor) if make is not None else FactorEveryIterate(alg, factor)
 
 
-def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOptions,
+def minimize(model: PathModel, q0: np.ndarray, end: np.ndarray, opts: SolverOptions,
              max_iterations: int | None = None, abort_on_saddle: bool = False) -> MinResult:
     """Minimise E(q; end) from q0 to a stable equilibrium (gradient < gtol, Hessian positive definite)."""
     maxit = opts.max_iterations if max_iterations is None else max_iterations
@@ -400,8 +352,6 @@ def minimize(model: RibbonModel, q0: np.ndarray, end: np.ndarray, opts: SolverOp
             if gmax < 1e3 * opts.gtol and its.stable():
                 return MinResult(q, E, _grip(reac, pres), True, it, left, True)
             raise SolverError(f"line search failed (|g| = {gmax:.3g} eV/nm)")
-        if _DEBUG:
-            print(f"  it {it} E {E:.9f} gmax {gmax:.3g} pmax {np.abs(p).max():.3g} alpha {alpha:.3g}")
         q = qn
         E, g, Hb, reac = full if full is not None else model.evaluate(q, end)
     # an aborted minimisation is never accepted (step retries it or fails): a guess is enough for its flag
@@ -469,16 +419,6 @@ def _corrugation_scale(model) -> float:
     return min(1.0, max(ip.u1e_eV_per_nm2, 0.0) / _U1E_REF_EV_PER_NM2)
 
 
-def _solve_indefinite(Hb, g):
-    """H^-1 g for an indefinite banded H (LU on the full band), for the plain-Newton comparison mode."""
-    bw, n = Hb.shape[0] - 1, Hb.shape[1]
-    ab = np.zeros((2 * bw + 1, n))
-    ab[: bw + 1] = Hb
-    for k in range(1, bw + 1):
-        ab[bw + k, : n - k] = Hb[bw - k, k:]
-    return solve_banded((bw, bw), ab, g, check_finite=False)
-
-
 def _escape(model, q, E, end, d, lam, opts):
     """Step off a saddle along d (unit eigenvector, lambda < 0) until the energy drops."""
     step = 0.02 / max(np.abs(d).max(), 1e-300)
@@ -500,7 +440,7 @@ def _grip(reaction, pres):
 
 # ----------------------------------------------------------------------------- path following
 
-def init_path(model: RibbonModel, path: LoadPath, opts: SolverOptions, t0: float = 0.0,
+def init_path(model: PathModel, path: LoadPath, opts: SolverOptions, t0: float = 0.0,
               q0: np.ndarray | None = None) -> PathState:
     """The equilibrium at t0 (the flat AB start q = 0 for t0 = 0), as step 0."""
     q = np.zeros(model.n_dofs) if q0 is None else np.asarray(q0, float)
@@ -519,7 +459,7 @@ def _next_grid(t: float, t0: float, dt: float, t_end: float) -> float:
     return min(t0 + k * dt, t_end)
 
 
-def step(model: RibbonModel, path: LoadPath, state: PathState, opts: SolverOptions,
+def step(model: PathModel, path: LoadPath, state: PathState, opts: SolverOptions,
          t_grid0: float = 0.0) -> PathState:
     """Advance to the next accepted equilibrium: a requested grid point or a refined sub-step before it."""
     if state.t >= path.t_end - 1e-12:
@@ -570,7 +510,7 @@ def step(model: RibbonModel, path: LoadPath, state: PathState, opts: SolverOptio
                          work, dt_next, state.q, dt, res.left_saddle)
 
 
-def solve_path(model: RibbonModel, path: LoadPath, opts: SolverOptions, t0: float = 0.0,
+def solve_path(model: PathModel, path: LoadPath, opts: SolverOptions, t0: float = 0.0,
                callback=None) -> list[PathState]:
     """Run the whole path from t0 to path.t_end; returns the accepted states (step 0 first)."""
     st = init_path(model, path, opts, t0)

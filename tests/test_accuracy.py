@@ -8,7 +8,8 @@ import pytest
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.ribbon import Case, build
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plan import build
 from gnrvdw.continuum.ribbon import plan
 from gnrvdw.validation.accuracy import error_estimate
 from gnrvdw.validation.runner import run_in_memory

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from gnrvdw.continuum.ribbon import build
+from gnrvdw.continuum.plan import build
 from gnrvdw.validation import budget
 from gnrvdw.validation.budget import check_budget, estimate
 from gnrvdw.validation.scene import SceneError, load_scene

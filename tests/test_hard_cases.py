@@ -22,7 +22,9 @@ import pytest
 
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum import potential as pot
-from gnrvdw.continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plan import build
+from gnrvdw.continuum.solver import SolverOptions, minimize, solve_path
 from gnrvdw.validation.runner import RUNNING
 
 from cli_helpers import TINY_LAMMPS_SLIDE, gnrvdw_cmd as _gnrvdw, lammps_run_killed_after, one_line as _one_line, repo_env as _env

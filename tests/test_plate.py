@@ -14,7 +14,10 @@ from gnrvdw.continuum import MaterialParams, ParameterError
 from gnrvdw.continuum.plate import (Grid, PlateModel, PlateSpec, SparseAlgebra, WideSheet, auto_choice, solver_options,
                              wide_sheet_peak)
 from gnrvdw.continuum.plate import build as plate_build
-from gnrvdw.continuum.ribbon import Case, LoadPath, SolverOptions, build, fields_for, init_path, minimize, solve_path, step
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plan import build
+from gnrvdw.continuum.ribbon import fields_for
+from gnrvdw.continuum.solver import LoadPath, SolverOptions, init_path, minimize, solve_path, step
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.units import N_per_m_from_eV_per_nm2
 from gnrvdw.validation.engines import plate_fields

@@ -14,7 +14,9 @@ import scipy.sparse as sp
 
 from gnrvdw.continuum.plate import Grid, PlateModel, PlateSpec, SparseAlgebra, build, solver_options
 from gnrvdw.continuum.plate import linalg
-from gnrvdw.continuum.ribbon import Case, LoadPath, fields_for, init_path, solve_path, step
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.ribbon import fields_for
+from gnrvdw.continuum.solver import LoadPath, init_path, solve_path, step
 
 
 def _hessian():

@@ -7,7 +7,8 @@ from scipy.linalg import eig_banded
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams
 from gnrvdw.continuum.potential import InterfacePotential
-from gnrvdw.continuum.ribbon import (RibbonModel, RibbonSpec, band_matvec, graded, lowest_eigenpair, uniform)
+from gnrvdw.continuum.banded import band_matvec, lowest_eigenpair
+from gnrvdw.continuum.ribbon import RibbonModel, RibbonSpec, graded, uniform
 
 CASES = [
     (0.0, ("axial", "lateral", "normal"), ("axial",)),
@@ -172,7 +173,9 @@ def test_peel_with_a_rigid_flat_grip_has_the_guided_end_stiffness(grip_nm):
     elastic foundation has a guided end (zero slope), K = k_z b lambda_z / (2 * 1/2) = k_z b lambda_z, plus the
     rigid segment's own foundation k_z b g: K_z = k_z b (g + lambda_z) (free end, Eq 14: 1/2 k_z b lambda_z)."""
     from gnrvdw.continuum import closed_form as cf
-    from gnrvdw.continuum.ribbon import Case, SolverOptions, build, minimize
+    from gnrvdw.continuum.case import Case
+    from gnrvdw.continuum.plan import build
+    from gnrvdw.continuum.solver import SolverOptions, minimize
     ip, mp = InterfaceParams(), MaterialParams()
     model, _, info = build(Case(8.0, 1.0, 0.0, "peel", 1.0, grip_nm=grip_nm))
     assert info["grip_nm"] == grip_nm and info["grip_nodes"] >= 3
@@ -187,7 +190,9 @@ def test_rigid_grip_peel_stiffness_converges_with_the_mesh():
     curvature jump left a k_z h / 2 error: -2.2 % at h = 0.015 nm).  Meshes whose nodes fall on the junction;
     observed errors -1.2 %, -0.33 %, -0.17 % at h = 0.1, 0.05, 0.025 nm."""
     from gnrvdw.continuum import closed_form as cf
-    from gnrvdw.continuum.ribbon import Case, SolverOptions, build, minimize
+    from gnrvdw.continuum.case import Case
+    from gnrvdw.continuum.plan import build
+    from gnrvdw.continuum.solver import SolverOptions, minimize
     ip, mp = InterfaceParams(), MaterialParams()
     exact = 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2 * (0.5 + cf.lambda_z(ip, mp))
     errors = []

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.ribbon import Case, SolverOptions, build, minimize, solve_path
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plan import build
+from gnrvdw.continuum.solver import SolverOptions, minimize, solve_path
 from gnrvdw.units import EV_PER_NM_IN_NN as NN
 
 Z0 = 0.334

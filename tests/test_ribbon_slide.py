@@ -7,7 +7,10 @@ import numpy as np
 import pytest
 
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.ribbon import Case, LoadPath, RibbonModel, RibbonSpec, SolverOptions, build, minimize, solve_path, uniform
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plan import build
+from gnrvdw.continuum.ribbon import RibbonModel, RibbonSpec, uniform
+from gnrvdw.continuum.solver import LoadPath, SolverOptions, minimize, solve_path
 
 A = 0.142  # bond length (nm)
 FX = cf.F_x_max(1.0)

@@ -13,7 +13,9 @@ import pytest
 
 from gnrvdw.continuum import InterfaceParams, ParameterError
 from gnrvdw.continuum import closed_form as cf
-from gnrvdw.continuum.ribbon import Case, SolverOptions, build, solve_path
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plan import build
+from gnrvdw.continuum.solver import SolverOptions, solve_path
 from gnrvdw.validation import analytic
 
 IP0 = InterfaceParams(epsilon1_meV=0.0)

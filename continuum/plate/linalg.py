@@ -1,8 +1,8 @@
 """Sparse linear algebra for the path following: factorisation as the stability test, lowest eigenpair, and
 the iterate-level algebra that reuses one factorisation over many Newton iterations.
 
-``SparseAlgebra`` has the interface of :class:`continuum.ribbon.solver.BandedAlgebra`, so the rod's
-:func:`~continuum.ribbon.solver.minimize` / :func:`~continuum.ribbon.solver.step` run the plate unchanged.
+``SparseAlgebra`` has the interface of :class:`continuum.banded.BandedAlgebra`, so
+:func:`~continuum.solver.minimize` / :func:`~continuum.solver.step` run the plate unchanged.
 
 * ``factor(H)``: SuperLU (``scipy.sparse.linalg.splu``) in symmetric mode -- a symmetric fill-reducing
   ordering (minimum degree on H + H^T) and diagonal pivots only (``diag_pivot_thresh = 0``).  Then
@@ -13,7 +13,7 @@ the iterate-level algebra that reuses one factorisation over many Newton iterati
 * ``lowest(H)``: the smallest eigenvalue by shift-invert Lanczos (ARPACK ``eigsh``) about a shift sigma
   below the spectrum: sigma = -s where H + s I factors as positive definite (s grown by 4 from a tiny
   value, as the rod's ``lowest_eigenpair``), so the eigenvalue nearest sigma is lambda_min.
-* ``iterates(model, factor)``: what :func:`~continuum.ribbon.solver.minimize` runs on,
+* ``iterates(model, factor)``: what :func:`~continuum.solver.minimize` runs on,
   :class:`ReusedFactorIterates` -- a modified Newton: the factorisation of an earlier iterate (or of an earlier
   accepted state) is kept and preconditions CG for the Newton solves (inexact Newton, quadratic forcing); a
   direction of negative curvature met by CG, or a negative Rayleigh quotient of LOBPCG's lowest mode
@@ -344,7 +344,7 @@ def certify(H, lu, k: int, rng) -> tuple[str, float, float]:
 
 
 class ReusedFactorIterates:
-    """:class:`continuum.ribbon.solver.FactorEveryIterate`'s interface, factorising only when needed.
+    """:class:`continuum.banded.FactorEveryIterate`'s interface, factorising only when needed.
 
     * ``probably_stable()`` after a stable iterate: True without a test -- the Newton solve is a CG
       preconditioned by the kept factorisation, and a direction of negative curvature in it proves the iterate

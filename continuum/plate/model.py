@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ..case import PLATE_EDGES
 from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
 from ..potential import InterfacePotential
 from ..ribbon.model import scatter_gradient
-from ..ribbon.plan import PLATE_EDGES
 from .element import Interface, Membrane, bending_stencils
 from .linalg import SparseAlgebra
 from .mesh import Grid

@@ -7,12 +7,11 @@ refused before any work.
 
 from __future__ import annotations
 
-
-
 from ..errors import ParameterError
 from ..ribbon.plan import check_mesh, lambda_x_nm, mesh_scale
-from ..ribbon.solver import LoadPath, SolverOptions
+from ..solver import LoadPath, SolverOptions
 from .mesh import grid_for
+from .model import PlateModel, PlateSpec
 
 MODES = ("slide",)
 #: cell size along the axis as a fraction of lambda_x (the rod's mesh, SLIDE_H_OVER_LAMBDA_X)
@@ -94,7 +93,6 @@ def build(case, fields: tuple[str, ...]):
     """(model, path, info) for a slide; ``fields`` as chosen by the rod's ``fields_for``."""
     check(case)
     g, why_m = grid_of(case)
-    from .model import PlateModel, PlateSpec  # noqa: PLC0415 - scipy.sparse and the assembly only for a plate
     spec = PlateSpec(g, case.angle_deg, fields, ("axial",), case.material, case.interface, edge=case.plate_edge,
                      grip_nm=case.grip_nm)
     model = PlateModel(spec)

@@ -1,4 +1,6 @@
-"""Choosing the model for a loading case: which fields, which mesh, and why (``mesh_nm = "auto"``).
+"""Choosing the rod model for a loading case: which fields, which mesh, and why (``mesh_nm = "auto"``).
+
+:mod:`continuum.plan` decides between the rod and the plate; the plate obeys the mesh limits set here.
 
 Only what the case needs: a ``fixed`` constraint removes its field; the 90-degree
 peel (mode ``peel``) drops the lateral field because nothing loads it (no
@@ -15,24 +17,17 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from .. import closed_form as cf
+from ..case import Case
 from ..errors import ParameterError
-from ..parameters import InterfaceParams, MaterialParams
-from . import mesh as _mesh
 from ..loading import MODES as LOADING_MODES
+from ..solver import LoadPath
+from . import mesh as _mesh
 from .model import RibbonModel, RibbonSpec
-from .solver import LoadPath
-
-MODES = tuple(LOADING_MODES)
-FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
-GRIP_ROTATIONS = ("auto", "clamped", "free")
-#: the plate's grip edge (continuum.plate.model.PlateSpec.edge): "rigid" = displaced as a whole, "axial" = only the
-#: axial displacement prescribed there (the paper does not say which; see docs/plate/README.md)
-PLATE_EDGES = ("rigid", "axial")
 
 #: mesh spacing of mesh_nm = "auto" as a fraction of the characteristic lengths (mesh-convergence tests: the
 #: peak forces change < 1e-3 relative when halved; the armchair exception below)
@@ -105,45 +100,6 @@ def mesh_scale() -> float:
 #: Eq 44), so it is at most delta_z / sin(20 deg) = 2.92 delta_z long; plus the ~2 nm interaction zone
 DETACHED_PER_LIFT = 2.92
 FRONT_MARGIN_NM = 3.0
-
-
-@dataclass(frozen=True)
-class Case:
-    """A loading case for the ribbon model (what a scene asks for), internal units nm."""
-
-    length_nm: float
-    width_nm: float
-    angle_deg: float = 0.0
-    mode: str = "slide"
-    end_displacement_nm: float = 0.6
-    lift_nm: float = 0.0
-    lateral: str = "free"
-    normal: str = "free"
-    material: MaterialParams = field(default_factory=MaterialParams)
-    interface: InterfaceParams = field(default_factory=InterfaceParams)
-    fidelity: str = "auto"
-    mesh_nm: float | str = "auto"
-    grip_rotation: str = "auto"  # in-plane rotation of the pulled end: see grip_clamps_rotation_for
-    grip_nm: float = 0.0  # rigid flat grip segment at the pulled end (RibbonSpec.grip_nm); 0 = a point grip
-    plate_edge: str = "rigid"  # the plate's pulled edge (PlateSpec.edge); the rod ignores it
-
-    def __post_init__(self):
-        if self.mode not in MODES:
-            raise ParameterError(f"mode = {self.mode!r}: allowed {', '.join(MODES)}")
-        if self.fidelity not in FIDELITIES:
-            raise ParameterError(f"[continuum] fidelity = {self.fidelity!r}: allowed {', '.join(FIDELITIES)}")
-        if self.grip_rotation not in GRIP_ROTATIONS:
-            raise ParameterError(f"[continuum] grip_rotation = {self.grip_rotation!r}: allowed "
-                                 f"{', '.join(map(repr, GRIP_ROTATIONS))}")
-        if self.plate_edge not in PLATE_EDGES:
-            raise ParameterError(f"[continuum] plate_edge = {self.plate_edge!r}: allowed "
-                                 f"{', '.join(map(repr, PLATE_EDGES))}")
-        if not (isinstance(self.grip_nm, (int, float)) and 0.0 <= self.grip_nm < self.length_nm):
-            raise ParameterError(f"[continuum] grip_nm = {self.grip_nm!r}: must be >= 0 and < length_nm "
-                                 f"({self.length_nm:g})")
-        for k in ("lateral", "normal"):
-            if getattr(self, k) not in ("free", "fixed"):
-                raise ParameterError(f"[constraints] {k} = {getattr(self, k)!r}: allowed 'free', 'fixed'")
 
 
 def fields_for(case: Case) -> tuple[tuple[str, ...], str]:
@@ -368,28 +324,9 @@ def _with_grip_node(nodes, length_nm: float, grip_nm: float):
     return nodes
 
 
-def check(case: Case) -> None:
-    """Everything ``build`` would refuse (one-line ParameterError), without building: the fields the mode needs,
-    a pinned mesh too coarse, what the plate cannot do."""
-    from ..plate import plan as _plate  # noqa: PLC0415
-    fields_for(case)
-    check_mesh(case)
-    use_plate = _plate.auto_choice(case)[0] if case.fidelity == "auto" else case.fidelity == "plate"
-    if use_plate:
-        _plate.check(case)
-
-
-def build(case: Case) -> tuple[RibbonModel, LoadPath, dict]:
-    """The model, its load path and the ``model`` record (fidelity, fields, dofs, mesh_nm, why).
-
-    ``fidelity = "plate"``, or "auto" for a wide ribbon, builds the 2D sheet of :mod:`continuum.plate` instead."""
-    from ..plate import plan as _plate  # noqa: PLC0415 - the plate package builds on this one's solver
-    use_plate, why_auto = _plate.auto_choice(case) if case.fidelity == "auto" else (case.fidelity == "plate", "")
-    fields, why_f = fields_for(case)
-    if use_plate:
-        model, path, info = _plate.build(case, fields)
-        info["why"] = "; ".join(x for x in (why_auto, info["why"], why_f) if x)
-        return model, path, info
+def build_rod(case: Case, fields: tuple[str, ...], why_fields: str = "") -> tuple[RibbonModel, LoadPath, dict]:
+    """The rod's model, its load path and the ``model`` record (fidelity, fields, dofs, mesh_nm, why); ``fields``
+    and ``why_fields`` as chosen by ``fields_for`` (:func:`continuum.plan.build` decides between rod and plate)."""
     nodes, h, why_m = mesh_for(case)
     nodes = _with_grip_node(nodes, case.length_nm, case.grip_nm)
     pres = tuple(p for p in prescribed_for(case.mode))
@@ -403,9 +340,9 @@ def build(case: Case) -> tuple[RibbonModel, LoadPath, dict]:
                       case.material, case.interface, grip_clamps_rotation=clamp, grip_nm=case.grip_nm)
     model = RibbonModel(spec)
     fid = case.fidelity if case.fidelity != "auto" else "rod"
-    why = "; ".join(x for x in (why_auto, f"1D ribbon (b << L): elastica in the axial-normal plane, in-plane beam, "
+    why = "; ".join(x for x in (f"1D ribbon (b << L): elastica in the axial-normal plane, in-plane beam, "
                                 f"interface integrated with {spec.gauss_axis} Gauss points per element x "
-                                f"{spec.gauss_width} across the width", why_f, why_m, why_g) if x)
+                                f"{spec.gauss_width} across the width", why_fields, why_m, why_g) if x)
     info = {"fidelity": fid, "fields": list(fields), "dofs": model.n_dofs, "mesh_nm": h, "why": why,
             "nodes": model.n_nodes, "h_min_nm": float(min(model.h)), "h_max_nm": float(max(model.h)),
             "prescribed": list(pres), "grip_rotation": ("clamped" if clamp else "free") if "lateral" in fields else None,

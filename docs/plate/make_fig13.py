@@ -21,7 +21,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 import numpy as np  # noqa: E402
 
 from gnrvdw.continuum.plate import build as plate_build, solver_options, wide_sheet_peak  # noqa: E402
-from gnrvdw.continuum.ribbon import Case, SolverOptions, build, fields_for, solve_path  # noqa: E402
+from gnrvdw.continuum.case import Case  # noqa: E402
+from gnrvdw.continuum.plan import build  # noqa: E402
+from gnrvdw.continuum.ribbon import fields_for  # noqa: E402
+from gnrvdw.continuum.solver import SolverOptions, solve_path  # noqa: E402
 from gnrvdw.units import EV_PER_NM_IN_NN  # noqa: E402
 from gnrvdw.validation.metrics import initial_stiffness  # noqa: E402
 

@@ -22,7 +22,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 import numpy as np  # noqa: E402
 
 from gnrvdw.continuum.plate import build, solver_options  # noqa: E402
-from gnrvdw.continuum.ribbon import Case, fields_for, init_path, step  # noqa: E402
+from gnrvdw.continuum.case import Case  # noqa: E402
+from gnrvdw.continuum.ribbon import fields_for  # noqa: E402
+from gnrvdw.continuum.solver import init_path, step  # noqa: E402
 
 
 def mirror(grid, Q):

@@ -35,7 +35,10 @@ import numpy as np
 
 from gnrvdw.continuum import ParameterError, SolverError
 from gnrvdw.continuum.loading import mode as loading_mode
-from gnrvdw.continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
+from gnrvdw.continuum.case import PLATE_EDGES, Case
+from gnrvdw.continuum.plan import build, check as check_case
+from gnrvdw.continuum.ribbon import plan
+from gnrvdw.continuum.solver import PathState, SolverOptions, init_path, step
 from gnrvdw.units import EV_PER_NM_IN_NN
 
 from ..scene import SceneError
@@ -44,7 +47,6 @@ from . import plate_fields
 DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "plate_edge": "rigid",
             "checkpoint_every": 20}
 GRIP_ROTATIONS = ("auto", "clamped", "free")
-PLATE_EDGES = plan.PLATE_EDGES
 FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
 
 
@@ -105,11 +107,11 @@ def case_of(scene) -> Case:
 
 
 def check(scene) -> None:
-    """The continuum's own limits (SceneError), before anything runs: what the model cannot build (``plan.check``:
+    """The continuum's own limits (SceneError), before anything runs: what the model cannot build (``check_case``:
     the fields the mode needs, a pinned mesh too coarse for the scene's length scales, the plate's limits),
     constraints the mode cannot have, a lift longer than half the ribbon."""
     try:
-        plan.check(case_of(scene))
+        check_case(case_of(scene))
     except ParameterError as exc:
         raise SceneError(str(exc)) from None
     m = loading_mode(scene.loading.mode)
