@@ -75,7 +75,7 @@ class Case:
         _number("ribbon", "width_nm", self.width_nm, 0.0)
         _number("ribbon", "angle_deg", self.angle_deg)
         if not (isinstance(self.mode, str) and self.mode in MODES):
-            raise ParameterError(f"mode = {self.mode!r}: allowed {', '.join(MODES)}")
+            raise ParameterError(f"[loading] mode = {self.mode!r}: allowed {', '.join(MODES)}")
         _number("loading", "end_displacement_nm", self.end_displacement_nm, 0.0)
         _number("loading", "lift_nm", self.lift_nm, 0.0, allow_lower=True)
         for k in ("lateral", "normal"):

@@ -25,7 +25,7 @@ def _case(**kw):
     (dict(length_nm="20"), r"length_nm = '20': must be a finite number"),
     (dict(width_nm=0.0), r"\[ribbon\] width_nm = 0.0: must be > 0"),
     (dict(width_nm=True), r"width_nm = True: must be a finite number"),
-    (dict(mode="pull"), r"mode = 'pull': allowed peel, peel-fixed, slide, slide-lifted"),
+    (dict(mode="pull"), r"\[loading\] mode = 'pull': allowed peel, peel-fixed, slide, slide-lifted"),
     (dict(end_displacement_nm=0.0), r"\[loading\] end_displacement_nm = 0.0: must be > 0"),
     (dict(end_displacement_nm=math.nan), r"end_displacement_nm = nan: must be a finite number"),
     (dict(lift_nm=-0.1), r"\[loading\] lift_nm = -0.1: must be >= 0"),
