@@ -1,6 +1,6 @@
-"""The house rules, checked on the code itself: ruff clean, the import contracts of pyproject.toml kept, no import
-circle at any grain (function-level imports included), no module over 600 lines, no function over 120 lines, and
-every package folder installed.
+"""The house rules, checked on the code itself: ruff clean, no folder imported by its bare name, the import contracts
+of pyproject.toml kept, no import circle at any grain (function-level imports included), no module over 600 lines, no
+function over 120 lines, and every package folder installed.
 
 The folders install under one namespace through ``package-dir`` (``continuum/`` is ``gnrvdw.continuum``), so the
 import graph is read from a mirror of the installed layout: ``gnrvdw/`` with the folders linked inside it.
@@ -60,6 +60,19 @@ def test_the_package_has_no_function_level_import():
     p = subprocess.run([str(BIN / "ruff"), "check", "--no-cache", "--select", "PLC0415", "--ignore-noqa", *folders],
                        cwd=ROOT, capture_output=True, text=True)
     assert p.returncode == 0, p.stdout[-4000:]
+
+
+def test_no_folder_is_imported_by_its_bare_name():
+    """The folders install as gnrvdw.continuum, ...: ``import continuum`` works only in the checkout, as another module."""
+    bare = {name.split(".", 1)[1] for name in PACKAGE_DIRS if "." in name}
+    found = []
+    for f in _source_files() + sorted((ROOT / "tests").glob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py")) \
+            + sorted((ROOT / "docs").rglob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else [])
+            found += [f"{f.relative_to(ROOT)}:{node.lineno} {n}" for n in names if n.split(".")[0] in bare]
+    assert found == []
 
 
 def test_the_import_contracts_hold(installed_layout):

@@ -11,8 +11,6 @@ on one sublattice adds half that atom's own corrugation, which the continuum (a 
 cannot carry: measured on the 1 nm zigzag ribbon (5 chains, N_C odd), continuum / MD amplitude 1.026 at L = 3 nm
 (62 on-top, 61 hollow), 0.975 at L = 2.9 nm (56, 57), 1.016 at L = 5 nm (102, 101) -- a 1/N_C edge effect."""
 
-import math
-from pathlib import Path
 
 import numpy as np
 import pytest
