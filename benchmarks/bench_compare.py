@@ -4,9 +4,10 @@
                                        [--only NAME,...] [--np N] [--list] [--step-nm H]
                                        [--atomistic KEY=VALUE,...]
 
-The matrix: zigzag, armchair and 45-degree chiral ribbons x constrained (lateral and normal fixed) and
-unconstrained slides at each length; a 90-degree peel at L = 5 nm lifted 2 nm; a peel-fixed 5 nm ribbon.  The peels
-run on the first KC file only (the issue's matrix: every scene on CC.KC-full, the slides on CH_taper.KC too).
+The matrix is :func:`gnrvdw.validation.matrix.scenes`: zigzag, armchair and 45-degree chiral ribbons x constrained
+(lateral and normal fixed) and unconstrained slides at each length; a 90-degree peel at L = 5 nm lifted 2 nm; a
+peel-fixed 5 nm ribbon.  The peels run on the first KC file only (every scene on CC.KC-full, the slides on
+CH_taper.KC too).
 Every run is kept under DIR (default ``bench_compare_out``); a rerun reuses finished runs, so the matrix can be
 built up over several sessions and the table printed at once.  Each row: each metric for both engines, the ratio
 (continuum / MD) and each engine's wall time; the goals are those of ``validation.compare.TOLERANCES``.
@@ -25,34 +26,8 @@ import sys
 import time
 from pathlib import Path
 
-SLIDES = [("zigzag", None), ("armchair", None), ("chiral", 45.0)]
-SLIDE_END_NM = {"zigzag": 0.3, "armchair": 0.45, "chiral": 0.35}
-
-
-def scenes(kc_files: list[str], lengths: list[float], step_nm: float = 0.0125, atomistic: str = "") -> dict[str, str]:
-    """name -> scene TOML text; atomistic: extra [atomistic] lines."""
-    out = {}
-    for ki, kc in enumerate(kc_files):
-        tag = kc.replace(".", "")
-        atom = f'[atomistic]\ninterlayer_file = "{kc}"\n' + atomistic
-        for L in lengths:
-            for orient, angle in SLIDES:
-                for cons in ("constrained", "unconstrained"):
-                    name = f"{tag}_{orient}_{cons}_L{L:g}"
-                    fixed = "fixed" if cons == "constrained" else "free"
-                    out[name] = (f'name = "{name}"\n[ribbon]\nlength_nm = {L!r}\nwidth_nm = 1.0\norientation = "{orient}"\n'
-                                 + (f"chiral_angle_deg = {angle!r}\n" if angle is not None else "")
-                                 + f'[loading]\nmode = "slide"\nend_displacement_nm = {SLIDE_END_NM[orient]!r}\n'
-                                 f'step_nm = {step_nm!r}\n[constraints]\nlateral = "{fixed}"\nnormal = "{fixed}"\n' + atom)
-        if ki == 0:
-            out[f"{tag}_peel_L5"] = (f'name = "{tag}_peel_L5"\n[ribbon]\nlength_nm = 5.0\nwidth_nm = 1.0\n'
-                                     'orientation = "zigzag"\n[loading]\nmode = "peel"\nend_displacement_nm = 2.0\n'
-                                     'step_nm = 0.025\n' + atom)
-            out[f"{tag}_peel_fixed_L5"] = (f'name = "{tag}_peel_fixed_L5"\n[ribbon]\nlength_nm = 5.0\nwidth_nm = 1.0\n'
-                                           'orientation = "zigzag"\n[loading]\nmode = "peel-fixed"\n'
-                                           'end_displacement_nm = 1.0\nstep_nm = 0.025\n' + atom)
-    return out
-
+from gnrvdw.validation.compare import TOLERANCES, compare
+from gnrvdw.validation.matrix import scenes
 
 def _fmt(v, spec=".4g"):
     return "-" if v is None else format(v, spec)
@@ -73,9 +48,6 @@ def main() -> int:
         ap.error(f"--atomistic {args.atomistic!r}: expected KEY=VALUE pairs separated by commas")
     extra = "".join(f"{kv.split('=', 1)[0].strip()} = {kv.split('=', 1)[1].strip()}\n"
                     for kv in args.atomistic.split(",") if kv.strip())
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from gnrvdw.validation.compare import TOLERANCES, compare  # noqa: PLC0415
-
     all_scenes = scenes(args.kc.split(","), [float(x) for x in args.lengths.split(",")], args.step_nm, extra)
     names = [n for n in all_scenes if not args.only or n in args.only.split(",")]
     if args.list:
