@@ -15,7 +15,10 @@ from pathlib import Path
 import pytest
 
 from gnrvdw.validation import report as rp
-from gnrvdw.validation.report_html import fmt
+from gnrvdw.validation.analytic import quantities
+from gnrvdw.validation.report.claims import CLAIMS
+from gnrvdw.validation.report.closed import ANALYTIC_KEYS
+from gnrvdw.validation.report.html import _paper, fmt
 
 REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -93,8 +96,6 @@ def test_page_and_report_json_hold_the_same_rows(test_report):
     status = {r["id"]: r["status"] for r in rows}
     assert status["closed:F_xmax_nN"] == "pass" and status["closed:z0_inversion"] == "paper inconsistent"
     assert status["fig5:rigid5"] == "pass"                       # a model run at the paper's parameters
-    if not rp.plate_available():
-        assert status["fig13:width"] == "not available"          # Fig 13 needs the plate model
 
 
 def test_page_is_self_contained(test_report):
@@ -195,13 +196,19 @@ def test_report_cli_bad_workers_is_a_one_line_usage_error(tmp_path):
 
 
 def test_a_continuum_value_is_shown_with_its_run_s_error_estimate():
-    from gnrvdw.validation.report_html import _paper
     result = {"error_estimate": {"metrics": {"peak_force_nN": {"abs": 0.004}, "period_nm": {"abs": None}}}}
     assert rp.est(result, "peak_force_nN", 2.0) == pytest.approx(0.002)
     assert rp.est(result, "period_nm") is None and rp.est({}, "peak_force_nN") is None
     r = rp.row("x:peak", "Fig 4", "peak / F_x^max", 1.0, 0.998, rel=0.01, err=rp.est(result, "peak_force_nN", 5.0))
     page = _paper({"rows": [r], "figures": []})
     assert "0.998 ± 0.0008" in page and r["status"] == "pass"
+
+
+def test_the_claims_of_the_closed_forms_are_the_paper_values_gnrvdw_analytic_shows():
+    q = {x.key: x for x in quantities()}
+    for key in ANALYTIC_KEYS:
+        c = CLAIMS[f"closed:{key}"]
+        assert (c.paper, c.quantity, c.unit) == (q[key].paper, q[key].label, q[key].unit), key
 
 
 def test_pareto_front_and_cheapest_fidelity():

@@ -106,7 +106,7 @@ def cmd_run(args) -> int:
 
 def cmd_report(args) -> int:
     from .report import report  # noqa: PLC0415
-    from .report_runs import cpu_count  # noqa: PLC0415
+    from .report.runs import cpu_count  # noqa: PLC0415
     if args.workers is None:
         args.workers = cpu_count()
     if args.workers < 1:

@@ -1,7 +1,7 @@
 """The runs behind ``gnrvdw report``: content-addressed, cached, run once, in parallel if asked.
 
 A job is one engine run of one scene (``kind = "run"``) or one matched comparison (``kind = "compare"``,
-:func:`validation.compare.compare`).  Its key hashes what decides the answer: the scene with every default
+:func:`gnrvdw.validation.compare.compare`).  Its key hashes what decides the answer: the scene with every default
 filled in (its name excluded), the engine, the package version and the source of the code that computes it
 (so an edited solver reruns, an edited report does not).  A finished job lives in ``CACHE/<kind>/<key>/``;
 an unfinished one in ``CACHE/<kind>/.<key>.running/``, renamed only when it has finished, so a killed
@@ -21,9 +21,14 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .provenance import code_of
-from .recorder import atomic_write_text
-from .scene import dumps_scene, scene_from_mapping
+from tqdm import tqdm
+
+from gnrvdw.files import atomic_write_text
+
+from ..compare import compare
+from ..provenance import code_of
+from ..runner import run
+from ..scene import dumps_scene, load_scene, scene_from_mapping
 
 
 @dataclass
@@ -67,8 +72,6 @@ def execute(job: Job, cache: str) -> dict:
     t0 = time.perf_counter()
     rec_t = {}
     if job.kind == "run":
-        from .runner import run  # noqa: PLC0415
-        from .scene import load_scene  # noqa: PLC0415
         shutil.rmtree(work, ignore_errors=True)
         work.mkdir(parents=True)
         atomic_write_text(work / "scene.toml", f"# {job.name}, written by gnrvdw report\n" + dumps_scene(job.scene))
@@ -79,7 +82,6 @@ def execute(job: Job, cache: str) -> dict:
         # CPU seconds beside the wall time: on a shared machine the wall time of a 1 s run is mostly the load
         rec_t["cpu_s"] = time.process_time() - c_run
     else:
-        from .compare import compare  # noqa: PLC0415 - keeps the LAMMPS import out of continuum-only reports
         work.mkdir(parents=True, exist_ok=True)   # a killed compare resumes its LAMMPS run from here
         scene_path = work / "scene.toml"
         if not scene_path.is_file():
@@ -130,7 +132,6 @@ def run_all(jobs: list[Job], cache: Path, *, workers: int = 1, progress: bool = 
             todo.append(j)
     bar = None
     if progress:
-        from tqdm import tqdm  # noqa: PLC0415
         bar = tqdm(total=len(by_key), initial=len(done), unit="run", desc="gnrvdw report", mininterval=0.5)
 
     def _finish(j: Job, err: BaseException | None):

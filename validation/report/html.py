@@ -1,4 +1,4 @@
-"""Rendering of a report document (:func:`validation.report.report`) as one self-contained HTML page.
+"""Rendering of a report document (:func:`gnrvdw.validation.report.report`) as one self-contained HTML page.
 
 Figures are drawn from their specifications (plain data) with matplotlib and embedded as base64 PNG data
 URIs, as are the compare plots of Section 2; the page has no script and loads nothing from outside, so it
@@ -11,13 +11,15 @@ import base64
 import html
 import io
 import math
-import os
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
+
+from gnrvdw.files import atomic_write_text
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:1.5em auto;max-width:1200px;color:#222;
@@ -70,7 +72,6 @@ def _file_png(path: str) -> str | None:
 
 def draw(spec: dict) -> str:
     """A figure specification (title, axes, series of points/lines/front) as a PNG data URI."""
-    from matplotlib.ticker import NullFormatter  # noqa: PLC0415
     fig, ax = plt.subplots(figsize=(5.6, 3.9))
     logx, logy = spec.get("xscale") == "log", spec.get("yscale") == "log"
     for i, s in enumerate(spec["series"]):
@@ -268,7 +269,5 @@ def render(doc: dict, out_dir: Path) -> Path:
             f"<title>gnrvdw report ({_e(doc['tier'])})</title><style>{CSS}</style></head><body>"
             + "\n".join(body) + "</body></html>\n")
     path = Path(out_dir) / "index.html"
-    tmp = path.with_name(".index.html.tmp")
-    tmp.write_text(page, encoding="utf-8")
-    os.replace(tmp, path)
+    atomic_write_text(path, page)
     return path
