@@ -9,19 +9,26 @@ from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum import potential as P
 from gnrvdw.units import GPa_from_eV_per_nm3, N_per_m_from_eV_per_nm2, eV_per_nm_from_nN, nN_from_eV_per_nm
+from gnrvdw.validation.report.claims import CLAIMS
 
 IP, MP = InterfaceParams(), MaterialParams()
 A = IP.bond_nm
 
 
+def _paper(key: str):
+    """The paper's value of a closed form within its rounding, as the report's claim states them."""
+    c = CLAIMS[f"closed:{key}"]
+    return pytest.approx(c.paper, **c.tol)
+
+
 def test_length_scales():
-    assert cf.lambda_z() == pytest.approx(0.32, abs=0.005)   # "~0.32 nm"
-    assert cf.lambda_x() == pytest.approx(4.85, abs=0.01)    # "~4.85 nm"
-    assert N_per_m_from_eV_per_nm2(IP.gamma0_eV_per_nm2) == pytest.approx(0.25, abs=0.005)
+    assert cf.lambda_z() == _paper("lambda_z_nm")  # "~0.32 nm"
+    assert cf.lambda_x() == _paper("lambda_x_nm")  # "~4.85 nm"
+    assert N_per_m_from_eV_per_nm2(IP.gamma0_eV_per_nm2) == _paper("Gamma0_J_per_m2")
 
 
 def test_peel_stiffness_eq14():
-    assert N_per_m_from_eV_per_nm2(cf.K_z(1.0)) == pytest.approx(14.4, abs=0.1)  # K_z^inf, b = 1 nm
+    assert N_per_m_from_eV_per_nm2(cf.K_z(1.0)) == _paper("K_z_inf_N_per_m")  # K_z^inf, b = 1 nm
     # the L -> infinity limit of Eq (14) is K_z^inf and short ribbons are softer (Fig 3b)
     assert cf.K_z(1.0, 50.0) == pytest.approx(cf.K_z(1.0), rel=1e-12)
     assert cf.K_z(1.0, 5.0) == pytest.approx(cf.K_z(1.0), rel=1e-6)
@@ -41,9 +48,9 @@ def test_peel_inversions_round_trip():
 
 
 def test_zigzag_sliding_eqs_16_to_27():
-    assert cf.eps_xm() == pytest.approx(0.0162, abs=0.00005)
+    assert cf.eps_xm() == _paper("eps_xm")
     fx = nN_from_eV_per_nm(cf.F_x_max(1.0))
-    assert fx == pytest.approx(5.6, abs=0.05)                       # "~5.6 N/m x b"
+    assert fx == _paper("F_xmax_nN")  # "~5.6 N/m x b"
     assert nN_from_eV_per_nm(cf.F_x_max(2.0)) == pytest.approx(2 * fx)
     # Eq (21) peaks at delta = sqrt(3) a / 2 with the value of Eq (22), and Et b eps_xm = F_x_max
     assert cf.F_x(math.sqrt(3) * A / 2, 1.0) == pytest.approx(cf.F_x_max(1.0), rel=1e-12)
@@ -64,17 +71,17 @@ def test_zigzag_sliding_eqs_16_to_27():
 def test_armchair_sliding_eqs_28_to_33():
     u1eG = IP.u1e_eV_per_nm2 * IP.G1_per_nm
     assert cf.tau_ym() / u1eG == pytest.approx(1.76, abs=0.005)    # "tau_ym = 1.76 U1e G1"
-    assert cf.tau_ym() / cf.tau_xm() == pytest.approx(2.0, abs=0.05)  # "about twice"
+    assert cf.tau_ym() / cf.tau_xm() == _paper("tau_ym_over_tau_xm")  # "about twice"
     uy = np.linspace(0, 3 * A, 30001)
     assert np.max(cf.tau_y_1d(uy)) == pytest.approx(cf.tau_ym(), rel=1e-6)
-    assert cf.eps_ym() == pytest.approx(0.024, abs=0.0005)
+    assert cf.eps_ym() == _paper("eps_ym")
     e = cf.eps_y(uy)
     assert e.max() == pytest.approx(cf.eps_ym(), rel=1e-9)
     assert uy[np.argmax(e)] == pytest.approx(A, abs=1e-3 * A)       # maximum at u_y = a (AA)
     # secondary maximum eps_ym / 3 = 0.008 at u_y = (3n - 1/2) a, i.e. 2.5 a
     sec = (uy > 2 * A) & (uy < 3 * A)
     assert e[sec].max() == pytest.approx(cf.eps_ym() / 3, rel=1e-6)
-    assert cf.eps_ym() / 3 == pytest.approx(0.008, abs=0.0002)
+    assert cf.eps_ym() / 3 == _paper("eps_ym_secondary")
     assert uy[sec][np.argmax(e[sec])] == pytest.approx(2.5 * A, abs=1e-3 * A)
     assert cf.F_y_max(1.0) == 1.5 * cf.F_x_max(1.0)                  # "exactly 50 % higher"
     assert np.max(cf.F_y(uy, 1.0)) == pytest.approx(cf.F_y_max(1.0), rel=1e-9)
@@ -137,8 +144,8 @@ def test_soliton_band_angle_limits_and_the_papers_bands():
 
 def test_peeling_with_sliding_eqs_42_to_45():
     fx = eV_per_nm_from_nN(2.7)                                        # F_x^peak = 2.7 N/m x b, b = 1 nm
-    assert cf.critical_angle_deg(fx, 1.0) == pytest.approx(24.0, abs=0.5)
-    assert nN_from_eV_per_nm(cf.F_z_peak(fx, 1.0)) == pytest.approx(1.2, abs=0.05)
+    assert cf.critical_angle_deg(fx, 1.0) == _paper("theta_c_deg")
+    assert nN_from_eV_per_nm(cf.F_z_peak(fx, 1.0)) == _paper("F_z_peak_nN")
     # both forms of Eq (45) agree, and Eq (43) holds at theta_c
     th = math.radians(cf.critical_angle_deg(fx, 1.0))
     assert cf.F_z_peak(fx, 1.0) == pytest.approx(fx * math.tan(th), rel=1e-12)

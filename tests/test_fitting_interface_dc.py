@@ -10,6 +10,7 @@ from gnrvdw.fitting.dc import (AtomMonolayer, DCVariant, areal_density_per_A2, l
                         stacking_shift_A)
 from gnrvdw.fitting.errors import FitError
 from gnrvdw.fitting.kc import PAPER_KC, read_kc_file
+from gnrvdw.validation.report.claims import CLAIMS
 
 A = 1.42
 
@@ -121,8 +122,8 @@ def test_tail_replaces_the_discrete_sum_beyond_rcut(kc, paper):
 def test_papers_W0_W1_at_3p34(paper):
     """Paper: W0(3.34 A) = -38.8 meV, W1(3.34 A) = -3.3 meV (two-point fit of Eq A5)."""
     w0, w1 = paper.two_point_W0_W1_meV(3.34)
-    assert float(w0) == pytest.approx(-38.8, rel=0.01)
-    assert float(w1) == pytest.approx(-3.3, rel=0.03)
+    assert float(w0) == pytest.approx(CLAIMS["appendix:W0"].paper, **CLAIMS["appendix:W0"].tol)
+    assert float(w1) == pytest.approx(CLAIMS["appendix:W1"].paper, **CLAIMS["appendix:W1"].tol)
 
 
 def test_two_point_fit_reproduces_eq_a5_landscape(paper):

@@ -8,6 +8,7 @@ import pytest
 
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum.ribbon import Case, LoadPath, RibbonModel, RibbonSpec, SolverOptions, build, minimize, solve_path, uniform
+from gnrvdw.validation.report.claims import CLAIMS as CL
 
 A = 0.142  # bond length (nm)
 FX = cf.F_x_max(1.0)
@@ -48,26 +49,27 @@ def fwhm(s, e):
 def test_constrained_zigzag_normal_fixed_follows_eq21_22():
     model, path, states, d, F = slide(150.0, 0.0, "fixed", "fixed", end=0.4)
     i = int(np.argmax(F))
-    assert F[i] == pytest.approx(FX, rel=0.01)                      # Eq (22)
-    assert d[i] == pytest.approx(math.sqrt(3) * A / 2, abs=0.005)   # at sqrt(3) a / 2
+    assert F[i] == pytest.approx(FX, **CL["fig4:peak"].tol)  # Eq (22)
+    assert d[i] == pytest.approx(CL["fig4:peak_at"].paper, **CL["fig4:peak_at"].tol)  # at sqrt(3) a / 2
     # before the peak the curve is Eq (21) of the infinitely long ribbon
     sel = d < 0.11
     assert np.allclose(F[sel], cf.F_x(d[sel], 1.0), rtol=0.02, atol=0.01 * FX)
     dp, _ = peaks(d, F)
-    assert len(dp) == 2 and dp[1] - dp[0] == pytest.approx(math.sqrt(3) * A, rel=0.02)  # period sqrt(3) a
+    # period sqrt(3) a
+    assert len(dp) == 2 and dp[1] - dp[0] == pytest.approx(CL["fig4:period"].paper, **CL["fig4:period"].tol)
     assert all(s.stable for s in states)
 
 
 def test_constrained_zigzag_normal_free_is_about_10_percent_lower_with_a_1p5_percent_soliton():
     model, path, states, d, F = slide(150.0, 0.0, "fixed", "free", end=0.26)
-    assert 0.87 < F.max() / FX < 0.93                                 # Fig. 4a: ~10 % lower
+    assert CL["fig4a:peak"].lo < F.max() / FX < CL["fig4a:peak"].hi  # Fig. 4a: ~10 % lower
     # the soliton that forms at delta = sqrt(3) a (Fig. 4d point 3-4): peak strain ~1.5 %, FWHM ~14 nm
     k = int(np.argmin(abs(d - math.sqrt(3) * A)))
     st = states[k]
     e = model.axial_strain(st.q, path.end(st.t))
-    assert e.max() == pytest.approx(0.015, abs=0.001)
+    assert e.max() == pytest.approx(CL["fig4d:max_strain"].paper, **CL["fig4d:max_strain"].tol)
     assert e.max() < cf.eps_xm()                                      # below Eq (20): normal relaxation
-    assert fwhm(model.spec.nodes_nm, e) == pytest.approx(14.0, abs=2.0)
+    assert fwhm(model.spec.nodes_nm, e) == pytest.approx(CL["fig4d:fwhm"].paper, **CL["fig4d:fwhm"].tol)
     w_end = [model.full(s.q, path.end(s.t))[-1, 2] for s in states]
     assert 0.05 * A < max(np.abs(w_end)) < 0.2 * A                    # Fig. 4b: |u_z| ~ 0.1 a
 
@@ -75,28 +77,30 @@ def test_constrained_zigzag_normal_free_is_about_10_percent_lower_with_a_1p5_per
 def test_constrained_armchair_normal_fixed_follows_eq31_32():
     model, path, states, d, F = slide(60.0, 90.0, "fixed", "fixed", end=0.6)
     i = int(np.argmax(F[d < 0.3]))
-    assert F[i] == pytest.approx(FY, rel=0.01)                       # Eq (32)
-    assert d[i] == pytest.approx(A, abs=0.006)                        # primary peak at delta = a (AA)
+    assert F[i] == pytest.approx(FY, **CL["fig6:peak"].tol)  # Eq (32)
+    assert d[i] == pytest.approx(CL["fig6:peak_at"].paper, **CL["fig6:peak_at"].tol)  # primary peak at delta = a (AA)
     # secondary peak ~ Fy^max / 3 near 2.5 a (saddle point)
     sec = (d > 2.1 * A) & (d < 2.9 * A)
     assert F[sec].max() == pytest.approx(FY / 3, rel=0.05)
     dp, _ = peaks(d, F)
-    assert len(dp) == 2 and dp[1] - dp[0] == pytest.approx(3 * A, rel=0.02)  # period 3a
+    # period 3a
+    assert len(dp) == 2 and dp[1] - dp[0] == pytest.approx(CL["fig6:period"].paper, **CL["fig6:period"].tol)
 
 
 def test_constrained_armchair_normal_free_is_about_20_percent_lower():
     model, path, states, d, F = slide(60.0, 90.0, "fixed", "free", end=0.2)
-    assert 0.76 < F.max() / FY < 0.85
+    assert CL["fig6a:peak"].lo < F.max() / FY < CL["fig6a:peak"].hi
 
 
 # ------------------------------------------------------------------ unconstrained sliding (Figs 8-11)
 
 def test_unconstrained_zigzag_snake_sliding():
     model, path, states, d, F = slide(150.0, 0.0, end=0.3)
-    assert F.max() / FX == pytest.approx(0.485, rel=0.04)             # Fig. 8a
+    assert F.max() / FX == pytest.approx(CL["fig8:peak"].paper, **CL["fig8:peak"].tol)  # Fig. 8a
     assert F.max() < 1.03 * cf.F_x_unconstrained(np.linspace(0, 0.2, 400), 1.0).max()  # <= Eq (36)
     dp, _ = peaks(d, F)
-    assert len(dp) >= 2 and dp[1] - dp[0] == pytest.approx(math.sqrt(3) * A / 2, rel=0.03)  # period sqrt(3)a/2
+    # period sqrt(3)a/2
+    assert len(dp) >= 2 and dp[1] - dp[0] == pytest.approx(CL["fig8:period"].paper, **CL["fig8:period"].tol)
     v_end = np.array([model.full(s.q, path.end(s.t))[-1, 1] for s in states])
     assert v_end.min() > -0.01 * A and v_end.max() < 0.5 * A * 1.03   # Fig. 8b: between 0 and a/2
     assert v_end.max() > 0.4 * A
@@ -121,11 +125,11 @@ def test_unconstrained_armchair_leaves_the_symmetric_saddle_deterministically():
         assert v_end[np.argmin(abs(d - d_at))] == pytest.approx(n * step_v, abs=0.05 * A)
     # period 1.5 a (Fig. 10a)
     dp, fp = peaks(d, F, 0.9)
-    assert len(dp) >= 2 and np.diff(dp).min() == pytest.approx(1.5 * A, rel=0.03)
+    assert len(dp) >= 2 and np.diff(dp).min() == pytest.approx(CL["fig10:period"].paper, **CL["fig10:period"].tol)
     # primary peak 0.458 Fy^max (Fig. 10a/12, issue: +-5 %).  It needs the grip of the paper's shells, whose
     # end edge is displaced as a whole and so cannot rotate in plane (grip_rotation "clamped", the default
     # for slides): the clamp delays the lateral jump past Eq (41)'s undelayed switch (Fy^max / 3)
-    assert fp.max() / FY == pytest.approx(0.458, rel=0.05)
+    assert fp.max() / FY == pytest.approx(CL["fig10:peak"].paper, **CL["fig10:peak"].tol)
     # secondary peaks at Fy^max / 3 (Eq 41 / Fig. 10a)
     sec = F[(d > 0.12) & (d < 0.17)].max()
     assert sec / FY == pytest.approx(1 / 3, rel=0.05)
@@ -133,7 +137,8 @@ def test_unconstrained_armchair_leaves_the_symmetric_saddle_deterministically():
 
 def test_chiral_45_peak_is_about_half_fx_max():
     model, path, states, d, F = slide(150.0, 45.0, end=0.25)
-    assert F.max() / FX == pytest.approx(0.5, rel=0.04)               # Fig. 11a: F_theta^peak ~ 0.5 Fx^max
+    # Fig. 11a: F_theta^peak ~ 0.5 Fx^max
+    assert F.max() / FX == pytest.approx(CL["fig11:peak"].paper, **CL["fig11:peak"].tol)
 
 
 # ------------------------------------------------------------------ length dependence (Figs 5, 7, 12)
@@ -160,13 +165,13 @@ def test_peak_force_flat_for_long_ribbons_and_rigid_flake_for_short():
             end = 0.25 if lat == "fixed" else 0.13
             pk[L, lat] = slide(L, 0.0, lat, "fixed" if lat == "fixed" else "free", end=end)[4].max()
     # flat for L > 20 nm (Figs 5b, 12): within 1 % of the L = 40 value (and of Eq 22 / 0.485 Fx^max)
-    assert pk[20.0, "fixed"] == pytest.approx(pk[40.0, "fixed"], rel=0.01)
-    assert pk[20.0, "free"] == pytest.approx(pk[40.0, "free"], rel=0.01)
+    assert pk[20.0, "fixed"] == pytest.approx(pk[40.0, "fixed"], **CL["fig5:flat"].tol)
+    assert pk[20.0, "free"] == pytest.approx(pk[40.0, "free"], **CL["fig12zz:flat"].tol)
     # short ribbons slide like rigid flakes: tau_xm b L constrained, 0.5 tau_xm b L unconstrained (Eq 35)
-    assert pk[5.0, "fixed"] == pytest.approx(tau * 5.0, rel=0.03)
-    assert pk[5.0, "free"] == pytest.approx(0.5 * tau * 5.0, rel=0.08)
+    assert pk[5.0, "fixed"] == pytest.approx(tau * 5.0, **CL["fig5:rigid5"].tol)
+    assert pk[5.0, "free"] == pytest.approx(0.5 * tau * 5.0, **CL["fig12zz:rigid5"].tol)
     # ... and a 2 nm one even closer
-    assert slide(2.0, 0.0, "fixed", "fixed", end=0.25)[4].max() == pytest.approx(tau * 2.0, rel=0.005)
+    assert slide(2.0, 0.0, "fixed", "fixed", end=0.25)[4].max() == pytest.approx(tau * 2.0, **CL["fig5:rigid2"].tol)
 
 
 # ------------------------------------------------------------------ energy balance and convergence
