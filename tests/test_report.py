@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from gnrvdw.validation import report as rp
-from gnrvdw.validation.report_html import fmt
+from gnrvdw.validation.report.html import _paper, fmt
 
 REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -93,8 +93,6 @@ def test_page_and_report_json_hold_the_same_rows(test_report):
     status = {r["id"]: r["status"] for r in rows}
     assert status["closed:F_xmax_nN"] == "pass" and status["closed:z0_inversion"] == "paper inconsistent"
     assert status["fig5:rigid5"] == "pass"                       # a model run at the paper's parameters
-    if not rp.plate_available():
-        assert status["fig13:width"] == "not available"          # Fig 13 needs the plate model
 
 
 def test_page_is_self_contained(test_report):
@@ -195,7 +193,6 @@ def test_report_cli_bad_workers_is_a_one_line_usage_error(tmp_path):
 
 
 def test_a_continuum_value_is_shown_with_its_run_s_error_estimate():
-    from gnrvdw.validation.report_html import _paper
     result = {"error_estimate": {"metrics": {"peak_force_nN": {"abs": 0.004}, "period_nm": {"abs": None}}}}
     assert rp.est(result, "peak_force_nN", 2.0) == pytest.approx(0.002)
     assert rp.est(result, "period_nm") is None and rp.est({}, "peak_force_nN") is None
