@@ -1,8 +1,8 @@
 """``gnrvdw report``: the validation report - the paper reproduced, continuum vs MD, speed against error.
 
-``report(out_dir, tier=...)`` plans the runs of a tier (:mod:`.plan`), runs what the cache does not hold
+``report(out_dir, tier=...)`` plans the runs of a tier (:mod:`.tiers`), runs what the cache does not hold
 (:mod:`.runs`), turns the answers into sections of plain data (rows, tables, figure specifications: :mod:`.paper`,
-:mod:`.md`, :mod:`.speed`, :mod:`.hard`, :mod:`.environment`) and hands them to :mod:`.html`, which draws the
+:mod:`.md`, :mod:`.speed`, :mod:`.hard`, :mod:`.machine`) and hands them to :mod:`.html`, which draws the
 figures and writes ``index.html``; ``report.json`` holds the same data.  The paper's values and tolerances the
 report checks are one table, :data:`.claims.CLAIMS`.
 """
@@ -17,12 +17,12 @@ from pathlib import Path
 from gnrvdw.files import atomic_write_text
 
 from . import runs as rr
-from .environment import environment
+from .machine import environment
 from .hard import section_hard
 from .html import render
 from .md import section_md
 from .paper import section_paper
-from .plan import TIERS, plan
+from .tiers import TIERS, plan
 from .results import Results, est, row, src_of
 from .speed import _family, pareto, section_speed
 
