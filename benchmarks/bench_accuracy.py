@@ -12,17 +12,14 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
-import sys
 import time
 import tomllib
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from gnrvdw.validation.accuracy import error_estimate  # noqa: E402
-from gnrvdw.validation.runner import run_in_memory  # noqa: E402
-from gnrvdw.validation.scene import scene_from_mapping  # noqa: E402
+from gnrvdw.examples import example_path
+from gnrvdw.validation.accuracy import error_estimate
+from gnrvdw.validation.runner import run_in_memory
+from gnrvdw.validation.scene import scene_from_mapping
 
 DEFAULT = ["peel_L7", "peel_fixed_zigzag_L100", "slide_zigzag_constrained", "slide_zigzag_unconstrained",
            "slide_zigzag_unconstrained_L5", "slide_armchair_unconstrained"]
@@ -38,7 +35,7 @@ def main(argv=None) -> int:
     ap.add_argument("scenes", nargs="*")
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
-    paths = [Path(p) for p in args.scenes] or [ROOT / "examples" / f"{n}.toml" for n in DEFAULT]
+    paths = [Path(p) for p in args.scenes] or [example_path(n) for n in DEFAULT]
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}; "
           f"median of {args.repeat}")
     print(f"{'scene':34s} {'run s':>7s} {'est. s':>7s} {'frac':>5s} {'cut nm':>7s}  estimates (rel.)")

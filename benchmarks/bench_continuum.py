@@ -19,15 +19,11 @@ import platform
 import statistics
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-import numpy as np  # noqa: E402
-
-from gnrvdw.continuum.case import Case  # noqa: E402
-from gnrvdw.continuum.plan import build  # noqa: E402
-from gnrvdw.continuum.solver import SolverOptions, solve_path  # noqa: E402
+import numpy as np
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plan import build
+from gnrvdw.continuum.solver import SolverOptions, solve_path
 
 CASES = {
     "fig4 constrained zigzag slide": (dict(length_nm=150.0, width_nm=1.0, angle_deg=0.0, mode="slide",

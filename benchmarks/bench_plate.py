@@ -34,23 +34,17 @@ import math
 import os
 import platform
 import statistics
-import sys
 import time
 import warnings
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-import numpy as np  # noqa: E402
-import scipy.linalg as sla  # noqa: E402
-import scipy.sparse as sp  # noqa: E402
-import scipy.sparse.linalg as spla  # noqa: E402
-
-from gnrvdw.continuum.plate import SparseAlgebra, build, solver_options  # noqa: E402
-from gnrvdw.continuum.plate import linalg  # noqa: E402
-from gnrvdw.continuum.case import Case  # noqa: E402
-from gnrvdw.continuum.ribbon import fields_for  # noqa: E402
-from gnrvdw.continuum.solver import init_path, step  # noqa: E402
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from gnrvdw.continuum.case import Case
+from gnrvdw.continuum.plate import SparseAlgebra, build, linalg, solver_options
+from gnrvdw.continuum.ribbon import fields_for
+from gnrvdw.continuum.solver import init_path, step
 
 SIZES = (10.0, 32.0, 56.0, 100.0, 200.0)
 

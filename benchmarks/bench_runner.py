@@ -22,13 +22,11 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from gnrvdw.continuum.plan import build  # noqa: E402
-from gnrvdw.continuum.solver import SolverOptions, solve_path  # noqa: E402
-from gnrvdw.validation import runner  # noqa: E402
-from gnrvdw.validation.engines.continuum_engine import case_of  # noqa: E402
-from gnrvdw.validation.scene import load_scene, scene_from_mapping  # noqa: E402
+from gnrvdw.continuum.plan import build
+from gnrvdw.continuum.solver import SolverOptions, solve_path
+from gnrvdw.validation import runner
+from gnrvdw.validation.engines.continuum_engine import case_of
+from gnrvdw.validation.scene import load_scene, scene_from_mapping
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "slide_zigzag_constrained.toml"
 
