@@ -76,6 +76,8 @@ from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without
 from gnrvdw.continuum.loading import mode
 from gnrvdw.validation.scene import SceneError
 
+from ..fit_cache import fitted_substrate_field
+
 DEFAULTS = {
     "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
     "cutoff_nm": 1.6, "substrate": "atoms", "dc_normals": True,
@@ -266,8 +268,6 @@ def _fields(ref_c, x_c, bin_nm):
 
 def _substrate_field(opts: dict, system):
     """(the SubstrateField in the run's ribbon frame, where its numbers came from) for substrate = 'dc'."""
-    from gnrvdw.validation.compare import fitted_substrate_field  # noqa: PLC0415
-
     kc = _interactions(opts).files()[1]
     mapping, source = fitted_substrate_field(kc, float(opts["cutoff_nm"]), bool(opts["taper"]))
     if not opts["dc_normals"]:
