@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from gnrvdw.constants import AREA_PER_ATOM_NM2
 from gnrvdw.continuum.ribbon import build
 from gnrvdw.validation import budget
 from gnrvdw.validation.budget import check_budget, estimate
@@ -115,7 +116,7 @@ def test_the_newton_minimisers_dense_matrices_are_counted_and_cg_needs_none(tmp_
     # n = 3 x ribbon atoms coordinates: the stiffness matrix and its factor are dense n x n (atomistic.newton)
     newton = estimate(_scene(tmp_path, L=150.0), "lammps")
     cg = estimate(_scene(tmp_path, L=150.0, extra='[atomistic]\nmin_style = "cg"\n'), "lammps")
-    n = 3 * (150.0 * 1.0 / budget._A0_MD_NM2 + 2 * 150.0 / 0.2)      # carbons and edge hydrogens
+    n = 3 * (150.0 * 1.0 / AREA_PER_ATOM_NM2 + 2 * 150.0 / 0.2)      # carbons and edge hydrogens
     assert newton.size["newton_dense_gb"] == pytest.approx(budget.NEWTON_DENSE_COPIES * 8 * n ** 2 / 1e9, rel=0.01)
     assert cg.size["newton_dense_gb"] == 0 and cg.memory_gb < 2 < newton.memory_gb
     with pytest.raises(SceneError) as exc:

@@ -33,10 +33,18 @@ import dataclasses
 import math
 import tempfile
 import time
+from pathlib import Path
 
 from gnrvdw.continuum import ParameterError, SolverError
 from gnrvdw.continuum.loading import mode as loading_mode
 from gnrvdw.continuum.ribbon.plan import coarsened
+
+from .budget import check_budget
+from .engines import continuum_engine
+from .engines.continuum_engine import step_for
+from .metrics import curve_metrics
+from .recorder import RunRecorder
+from .scene import SceneError
 
 #: the headline metrics and the order of their error under the combined refinement (see the module docstring)
 ORDERS = {"peak_force_nN": 2.0, "initial_stiffness_N_per_m": 2.0, "steady_force_nN": 2.0}
@@ -51,8 +59,6 @@ def coarse_scene(scene, end_nm: float | None = None):
     """(the scene with the load step doubled, its step factor), run to end_nm (default: the scene's end
     displacement).  The engine refines a step past its limit (``continuum_engine.step_for``), which inside
     ``coarsened`` is doubled too: a run at its limit is rerun at twice the limit."""
-    from .engines.continuum_engine import step_for  # noqa: PLC0415 - the engine imports the scene module
-
     ld = scene.loading
     end = ld.end_displacement_nm if end_nm is None else min(ld.end_displacement_nm, end_nm)
     step2 = FACTOR * step_for(scene)[0]
@@ -97,14 +103,41 @@ def _cut(curve: dict, end_nm: float) -> dict:
     return cut(curve)
 
 
+def _run_in(folder: Path, scene) -> dict:
+    """The result of a continuum run of the scene written into a throw-away folder: the runner's checks (the
+    engine's limits, the memory and time estimate at the default limits), session and recorder, without its
+    staging folder, checkpoints or progress bar (``validation.runner`` runs this module, so it is not called)."""
+    continuum_engine.check(scene)
+    check_budget(scene, "continuum")
+    recorder = RunRecorder(folder, scene, "continuum")
+    try:
+        session = continuum_engine.open_session(scene, folder, writer=True)
+    except SceneError:
+        recorder.close()
+        raise
+    try:
+        wants = recorder.wants_fields
+        st = session.start(wants)
+        recorder.record(st)
+        session.after_record(folder, 0, st)
+        while not session.finished:
+            st = session.advance(wants)
+            k = recorder.n_steps
+            recorder.record(st)
+            session.after_record(folder, k, st)
+        model, recorder.extra_metrics = session.finish(recorder)
+        return recorder.finish(model=model, wall_s=0.0, plots=False)
+    finally:
+        recorder.close()
+        session.close()
+
+
 def coarse_metrics(scene, end_nm: float | None = None) -> tuple[dict, dict]:
     """The metrics of the coarse rerun (to end_nm, default the whole path) and what it was; no file is written."""
-    from .runner import run  # noqa: PLC0415 - the runner calls this module
-
     scene2, step_factor = coarse_scene(scene, end_nm)
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp, coarsened(FACTOR):
-        res = run(scene2, "continuum", tmp, progress=False, staging=False, plots=False, error_estimate=False)
+        res = _run_in(Path(tmp), scene2)
         model, metrics = res["model"], res["metrics"]
     run = {"mesh_factor": FACTOR, "step_factor": step_factor, "step_nm": scene2.loading.step_nm,
            "end_displacement_nm": scene2.loading.end_displacement_nm, "mesh_nm": model.get("mesh_nm"),
@@ -145,8 +178,6 @@ def error_estimate(scene, metrics: dict, curve: dict | None = None) -> dict:
     With the run's ``curve`` the rerun stops where ``needed_end_nm`` says and the run's metrics are compared on
     its curve cut at the same displacement (``value`` stays the run's own).  Never fails the run: a coarse rerun
     that is refused or fails gives each metric ``abs = None`` and says why."""
-    from .metrics import curve_metrics  # noqa: PLC0415
-
     end = needed_end_nm(scene, metrics, curve)
     try:
         coarse, run = coarse_metrics(scene, end)

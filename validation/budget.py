@@ -13,13 +13,15 @@ this machine's RAM (the rest for the OS, the other processes and the estimate's 
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 
+from gnrvdw.constants import AREA_PER_ATOM_NM2
+from gnrvdw.continuum import ParameterError
 from gnrvdw.continuum.plate import plan as plate_plan
 from gnrvdw.continuum.ribbon import plan as rod_plan
 
+from .engines.continuum_engine import case_of
 from .scene import Scene, SceneError
 
 ENGINES = ("continuum", "lammps")
@@ -81,8 +83,6 @@ NEWTON_DENSE_COPIES = 5
 #: wall seconds per force call and atom, one rank: 6-8 us on a quiet core, 15-90 us on this shared machine
 #: (the same 28 runs: wall_s / force_calls / n_atoms); rounded to the loaded median
 LAMMPS_S_PER_ATOM_CALL = 2.5e-5
-#: area per carbon of the built lattice (nm^2): A0 = 3 sqrt(3) a^2 / 4 with the builder's a = 0.142 nm
-_A0_MD_NM2 = 3.0 * math.sqrt(3.0) / 4.0 * 0.142**2
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,6 @@ def default_max_memory_gb() -> float:
 
 def _case(scene: Scene):
     """The continuum loading case of a scene (what the continuum engine builds), without building anything."""
-    from .engines.continuum_engine import case_of  # noqa: PLC0415
     return case_of(scene)
 
 
@@ -164,11 +163,11 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
     # the substrate covers the footprint grown by cutoff + margin + the planned travel (atomistic.build)
     lat = 0.0 if scene.constraints.lateral == "fixed" else 0.3
     travel = 0.0 if scene.loading.controlled == "normal" else ld.end_displacement_nm + 0.1
-    carbons = r.length_nm * r.width_nm / _A0_MD_NM2
+    carbons = r.length_nm * r.width_nm / AREA_PER_ATOM_NM2
     hydrogens = 2.0 * r.length_nm / 0.2 if opts.get("edges", "hydrogen") == "hydrogen" else 0.0
     # substrate = "dc": no substrate atoms, the ribbon's carbons in an analytic field (counted as ~1 atom each)
     sub = (0.0 if opts.get("substrate", "atoms") == "dc" else
-           (r.length_nm + 2 * (cutoff + margin + travel)) * (r.width_nm + 2 * (cutoff + margin + lat)) / _A0_MD_NM2)
+           (r.length_nm + 2 * (cutoff + margin + travel)) * (r.width_nm + 2 * (cutoff + margin + lat)) / AREA_PER_ATOM_NM2)
     atoms = carbons + hydrogens + sub
     steps = ld.end_displacement_nm / ld.step_nm + (ld.lift_nm or 0.0) / ld.step_nm
     newton = opts.get("min_style", "newton") == "newton"
@@ -187,7 +186,6 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
 def estimate(scene: Scene, engine: str = "continuum", *, ranks: int = 1) -> Estimate:
     """Memory and time of running ``scene`` on ``engine`` ("continuum" or "lammps"; ``ranks`` MPI ranks)."""
     if engine == "continuum":
-        from gnrvdw.continuum import ParameterError  # noqa: PLC0415
         try:
             return _continuum(scene)
         except ParameterError as exc:     # a case the continuum cannot build (e.g. a fidelity without a needed field)

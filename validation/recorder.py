@@ -168,7 +168,7 @@ class RunRecorder:
         return slip or step_index % self.scene.output.fields_every == 0
 
     def record(self, step) -> None:
-        """Record a :class:`validation.runner.Step`."""
+        """Record a :class:`validation.engines.protocol.Step`."""
         self.record_step(end_displacement_nm=step.end_displacement_nm, force_nN=step.force_nN, end_nm=step.end_nm,
                          tail_nm=step.tail_nm, energy_eV=step.energy_eV, stable=step.stable, slip=step.slip,
                          released_eV=step.released_eV, iterations=step.iterations, force_calls=step.force_calls,

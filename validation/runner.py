@@ -9,7 +9,8 @@ An engine (``validation.engines.ENGINES``) is an object with this narrow protoco
     checkpoint_every(scene) -> int   recorded steps between checkpoints
     open(scene, workdir, writer) -> EngineSession
 
-and a session (one prepared run; the engine's state lives in it)::
+and a session (one prepared run; the engine's state lives in it; ``validation.engines.protocol``, with the
+:class:`~validation.engines.protocol.Step` it returns)::
 
     start(wants) -> Step             step 0 (the unloaded, or lifted, equilibrium)
     advance(wants) -> Step           the next recorded load step
@@ -33,7 +34,8 @@ The runner owns everything else, the same for every engine:
 * checkpoints ``checkpoint.npz`` (temp file + rename) every ``checkpoint_every`` steps and at a failure;
   ``--resume`` continues ``DIR/.running`` from its checkpoint, refuses a changed scene naming what changed, and says
   when there is nothing to resume; ``wall_s`` counts every session of a resumed run;
-* the progress bar, the recorder (``progress.jsonl``, fields, ``result.json``, ``curve.csv``, ``curve.png``).
+* the progress bar, the recorder (``progress.jsonl``, fields, ``result.json``, ``curve.csv``, ``curve.png``);
+* the error estimate of the engines that have one (ERROR_ESTIMATES: the continuum's, ``validation.accuracy``).
 """
 
 from __future__ import annotations
@@ -42,54 +44,28 @@ import json
 import os
 import shutil
 import sys
+import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol
 
 import numpy as np
+from tqdm import tqdm
 
-from .recorder import RunRecorder, StepFields, atomic_write_text
+from gnrvdw.continuum.loading import mode
+
+from . import accuracy
+from .budget import check_budget
+from .engines import engine as get_engine
+from .engines.protocol import Step
+from .recorder import RunRecorder, atomic_write_text
 from .scene import Scene, SceneError
 
 RUNNING = ".running"
 MANIFEST = "run.json"
 CHECKPOINT = "checkpoint.npz"
-
-
-@dataclass
-class Step:
-    """One recorded load step, as an engine session returns it (ribbon frame; nm, nN, eV).
-
-    force_nN, end_nm, tail_nm: (axial, lateral, normal); fields / pre_slip_fields: the profiles along the ribbon
-    at this step and at the last equilibrium before it (slips), when the runner asked for them.
-    """
-
-    end_displacement_nm: float
-    force_nN: tuple
-    end_nm: tuple
-    tail_nm: tuple
-    energy_eV: float
-    stable: bool
-    slip: bool = False
-    released_eV: float = 0.0
-    iterations: int = 0
-    force_calls: int | None = None
-    fields: StepFields | None = None
-    pre_slip_fields: StepFields | None = None
-
-
-class EngineSession(Protocol):
-    def start(self, wants: Callable[[int, bool], bool]) -> Step: ...
-    def advance(self, wants: Callable[[int, bool], bool]) -> Step: ...
-    @property
-    def finished(self) -> bool: ...
-    def progress(self) -> tuple[float, float, str]: ...
-    def state(self) -> dict: ...
-    def restore(self, state: dict, n_steps: int) -> None: ...
-    def after_record(self, out_dir: Path, k: int, step: Step) -> None: ...
-    def finish(self, recorder: RunRecorder) -> tuple[dict, dict]: ...
-    def close(self) -> None: ...
+#: engine name -> the discretisation error of its headline metrics, ``(scene, metrics, curve) -> dict``: what
+#: ``result.json["error_estimate"]`` holds (docs/result.md); engines without one have none
+ERROR_ESTIMATES = {"continuum": accuracy.error_estimate}
 
 
 class RunRefused(SceneError):
@@ -238,8 +214,6 @@ def check(scene: Scene, engine_name: str, *, max_memory_gb: float | None = None,
     """Every check of a scene for an engine that needs no output folder (SceneError with one line): the engine's
     own limits, then the memory and time estimate against its limits (``validation.budget``); returns the
     estimate."""
-    from .budget import check_budget  # noqa: PLC0415
-    from .engines import engine as get_engine  # noqa: PLC0415
     get_engine(engine_name).check(scene)
     return check_budget(scene, engine_name, max_memory_gb=max_memory_gb, max_time_h=max_time_h, ranks=ranks)
 
@@ -259,7 +233,6 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     error_estimate: engines that can estimate the discretisation error of their headline metrics (the continuum:
     ``validation.accuracy``) add ``result["error_estimate"]``.
     """
-    from .engines import engine as get_engine  # noqa: PLC0415
     eng = get_engine(engine_name)
     est = check(scene, engine_name, **(limits or {}))
     manifest = {"schema": "gnrvdw.run/1", "engine": engine_name, "key": eng.resume_key(scene),
@@ -352,10 +325,12 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
         recorder.extra_metrics = extra
         model = {**model, "resumed_from_steps": _resumes(work, resumed_from, writer),
              "estimate": {"memory_GB": est.memory_gb, "time_s": est.time_s, "dominates": est.dominates}}
+        estimator = ERROR_ESTIMATES.get(engine_name)
+
         def annotate(res):
-            return {"error_estimate": eng.error_estimate(scene, res["metrics"], res["curve"])}
+            return {"error_estimate": estimator(scene, res["metrics"], res["curve"])}
         result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots,
-                                 annotate=annotate if error_estimate and eng.estimates_error and writer else None)
+                                 annotate=annotate if error_estimate and estimator is not None and writer else None)
         if staging:
             folder.publish()
         return result
@@ -378,14 +353,12 @@ def _resumes(work: Path, resumed_from, writer) -> list[int]:
 
 
 def _controlled_force(scene: Scene, st: Step) -> float:
-    from gnrvdw.continuum.loading import mode  # noqa: PLC0415
     return float(st.force_nN[mode(scene.loading.mode).controlled_index])
 
 
 def _bar(name: str, engine_name: str, session, enabled: bool):
     if not enabled:
         return None
-    from tqdm import tqdm  # noqa: PLC0415
     done, total, unit = session.progress()
     fmt = "{l_bar}{bar}| {n:.3f}/{total:.3f} nm [{elapsed}<{remaining}{postfix}]" if unit == "nm" else None
     return tqdm(total=total, initial=done, unit=unit, desc=f"{engine_name} {name}", leave=False, mininterval=0.5,
@@ -394,6 +367,5 @@ def _bar(name: str, engine_name: str, session, enabled: bool):
 
 def run_in_memory(scene: Scene, engine_name: str = "continuum") -> dict:
     """Run a scene without writing anything lasting (a temporary folder); returns the result dict."""
-    import tempfile  # noqa: PLC0415
     with tempfile.TemporaryDirectory(prefix="gnrvdw-") as tmp:
         return run(scene, engine_name, tmp, progress=False, staging=False, plots=False, error_estimate=False)

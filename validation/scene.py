@@ -6,8 +6,8 @@ required keys and out-of-range values raise :class:`SceneError` with a one-line
 message naming the key and what is allowed.  The format is documented in
 ``docs/scene.md``.
 
-Engine tables (``[continuum]``, ``[atomistic]``) are validated by the engine
-adapters' ``parse_options`` so that each engine owns its own keys.
+Engine tables (``[continuum]``, ``[atomistic]``) are validated by their parsers
+here (``ENGINE_TABLES``); each engine adapter's ``parse_options`` is its table's parser.
 """
 
 from __future__ import annotations
@@ -19,8 +19,10 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from gnrvdw.atomistic.lammps_run import LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
 from gnrvdw.continuum.loading import MODES as LOADING_MODES
+from gnrvdw.continuum.ribbon import plan as ribbon_plan
 
 ORIENTATIONS = ("zigzag", "armchair", "chiral")
 MODES = tuple(LOADING_MODES)
@@ -237,10 +239,106 @@ def _param_table(table: dict, cls, name: str, base: Path):
         raise SceneError(str(exc)) from None
 
 
-def scene_from_mapping(data: Mapping[str, Any], source_path: Path | None = None) -> Scene:
-    """Validate a parsed scene mapping; engine tables go through the adapters' parse_options."""
-    from .engines import ENGINES, adapter  # noqa: PLC0415 - the adapters import this module
 
+# --- the engine tables -------------------------------------------------------------------------------------------
+# Each engine owns a table of the scene ([continuum], [atomistic]); its keys, defaults and checks are declared here,
+# in the scene contract, so that a scene is validated without importing the engines (which import the scene).
+
+CONTINUUM_DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "plate_edge": "rigid",
+            "checkpoint_every": 20}
+GRIP_ROTATIONS = ("auto", "clamped", "free")
+PLATE_EDGES = ribbon_plan.PLATE_EDGES
+FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
+
+
+def continuum_options(table: dict) -> dict:
+    """The [continuum] table with defaults filled in; SceneError on unknown keys or bad values."""
+    table = dict(table or {})
+    for key in table:
+        if key not in CONTINUUM_DEFAULTS:
+            raise SceneError(f"[continuum] unknown key {key!r}; allowed: {', '.join(CONTINUUM_DEFAULTS)}")
+    out = {**CONTINUUM_DEFAULTS, **table}
+    if out["fidelity"] not in FIDELITIES:
+        raise SceneError(f"[continuum] fidelity = {out['fidelity']!r}: allowed {', '.join(map(repr, FIDELITIES))}")
+    if out["grip_rotation"] not in GRIP_ROTATIONS:
+        raise SceneError(f"[continuum] grip_rotation = {out['grip_rotation']!r}: allowed "
+                         f"{', '.join(map(repr, GRIP_ROTATIONS))}")
+    if out["plate_edge"] not in PLATE_EDGES:
+        raise SceneError(f"[continuum] plate_edge = {out['plate_edge']!r}: allowed "
+                         f"{', '.join(map(repr, PLATE_EDGES))}")
+    m = out["mesh_nm"]
+    if m != "auto":
+        if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:
+            raise SceneError(f"[continuum] mesh_nm = {m!r}: must be 'auto' or a number > 0")
+        out["mesh_nm"] = float(m)
+    g = out["grip_nm"]
+    if isinstance(g, bool) or not isinstance(g, (int, float)) or not math.isfinite(g) or g < 0:
+        raise SceneError(f"[continuum] grip_nm = {g!r}: must be a number >= 0 (0 = a point grip)")
+    out["grip_nm"] = float(g)
+    c = out["checkpoint_every"]
+    if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+        raise SceneError(f"[continuum] checkpoint_every = {c!r}: must be an integer >= 1")
+    return out
+
+
+ATOMISTIC_DEFAULTS = {
+    "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
+    "cutoff_nm": 1.6, "substrate": "atoms", "dc_normals": True,
+    "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
+    "min_style": "newton", "min_fallback": "fire", "slip_min_style": "newton", "ftol_eV_per_nm": 0.01,
+    "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
+    "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
+    "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False,
+    "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2,
+    "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001, "saddle_exit": False,
+}
+_ATOMISTIC_CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"), "substrate": ("atoms", "dc"),
+            "min_style": STYLES, "slip_min_style": SLIP_STYLES, "min_fallback": ("fire", "cg", "sd", "none"),
+            "line_search": LINE_SEARCHES, "predictor": PREDICTORS}
+_ATOMISTIC_INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
+_ATOMISTIC_INTS_ZERO_OK = ("start_steps",)
+_ATOMISTIC_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "start_step_nm", "start_ftol_eV_per_nm",
+            "net_ftol_nN")
+
+
+def atomistic_options(table: dict) -> dict:
+    """The [atomistic] table with defaults filled; one-line SceneError on a bad key or value."""
+    out = dict(ATOMISTIC_DEFAULTS)
+    for key, value in dict(table).items():
+        if key not in ATOMISTIC_DEFAULTS:
+            raise SceneError(f"[atomistic] unknown key {key!r}; allowed: {', '.join(ATOMISTIC_DEFAULTS)}")
+        default = ATOMISTIC_DEFAULTS[key]
+        if key in _ATOMISTIC_CHOICES:
+            if value not in _ATOMISTIC_CHOICES[key]:
+                raise SceneError(f"[atomistic] {key} = {value!r}: allowed {', '.join(map(repr, _ATOMISTIC_CHOICES[key]))}")
+        elif isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be true or false")
+        elif isinstance(default, str):
+            if not isinstance(value, str):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be a string (a potential file name or path)")
+        elif key in _ATOMISTIC_INTS:
+            low = 0 if key in _ATOMISTIC_INTS_ZERO_OK else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be an integer >= {low}")
+        else:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be a number")
+            if value < 0 or (value == 0 and key not in _ATOMISTIC_ZERO_OK):
+                raise SceneError(f"[atomistic] {key} = {value!r}: must be {'>= 0' if key in _ATOMISTIC_ZERO_OK else '> 0'}")
+            value = float(value)
+        out[key] = value
+    if not 0.5 <= out["cutoff_nm"] <= 5.0:
+        raise SceneError(f"[atomistic] cutoff_nm = {out['cutoff_nm']!r}: must be in [0.5, 5] nm")
+    return out
+
+
+#: scene table -> its parser, in the order the tables are validated
+ENGINE_TABLES = {"continuum": continuum_options, "atomistic": atomistic_options}
+
+
+def scene_from_mapping(data: Mapping[str, Any], source_path: Path | None = None) -> Scene:
+    """Validate a parsed scene mapping; engine tables go through their parsers (ENGINE_TABLES)."""
     _keys("", data, _TOP_KEYS, required=("ribbon", "loading"))
     if data.get("version", 1) != 1:
         raise SceneError(f"version = {data['version']!r}: only version 1 is supported")
@@ -263,7 +361,7 @@ def scene_from_mapping(data: Mapping[str, Any], source_path: Path | None = None)
         ribbon=Ribbon(**ribbon), loading=Loading(**loading), constraints=Constraints(**constraints),
         material=_param_table(_table(data, "material"), MaterialParams, "material", base),
         interface=_param_table(_table(data, "interface"), InterfaceParams, "interface", base),
-        **{table: adapter(engine).parse_options(_table(data, table)) for engine, (_, table) in ENGINES.items()},
+        **{table: parse(_table(data, table)) for table, parse in ENGINE_TABLES.items()},
         output=Output(**output), name=name or (source_path.stem if source_path else "scene"),
         source_path=source_path,
     )

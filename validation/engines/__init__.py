@@ -1,21 +1,22 @@
 """The engines the runner drives (``validation.runner`` documents the protocol), one adapter module each.
 
 Each adapter module defines ``parse_options(table) -> dict`` (its scene table, defaults filled, unknown keys
-rejected), ``check(scene)`` (its own limits, before anything is touched), ``resume_key(scene)``,
-``checkpoint_every(scene)`` and ``open_session(scene, workdir, writer=...)``, and may define
-``error_estimate(scene, metrics, curve)``; see docs/result.md.
+rejected: the table's parser in ``validation.scene``), ``check(scene)`` (its own limits, before anything is
+touched), ``resume_key(scene)``, ``checkpoint_every(scene)`` and ``open_session(scene, workdir, writer=...)``; a
+session returns ``validation.engines.protocol.Step`` records; see docs/result.md.
 """
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 from types import ModuleType
 
+from . import continuum_engine, lammps_engine
+
 #: engine name (CLI ``--engine``) -> (adapter module, scene table it owns)
 ENGINES = {
-    "continuum": ("gnrvdw.validation.engines.continuum_engine", "continuum"),
-    "lammps": ("gnrvdw.validation.engines.lammps_engine", "atomistic"),
+    "continuum": (continuum_engine, "continuum"),
+    "lammps": (lammps_engine, "atomistic"),
 }
 
 
@@ -23,7 +24,7 @@ def adapter(name: str) -> ModuleType:
     """The adapter module of an engine."""
     if name not in ENGINES:
         raise ValueError(f"engine {name!r}: allowed {', '.join(ENGINES)}")
-    return importlib.import_module(ENGINES[name][0])
+    return ENGINES[name][0]
 
 
 @dataclass(frozen=True)
@@ -48,14 +49,6 @@ class Engine:
 
     def open(self, scene, workdir, *, writer: bool = True):
         return self.module.open_session(scene, workdir, writer=writer)
-
-    @property
-    def estimates_error(self) -> bool:
-        return hasattr(self.module, "error_estimate")
-
-    def error_estimate(self, scene, metrics: dict, curve: dict) -> dict:
-        """The discretisation error of the headline metrics (engines that define ``error_estimate``)."""
-        return self.module.error_estimate(scene, metrics, curve)
 
 
 def engine(name: str) -> Engine:

@@ -28,54 +28,26 @@ lifted state for ``slide-lifted``, whose lift phase is not recorded); its checkp
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
 from gnrvdw.continuum import ParameterError, SolverError
 from gnrvdw.continuum.loading import mode as loading_mode
+from gnrvdw.continuum.plate import solver_options as plate_solver_options
 from gnrvdw.continuum.ribbon import Case, PathState, SolverOptions, build, init_path, plan, step
 from gnrvdw.units import EV_PER_NM_IN_NN
 
-from ..scene import SceneError
+from ..recorder import StepFields
+from ..scene import CONTINUUM_DEFAULTS, SceneError, continuum_options
+# the fidelities this engine runs: validation.report asks the engine whether "plate" is one
+from ..scene import FIDELITIES  # noqa: F401
 from . import plate_fields
-
-DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "plate_edge": "rigid",
-            "checkpoint_every": 20}
-GRIP_ROTATIONS = ("auto", "clamped", "free")
-PLATE_EDGES = plan.PLATE_EDGES
-FIDELITIES = ("auto", "rod", "rod-planar", "rod-inplane", "chain", "plate")
-
+from .protocol import Step
 
 def parse_options(table: dict) -> dict:
-    """The [continuum] table with defaults filled in; SceneError on unknown keys or bad values."""
-    table = dict(table or {})
-    for key in table:
-        if key not in DEFAULTS:
-            raise SceneError(f"[continuum] unknown key {key!r}; allowed: {', '.join(DEFAULTS)}")
-    out = {**DEFAULTS, **table}
-    if out["fidelity"] not in FIDELITIES:
-        raise SceneError(f"[continuum] fidelity = {out['fidelity']!r}: allowed {', '.join(map(repr, FIDELITIES))}")
-    if out["grip_rotation"] not in GRIP_ROTATIONS:
-        raise SceneError(f"[continuum] grip_rotation = {out['grip_rotation']!r}: allowed "
-                         f"{', '.join(map(repr, GRIP_ROTATIONS))}")
-    if out["plate_edge"] not in PLATE_EDGES:
-        raise SceneError(f"[continuum] plate_edge = {out['plate_edge']!r}: allowed "
-                         f"{', '.join(map(repr, PLATE_EDGES))}")
-    m = out["mesh_nm"]
-    if m != "auto":
-        if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:
-            raise SceneError(f"[continuum] mesh_nm = {m!r}: must be 'auto' or a number > 0")
-        out["mesh_nm"] = float(m)
-    g = out["grip_nm"]
-    if isinstance(g, bool) or not isinstance(g, (int, float)) or not math.isfinite(g) or g < 0:
-        raise SceneError(f"[continuum] grip_nm = {g!r}: must be a number >= 0 (0 = a point grip)")
-    out["grip_nm"] = float(g)
-    c = out["checkpoint_every"]
-    if isinstance(c, bool) or not isinstance(c, int) or c < 1:
-        raise SceneError(f"[continuum] checkpoint_every = {c!r}: must be an integer >= 1")
-    return out
+    """The [continuum] table with defaults filled in (``validation.scene.continuum_options``)."""
+    return continuum_options(table)
 
 
 def step_for(scene) -> tuple[float, str]:
@@ -93,7 +65,7 @@ def step_for(scene) -> tuple[float, str]:
 
 
 def case_of(scene) -> Case:
-    opts = scene.continuum or parse_options({})
+    opts = scene.continuum or continuum_options({})
     ld, r = scene.loading, scene.ribbon
     return Case(length_nm=r.length_nm, width_nm=r.width_nm, angle_deg=r.angle_deg, mode=ld.mode,
                 end_displacement_nm=ld.end_displacement_nm, lift_nm=ld.lift_nm or 0.0,
@@ -131,14 +103,8 @@ def resume_key(scene) -> dict:
     return d
 
 
-def error_estimate(scene, metrics: dict, curve: dict) -> dict:
-    """result.json's ``error_estimate``: a coarser rerun in memory and Richardson (``validation.accuracy``)."""
-    from ..accuracy import error_estimate as estimate  # noqa: PLC0415
-    return estimate(scene, metrics, curve)
-
-
 def checkpoint_every(scene) -> int:
-    return (scene.continuum or DEFAULTS).get("checkpoint_every", 20)
+    return (scene.continuum or CONTINUUM_DEFAULTS).get("checkpoint_every", 20)
 
 
 def open_session(scene, workdir: Path, *, writer: bool = True) -> "Session":
@@ -158,7 +124,6 @@ class Session:
         step_nm, refined = step_for(scene)
         info = {**info, "why": info["why"] + refined}
         if self.plate:
-            from gnrvdw.continuum.plate import solver_options as plate_solver_options  # noqa: PLC0415
             self.opts = plate_solver_options(step_nm)
         else:
             self.opts = SolverOptions(step_nm=step_nm)
@@ -242,14 +207,12 @@ class Session:
 
     # --- fields and records ---------------------------------------------------------------------------------------
     def _fields(self, st: PathState):
-        from ..recorder import StepFields  # noqa: PLC0415
         model, end = self.model, self.path.end(st.t)
         if self.plate:  # cross-section means along the axis
             return StepFields(*plate_fields.centreline(model, model.full(st.q, end)))
         return StepFields(model.spec.nodes_nm, model.full(st.q, end), model.axial_strain(st.q, end))
 
     def _step(self, st: PathState, prev: PathState | None, k: int, wants):
-        from ..runner import Step  # noqa: PLC0415
         model, path = self.model, self.path
         Q = model.full(st.q, path.end(st.t))
         if self.plate:  # end and tail are edge means

@@ -1,6 +1,6 @@
 """The LAMMPS (atomistic) engine adapter: scene -> ASE geometry -> quasi-static LAMMPS run -> recorder.
 
-``[atomistic]`` scene table (every key optional; defaults in :data:`DEFAULTS`):
+``[atomistic]`` scene table (every key optional; defaults in ``validation.scene.ATOMISTIC_DEFAULTS``):
 
   intralayer        "rebo" | "airebo" | "tersoff"     potential inside the ribbon
   intralayer_file   ""  (the style's default: CH.rebo, CH.airebo, BNC.tersoff) or a file name/path
@@ -59,7 +59,6 @@ dump ``dump.lammpstrj`` gets a frame every ``dump_every`` steps.  Only MPI rank 
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
@@ -69,66 +68,23 @@ from gnrvdw.atomistic import analysis
 from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, NM, build_system, write_extxyz, write_groups, write_lammps_data
 from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.atomistic.lammps_loader import lammps_module
-from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, AdaptiveSteps,
+from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps,
                                   Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
                                   kc_equilibrium_spacing_nm)
 from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without_substrate
 from gnrvdw.continuum.loading import mode
-from gnrvdw.validation.scene import SceneError
 
 from ..fit_cache import fitted_substrate_field
+from ..recorder import StepFields
+from ..scene import SceneError, atomistic_options
+from .protocol import Step
 
-DEFAULTS = {
-    "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
-    "cutoff_nm": 1.6, "substrate": "atoms", "dc_normals": True,
-    "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
-    "min_style": "newton", "min_fallback": "fire", "slip_min_style": "newton", "ftol_eV_per_nm": 0.01,
-    "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
-    "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
-    "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False,
-    "adaptive_max_step_nm": 0.02, "adaptive_force_tol_nN": 0.2,
-    "start_steps": 6, "start_step_nm": 0.0025, "start_ftol_eV_per_nm": 0.001, "saddle_exit": False,
-}
-_CHOICES = {"intralayer": ("rebo", "airebo", "tersoff"), "edges": ("bare", "hydrogen"), "substrate": ("atoms", "dc"),
-            "min_style": STYLES, "slip_min_style": SLIP_STYLES, "min_fallback": ("fire", "cg", "sd", "none"),
-            "line_search": LINE_SEARCHES, "predictor": PREDICTORS}
-_INTS = ("max_iterations", "max_evaluations", "dump_every", "restart_every", "start_steps")
-_INTS_ZERO_OK = ("start_steps",)
-_ZERO_OK = ("spacing_nm", "bin_nm", "substrate_margin_nm", "slip_threshold_eV", "start_step_nm", "start_ftol_eV_per_nm",
-            "net_ftol_nN")
 DUMP = "dump.lammpstrj"
 
 
 def parse_options(table: dict) -> dict:
-    """The [atomistic] table with defaults filled; one-line SceneError on a bad key or value."""
-    out = dict(DEFAULTS)
-    for key, value in dict(table).items():
-        if key not in DEFAULTS:
-            raise SceneError(f"[atomistic] unknown key {key!r}; allowed: {', '.join(DEFAULTS)}")
-        default = DEFAULTS[key]
-        if key in _CHOICES:
-            if value not in _CHOICES[key]:
-                raise SceneError(f"[atomistic] {key} = {value!r}: allowed {', '.join(map(repr, _CHOICES[key]))}")
-        elif isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise SceneError(f"[atomistic] {key} = {value!r}: must be true or false")
-        elif isinstance(default, str):
-            if not isinstance(value, str):
-                raise SceneError(f"[atomistic] {key} = {value!r}: must be a string (a potential file name or path)")
-        elif key in _INTS:
-            low = 0 if key in _INTS_ZERO_OK else 1
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise SceneError(f"[atomistic] {key} = {value!r}: must be an integer >= {low}")
-        else:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise SceneError(f"[atomistic] {key} = {value!r}: must be a number")
-            if value < 0 or (value == 0 and key not in _ZERO_OK):
-                raise SceneError(f"[atomistic] {key} = {value!r}: must be {'>= 0' if key in _ZERO_OK else '> 0'}")
-            value = float(value)
-        out[key] = value
-    if not 0.5 <= out["cutoff_nm"] <= 5.0:
-        raise SceneError(f"[atomistic] cutoff_nm = {out['cutoff_nm']!r}: must be in [0.5, 5] nm")
-    return out
+    """The [atomistic] table with defaults filled (``validation.scene.atomistic_options``)."""
+    return atomistic_options(table)
 
 
 def _interactions(opts: dict) -> Interactions:
@@ -260,8 +216,6 @@ def checkpoint_every(scene) -> int:
 
 
 def _fields(ref_c, x_c, bin_nm):
-    from gnrvdw.validation.recorder import StepFields  # noqa: PLC0415
-
     f = analysis.binned_fields(ref_c, x_c, bin_nm)
     return StepFields(f.s_nm, f.u_nm, f.axial_strain)
 
@@ -350,7 +304,6 @@ class Session:
             self.sim.write_dump(self.dump, k)       # collective: every rank calls it, LAMMPS writes on rank 0
 
     def _step(self, res, k, wants, grid_steps):
-        from gnrvdw.validation.runner import Step  # noqa: PLC0415
         k = res.step if k is None else k
         ref_c = self.qs.ref_A[self.sim.ribbon_idx][self.carbon]
         x = res.positions_A
