@@ -9,10 +9,22 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+from gnrvdw.fitting.elastic import fit_elastic
+from gnrvdw.fitting.interface_fit import fit_interface
+
+from . import plots
+from .analytic import as_json, as_table, quantities
+from .compare import compare, summary_lines
+from .engines import adapter
+from .report import report
+from .report_runs import cpu_count
+from .runner import check, run
+from .scene import load_scene
 
 EXIT_USAGE = 2
 EXIT_RUN = 1
@@ -51,7 +63,6 @@ def _params(path: str | None) -> tuple[InterfaceParams, MaterialParams, bool]:
 
 
 def cmd_analytic(args) -> int:
-    from .analytic import as_json, as_table, quantities  # noqa: PLC0415
     ip, mp, defaults = _params(args.params)
     qs = quantities(args.width_nm, args.length_nm, ip, mp)
     if args.json:
@@ -62,7 +73,6 @@ def cmd_analytic(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from . import plots  # noqa: PLC0415
     ip, _, _ = _params(args.params)
     out = Path(args.out)
     if not out.parent.is_dir():
@@ -74,7 +84,6 @@ def cmd_plot(args) -> int:
 
 def _check_out_dir(out: str) -> None:
     """--out must be a folder we can write (an existing one, or one we can create)."""
-    import os  # noqa: PLC0415
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise UsageError(f"--out {out!r} is a file, not a folder")
@@ -86,8 +95,6 @@ def _check_out_dir(out: str) -> None:
 
 
 def cmd_run(args) -> int:
-    from .runner import check, run  # noqa: PLC0415
-    from .scene import load_scene  # noqa: PLC0415
     scene = load_scene(args.scene)
     _check_out_dir(args.out)
     limits = {"max_memory_gb": args.max_memory_gb, "max_time_h": args.max_time_h, "ranks": _mpi_size()}
@@ -105,8 +112,6 @@ def cmd_run(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from .report import report  # noqa: PLC0415
-    from .report_runs import cpu_count  # noqa: PLC0415
     if args.workers is None:
         args.workers = cpu_count()
     if args.workers < 1:
@@ -124,7 +129,6 @@ def cmd_report(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import compare, summary_lines  # noqa: PLC0415
     engines = tuple(e.strip() for e in args.engines.split(",") if e.strip())
     if args.np < 1:
         raise UsageError(f"--np = {args.np}: must be an integer >= 1")
@@ -138,7 +142,6 @@ def cmd_compare(args) -> int:
 
 def _mpi_rank() -> int:
     """Rank under mpirun (the MPI launchers set one of these), 0 otherwise."""
-    import os  # noqa: PLC0415
     for var in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):
         if var in os.environ:
             return int(os.environ[var])
@@ -146,7 +149,6 @@ def _mpi_rank() -> int:
 
 
 def _mpi_size() -> int:
-    import os  # noqa: PLC0415
     for var in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE"):
         if var in os.environ:
             return max(1, int(os.environ[var]))
@@ -154,8 +156,6 @@ def _mpi_size() -> int:
 
 
 def cmd_build(args) -> int:
-    from .engines import adapter  # noqa: PLC0415
-    from .scene import load_scene  # noqa: PLC0415
     scene = load_scene(args.scene)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -181,14 +181,12 @@ def cmd_fit(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "interface":
-        from gnrvdw.fitting.interface_fit import fit_interface  # noqa: PLC0415
         summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress,
                                 lammps_rcut_A=None if args.cutoff_nm is None else 10.0 * args.cutoff_nm,
                                 lammps_taper=None if args.taper is None else bool(args.taper),
                                 harmonics=args.harmonics)
         toml_name = "interface.toml"
     else:
-        from gnrvdw.fitting.elastic import fit_elastic  # noqa: PLC0415
         summary = fit_elastic(intralayer=args.intralayer, out_dir=out, progress=not args.no_progress)
         toml_name = "material.toml"
     print(f"wrote {out / toml_name} and {out / 'fit.json'}")
@@ -289,7 +287,6 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args([a for a in argv if a != "--debug"])
         return args.func(args)
     except BrokenPipeError:  # `gnrvdw analytic --json | head`: the reader left, nothing is wrong
-        import os  # noqa: PLC0415
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:

@@ -30,19 +30,31 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import subprocess
 import sys
 import time
 import tomllib
 from pathlib import Path
 
-import numpy as np
+import matplotlib
 
-from .fit_cache import fitted_interface, fitted_material
-from .provenance import REPO, code_of
-from .recorder import atomic_write_text
-from .scene import Scene, SceneError, dumps_scene, load_scene
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy.optimize import minimize_scalar  # noqa: E402
+
+from gnrvdw.continuum.potential import InterfacePotential  # noqa: E402
+from gnrvdw.files import atomic_savefig, atomic_write_text  # noqa: E402
+from gnrvdw.units import N_per_m_from_eV_per_nm2  # noqa: E402
+
+from .engines import adapter  # noqa: E402
+from .engines import lammps_engine as le  # noqa: E402
+from .fit_cache import fitted_interface, fitted_material  # noqa: E402
+from .metrics import first_peak_index  # noqa: E402
+from .predictions import force_curve  # noqa: E402
+from .provenance import code_of  # noqa: E402
+from .runner import MANIFEST, RUNNING  # noqa: E402
+from .scene import Scene, SceneError, dumps_scene, load_scene, scene_from_mapping  # noqa: E402
 
 ENGINES = ("continuum", "lammps")
 #: relative tolerances of the matched comparison (the goals of a validation: peak 3 %, stiffness 5 %, period 2 %, steady peel 3 %); the first slip: within two load steps
@@ -64,8 +76,6 @@ def _raw_tables(scene: Scene) -> dict:
 
 def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, dict]:
     """(the continuum scene mapping matched to the scene's MD set-up, the provenance record)."""
-    from .engines import lammps_engine as le  # noqa: PLC0415 - atomistic and LAMMPS load on first use
-
     raw = _raw_tables(scene)
     opts = le._resolved(scene)
     inter = le._interactions(opts)
@@ -146,8 +156,6 @@ def _md_scene(scene: Scene, scene_path: Path, out_dir: Path, cont_result: dict) 
       without, 0.942 with).
 
     Returns (path, scene, {"set": the keys changed, "why": per key} or None)."""
-    from .engines import lammps_engine as le  # noqa: PLC0415
-    from .metrics import first_peak_index  # noqa: PLC0415
     raw = _raw_tables(scene).get("atomistic", {})
     opts = scene.atomistic
     changes, why = {}, {}
@@ -218,20 +226,17 @@ def run_engine(scene_path: Path, scene: Scene, engine: str, out_dir: Path, *, np
 
     The run goes through ``gnrvdw run``, whose runner keeps the previous run until the new one has finished;
     an interrupted run (``out_dir/engine/.running``) is resumed, or started over when its scene changed."""
-    from .runner import MANIFEST, RUNNING  # noqa: PLC0415
     final = out_dir / engine
     done = _finished(final, scene.to_dict(), engine)
     if done is not None:
         return done, True
     resume = (final / RUNNING / MANIFEST).is_file()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
 
     def go(resume: bool):
         cmd = _cli(np_, engine) + ["run", str(scene_path), "--engine", engine, "--out", str(final)]
         cmd += ["--resume"] if resume else []
         cmd += [] if progress else ["--no-progress"]
-        return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None if progress else subprocess.PIPE, text=True,
-                              env=env)
+        return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None if progress else subprocess.PIPE, text=True)
     p = go(resume)
     if p.returncode == 2 and resume:     # the unfinished run was of another scene: start over
         p = go(False)
@@ -276,10 +281,6 @@ def start_registry(md_result: dict, cont_scene: Scene, n_carbon: int) -> dict | 
     md = md_result.get("model", {}).get("start", {})
     if "rigid_axial_stiffness_N_per_m" not in md:
         return None
-    from scipy.optimize import minimize_scalar  # noqa: PLC0415
-
-    from gnrvdw.continuum.potential import InterfacePotential  # noqa: PLC0415
-    from gnrvdw.units import N_per_m_from_eV_per_nm2  # noqa: PLC0415
     ip = cont_scene.interface
     pot = InterfacePotential(ip, cont_scene.ribbon.angle_deg)
     uz = minimize_scalar(lambda z: float(pot.energy(np.array([0.0, 0.0, z]))), bounds=(-0.05, 0.05),
@@ -309,10 +310,6 @@ def _fields(folder: Path):
 
 
 def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene | None) -> Path:
-    import matplotlib  # noqa: PLC0415
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
     name = scene.loading.controlled
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
     ax = axes[0, 0]
@@ -321,7 +318,6 @@ def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene |
         c = res["curve"]
         ax.plot(c["end_displacement_nm"], c["force_nN"][name], label=f"{eng} ({res['wall_s']:.3g} s)", **styles[eng])
     if cont_scene is not None:  # the closed form that applies (rigid flake when short, long ribbon, or none)
-        from .predictions import force_curve  # noqa: PLC0415
         d = np.linspace(0.0, scene.loading.end_displacement_nm, 400)
         cf = force_curve(cont_scene, d)
         if cf is not None:
@@ -358,10 +354,8 @@ def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene |
             axp.set_axis_off()
     fig.tight_layout()
     path = out_dir / "compare.png"
-    tmp = path.with_name(".compare.png.tmp")
-    fig.savefig(tmp, dpi=110, format="png")
+    atomic_savefig(fig, path, dpi=110, format="png")
     plt.close(fig)
-    os.replace(tmp, path)
     return path
 
 
@@ -372,7 +366,6 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
     scene = load_scene(scene_path)
     if not engines or any(e not in ENGINES for e in engines):
         raise SceneError(f"--engines {','.join(engines)!r}: allowed a comma-separated subset of {', '.join(ENGINES)}")
-    from .engines import adapter  # noqa: PLC0415
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise SceneError(f"--out {str(out_dir)!r} is a file, not a folder")
@@ -382,7 +375,6 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
         lammps_check(scene)
     t0 = time.perf_counter()
     cont_map, prov = matched_continuum(scene, progress=progress)
-    from .scene import scene_from_mapping  # noqa: PLC0415
     cont_scene = scene_from_mapping(cont_map, source_path=None)
     if "continuum" in engines:
         adapter("continuum").check(cont_scene)

@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 
+from gnrvdw.continuum.loading import mode as loading_mode
+
 
 def prominent_peaks(x: np.ndarray, min_prominence: float) -> np.ndarray:
     """Indices of the local maxima of x (a flat top: its middle; never an end point) whose prominence -- height
@@ -228,7 +230,6 @@ def force_angle_deg(f_axial: float, f_normal: float) -> float | None:
 
 def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> dict:
     """All metrics of result.json from the curve dict and the fields at the first slip (or None)."""
-    from gnrvdw.continuum.loading import mode as loading_mode  # noqa: PLC0415
     m = loading_mode(mode)
     d = np.asarray(curve["end_displacement_nm"], float)
     forces = {k: np.asarray(v, float) for k, v in curve["force_nN"].items()}

@@ -13,6 +13,10 @@ import numpy as np  # noqa: E402
 
 from gnrvdw.continuum import InterfaceParams, potential  # noqa: E402
 from gnrvdw.continuum import closed_form as cf  # noqa: E402
+from gnrvdw.continuum.loading import mode as loading_mode  # noqa: E402
+
+from .predictions import force_curve  # noqa: E402
+from .scene import scene_from_mapping  # noqa: E402
 
 
 def _save(fig, path: Path, dpi: int = 120, fast: bool = False) -> None:
@@ -28,10 +32,6 @@ def _save(fig, path: Path, dpi: int = 120, fast: bool = False) -> None:
 def plot_curve(result: dict, path: Path) -> None:
     """Force vs end displacement of a run, all three components, and the closed form that applies to the scene
     (``predictions.force_curve``: rigid flake or long ribbon, named with its equation) or a note that none does."""
-    from gnrvdw.continuum.loading import mode as loading_mode  # noqa: PLC0415
-
-    from .predictions import force_curve  # noqa: PLC0415
-    from .scene import scene_from_mapping  # noqa: PLC0415
 
     curve = result["curve"]
     d = np.asarray(curve["end_displacement_nm"], float)

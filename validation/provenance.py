@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 from functools import lru_cache
+from importlib.metadata import version
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -25,7 +26,6 @@ SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fit
 
 def package_version() -> str:
     try:
-        from importlib.metadata import version  # noqa: PLC0415
         return version("gnrvdw")
     except Exception:  # noqa: BLE001 - not installed (a plain checkout on PYTHONPATH)
         return "0+unknown"

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .metrics import curve_metrics
+from .plots import plot_curve
 from .provenance import code_of
 from .scene import Scene
 
@@ -272,7 +273,6 @@ class RunRecorder:
         self._write_csv(curve)
         self._write_fields_npz()
         if plots:
-            from .plots import plot_curve  # noqa: PLC0415 - matplotlib only when writing plots
             plot_curve(result, self.out_dir / "curve.png")
         return result
 

@@ -15,11 +15,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
+import matplotlib
 
-from gnrvdw.continuum.closed_form import soliton_band_angle_deg
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import meshio  # noqa: E402
+import numpy as np  # noqa: E402
 
-from ..metrics import soliton_2d
+from gnrvdw.continuum.closed_form import soliton_band_angle_deg  # noqa: E402
+
+from ..metrics import soliton_2d  # noqa: E402
 
 N_SLIPS_PLOTTED = 2
 
@@ -51,9 +56,6 @@ def _maps(model, Q):
 
 
 def _png(model, snaps, path: Path, title: str) -> None:
-    import matplotlib  # noqa: PLC0415
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
     g = model.grid
     ext = (0.0, g.length_nm, -0.5 * g.width_nm, 0.5 * g.width_nm)
     fig, axes = plt.subplots(len(snaps), 3, figsize=(12, 3.6 * len(snaps) * max(0.35, min(1.0, g.width_nm / g.length_nm)) + 1),
@@ -75,7 +77,6 @@ def _png(model, snaps, path: Path, title: str) -> None:
 
 
 def _vtu(model, Q, path: Path) -> None:
-    import meshio  # noqa: PLC0415
     xy = model.grid.xy()
     pts = np.column_stack([xy, np.zeros(len(xy))]) + Q
     st = _maps(model, Q)
