@@ -3,23 +3,31 @@
 ``result.json`` records it (``"code"``), so that a stored run made by other code is not reused as if it were
 current: ``gnrvdw compare`` reruns an engine whose finished run's code differs, and the report's run cache keys
 its entries by it.
+
+The files are named as in the source tree ("continuum/potential.py": the folder that installs as the package
+``gnrvdw.continuum``) and read from the installed package, so the hash is the same from a checkout, an editable
+install or a wheel, and the same for the same file contents.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 from functools import lru_cache
 from importlib.metadata import version
 from pathlib import Path
 
+#: the checkout's root, for what only a checkout has (the report's benchmarks and git commit); the source hash
+#: does not use it
 REPO = Path(__file__).resolve().parents[1]
 
-#: the code each kind of run depends on (repository-relative files or folders; a change there is new code)
+#: the code each kind of run depends on (source-tree files or folders; a change there is new code)
 SOURCES = {
     "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py", "validation/runner.py",
-                  "validation/metrics.py", "validation/scene.py"],
+                  "validation/metrics.py", "validation/scene.py", "validation/engines/protocol.py"],
     "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py", "validation/runner.py",
-               "validation/metrics.py", "validation/scene.py", "fitting/dc.py", "validation/compare.py"],
+               "validation/metrics.py", "validation/scene.py", "fitting/dc.py", "validation/fit_cache.py",
+               "validation/engines/protocol.py"],
 }
 SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
 
@@ -31,14 +39,25 @@ def package_version() -> str:
         return "0+unknown"
 
 
+def _package_root(folder: str) -> Path:
+    """Where the installed package of a source folder lives ("continuum" -> gnrvdw.continuum's folder)."""
+    spec = importlib.util.find_spec(f"gnrvdw.{folder}")
+    if spec is None or not spec.submodule_search_locations:
+        raise ValueError(f"source path {folder!r}: no installed package gnrvdw.{folder}")
+    return Path(next(iter(spec.submodule_search_locations)))
+
+
 def source_hash(rel_paths) -> str:
-    """Hash of the .py files under each repository-relative path (a file or a folder)."""
+    """Hash of the .py files under each source-tree path (a file or a folder, its first part a package folder):
+    each file's source-tree name and its bytes, read from the installed package."""
     h = hashlib.sha256()
     for rel in rel_paths:
-        p = REPO / rel
+        folder, _, inner = str(rel).partition("/")
+        root = _package_root(folder)
+        p = root / inner if inner else root
         for f in (sorted(p.rglob("*.py")) if p.is_dir() else [p]):
             if "__pycache__" not in f.parts:
-                h.update(str(f.relative_to(REPO)).encode())
+                h.update(f"{folder}/{f.relative_to(root).as_posix()}".encode())
                 h.update(f.read_bytes())
     return h.hexdigest()[:16]
 
