@@ -15,7 +15,7 @@ Bernal minimum BA is the shift (0, +a).  A +y pull of an armchair ribbon then pa
 AB -> AA (a) -> BA (2a) -> SP (2.5a) -> AB (3a), the sequence of the paper's Fig. 6.  In
 both minima half of the ribbon's atoms sit over substrate atoms and half over hexagon
 centres.  The start stacking of a ribbon whose axis is at theta from x is AB when
-sin(3 theta) <= 1e-9 and BA otherwise (:func:`start_stacking`): the landscape is C3v, not
+sin(3 theta) <= 1e-9 and BA otherwise (``gnrvdw.stacking.start_stacking``): the landscape is C3v, not
 C6, so a 60 degree rotation of the axis maps AB to BA -- with this rule the armchair
 axes 30, 90 and 150 deg all reach AA a distance a along +axial, and the zigzag axes 0, 60
 and 120 deg see the same (mirror-symmetric) path.  The continuum implements the same
@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
+
+from gnrvdw.stacking import start_stacking
 
 from . import lattice
 from .errors import AtomisticSetupError
@@ -66,11 +68,6 @@ def ribbon_rotation(angle_deg: float) -> np.ndarray:
     """(3, 3) rotation R with rows (e_s, e_t, e_z): r_ribbon = R @ r_paper."""
     c, s = math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))
     return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def start_stacking(angle_deg: float) -> str:
-    """'AB' or 'BA': the Bernal minimum a ribbon at angle_deg starts in (see the module docstring)."""
-    return "AB" if math.sin(3.0 * math.radians(angle_deg)) <= 1e-9 else "BA"
 
 
 def honeycomb(xlo: float, xhi: float, ylo: float, yhi: float, bond: float, shift_y: float = 0.0) -> np.ndarray:

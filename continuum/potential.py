@@ -36,7 +36,7 @@ along an armchair direction, z normal.  A ribbon whose axis makes the angle
 ``theta`` with x is described in its own *ribbon frame* (axial, lateral, normal);
 :class:`InterfacePotential` converts between the two so that a solver can work
 in the ribbon frame for any orientation (theta = 0 zigzag, 90 deg armchair), and
-applies the stacking convention (:func:`start_stacking`).
+applies the stacking convention (``gnrvdw.stacking.start_stacking``).
 
 Shapes: ``u`` is ``(..., 3)``; energies are ``(...)``, gradients ``(..., 3)``,
 Hessians ``(..., 3, 3)``.
@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .parameters import InterfaceParams
+from gnrvdw.stacking import start_stacking
 from gnrvdw.units import MEV_IN_EV
 
 _DEFAULT = InterfaceParams()
@@ -365,20 +366,6 @@ def rotation(theta_deg: float) -> np.ndarray:
     t = math.radians(theta_deg)
     c, s = math.cos(t), math.sin(t)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def start_stacking(angle_deg: float) -> str:
-    """The stacking a ribbon at ``angle_deg`` from zigzag x starts in: "AB" or "BA".
-
-    The convention both engines share (the MD builder applies the same rule): in the
-    paper's frame (x zigzag, y armchair, u from AB, AA at u = (0, +a), Eq 3) a ribbon
-    starts in AB when sin(3 theta) <= 1e-9 and in the other minimum, BA, otherwise.
-    Why: a +axial pull then meets the same sequence of stackings at every orientation
-    that is the same lattice direction -- 30 deg runs AB -> AA -> BA -> SP -> AB as 90
-    does (Fig. 6), and 0 and 60 deg (zigzag) stay as they are.  Without it 30 and 90 deg,
-    the same armchair direction of the lattice, would be half a period apart.
-    """
-    return "AB" if math.sin(3.0 * math.radians(angle_deg)) <= 1e-9 else "BA"
 
 
 def landscape_angle_deg(angle_deg: float) -> float:

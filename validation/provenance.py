@@ -22,12 +22,14 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 #: the code each kind of run depends on (source-tree files or folders; a change there is new code)
+_FOUNDATION = ["gnrvdw/constants.py", "gnrvdw/files.py", "gnrvdw/stacking.py", "gnrvdw/units.py"]
 SOURCES = {
-    "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py", "validation/runner.py",
-                  "validation/metrics.py", "validation/scene.py", "validation/engines/protocol.py"],
-    "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py", "validation/runner.py",
-               "validation/metrics.py", "validation/scene.py", "fitting/dc.py", "validation/fit_cache.py",
-               "validation/engines/protocol.py"],
+    "continuum": _FOUNDATION + ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py",
+                                "validation/runner.py", "validation/metrics.py", "validation/scene.py",
+                                "validation/engines/protocol.py"],
+    "lammps": _FOUNDATION + ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py",
+                             "validation/runner.py", "validation/metrics.py", "validation/scene.py", "fitting/dc.py",
+                             "validation/fit_cache.py", "validation/engines/protocol.py"],
 }
 SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
 
@@ -40,10 +42,12 @@ def package_version() -> str:
 
 
 def _package_root(folder: str) -> Path:
-    """Where the installed package of a source folder lives ("continuum" -> gnrvdw.continuum's folder)."""
-    spec = importlib.util.find_spec(f"gnrvdw.{folder}")
+    """Where the installed package of a source folder lives ("continuum" -> gnrvdw.continuum's folder; "gnrvdw",
+    the foundation, -> the gnrvdw package's own folder)."""
+    name = "gnrvdw" if folder == "gnrvdw" else f"gnrvdw.{folder}"
+    spec = importlib.util.find_spec(name)
     if spec is None or not spec.submodule_search_locations:
-        raise ValueError(f"source path {folder!r}: no installed package gnrvdw.{folder}")
+        raise ValueError(f"source path {folder!r}: no installed package {name}")
     return Path(next(iter(spec.submodule_search_locations)))
 
 
@@ -53,6 +57,9 @@ def source_hash(rel_paths) -> str:
     h = hashlib.sha256()
     for rel in rel_paths:
         folder, _, inner = str(rel).partition("/")
+        if folder == "gnrvdw" and not inner.endswith(".py"):
+            # installed, the gnrvdw folder holds every sub-package: the foundation is listed file by file
+            raise ValueError(f"source path {rel!r}: name the foundation's files (gnrvdw/units.py), not a folder")
         root = _package_root(folder)
         p = root / inner if inner else root
         for f in (sorted(p.rglob("*.py")) if p.is_dir() else [p]):
