@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 from gnrvdw.continuum import InterfaceParams, potential  # noqa: E402
 from gnrvdw.continuum import closed_form as cf  # noqa: E402
 from gnrvdw.continuum.loading import mode as loading_mode  # noqa: E402
+from gnrvdw.files import atomic_savefig  # noqa: E402
 
 from .predictions import force_curve  # noqa: E402
 from .scene import scene_from_mapping  # noqa: E402
@@ -22,11 +23,8 @@ from .scene import scene_from_mapping  # noqa: E402
 def _save(fig, path: Path, dpi: int = 120, fast: bool = False) -> None:
     """Whole or not at all (temp file + rename); ``fast``: light PNG compression (zlib level 1: ~20 % less time,
     a larger file), for the plot every run writes."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=dpi, **({"pil_kwargs": {"compress_level": 1}} if fast else {}))
+    atomic_savefig(fig, path, dpi=dpi, **({"pil_kwargs": {"compress_level": 1}} if fast else {}))
     plt.close(fig)
-    tmp.replace(path)
 
 
 def plot_curve(result: dict, path: Path) -> None:

@@ -25,13 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
+from gnrvdw.constants import COMPONENTS
+from gnrvdw.files import atomic_write_bytes, atomic_write_text
+
 from .metrics import curve_metrics
 from .plots import plot_curve
 from .provenance import code_of
 from .scene import Scene
 
 SCHEMA = "gnrvdw.result/1"
-COMPONENTS = ("axial", "lateral", "normal")
 
 
 @dataclass
@@ -58,7 +60,7 @@ class StepFields:
 
     def save(self, path: Path, durable: bool = True, compressed: bool = True) -> None:
         data = _npz_bytes(compressed, s_nm=self.s_nm, u_nm=self.u_nm, axial_strain=self.axial_strain)
-        _atomic_bytes(path, data, durable)
+        atomic_write_bytes(path, data, durable)
 
     @classmethod
     def load(cls, path: Path) -> "StepFields":
@@ -70,21 +72,6 @@ def _npz_bytes(compressed: bool = True, **arrays) -> bytes:
     buf = io.BytesIO()
     (np.savez_compressed if compressed else np.savez)(buf, **arrays)
     return buf.getvalue()
-
-
-def _atomic_bytes(path: Path, data: bytes, durable: bool = True) -> None:
-    """Whole or not at all (temp file + rename); ``durable`` also fsyncs it (survives a power cut)."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        if durable:
-            os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    _atomic_bytes(Path(path), text.encode())
 
 
 def _clean(value):
@@ -309,4 +296,4 @@ class RunRecorder:
             k = int(path.stem.rsplit("_", 1)[1])
             arrays[f"preslip_{k}_s_nm"], arrays[f"preslip_{k}_u_nm"], arrays[f"preslip_{k}_axial_strain"] = (
                 f.s_nm, f.u_nm, f.axial_strain)
-        _atomic_bytes(self.out_dir / "fields.npz", _npz_bytes(**arrays))
+        atomic_write_bytes(self.out_dir / "fields.npz", _npz_bytes(**arrays))

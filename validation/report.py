@@ -1111,7 +1111,7 @@ def report(out_dir: str | Path = "report", *, tier: str = "quick", workers: int 
     doc["wall_s"] = time.perf_counter() - t0
     render(doc, out)
     doc["wall_s"] = time.perf_counter() - t0
-    from .recorder import atomic_write_text  # noqa: PLC0415
+    from gnrvdw.files import atomic_write_text  # noqa: PLC0415
     atomic_write_text(out / "report.json", json.dumps(doc, indent=1, default=str) + "\n")
     return doc
 

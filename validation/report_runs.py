@@ -21,8 +21,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gnrvdw.files import atomic_write_text
+
 from .provenance import code_of
-from .recorder import atomic_write_text
 from .scene import dumps_scene, scene_from_mapping
 
 

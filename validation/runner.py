@@ -40,6 +40,7 @@ The runner owns everything else, the same for every engine:
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
@@ -52,12 +53,13 @@ import numpy as np
 from tqdm import tqdm
 
 from gnrvdw.continuum.loading import mode
+from gnrvdw.files import atomic_write_bytes, atomic_write_text
 
 from . import accuracy
 from .budget import check_budget
 from .engines import engine as get_engine
 from .engines.protocol import Step
-from .recorder import RunRecorder, atomic_write_text
+from .recorder import RunRecorder
 from .scene import Scene, SceneError
 
 RUNNING = ".running"
@@ -108,13 +110,9 @@ def save_checkpoint(path: Path, n_steps: int, wall_s: float, state: dict, record
     the recorder's steps are synced first, so a checkpoint never refers to steps a power cut could lose."""
     if recorder is not None:
         recorder.sync()
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as fh:
-        np.savez(fh, _n_steps=n_steps, _wall_s=wall_s,
-                 **{k: np.asarray(v) for k, v in state.items()})
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    buf = io.BytesIO()
+    np.savez(buf, _n_steps=n_steps, _wall_s=wall_s, **{k: np.asarray(v) for k, v in state.items()})
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def load_checkpoint(path: Path) -> tuple[int, float, dict] | None:
