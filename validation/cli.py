@@ -83,7 +83,10 @@ def cmd_plot(args) -> int:
 
 
 def _check_out_dir(out: str) -> None:
-    """--out must be a folder we can write (an existing one, or one we can create)."""
+    """--out must be a folder we can write (an existing one, or one we can create); '' is no folder (not the
+    current one)."""
+    if out == "":
+        raise UsageError("--out '': name the output folder")
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise UsageError(f"--out {out!r} is a file, not a folder")

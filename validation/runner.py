@@ -30,7 +30,8 @@ The runner owns everything else, the same for every engine:
   is touched;
 * a new run writes into ``DIR/.running/`` and replaces the previous run in ``DIR`` only when it has finished: a
   refused, failed or killed run never costs the previous results (``DIR/run.json`` lists what a run wrote, so
-  nothing else in ``DIR`` is ever removed);
+  nothing else in ``DIR`` is ever removed: only plain names inside ``DIR``, a symlink as a link; a run.json that
+  is not a run's manifest is ignored with a warning, and a name in ``DIR`` it does not list stays);
 * checkpoints ``checkpoint.npz`` (temp file + rename) every ``checkpoint_every`` steps and at a failure;
   ``--resume`` continues ``DIR/.running`` from its checkpoint, refuses a changed scene naming what changed, and says
   when there is nothing to resume; ``wall_s`` counts every session of a resumed run;
@@ -178,31 +179,67 @@ class RunFolder:
     @staticmethod
     def _manifest(folder: Path) -> dict | None:
         try:
-            return json.loads((folder / MANIFEST).read_text())
+            m = json.loads((folder / MANIFEST).read_text())
         except (OSError, ValueError):
             return None
+        return m if isinstance(m, dict) else None
+
+    def _listed(self) -> set[str]:
+        """The names the previous run in DIR wrote there (its run.json's "files"): what a new run may remove.
+
+        A run.json that is not a run's manifest (not a JSON object read through no symlink, "files" not a list of
+        plain names) is ignored with a one-line warning: nothing it lists is removed."""
+        path = self.final / MANIFEST
+        if not os.path.lexists(path):
+            return set()
+        m = None if path.is_symlink() else self._manifest(self.final)
+        files = m.get("files", []) if m is not None else None
+        if not isinstance(files, list) or not all(_plain_name(n) for n in files):
+            self._say(f"ignoring {path}: not a run's manifest (a list of the plain file names a run wrote in "
+                      f"{self.final}); nothing it lists is removed")
+            return set()
+        return set(files)
 
     def publish(self) -> None:
-        """Replace the previous run's files in DIR by the finished run's (each entry by a rename)."""
+        """Replace the previous run's files in DIR by the finished run's (each entry by a rename).
+
+        Only what the previous run's run.json lists goes (a symlink as a link, never what it points to); a name
+        in DIR that it does not list is someone else's (a user's ``fields/``): it stays, and this run's entry of
+        that name stays in DIR/.running, with a one-line note."""
         if not self.writer:
             return
-        old = self._manifest(self.final)
-        for name in (old or {}).get("files", []):
+        for name in sorted(self._listed() - {MANIFEST}):
             p = self.final / name
             if p.is_dir() and not p.is_symlink():
                 shutil.rmtree(p, ignore_errors=True)
             else:
                 p.unlink(missing_ok=True)
         names = sorted(p.name for p in self.work.iterdir() if p.name != MANIFEST)
-        manifest = {**json.loads((self.work / MANIFEST).read_text()), "files": names + [MANIFEST]}
+        placed = [n for n in names if not os.path.lexists(self.final / n)]
+        kept = [n for n in names if n not in placed]
+        dest = self.final / MANIFEST
+        if dest.is_dir() and not dest.is_symlink():
+            kept.append(MANIFEST)
+        manifest = {**json.loads((self.work / MANIFEST).read_text()), "files": placed + [MANIFEST]}
         atomic_write_text(self.work / MANIFEST, json.dumps(manifest, indent=1) + "\n")
-        for name in names:
-            dest = self.final / name
-            if dest.is_dir() and not dest.is_symlink():
-                shutil.rmtree(dest)
-            os.replace(self.work / name, dest)
-        os.replace(self.work / MANIFEST, self.final / MANIFEST)
+        for name in placed:
+            os.replace(self.work / name, self.final / name)
+        if kept:
+            self._say(f"kept {', '.join(kept)} in {self.final}: not the previous run's (its run.json does not list "
+                      f"them); this run's are in {self.work}")
+            if MANIFEST not in kept:
+                os.replace(self.work / MANIFEST, dest)
+            return
+        os.replace(self.work / MANIFEST, dest)
         shutil.rmtree(self.work, ignore_errors=True)
+
+
+def _plain_name(name) -> bool:
+    """A name a run writes directly inside DIR: a non-empty string, not ".", ".." or the staging folder, with
+    no path separator (nothing outside DIR, nothing below one of its folders)."""
+    seps = [s for s in ("/", "\\", os.sep, os.altsep) if s]
+    return (isinstance(name, str) and name not in ("", ".", "..", RUNNING) and "\0" not in name
+            and not any(s in name for s in seps) and not Path(name).is_absolute())
 
 
 # --- the run -----------------------------------------------------------------------------------------------------
@@ -231,6 +268,8 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     error_estimate: engines that can estimate the discretisation error of their headline metrics (the continuum:
     ``validation.accuracy``) add ``result["error_estimate"]``.
     """
+    if isinstance(out_dir, str) and out_dir == "":
+        raise RunRefused("--out '': name the output folder")
     eng = get_engine(engine_name)
     est = check(scene, engine_name, **(limits or {}))
     manifest = {"schema": "gnrvdw.run/1", "engine": engine_name, "key": eng.resume_key(scene),
