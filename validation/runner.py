@@ -131,6 +131,8 @@ class RunFolder:
     """DIR and its staging folder DIR/.running (see the module docstring)."""
 
     def __init__(self, out_dir: Path, writer: bool):
+        if out_dir == "":      # Path("") would be the current folder
+            raise RunRefused("--out '': name the output folder")
         self.final = Path(out_dir)
         self.work = self.final / RUNNING
         self.writer = writer
@@ -268,8 +270,6 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     error_estimate: engines that can estimate the discretisation error of their headline metrics (the continuum:
     ``validation.accuracy``) add ``result["error_estimate"]``.
     """
-    if isinstance(out_dir, str) and out_dir == "":
-        raise RunRefused("--out '': name the output folder")
     eng = get_engine(engine_name)
     est = check(scene, engine_name, **(limits or {}))
     manifest = {"schema": "gnrvdw.run/1", "engine": engine_name, "key": eng.resume_key(scene),
