@@ -106,7 +106,8 @@ def _cut(curve: dict, end_nm: float) -> dict:
 def _run_in(folder: Path, scene) -> dict:
     """The result of a continuum run of the scene written into a throw-away folder: the runner's checks (the
     engine's limits, the memory and time estimate at the default limits), session and recorder, without its
-    staging folder, checkpoints or progress bar (``validation.runner`` runs this module, so it is not called)."""
+    staging folder, checkpoints or progress bar (the runner imports this module for its error estimate, so this
+    module drives the session itself)."""
     continuum_engine.check(scene)
     check_budget(scene, "continuum")
     recorder = RunRecorder(folder, scene, "continuum")

@@ -45,6 +45,7 @@ from ..scene import FIDELITIES  # noqa: F401
 from . import plate_fields
 from .protocol import Step
 
+
 def parse_options(table: dict) -> dict:
     """The [continuum] table with defaults filled in (``validation.scene.continuum_options``)."""
     return continuum_options(table)

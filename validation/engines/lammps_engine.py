@@ -68,9 +68,8 @@ from gnrvdw.atomistic import analysis
 from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, NM, build_system, write_extxyz, write_groups, write_lammps_data
 from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.atomistic.lammps_loader import lammps_module
-from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps,
-                                  Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
-                                  kc_equilibrium_spacing_nm)
+from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser,
+                                         QuasiStaticRun, RibbonSimulation, kc_equilibrium_spacing_nm)
 from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without_substrate
 from gnrvdw.continuum.loading import mode
 
