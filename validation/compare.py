@@ -16,8 +16,7 @@ Matched terms (what makes the two runs the same physical scene):
   from the same points.
 
 A scene that pins ``[interface]`` or ``[material]`` (has the table) keeps its own values for that table.
-Fits are cached by potential file content and settings (``$GNRVDW_CACHE``, default ``~/.cache/gnrvdw``); the
-fits kept in ``fitting/fits`` seed the cache when their settings match, so the default scenes need no refit.
+Fits are cached by potential file content and settings (``validation.fit_cache``).
 
 Output (``DIR``): ``compare.json`` (per metric each engine's value, the ratio, the tolerance, pass or fail; wall
 times; the parameters used and where they came from), ``compare.png`` (both force-displacement curves and the
@@ -29,26 +28,33 @@ has finished, so a failed or killed compare loses no earlier result (rerun: the 
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
-import os
-import shutil
 import subprocess
 import sys
 import time
 import tomllib
 from pathlib import Path
 
-import numpy as np
+import matplotlib
 
-from gnrvdw.continuum import InterfaceParams, MaterialParams, load_parameter_file
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy.optimize import minimize_scalar  # noqa: E402
 
-from gnrvdw.fitting.bundled import BUNDLED_FITS
+from gnrvdw.continuum.potential import InterfacePotential  # noqa: E402
+from gnrvdw.files import atomic_savefig, atomic_write_text  # noqa: E402
+from gnrvdw.units import N_per_m_from_eV_per_nm2  # noqa: E402
 
-from .provenance import REPO, code_of, source_hash
-from .recorder import atomic_write_text
-from .scene import Scene, SceneError, dumps_scene, load_scene
+from .engines import adapter  # noqa: E402
+from .engines import lammps_engine as le  # noqa: E402
+from .fit_cache import fitted_interface, fitted_material  # noqa: E402
+from .metrics import first_peak_index  # noqa: E402
+from .predictions import force_curve  # noqa: E402
+from .provenance import code_of  # noqa: E402
+from .runner import MANIFEST, RUNNING  # noqa: E402
+from .scene import Scene, SceneError, dumps_scene, load_scene, scene_from_mapping  # noqa: E402
 
 ENGINES = ("continuum", "lammps")
 #: relative tolerances of the matched comparison (the goals of a validation: peak 3 %, stiffness 5 %, period 2 %, steady peel 3 %); the first slip: within two load steps
@@ -58,107 +64,6 @@ SLIP_STEPS = 2
 
 class CompareError(RuntimeError):
     """An engine run of a compare failed (its message is the engine's one-line error)."""
-
-
-# --- fitted parameters, cached ----------------------------------------------------------------------------------
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("GNRVDW_CACHE", Path.home() / ".cache" / "gnrvdw"))
-
-
-def _sha(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
-
-
-def _seed(cached: Path, bundled: Path) -> None:
-    """Put a bundled fitting/fits parameter file into the cache entry (atomically), noting where it came from."""
-    cached.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(bundled, cached.with_suffix(".tmp"))
-    os.replace(cached.with_suffix(".tmp"), cached)
-    (cached.parent / "source.txt").write_text(f"copied from {bundled}\n")
-
-
-def _bundled_interface(kc_name: str, settings: dict) -> Path | None:
-    """A fitting/fits interface fit made with these settings (variant lammps, same cutoff and taper), or None."""
-    for fit in sorted(BUNDLED_FITS.glob("interface_*/fit.json")):
-        try:
-            d = json.loads(fit.read_text())
-        except (OSError, ValueError):
-            continue
-        vs = d.get("variant_settings") or {}
-        if (d.get("variant") == "lammps" and Path(str(d.get("kc_file", ""))).name == kc_name
-                and math.isclose(float(vs.get("rcut_A", -1)), settings["rcut_A"])
-                and bool(vs.get("taper")) == settings["taper"] and (fit.parent / "interface.toml").is_file()):
-            return fit.parent / "interface.toml"
-    return None
-
-
-def fitted_interface(kc_file: Path, cutoff_nm: float, taper: bool, *, progress: bool = False) -> tuple[InterfaceParams, str]:
-    """The continuum interface fitted to a KC file as pair kolmogorov/crespi/full runs it; (params, source)."""
-    settings = {"rcut_A": 10.0 * cutoff_nm, "taper": bool(taper)}
-    code = source_hash(["fitting/interface", "fitting/dc.py", "fitting/kc.py", "continuum/potential.py",
-                        "continuum/parameters.py"])
-    key = f"interface_{kc_file.name}_{_sha(kc_file)}_rc{settings['rcut_A']:g}_t{int(taper)}_{code}"
-    cached = cache_dir() / "fits" / key / "interface.toml"
-    if not cached.is_file():
-        bundled = _bundled_interface(kc_file.name, settings)
-        if bundled is not None:
-            _seed(cached, bundled)
-        else:
-            from gnrvdw.fitting.interface.driver import fit_interface  # noqa: PLC0415 - a refit only when needed
-            tmp = cached.parent.with_name(cached.parent.name + ".tmp")
-            shutil.rmtree(tmp, ignore_errors=True)
-            fit_interface(kc=str(kc_file), variant="lammps", out_dir=tmp, progress=progress,
-                          lammps_rcut_A=settings["rcut_A"], lammps_taper=settings["taper"], harmonics="auto")
-            shutil.rmtree(cached.parent, ignore_errors=True)
-            tmp.rename(cached.parent)
-            (cached.parent / "source.txt").write_text(f"gnrvdw fit interface --kc {kc_file} --variant lammps "
-                                                      f"--cutoff-nm {cutoff_nm:g} --taper {int(taper)} "
-                                                      f"--harmonics auto\n")
-    ip = load_parameter_file(cached)[0]
-    return ip, f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
-
-
-def fitted_substrate_field(kc_file: Path, cutoff_nm: float, taper: bool) -> tuple[dict, str]:
-    """The substrate field of the atomistic-dc fidelity (``fitting.dc.substrate_field_mapping``) for a KC file as
-    pair kolmogorov/crespi/full runs it (same cutoff and taper); (the field's mapping, source).
-
-    Cached like the fits (~10 s to compute, ~1.4 MB of JSON: W and its tilt series); no bundled copy seeds it."""
-    rcut_A = 10.0 * cutoff_nm
-    code = source_hash(["fitting/dc.py", "fitting/kc.py"])
-    key = f"substrate_field_{kc_file.name}_{_sha(kc_file)}_rc{rcut_A:g}_t{int(bool(taper))}_{code}"
-    cached = cache_dir() / "fits" / key / "substrate_field.json"
-    if not cached.is_file():
-        from gnrvdw.fitting.dc import AtomMonolayer, make_variant, substrate_field_mapping  # noqa: PLC0415
-        from gnrvdw.fitting.kc import read_kc_file  # noqa: PLC0415
-
-        W = AtomMonolayer(read_kc_file(kc_file), make_variant("lammps", rcut_A=rcut_A, taper=bool(taper)))
-        mapping = substrate_field_mapping(W)
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(cached, json.dumps(mapping) + "\n")
-        (cached.parent / "source.txt").write_text(f"fitting.dc.substrate_field_mapping of {kc_file} "
-                                                  f"(lammps variant, rcut {rcut_A:g} A, taper {int(bool(taper))})\n")
-    return json.loads(cached.read_text()), f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
-
-
-def fitted_material(intralayer: str, intralayer_file: Path, *, progress: bool = False) -> tuple[MaterialParams, str]:
-    """Et, nu, D of the MD ribbon's intralayer potential; (params, source)."""
-    key = (f"elastic_{intralayer}_{intralayer_file.name}_{_sha(intralayer_file)}_"
-           f"{source_hash(['fitting/elastic.py', 'atomistic/elastic_runs.py'])}")
-    cached = cache_dir() / "fits" / key / "material.toml"
-    if not cached.is_file():
-        from gnrvdw.atomistic.elastic_runs import intralayer as fitted_potential  # noqa: PLC0415
-        bundled = BUNDLED_FITS / f"elastic_{intralayer}" / "material.toml"
-        # fitting/fits holds the fit of the file `gnrvdw fit elastic` uses, the style's default one
-        if bundled.is_file() and intralayer_file.name == fitted_potential(intralayer).file_name:
-            _seed(cached, bundled)
-        else:
-            cached.parent.mkdir(parents=True, exist_ok=True)
-            from gnrvdw.fitting.elastic import fit_elastic  # noqa: PLC0415
-            fit_elastic(intralayer=intralayer, out_dir=cached.parent, progress=progress)
-            (cached.parent / "source.txt").write_text(f"gnrvdw fit elastic --intralayer {intralayer}\n")
-    mp = load_parameter_file(cached)[1]
-    return mp, f"{cached} ({(cached.parent / 'source.txt').read_text().strip()})"
 
 
 # --- the matched continuum scene ----------------------------------------------------------------------------------
@@ -171,8 +76,6 @@ def _raw_tables(scene: Scene) -> dict:
 
 def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, dict]:
     """(the continuum scene mapping matched to the scene's MD set-up, the provenance record)."""
-    from .engines import lammps_engine as le  # noqa: PLC0415 - atomistic and LAMMPS load on first use
-
     raw = _raw_tables(scene)
     opts = le._resolved(scene)
     inter = le._interactions(opts)
@@ -253,8 +156,6 @@ def _md_scene(scene: Scene, scene_path: Path, out_dir: Path, cont_result: dict) 
       without, 0.942 with).
 
     Returns (path, scene, {"set": the keys changed, "why": per key} or None)."""
-    from .engines import lammps_engine as le  # noqa: PLC0415
-    from .metrics import first_peak_index  # noqa: PLC0415
     raw = _raw_tables(scene).get("atomistic", {})
     opts = scene.atomistic
     changes, why = {}, {}
@@ -325,20 +226,17 @@ def run_engine(scene_path: Path, scene: Scene, engine: str, out_dir: Path, *, np
 
     The run goes through ``gnrvdw run``, whose runner keeps the previous run until the new one has finished;
     an interrupted run (``out_dir/engine/.running``) is resumed, or started over when its scene changed."""
-    from .runner import MANIFEST, RUNNING  # noqa: PLC0415
     final = out_dir / engine
     done = _finished(final, scene.to_dict(), engine)
     if done is not None:
         return done, True
     resume = (final / RUNNING / MANIFEST).is_file()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
 
     def go(resume: bool):
         cmd = _cli(np_, engine) + ["run", str(scene_path), "--engine", engine, "--out", str(final)]
         cmd += ["--resume"] if resume else []
         cmd += [] if progress else ["--no-progress"]
-        return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None if progress else subprocess.PIPE, text=True,
-                              env=env)
+        return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None if progress else subprocess.PIPE, text=True)
     p = go(resume)
     if p.returncode == 2 and resume:     # the unfinished run was of another scene: start over
         p = go(False)
@@ -383,10 +281,6 @@ def start_registry(md_result: dict, cont_scene: Scene, n_carbon: int) -> dict | 
     md = md_result.get("model", {}).get("start", {})
     if "rigid_axial_stiffness_N_per_m" not in md:
         return None
-    from scipy.optimize import minimize_scalar  # noqa: PLC0415
-
-    from gnrvdw.continuum.potential import InterfacePotential  # noqa: PLC0415
-    from gnrvdw.units import N_per_m_from_eV_per_nm2  # noqa: PLC0415
     ip = cont_scene.interface
     pot = InterfacePotential(ip, cont_scene.ribbon.angle_deg)
     uz = minimize_scalar(lambda z: float(pot.energy(np.array([0.0, 0.0, z]))), bounds=(-0.05, 0.05),
@@ -416,10 +310,6 @@ def _fields(folder: Path):
 
 
 def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene | None) -> Path:
-    import matplotlib  # noqa: PLC0415
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # noqa: PLC0415
-
     name = scene.loading.controlled
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
     ax = axes[0, 0]
@@ -428,7 +318,6 @@ def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene |
         c = res["curve"]
         ax.plot(c["end_displacement_nm"], c["force_nN"][name], label=f"{eng} ({res['wall_s']:.3g} s)", **styles[eng])
     if cont_scene is not None:  # the closed form that applies (rigid flake when short, long ribbon, or none)
-        from .predictions import force_curve  # noqa: PLC0415
         d = np.linspace(0.0, scene.loading.end_displacement_nm, 400)
         cf = force_curve(cont_scene, d)
         if cf is not None:
@@ -465,10 +354,8 @@ def plot_compare(out_dir: Path, scene: Scene, results: dict, cont_scene: Scene |
             axp.set_axis_off()
     fig.tight_layout()
     path = out_dir / "compare.png"
-    tmp = path.with_name(".compare.png.tmp")
-    fig.savefig(tmp, dpi=110, format="png")
+    atomic_savefig(fig, path, dpi=110, format="png")
     plt.close(fig)
-    os.replace(tmp, path)
     return path
 
 
@@ -479,7 +366,6 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
     scene = load_scene(scene_path)
     if not engines or any(e not in ENGINES for e in engines):
         raise SceneError(f"--engines {','.join(engines)!r}: allowed a comma-separated subset of {', '.join(ENGINES)}")
-    from .engines import adapter  # noqa: PLC0415
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise SceneError(f"--out {str(out_dir)!r} is a file, not a folder")
@@ -489,7 +375,6 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
         lammps_check(scene)
     t0 = time.perf_counter()
     cont_map, prov = matched_continuum(scene, progress=progress)
-    from .scene import scene_from_mapping  # noqa: PLC0415
     cont_scene = scene_from_mapping(cont_map, source_path=None)
     if "continuum" in engines:
         adapter("continuum").check(cont_scene)

@@ -9,7 +9,8 @@ An engine (``validation.engines.ENGINES``) is an object with this narrow protoco
     checkpoint_every(scene) -> int   recorded steps between checkpoints
     open(scene, workdir, writer) -> EngineSession
 
-and a session (one prepared run; the engine's state lives in it)::
+and a session (one prepared run; the engine's state lives in it; ``validation.engines.protocol``, with the
+:class:`~validation.engines.protocol.Step` it returns)::
 
     start(wants) -> Step             step 0 (the unloaded, or lifted, equilibrium)
     advance(wants) -> Step           the next recorded load step
@@ -29,67 +30,45 @@ The runner owns everything else, the same for every engine:
   is touched;
 * a new run writes into ``DIR/.running/`` and replaces the previous run in ``DIR`` only when it has finished: a
   refused, failed or killed run never costs the previous results (``DIR/run.json`` lists what a run wrote, so
-  nothing else in ``DIR`` is ever removed);
+  nothing else in ``DIR`` is ever removed: only plain names inside ``DIR``, a symlink as a link; a run.json that
+  is not a run's manifest is ignored with a warning, and a name in ``DIR`` it does not list stays);
 * checkpoints ``checkpoint.npz`` (temp file + rename) every ``checkpoint_every`` steps and at a failure;
   ``--resume`` continues ``DIR/.running`` from its checkpoint, refuses a changed scene naming what changed, and says
   when there is nothing to resume; ``wall_s`` counts every session of a resumed run;
-* the progress bar, the recorder (``progress.jsonl``, fields, ``result.json``, ``curve.csv``, ``curve.png``).
+* the progress bar, the recorder (``progress.jsonl``, fields, ``result.json``, ``curve.csv``, ``curve.png``);
+* the error estimate of the engines that have one (ERROR_ESTIMATES: the continuum's, ``validation.accuracy``).
 """
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
 import sys
+import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Protocol
 
 import numpy as np
+from tqdm import tqdm
 
-from .recorder import RunRecorder, StepFields, atomic_write_text
+from gnrvdw.continuum.loading import mode
+from gnrvdw.files import atomic_write_bytes, atomic_write_text
+
+from . import accuracy
+from .budget import check_budget
+from .engines import engine as get_engine
+from .engines.protocol import Step
+from .recorder import RunRecorder
 from .scene import Scene, SceneError
 
 RUNNING = ".running"
 MANIFEST = "run.json"
 CHECKPOINT = "checkpoint.npz"
-
-
-@dataclass
-class Step:
-    """One recorded load step, as an engine session returns it (ribbon frame; nm, nN, eV).
-
-    force_nN, end_nm, tail_nm: (axial, lateral, normal); fields / pre_slip_fields: the profiles along the ribbon
-    at this step and at the last equilibrium before it (slips), when the runner asked for them.
-    """
-
-    end_displacement_nm: float
-    force_nN: tuple
-    end_nm: tuple
-    tail_nm: tuple
-    energy_eV: float
-    stable: bool
-    slip: bool = False
-    released_eV: float = 0.0
-    iterations: int = 0
-    force_calls: int | None = None
-    fields: StepFields | None = None
-    pre_slip_fields: StepFields | None = None
-
-
-class EngineSession(Protocol):
-    def start(self, wants: Callable[[int, bool], bool]) -> Step: ...
-    def advance(self, wants: Callable[[int, bool], bool]) -> Step: ...
-    @property
-    def finished(self) -> bool: ...
-    def progress(self) -> tuple[float, float, str]: ...
-    def state(self) -> dict: ...
-    def restore(self, state: dict, n_steps: int) -> None: ...
-    def after_record(self, out_dir: Path, k: int, step: Step) -> None: ...
-    def finish(self, recorder: RunRecorder) -> tuple[dict, dict]: ...
-    def close(self) -> None: ...
+#: engine name -> the discretisation error of its headline metrics, ``(scene, metrics, curve) -> dict``: what
+#: ``result.json["error_estimate"]`` holds (docs/result.md); engines without one have none
+ERROR_ESTIMATES = {"continuum": accuracy.error_estimate}
 
 
 class RunRefused(SceneError):
@@ -132,13 +111,9 @@ def save_checkpoint(path: Path, n_steps: int, wall_s: float, state: dict, record
     the recorder's steps are synced first, so a checkpoint never refers to steps a power cut could lose."""
     if recorder is not None:
         recorder.sync()
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as fh:
-        np.savez(fh, _n_steps=n_steps, _wall_s=wall_s,
-                 **{k: np.asarray(v) for k, v in state.items()})
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    buf = io.BytesIO()
+    np.savez(buf, _n_steps=n_steps, _wall_s=wall_s, **{k: np.asarray(v) for k, v in state.items()})
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def load_checkpoint(path: Path) -> tuple[int, float, dict] | None:
@@ -156,6 +131,8 @@ class RunFolder:
     """DIR and its staging folder DIR/.running (see the module docstring)."""
 
     def __init__(self, out_dir: Path, writer: bool):
+        if out_dir == "":      # Path("") would be the current folder
+            raise RunRefused("--out '': name the output folder")
         self.final = Path(out_dir)
         self.work = self.final / RUNNING
         self.writer = writer
@@ -204,31 +181,67 @@ class RunFolder:
     @staticmethod
     def _manifest(folder: Path) -> dict | None:
         try:
-            return json.loads((folder / MANIFEST).read_text())
+            m = json.loads((folder / MANIFEST).read_text())
         except (OSError, ValueError):
             return None
+        return m if isinstance(m, dict) else None
+
+    def _listed(self) -> set[str]:
+        """The names the previous run in DIR wrote there (its run.json's "files"): what a new run may remove.
+
+        A run.json that is not a run's manifest (not a JSON object read through no symlink, "files" not a list of
+        plain names) is ignored with a one-line warning: nothing it lists is removed."""
+        path = self.final / MANIFEST
+        if not os.path.lexists(path):
+            return set()
+        m = None if path.is_symlink() else self._manifest(self.final)
+        files = m.get("files", []) if m is not None else None
+        if not isinstance(files, list) or not all(_plain_name(n) for n in files):
+            self._say(f"ignoring {path}: not a run's manifest (a list of the plain file names a run wrote in "
+                      f"{self.final}); nothing it lists is removed")
+            return set()
+        return set(files)
 
     def publish(self) -> None:
-        """Replace the previous run's files in DIR by the finished run's (each entry by a rename)."""
+        """Replace the previous run's files in DIR by the finished run's (each entry by a rename).
+
+        Only what the previous run's run.json lists goes (a symlink as a link, never what it points to); a name
+        in DIR that it does not list is someone else's (a user's ``fields/``): it stays, and this run's entry of
+        that name stays in DIR/.running, with a one-line note."""
         if not self.writer:
             return
-        old = self._manifest(self.final)
-        for name in (old or {}).get("files", []):
+        for name in sorted(self._listed() - {MANIFEST}):
             p = self.final / name
             if p.is_dir() and not p.is_symlink():
                 shutil.rmtree(p, ignore_errors=True)
             else:
                 p.unlink(missing_ok=True)
         names = sorted(p.name for p in self.work.iterdir() if p.name != MANIFEST)
-        manifest = {**json.loads((self.work / MANIFEST).read_text()), "files": names + [MANIFEST]}
+        placed = [n for n in names if not os.path.lexists(self.final / n)]
+        kept = [n for n in names if n not in placed]
+        dest = self.final / MANIFEST
+        if dest.is_dir() and not dest.is_symlink():
+            kept.append(MANIFEST)
+        manifest = {**json.loads((self.work / MANIFEST).read_text()), "files": placed + [MANIFEST]}
         atomic_write_text(self.work / MANIFEST, json.dumps(manifest, indent=1) + "\n")
-        for name in names:
-            dest = self.final / name
-            if dest.is_dir() and not dest.is_symlink():
-                shutil.rmtree(dest)
-            os.replace(self.work / name, dest)
-        os.replace(self.work / MANIFEST, self.final / MANIFEST)
+        for name in placed:
+            os.replace(self.work / name, self.final / name)
+        if kept:
+            self._say(f"kept {', '.join(kept)} in {self.final}: not the previous run's (its run.json does not list "
+                      f"them); this run's are in {self.work}")
+            if MANIFEST not in kept:
+                os.replace(self.work / MANIFEST, dest)
+            return
+        os.replace(self.work / MANIFEST, dest)
         shutil.rmtree(self.work, ignore_errors=True)
+
+
+def _plain_name(name) -> bool:
+    """A name a run writes directly inside DIR: a non-empty string, not ".", ".." or the staging folder, with
+    no path separator (nothing outside DIR, nothing below one of its folders)."""
+    seps = [s for s in ("/", "\\", os.sep, os.altsep) if s]
+    return (isinstance(name, str) and name not in ("", ".", "..", RUNNING) and "\0" not in name
+            and not any(s in name for s in seps) and not Path(name).is_absolute())
 
 
 # --- the run -----------------------------------------------------------------------------------------------------
@@ -238,8 +251,6 @@ def check(scene: Scene, engine_name: str, *, max_memory_gb: float | None = None,
     """Every check of a scene for an engine that needs no output folder (SceneError with one line): the engine's
     own limits, then the memory and time estimate against its limits (``validation.budget``); returns the
     estimate."""
-    from .budget import check_budget  # noqa: PLC0415
-    from .engines import engine as get_engine  # noqa: PLC0415
     get_engine(engine_name).check(scene)
     return check_budget(scene, engine_name, max_memory_gb=max_memory_gb, max_time_h=max_time_h, ranks=ranks)
 
@@ -259,7 +270,6 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     error_estimate: engines that can estimate the discretisation error of their headline metrics (the continuum:
     ``validation.accuracy``) add ``result["error_estimate"]``.
     """
-    from .engines import engine as get_engine  # noqa: PLC0415
     eng = get_engine(engine_name)
     est = check(scene, engine_name, **(limits or {}))
     manifest = {"schema": "gnrvdw.run/1", "engine": engine_name, "key": eng.resume_key(scene),
@@ -352,10 +362,12 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
         recorder.extra_metrics = extra
         model = {**model, "resumed_from_steps": _resumes(work, resumed_from, writer),
              "estimate": {"memory_GB": est.memory_gb, "time_s": est.time_s, "dominates": est.dominates}}
+        estimator = ERROR_ESTIMATES.get(engine_name)
+
         def annotate(res):
-            return {"error_estimate": eng.error_estimate(scene, res["metrics"], res["curve"])}
+            return {"error_estimate": estimator(scene, res["metrics"], res["curve"])}
         result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots,
-                                 annotate=annotate if error_estimate and eng.estimates_error and writer else None)
+                                 annotate=annotate if error_estimate and estimator is not None and writer else None)
         if staging:
             folder.publish()
         return result
@@ -378,14 +390,12 @@ def _resumes(work: Path, resumed_from, writer) -> list[int]:
 
 
 def _controlled_force(scene: Scene, st: Step) -> float:
-    from gnrvdw.continuum.loading import mode  # noqa: PLC0415
     return float(st.force_nN[mode(scene.loading.mode).controlled_index])
 
 
 def _bar(name: str, engine_name: str, session, enabled: bool):
     if not enabled:
         return None
-    from tqdm import tqdm  # noqa: PLC0415
     done, total, unit = session.progress()
     fmt = "{l_bar}{bar}| {n:.3f}/{total:.3f} nm [{elapsed}<{remaining}{postfix}]" if unit == "nm" else None
     return tqdm(total=total, initial=done, unit=unit, desc=f"{engine_name} {name}", leave=False, mininterval=0.5,
@@ -394,6 +404,5 @@ def _bar(name: str, engine_name: str, session, enabled: bool):
 
 def run_in_memory(scene: Scene, engine_name: str = "continuum") -> dict:
     """Run a scene without writing anything lasting (a temporary folder); returns the result dict."""
-    import tempfile  # noqa: PLC0415
     with tempfile.TemporaryDirectory(prefix="gnrvdw-") as tmp:
         return run(scene, engine_name, tmp, progress=False, staging=False, plots=False, error_estimate=False)
