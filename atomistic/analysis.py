@@ -21,10 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-NM = 10.0
+from gnrvdw.constants import BOND_NM
+from gnrvdw.units import ANGSTROM_PER_NM
 
 
-def lattice_period_nm(angle_deg: float, bond_nm: float = 0.142) -> float:
+def lattice_period_nm(angle_deg: float, bond_nm: float = BOND_NM) -> float:
     """Repeat length of the ribbon lattice along its axis: sqrt(3) a zigzag, 3 a armchair, else ~0.5 nm."""
     r = angle_deg % 60.0
     if math.isclose(r, 0.0, abs_tol=1e-9) or math.isclose(r, 60.0, abs_tol=1e-9):
@@ -50,7 +51,7 @@ def binned_fields(ref_A: np.ndarray, x_A: np.ndarray, bin_nm: float, s0_A: float
     s0_A: reference axial position of the tail (default: the smallest reference x).
     """
     ref_A, x_A = np.asarray(ref_A, float), np.asarray(x_A, float)
-    s = (ref_A[:, 0] - (ref_A[:, 0].min() if s0_A is None else s0_A)) / NM
+    s = (ref_A[:, 0] - (ref_A[:, 0].min() if s0_A is None else s0_A)) / ANGSTROM_PER_NM
     nb = max(2, int(math.floor(s.max() / bin_nm + 1e-9)) + 1)
     idx = np.minimum((s / bin_nm + 1e-9).astype(int), nb - 1)
     counts = np.bincount(idx, minlength=nb)
@@ -59,9 +60,9 @@ def binned_fields(ref_A: np.ndarray, x_A: np.ndarray, bin_nm: float, s0_A: float
         return np.stack([np.bincount(idx, weights=v[:, d], minlength=nb) for d in range(v.shape[1])], 1)[keep] \
             / counts[keep, None]
     s_mean = mean(s[:, None])[:, 0]
-    u = mean((x_A - ref_A) / NM)
-    centroid = mean(x_A / NM)
-    ref_c = mean(ref_A / NM)
+    u = mean((x_A - ref_A) / ANGSTROM_PER_NM)
+    centroid = mean(x_A / ANGSTROM_PER_NM)
+    ref_c = mean(ref_A / ANGSTROM_PER_NM)
     # stretch of the centre line: |dx/dS| with S the arc length of the reference centroids
     S = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ref_c, axis=0), axis=1))])
     dxds = np.gradient(centroid, S, axis=0)
@@ -114,9 +115,9 @@ def detached_angle_deg(fields: Fields, lift_nm: float = 0.2) -> float:
 
 def tail_displacement_nm(ref_A: np.ndarray, x_A: np.ndarray, tail_nm: float = 0.5) -> np.ndarray:
     """(3,) mean displacement of the atoms within tail_nm of the tail end, ribbon frame."""
-    s = (ref_A[:, 0] - ref_A[:, 0].min()) / NM
+    s = (ref_A[:, 0] - ref_A[:, 0].min()) / ANGSTROM_PER_NM
     sel = s <= tail_nm
-    return ((x_A[sel] - ref_A[sel]) / NM).mean(axis=0)
+    return ((x_A[sel] - ref_A[sel]) / ANGSTROM_PER_NM).mean(axis=0)
 
 
 @dataclass

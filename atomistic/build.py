@@ -39,14 +39,15 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gnrvdw.constants import BOND_NM, CH_BOND_NM
+from gnrvdw.units import ANGSTROM_PER_NM
+
 from . import lattice
 from .errors import AtomisticSetupError
 
-BOND_NM = 0.142          # C-C bond of the substrate lattice (the paper's a, Sec. 2.1)
-CH_BOND_NM = 0.109       # C-H bond of the edge passivation (sp2 C-H)
 #: Equilibrium spacing of an infinite AB bilayer with CC.KC-full, cutoff 1.6 nm, taper on (the defaults),
 #: rigid layers at a = 0.142 nm: the minimum of E(d), found by
-#: ``lammps_run.kc_equilibrium_spacing_nm()`` (a test recomputes it).  The KC parameter
+#: ``quasistatic.spacing.kc_equilibrium_spacing_nm()`` (a test recomputes it).  The KC parameter
 #: z0 = 0.334 nm is not the minimum: the exp-repulsion plus the -A (r/z0)^-6 tail
 #: summed over the plane put it a little higher.
 KC_AB_SPACING_NM = 0.337770
@@ -59,7 +60,6 @@ MOL_RIBBON, MOL_SUBSTRATE = 1, 2
 #: LAMMPS atom types: ribbon C, ribbon H, substrate C (always all three so pair_coeff maps are fixed)
 TYPE_C, TYPE_H, TYPE_SUB = 1, 2, 3
 MASSES = {TYPE_C: 12.011, TYPE_H: 1.008, TYPE_SUB: 12.011}
-NM = 10.0  # Angstrom per nm
 
 
 def ribbon_rotation(angle_deg: float) -> np.ndarray:
@@ -221,8 +221,8 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
         raise AtomisticSetupError(f"registry = {registry!r}: allowed 'auto', 'AB', 'BA', 'AA'")
     if registry == "auto":
         registry = start_stacking(angle_deg)
-    a = bond_nm * NM
-    L, b = length_nm * NM, width_nm * NM
+    a = bond_nm * ANGSTROM_PER_NM
+    L, b = length_nm * ANGSTROM_PER_NM, width_nm * ANGSTROM_PER_NM
     if b < 2.0 * a:
         raise AtomisticSetupError(f"width_nm = {width_nm!r}: must be >= {2 * bond_nm:.3f} nm (two C rows)")
     if grip_nm * 2 > length_nm:
@@ -246,14 +246,14 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     rib = best[1] + np.array(lattice.stacking_shift_A(registry, a))
     if len(rib) < 4:
         raise AtomisticSetupError(f"ribbon {length_nm} x {width_nm} nm at {angle_deg} deg has no connected atoms")
-    hyd, h_parent = (_edge_hydrogens(rib, a, CH_BOND_NM * NM) if edges == "hydrogen"
+    hyd, h_parent = (_edge_hydrogens(rib, a, CH_BOND_NM * ANGSTROM_PER_NM) if edges == "hydrogen"
                      else (np.zeros((0, 2)), np.zeros(0, dtype=int)))
 
     # --- substrate
     rib_all = np.vstack([rib, hyd])
     rs, rt = rib_all @ es, rib_all @ et
-    grow_s = (cutoff_nm + margin_nm + travel_nm[0]) * NM
-    grow_t = (cutoff_nm + margin_nm + travel_nm[1]) * NM
+    grow_s = (cutoff_nm + margin_nm + travel_nm[0]) * ANGSTROM_PER_NM
+    grow_t = (cutoff_nm + margin_nm + travel_nm[1]) * ANGSTROM_PER_NM
     if periodic:
         if angle_deg % 90.0 != 0.0:
             raise AtomisticSetupError(f"a periodic substrate needs a zigzag or armchair ribbon, not angle {angle_deg}")
@@ -266,7 +266,7 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
         sub = honeycomb(-Lx / 2, Lx / 2, -Ly / 2, Ly / 2, a, 0.0)
         if np.abs(rib_all[:, 0]).max() >= Lx / 2 or np.abs(rib_all[:, 1]).max() >= Ly / 2:
             raise AtomisticSetupError("the ribbon does not fit the periodic box")  # cannot happen
-        periodic_nm = (Lx / NM, Ly / NM)
+        periodic_nm = (Lx / ANGSTROM_PER_NM, Ly / ANGSTROM_PER_NM)
     else:
         lo_s, hi_s, lo_t, hi_t = rs.min() - grow_s, rs.max() + grow_s, rt.min() - grow_t, rt.max() + grow_t
         box = np.array([[s, t] for s in (lo_s, hi_s) for t in (lo_t, hi_t)]) @ R
@@ -275,10 +275,10 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
         sub = sub[(ss >= lo_s) & (ss <= hi_s) & (st >= lo_t) & (st <= hi_t)]
         periodic_nm = None
 
-    z = spacing_nm * NM
+    z = spacing_nm * ANGSTROM_PER_NM
     pos = np.vstack([np.column_stack([rib, np.full(len(rib), z)]),
                      np.column_stack([hyd, np.full(len(hyd), z)]),
-                     np.column_stack([sub, np.zeros(len(sub))])]) / NM
+                     np.column_stack([sub, np.zeros(len(sub))])]) / ANGSTROM_PER_NM
     symbols = np.array(["C"] * len(rib) + ["H"] * len(hyd) + ["C"] * len(sub))
     mol = np.array([MOL_RIBBON] * (len(rib) + len(hyd)) + [MOL_SUBSTRATE] * len(sub))
     s_all = pos[:, :2] @ es
@@ -306,12 +306,12 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     t_rib = np.full(len(pos), np.nan)
     t_rib[:len(rib)] = t_all
     with np.errstate(invalid="ignore"):
-        midline = (t_rib >= t_c - 1e-9 * a) & (t_rib <= t_c + 0.45 * a / NM)
+        midline = (t_rib >= t_c - 1e-9 * a) & (t_rib <= t_c + 0.45 * a / ANGSTROM_PER_NM)
         if not midline[:n_c].any():
             # an even number of zigzag chains puts the centre between two chains, more than 0.45 a from either
             # sub-row: hold the carbons of the lateral line nearest to the centre instead
             t_near = t_rib[:n_c][np.argmin(np.abs(t_rib[:n_c] - t_c))]
-            midline = np.abs(t_rib - t_near) <= 1e-6 * a / NM
+            midline = np.abs(t_rib - t_near) <= 1e-6 * a / ANGSTROM_PER_NM
     # The length the carbons represent: their axial extent plus one mean spacing of their distinct axial
     # positions (each atom owns half a gap on either side).  Zigzag: sqrt(3) a / 2 = 0.123 nm (uniform);
     # armchair: 3a / 4 = 0.107 nm (gaps a and a/2 alternate; where the window cuts the period the true end
@@ -323,7 +323,7 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     sg = s_ref[grip & (symbols == "C")]
     info = {"extent_s_nm": float(smax), "extent_t_nm": float(np.ptp(t_all)),
             "axial_spacing_nm": spacing, "built_length_nm": float(smax + spacing),
-            "effective_width_nm": float(len(rib) * A_atom / NM ** 2 / (smax + spacing)),
+            "effective_width_nm": float(len(rib) * A_atom / ANGSTROM_PER_NM ** 2 / (smax + spacing)),
             "grip_length_nm": float(np.ptp(sg) + spacing)}
     return System(positions_nm=pos, symbols=symbols, mol_id=mol, s_nm=s_ref, grip=grip, tail=tail,
                   angle_deg=float(angle_deg), spacing_nm=float(spacing_nm), bond_nm=float(bond_nm),
@@ -357,14 +357,14 @@ def lammps_box_A(system: System) -> tuple[np.ndarray, str]:
     which is what we want for a ribbon that flies off.  The box leaves room for the
     planned travel (axial, lateral, normal) plus 1 nm.
     """
-    x = system.ribbon_frame_nm() * NM
-    pad = 1.0 * NM
-    ta, tl, tn = (v * NM for v in system.travel_nm)
+    x = system.ribbon_frame_nm() * ANGSTROM_PER_NM
+    pad = 1.0 * ANGSTROM_PER_NM
+    ta, tl, tn = (v * ANGSTROM_PER_NM for v in system.travel_nm)
     lo = x.min(axis=0) - np.array([ta + pad, tl + pad, pad])
     hi = x.max(axis=0) + np.array([ta + pad, tl + pad, tn + pad])
     if system.periodic_nm is None:
         return np.column_stack([lo, hi]), "f f f"
-    Lx, Ly = (v * NM for v in system.periodic_nm)
+    Lx, Ly = (v * ANGSTROM_PER_NM for v in system.periodic_nm)
     if system.angle_deg % 180.0 == 0.0:
         sx, sy = (Lx, Ly)
     else:
@@ -380,7 +380,7 @@ def write_lammps_data(system: System, path: str | Path) -> Path:
     molecule 1 ribbon, 2 substrate (kolmogorov/crespi/full acts between molecules).
     """
     path = Path(path)
-    x = system.ribbon_frame_nm() * NM
+    x = system.ribbon_frame_nm() * ANGSTROM_PER_NM
     bounds, boundary = lammps_box_A(system)
     if system.periodic_nm is not None:
         # wrap the in-plane coordinates into the box (a rotated periodic sheet may start outside)
@@ -406,9 +406,9 @@ def to_ase(system: System):
     """An ase.Atoms in the paper frame (Angstrom) with per-atom arrays mol_id, ribbon, grip, tail, s_nm."""
     from ase import Atoms  # noqa: PLC0415
 
-    atoms = Atoms(symbols=list(system.symbols), positions=system.positions_nm * NM)
+    atoms = Atoms(symbols=list(system.symbols), positions=system.positions_nm * ANGSTROM_PER_NM)
     if system.periodic_nm is not None:
-        atoms.cell = [system.periodic_nm[0] * NM, system.periodic_nm[1] * NM, 0.0]
+        atoms.cell = [system.periodic_nm[0] * ANGSTROM_PER_NM, system.periodic_nm[1] * ANGSTROM_PER_NM, 0.0]
         atoms.pbc = [True, True, False]
     atoms.new_array("mol_id", system.mol_id.astype(int))
     for name in ("grip", "tail"):

@@ -37,8 +37,6 @@ from . import lattice
 from .lammps_loader import potential_file, potentials_dir
 from .session import INTRALAYER_POTENTIALS, LammpsSession
 
-#: eV/Angstrom^2 in N/m (1.602176634e-19 J / 1e-20 m^2).
-_EV_PER_A2_IN_N_PER_M = 16.02176634
 #: bar * Angstrom in N/m (1e5 Pa * 1e-10 m).
 _BAR_A_IN_N_PER_M = 1e-5
 #: Box height (Angstrom) of the periodic sheet; the 2D stress is -P * Lz, so Lz

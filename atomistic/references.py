@@ -21,7 +21,7 @@ Two reference calculations, each a few tiny ``run 0`` jobs:
 Set-up (as pair kolmogorov/crespi/full requires): units metal, atom_style full,
 one molecule ID per layer, newton on, ``pair_style hybrid/overlay zero 4.0
 kolmogorov/crespi/full RCUT TAPER`` (1.6 nm and 0 by default,
-as our MD runs in :mod:`atomistic.lammps_run`).  Geometry as in the paper's Fig A1a: x
+as our MD runs in :mod:`atomistic.quasistatic`).  Geometry as in the paper's Fig A1a: x
 along zigzag, y along armchair, origin at a hexagon centre of the lower sheet.
 
 Lengths at this package's edge are in nm; energies in eV.  Imports no sibling.
@@ -34,11 +34,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gnrvdw.constants import BOND_NM
+
 from . import lattice
 from .lammps_loader import potential_file
 from .session import LammpsSession, kc_pair_style
-
-BOND_NM = 0.142
 
 
 @dataclass(frozen=True)
@@ -46,9 +46,9 @@ class KCSetup:
     """How LAMMPS is asked to compute KC-full.
 
     kc_file : path or potentials-dir name (e.g. 'CC.KC-full', 'CH_taper.KC'); its C-C row is used
-    rcut_nm : pair_style cutoff (LAMMPS's global cutoff; 1.6 nm as in atomistic.lammps_run)
+    rcut_nm : pair_style cutoff (LAMMPS's global cutoff; 1.6 nm as in atomistic.quasistatic.interactions)
     taper   : the pair style's taper flag (1: Tap(r/rcut) on all terms; 0, the default as in
-              atomistic.lammps_run: plain cut, plus LAMMPS's energy offset on the repulsive part)
+              atomistic.quasistatic.interactions: plain cut, plus LAMMPS's energy offset on the repulsive part)
     bond_nm : C-C bond length of the rigid sheets
     """
 

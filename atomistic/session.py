@@ -4,7 +4,7 @@
 error becomes a one-line :class:`~atomistic.errors.LammpsRunError`), builds the structure (from a data
 file or from positions: the box comes from the structure), gathers and scatters per-atom vectors by
 atom ID, evaluates the energy and forces, minimises, and closes.  The runs are recipes on it:
-:class:`atomistic.lammps_run.RibbonSimulation` (MPI ranks, the substrate field), the elastic-constant
+:class:`atomistic.quasistatic.simulation.RibbonSimulation` (MPI ranks, the substrate field), the elastic-constant
 cells of :mod:`atomistic.elastic_runs` (box changes, box/relax) and the interface references of
 :mod:`atomistic.references` (rigid layers, per-atom energies).
 

@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gnrvdw.units import ANGSTROM_PER_NM
+
 from .errors import AtomisticSetupError
 
 FORMAT = "gnrvdw substrate field 1"
@@ -220,9 +222,9 @@ def for_system(fld: SubstrateField, angle_deg: float, bond_nm: float) -> Substra
     The builder's substrate is the lattice with sites (0, 0) and (0, a) (paper frame), whose hexagon centre
     is (0, -a); the field's lattice must have the same bond.
     """
-    from .build import NM, ribbon_rotation  # noqa: PLC0415
+    from .build import ribbon_rotation  # noqa: PLC0415
 
-    a = bond_nm * NM
+    a = bond_nm * ANGSTROM_PER_NM
     if not math.isclose(fld.bond_A, a, rel_tol=1e-9):
         raise AtomisticSetupError(f"substrate field bond_A = {fld.bond_A:g}: the system's bond is {a:g} A")
     R = ribbon_rotation(angle_deg)[:2, :2]

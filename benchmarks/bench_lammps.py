@@ -149,7 +149,7 @@ def comparison_line(scene: str, label: str, c: dict) -> str:
 
 def force_call_costs(lengths=(2.5, 5.0, 10.0, 20.0), repeats=5) -> list[dict]:
     from gnrvdw.atomistic.build import build_system
-    from gnrvdw.atomistic.lammps_run import RibbonSimulation
+    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
     rows = []
     for L in lengths:

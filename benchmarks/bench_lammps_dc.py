@@ -50,7 +50,7 @@ WAYS = {"full": {"substrate": "atoms"}, "dc": {"substrate": "dc"}, "dcflat": {"s
 
 def force_call_costs(name: str, repeat: int) -> dict:
     """Median wall of one force call of the scene's system, full KC and dc (np = 1)."""
-    from gnrvdw.atomistic.lammps_run import RibbonSimulation
+    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
     from gnrvdw.atomistic.substrate_field import SubstrateField, without_substrate
     from gnrvdw.validation.engines import lammps_engine
     from gnrvdw.validation.scene import load_scene

@@ -5,7 +5,7 @@ of ``peak_force_nN``), which end components it prescribes (the rest are free), w
 the recorded travel, whether the ribbon leaves the substrate (so ``[constraints] normal = "fixed"`` is not
 allowed), the defaults of ``[loading]``, and which metrics the mode defines.  ``continuum.ribbon`` reads it
 directly; the atomistic engine, which imports no sibling, receives a mode's attributes (controlled and
-prescribed components, lift) from its adapter in ``validation.engines`` as ``atomistic.lammps_run.Loading``.
+prescribed components, lift) from its adapter in ``validation.engines`` as ``atomistic.quasistatic.options.Loading``.
 """
 
 from __future__ import annotations

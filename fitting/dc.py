@@ -79,7 +79,7 @@ def make_variant(name: str, rcut_A: float | None = None, taper: bool | None = No
     """The paper's (r_cut 20 A, d 2 A, tail) or the LAMMPS-equivalent variant.
 
     The LAMMPS defaults (16 A, taper flag 0) are those of our MD reference
-    (:mod:`atomistic.lammps_run`'s ``cutoff_nm = 1.6``, ``taper = False``).
+    (:mod:`atomistic.quasistatic.interactions`'s ``cutoff_nm = 1.6``, ``taper = False``).
     """
     if name == "paper":
         return DCVariant("paper", 20.0 if rcut_A is None else float(rcut_A), 2.0, False)

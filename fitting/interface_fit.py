@@ -771,7 +771,7 @@ def fit_interface(kc: str = "CC.KC-full", variant: str = "paper", out_dir: Path 
     lammps_rcut_A, lammps_taper : the pair style's cutoff and taper flag for the lammps variant and for the
               LAMMPS reference numbers (default 16 A and taper 0, the pair style's own default; CH_taper.KC was
               parametrised with taper 1, and the MD engine runs with taper 1 by default -- see
-              atomistic.lammps_run.Interactions -- so refit with lammps_taper=True to match those runs)
+              atomistic.quasistatic.interactions.Interactions -- so refit with lammps_taper=True to match those runs)
     harmonics : None (the paper's route: the direct A9 fit over ``window_A`` goes into interface.toml), an
               integer n (the n-shell potential of :func:`fit_shells`, z-forms fitted over z0 +- 0.3 A), or
               "auto": the fewest shells whose checks are all within 2 % (:func:`choose_harmonics`)

@@ -20,8 +20,11 @@ EV_PER_NM_IN_NN = EV_J / 1e-9 * 1e9  # = 0.1602176634
 NM_PER_ANGSTROM = 0.1
 #: LAMMPS's metal units work in Angstrom: Angstrom per nm, the factor at the atomistic edge.
 ANGSTROM_PER_NM = 10.0
-#: 1 eV/Angstrom in nN (LAMMPS metal-unit forces).
-EV_PER_ANGSTROM_IN_NN = EV_PER_NM_IN_NN * ANGSTROM_PER_NM
+#: 1 eV/Angstrom in nN (LAMMPS metal-unit forces).  Written as the exact decimal: the product
+#: EV_PER_NM_IN_NN * ANGSTROM_PER_NM rounds to 1.6021766339999999, one ulp below it.
+EV_PER_ANGSTROM_IN_NN = 1.602176634
+#: 1 eV/Angstrom^2 in N/m (LAMMPS metal-unit stiffnesses and energies per area): 1.602176634e-19 J / 1e-20 m^2.
+EV_PER_ANGSTROM2_IN_N_PER_M = EV_J / 1e-20  # = 16.02176634
 MEV_IN_EV = 1e-3
 
 

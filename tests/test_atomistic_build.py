@@ -7,9 +7,10 @@ import pytest
 from scipy.spatial import cKDTree
 
 from gnrvdw.atomistic.analysis import binned_fields, lattice_period_nm, soliton
-from gnrvdw.atomistic.build import (BOND_NM, CH_BOND_NM, build_system, registry_distances_nm, ribbon_rotation, shift_ribbon,
-                             start_stacking, to_ase, write_extxyz, write_lammps_data)
+from gnrvdw.atomistic.build import (build_system, registry_distances_nm, ribbon_rotation, shift_ribbon, start_stacking,
+                                    to_ase, write_extxyz, write_lammps_data)
 from gnrvdw.atomistic.errors import AtomisticSetupError
+from gnrvdw.constants import BOND_NM, CH_BOND_NM
 
 A = BOND_NM
 
@@ -236,7 +237,7 @@ def test_dump_reader_sorts_ids_keeps_steps_and_truncates(tmp_path):
 
 def _rigid_axial_scan(angle, n=12, length_nm=2.5):
     """KC energy (eV, from the start) of the built ribbon moved rigidly by k * 3a / n along +axial, k = 0..n."""
-    from gnrvdw.atomistic.lammps_run import RibbonSimulation
+    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
     s = build_system(length_nm, 1.0, angle, edges="hydrogen")
     with RibbonSimulation(s) as sim:
@@ -294,7 +295,9 @@ def test_built_length_and_effective_width(angle, row_nm):
 def _stretch_stiffness_N_per_m(angle, lateral, hold="midline", delta_nm=0.005):
     """Axial stiffness of a free-standing ribbon (KC out of reach) between its rigid grip and a rigid tail held
     axially, with the engine's own 'slide' fixes; hold='every' freezes every atom's lateral coordinate instead."""
-    from gnrvdw.atomistic.lammps_run import Loading, QuasiStaticRun, RibbonSimulation
+    from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
+    from gnrvdw.atomistic.quasistatic.options import Loading
+    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
     s = build_system(2.5, 1.0, angle, edges="hydrogen", spacing_nm=2.5, cutoff_nm=1.6)
     load = Loading("axial", delta_nm, delta_nm, lateral=lateral, normal="fixed")
@@ -327,7 +330,9 @@ def test_lateral_fixed_keeps_the_uniaxial_stiffness(angle):
 def test_constrained_start_is_an_equilibrium():
     """Relaxed free and then constrained, the start carries no reaction (it was 1.9 nN lateral at L = 5 when the
     constraints acted during the relaxation)."""
-    from gnrvdw.atomistic.lammps_run import Loading, QuasiStaticRun, RibbonSimulation
+    from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
+    from gnrvdw.atomistic.quasistatic.options import Loading
+    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
     s = build_system(2.5, 1.0, 0.0, edges="hydrogen")
     with RibbonSimulation(s) as sim:
@@ -336,7 +341,7 @@ def test_constrained_start_is_an_equilibrium():
 
 
 def test_start_steps_refine_the_first_load_steps():
-    from gnrvdw.atomistic.lammps_run import Loading
+    from gnrvdw.atomistic.quasistatic.options import Loading
 
     ld = Loading("axial", 0.3, 0.0125, start_steps=6, start_step_nm=0.0025)
     d = [ld.displacement_nm(k) for k in range(ld.n_steps + 1)]

@@ -5,8 +5,12 @@ import pytest
 
 from gnrvdw.atomistic.build import KC_AB_SPACING_NM, KC_AB_SPACINGS_NM, build_system, shift_ribbon
 from gnrvdw.atomistic.errors import AtomisticSetupError, LammpsRunError
-from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, AdaptiveSteps, Interactions, Loading, Minimiser, QuasiStaticRun,
-                                  RibbonSimulation, kc_equilibrium_spacing_nm)
+from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
+from gnrvdw.atomistic.quasistatic.interactions import Interactions
+from gnrvdw.atomistic.quasistatic.options import AdaptiveSteps, Loading, Minimiser
+from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
+from gnrvdw.atomistic.quasistatic.spacing import kc_equilibrium_spacing_nm
+from gnrvdw.units import EV_PER_ANGSTROM_IN_NN as EV_PER_A_IN_NN
 
 pytestmark = pytest.mark.lammps
 

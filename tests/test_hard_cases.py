@@ -400,7 +400,7 @@ def test_lammps_lost_atoms_is_a_clean_run_failure(tmp_path):
 @pytest.mark.lammps
 def test_lammps_minimiser_that_cannot_converge_fails_cleanly(tmp_path):
     """max_iterations = 1: no load step can reach ftol.  The engine accepts a step only when the largest
-    force on a free ribbon atom is <= ftol (atomistic.lammps_run.Minimiser); otherwise it stops with
+    force on a free ribbon atom is <= ftol (atomistic.quasistatic.options.Minimiser); otherwise it stops with
     LammpsRunError -- it never records an unconverged state as an equilibrium.  Expected: exit 1, one line
     naming the non-convergence and the key to change, no step recorded, no result.json."""
     scene = _scene(tmp_path, "it1", LSLIDE.replace("start_steps = 0", "start_steps = 0\nmax_iterations = 1"))

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from gnrvdw.atomistic.build import build_system
-from gnrvdw.atomistic.lammps_run import AdaptiveSteps, Loading, Minimiser, QuasiStaticRun, RibbonSimulation
 from gnrvdw.atomistic.newton import NewtonOptions, colour_atoms, fd_stiffness
+from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
+from gnrvdw.atomistic.quasistatic.options import AdaptiveSteps, Loading, Minimiser
+from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
 pytestmark = pytest.mark.lammps
 

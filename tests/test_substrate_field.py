@@ -126,7 +126,7 @@ def _flat_only(fld):
 
 
 def _sims(system, fld):
-    from gnrvdw.atomistic.lammps_run import RibbonSimulation
+    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
     return (RibbonSimulation(system),
             RibbonSimulation(without_substrate(system), substrate_field=for_system(fld, system.angle_deg,

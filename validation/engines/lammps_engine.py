@@ -7,7 +7,7 @@
   interlayer_file   "CC.KC-full" (or "CH_taper.KC", "CH.KC", a file name or path)   kolmogorov/crespi/full
   hydrogen_interlayer false   whether edge H atoms take part in KC (needs a file with C-H rows); off, they only
                     passivate the edges -- KC's C-H repulsion acts only along the normals, so a tilted edge H
-                    falls into the substrate (see atomistic.lammps_run.Interactions.hydrogen_interlayer)
+                    falls into the substrate (see atomistic.quasistatic.interactions.Interactions.hydrogen_interlayer)
   cutoff_nm         1.6      KC cutoff
   substrate         "atoms" (default): the rigid substrate's atoms, KC between the layers | "dc": no substrate
                     atoms, the ribbon's carbons in the analytic field of the flat rigid sheet (atomistic-dc:
@@ -16,7 +16,7 @@
                     repulsion beyond first order in their tilt; one MPI rank, no hydrogen_interlayer
   dc_normals        true     with substrate = "dc": KC's dependence on the ribbon's normals to first order in their
                              tilt (atomistic.substrate_field.LammpsField); false: the field of a flat ribbon only
-  taper             true     KC Tap(r) smoothing (see atomistic.lammps_run.Interactions: off, CG
+  taper             true     KC Tap(r) smoothing (see atomistic.quasistatic.interactions.Interactions: off, CG
                              stalls near 1e-3 eV/A and runs are not reproducible; on, the adhesion
                              is ~15 % weaker than untapered KC at 1.6 nm)
   edges             "hydrogen" (default) | "bare": bare REBO edges carry a large edge stress that stretches a
@@ -41,7 +41,7 @@
   line_search       "quadratic" | "backtrack" | "forcezero"   CG's line search
   net_ftol_nN       0.002    grip-force rule: minimise until the free atoms' net residual force along the
                              controlled direction is below (0: off)
-  predictor         "quadratic" | "secant" | "none"   start of each step (atomistic.lammps_run.QuasiStaticRun)
+  predictor         "quadratic" | "secant" | "none"   start of each step (atomistic.quasistatic.driver.QuasiStaticRun)
   adaptive_steps    false    steps of 1, 2, 4, ... scene steps where the curve is smooth (QuasiStaticRun.advance)
   adaptive_max_step_nm 0.02; adaptive_force_tol_nN 0.2
   start_steps       6        the first load steps are start_step_nm long and minimised to start_ftol_eV_per_nm:
@@ -52,7 +52,7 @@
                              saddle along it, as the continuum does (a mirror-symmetric start climbs past its
                              bifurcation otherwise: the unconstrained armchair slide)
 
-``ENGINE``'s sessions (``validation.runner``) drive ``atomistic.lammps_run.QuasiStaticRun`` step by step; the
+``ENGINE``'s sessions (``validation.runner``) drive ``atomistic.quasistatic.driver.QuasiStaticRun`` step by step; the
 dump ``dump.lammpstrj`` gets a frame every ``dump_every`` steps.  Only MPI rank 0 writes (the runner's
 ``writer``); LAMMPS itself writes its dump on rank 0.
 """
@@ -66,14 +66,18 @@ from pathlib import Path
 import numpy as np
 
 from gnrvdw.atomistic import analysis
-from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, NM, build_system, write_extxyz, write_groups, write_lammps_data
+from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
 from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.atomistic.lammps_loader import lammps_module
-from gnrvdw.atomistic.lammps_run import (EV_PER_A_IN_NN, LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, AdaptiveSteps,
-                                  Interactions, Loading, Minimiser, QuasiStaticRun, RibbonSimulation,
-                                  kc_equilibrium_spacing_nm)
+from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
+from gnrvdw.atomistic.quasistatic.interactions import Interactions
+from gnrvdw.atomistic.quasistatic.options import (LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, AdaptiveSteps,
+                                                  Loading, Minimiser)
+from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
+from gnrvdw.atomistic.quasistatic.spacing import kc_equilibrium_spacing_nm
 from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without_substrate
 from gnrvdw.continuum.loading import mode
+from gnrvdw.units import ANGSTROM_PER_NM as NM, EV_PER_ANGSTROM_IN_NN as EV_PER_A_IN_NN
 from gnrvdw.validation.scene import SceneError
 
 DEFAULTS = {
