@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import lattice
-from .lammps_loader import potential_file, potentials_dir
+from .lammps_loader import potential_file
 from .session import INTRALAYER_POTENTIALS, LammpsSession
 
 #: bar * Angstrom in N/m (1e5 Pa * 1e-10 m).
@@ -87,12 +87,6 @@ def intralayer(name: str) -> Intralayer:
         raise ElasticRunError(
             f"intralayer = {name!r}: unknown potential; allowed: {', '.join(INTRALAYERS)}")
     return INTRALAYERS[key]
-
-
-def available_intralayers() -> list[str]:
-    """Names whose potential file exists in this LAMMPS installation."""
-    present = {p.name for p in potentials_dir().iterdir()}
-    return [k for k, v in INTRALAYERS.items() if v.file_name in present]
 
 
 # --------------------------------------------------------------------------------------
