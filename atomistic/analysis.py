@@ -16,9 +16,11 @@ Everything here is plain numpy on arrays in Angstrom (LAMMPS) in, nm out.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+import MDAnalysis as mda
 import numpy as np
 
 from gnrvdw.constants import BOND_NM
@@ -132,10 +134,6 @@ class Trajectory:
 
 def read_dump(path: str | Path) -> Trajectory:
     """Read a LAMMPS text dump (columns id type x y z ...) with MDAnalysis (atoms sorted by ID)."""
-    import warnings  # noqa: PLC0415
-
-    import MDAnalysis as mda  # noqa: PLC0415
-
     origins = _box_origins_A(path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # no masses / no box dimension warnings for a bare dump

@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from ase import Atoms
+from ase.io import write
 from scipy.spatial import cKDTree
 
 from gnrvdw.constants import BOND_NM, CH_BOND_NM
@@ -404,8 +406,6 @@ def write_lammps_data(system: System, path: str | Path) -> Path:
 
 def to_ase(system: System):
     """An ase.Atoms in the paper frame (Angstrom) with per-atom arrays mol_id, ribbon, grip, tail, s_nm."""
-    from ase import Atoms  # noqa: PLC0415
-
     atoms = Atoms(symbols=list(system.symbols), positions=system.positions_nm * ANGSTROM_PER_NM)
     if system.periodic_nm is not None:
         atoms.cell = [system.periodic_nm[0] * ANGSTROM_PER_NM, system.periodic_nm[1] * ANGSTROM_PER_NM, 0.0]
@@ -421,8 +421,6 @@ def to_ase(system: System):
 
 
 def write_extxyz(system: System, path: str | Path) -> Path:
-    from ase.io import write  # noqa: PLC0415
-
     path = Path(path)
     write(path, to_ase(system), format="extxyz")
     return path

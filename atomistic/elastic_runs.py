@@ -32,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from ase.build import nanotube
 
 from . import lattice
 from .lammps_loader import potential_file
@@ -434,8 +435,6 @@ class TubeSeries:
 def relax_nanotube(intralayer_name: str, kind: str, n: int, sheet: FlatSheet,
                    periods: int = 1) -> tuple[float, float, float, int]:
     """One relaxed (n, n) or (n, 0) tube -> (radius_nm, excess energy per atom eV, axial strain, atoms)."""
-    from ase.build import nanotube  # noqa: PLC0415 - ASE import is slow; only tubes need it
-
     pot = intralayer(intralayer_name)
     kind = str(kind).strip().lower()
     if kind not in TUBE_KINDS:

@@ -3,8 +3,9 @@
 The wheel's ``liblammps.so`` links ``libmpi.so.12``, which the ``mpich`` wheel
 installs into the environment's ``lib/`` directory -- a directory the dynamic
 loader does not search.  Instead of asking users for LD_LIBRARY_PATH we load
-that library once with RTLD_GLOBAL before importing ``lammps``; the symbols are
-then resolved from the already-loaded copy.
+that library once with RTLD_GLOBAL before the first ``lammps.lammps`` instance
+(importing the ``lammps`` package loads neither library: its instances open
+``liblammps.so``); the symbols are then resolved from the already-loaded copy.
 """
 
 from __future__ import annotations
@@ -14,6 +15,11 @@ import os
 import sys
 from functools import lru_cache
 from pathlib import Path
+
+try:
+    import lammps as _lammps
+except (ImportError, OSError) as _exc:  # an install without the wheel: LammpsUnavailable on first use
+    _lammps, _IMPORT_ERROR = None, str(_exc)
 
 
 class LammpsUnavailable(ImportError):
@@ -29,6 +35,10 @@ def _mpi_library_candidates():
 @lru_cache(maxsize=None)
 def lammps_module():
     """Return the imported ``lammps`` module, preloading the wheel's MPI library."""
+    if _lammps is None:
+        raise LammpsUnavailable(
+            f"the LAMMPS Python module cannot be loaded ({_IMPORT_ERROR}); install gnrvdw with pip, "
+            "which brings lammps[mpi]")
     for candidate in _mpi_library_candidates():
         if candidate.exists():
             try:
@@ -36,13 +46,7 @@ def lammps_module():
             except OSError as exc:  # pragma: no cover - broken installs only
                 raise LammpsUnavailable(f"cannot load {candidate}: {exc}") from None
             break
-    try:
-        import lammps  # noqa: PLC0415 - deliberately late, after the preload
-    except (ImportError, OSError) as exc:
-        raise LammpsUnavailable(
-            f"the LAMMPS Python module cannot be loaded ({exc}); install gnrvdw with pip, "
-            "which brings lammps[mpi]") from None
-    return lammps
+    return _lammps
 
 
 def new_lammps(*, screen: bool = False, log: str | None = None, extra_args: list[str] | None = None):

@@ -37,7 +37,7 @@ import numpy as np
 from gnrvdw.constants import BOND_NM
 
 from . import lattice
-from .lammps_loader import potential_file
+from .lammps_loader import lammps_module, potential_file
 from .session import LammpsSession, kc_pair_style
 
 
@@ -103,8 +103,9 @@ class _Job(LammpsSession):
         self.set_positions_A(x)
 
     def upper_pe_atom_eV(self) -> np.ndarray:
-        from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR  # noqa: PLC0415 - after the loader's preload
-        pe = np.array(self.lmp.numpy.extract_compute("pea", LMP_STYLE_ATOM, LMP_TYPE_VECTOR), dtype=float)
+        lmp_mod = lammps_module()
+        pe = np.array(self.lmp.numpy.extract_compute("pea", lmp_mod.LMP_STYLE_ATOM, lmp_mod.LMP_TYPE_VECTOR),
+                      dtype=float)
         ids = np.array(self.lmp.numpy.extract_atom("id"), dtype=int)
         nloc = self.lmp.extract_global("nlocal")
         out = np.empty(self.n_lower + self.n_upper)

@@ -33,12 +33,15 @@ run, :func:`for_system`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.spatial import cKDTree
 
 from gnrvdw.units import ANGSTROM_PER_NM
 
+from .build import ribbon_rotation
 from .errors import AtomisticSetupError
 
 FORMAT = "gnrvdw substrate field 1"
@@ -111,8 +114,6 @@ class SubstrateField:
                 raise AtomisticSetupError("substrate field tilt_eV: (heights, vectors, 2) finite values")
             tv.setflags(write=False)
             object.__setattr__(self, "tilt_eV", tv)
-        from scipy.interpolate import CubicSpline  # noqa: PLC0415
-
         # one spline through W0 and every A_s: column 0 is W0
         cols = [w0[:, None], amp] + ([self.tilt_eV.reshape(len(z), -1)] if self.tilt_eV is not None else [])
         object.__setattr__(self, "_spline", CubicSpline(z, np.concatenate(cols, axis=1), axis=0,
@@ -222,8 +223,6 @@ def for_system(fld: SubstrateField, angle_deg: float, bond_nm: float) -> Substra
     The builder's substrate is the lattice with sites (0, 0) and (0, a) (paper frame), whose hexagon centre
     is (0, -a); the field's lattice must have the same bond.
     """
-    from .build import ribbon_rotation  # noqa: PLC0415
-
     a = bond_nm * ANGSTROM_PER_NM
     if not math.isclose(fld.bond_A, a, rel_tol=1e-9):
         raise AtomisticSetupError(f"substrate field bond_A = {fld.bond_A:g}: the system's bond is {a:g} A")
@@ -269,8 +268,6 @@ class LammpsField:
         lmp.set_fix_external_callback(self.FIX_ID, self._callback, None)
 
     def _neighbours(self, x_by_id: np.ndarray) -> None:
-        from scipy.spatial import cKDTree  # noqa: PLC0415
-
         ids = self.ids
         pairs = cKDTree(x_by_id[ids]).query_ball_point(x_by_id[ids], self.field.normal_cutoff_A)
         three, two = [], []
@@ -347,8 +344,6 @@ def without_substrate(system):
     """The :class:`~atomistic.build.System` with its substrate atoms left out (the field replaces them).
 
     The builder puts the substrate last, so the ribbon's atoms keep their indices and IDs."""
-    from dataclasses import replace  # noqa: PLC0415
-
     keep = ~system.substrate
     if keep[: int(keep.sum())].sum() != keep.sum():
         raise AtomisticSetupError("without_substrate: the substrate atoms must come after the ribbon's")
