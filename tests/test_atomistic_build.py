@@ -296,13 +296,13 @@ def _stretch_stiffness_N_per_m(angle, lateral, hold="midline", delta_nm=0.005):
     """Axial stiffness of a free-standing ribbon (KC out of reach) between its rigid grip and a rigid tail held
     axially, with the engine's own 'slide' fixes; hold='every' freezes every atom's lateral coordinate instead."""
     from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
-    from gnrvdw.atomistic.quasistatic.options import Loading
+    from gnrvdw.atomistic.quasistatic.options import Loading, Minimiser
     from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
     s = build_system(2.5, 1.0, angle, edges="hydrogen", spacing_nm=2.5, cutoff_nm=1.6)
     load = Loading("axial", delta_nm, delta_nm, lateral=lateral, normal="fixed")
     with RibbonSimulation(s) as sim:
-        qs = QuasiStaticRun(sim, load)
+        qs = QuasiStaticRun(sim, load, Minimiser(style="cg"))
         qs.relax()
         sim.commands(["fix tsum tail setforce 0.0 NULL NULL"]
                      + (["fix every ribbon setforce NULL 0.0 NULL"] if hold == "every" else []))
@@ -331,12 +331,13 @@ def test_constrained_start_is_an_equilibrium():
     """Relaxed free and then constrained, the start carries no reaction (it was 1.9 nN lateral at L = 5 when the
     constraints acted during the relaxation)."""
     from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
-    from gnrvdw.atomistic.quasistatic.options import Loading
+    from gnrvdw.atomistic.quasistatic.options import Loading, Minimiser
     from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 
     s = build_system(2.5, 1.0, 0.0, edges="hydrogen")
     with RibbonSimulation(s) as sim:
-        r0 = QuasiStaticRun(sim, Loading("axial", 0.01, 0.01, lateral="fixed", normal="fixed")).relax()
+        r0 = QuasiStaticRun(sim, Loading("axial", 0.01, 0.01, lateral="fixed", normal="fixed"),
+                            Minimiser(style="cg")).relax()
     assert np.abs(r0.force_nN).max() < 0.01          # nN; the slide's peak at this size is ~1 nN
 
 

@@ -87,7 +87,7 @@ def test_peel_fixed_equilibrium_and_work():
     inter = Interactions(taper=True)
     s = build_system(2.5, 0.8, 0.0, grip_nm=0.3, travel_nm=(0, 0.3, 0.3),
                      spacing_nm=kc_equilibrium_spacing_nm(taper=True))
-    mini = Minimiser(ftol_eV_per_nm=0.002)
+    mini = Minimiser(style="cg", ftol_eV_per_nm=0.002)
     with RibbonSimulation(s, inter) as sim:
         qs = QuasiStaticRun(sim, Loading("normal", 0.15, 0.05, prescribed=("axial", "lateral", "normal")), mini)
         res = [qs.relax()] + [qs.step(k) for k in (1, 2, 3)]
@@ -104,7 +104,7 @@ def test_peel_fixed_equilibrium_and_work():
 @pytest.mark.slow
 def test_slide_equilibrium_and_free_directions():
     s = build_system(2.5, 0.8, 90.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.5))
-    mini = Minimiser()
+    mini = Minimiser(style="cg")
     with RibbonSimulation(s) as sim:
         qs = QuasiStaticRun(sim, Loading("axial", 0.04, 0.02), mini)
         res = [qs.relax(), qs.step(1), qs.step(2)]
@@ -175,7 +175,7 @@ def test_grip_reaction_is_the_total_potential_force_on_the_grip():
 @pytest.mark.slow
 def test_slide_lifted_holds_the_height():
     s = build_system(2.2, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.6))
-    mini = Minimiser()
+    mini = Minimiser(style="cg")
     with RibbonSimulation(s) as sim:
         qs = QuasiStaticRun(sim, Loading("axial", 0.04, 0.02, lift_nm=0.1, prescribed=("axial", "lateral", "normal")), mini)
         res = [qs.relax(), qs.step(1), qs.step(2)]
@@ -192,7 +192,7 @@ def test_untapered_kc_runs_at_a_looser_tolerance():
     inter = Interactions(taper=False)
     s = build_system(2.2, 0.8, 0.0, grip_nm=0.3, travel_nm=(0.1, 0.3, 0.5),
                      spacing_nm=kc_equilibrium_spacing_nm(taper=False))
-    mini = Minimiser(ftol_eV_per_nm=0.02)
+    mini = Minimiser(style="cg", ftol_eV_per_nm=0.02)
     with RibbonSimulation(s, inter) as sim:
         qs = QuasiStaticRun(sim, Loading("axial", 0.02, 0.02), mini)
         res = [qs.relax(), qs.step(1)]
@@ -210,7 +210,7 @@ def test_bare_edges_stretch_the_ribbon_hydrogen_edges_do_not():
         s = build_system(4.0, 1.0, 0.0, edges=edges)
         with RibbonSimulation(s) as sim:
             x0 = sim.positions_A()[sim.ribbon_idx]
-            x1 = QuasiStaticRun(sim, Loading("axial", 0.05, 0.05)).relax().positions_A
+            x1 = QuasiStaticRun(sim, Loading("axial", 0.05, 0.05), Minimiser(style="cg")).relax().positions_A
         carbon = s.symbols[s.ribbon] == "C"
         middle = carbon & (np.abs(x0[:, 0]) < 12.0)          # away from the ribbon's two ends
         strain[edges] = np.polyfit(x0[middle, 0], x1[middle, 0], 1)[0] - 1.0
@@ -229,7 +229,7 @@ def test_predictor_and_adaptive_steps_reproduce_the_fixed_step_curve():
     # start_steps = 3 at the scene's step: the adaptive run keeps its first three steps one grid step long (the
     # points the initial stiffness is read from)
     loading = Loading("axial", 0.08, 0.005, lateral="fixed", normal="fixed", start_steps=3)
-    mini = Minimiser(net_ftol_nN=0.002)
+    mini = Minimiser(style="cg", net_ftol_nN=0.002)
     runs = {}
     for name, kw in (("fixed", dict(predictor="none")),
                      ("new", dict(predictor="quadratic", adaptive=AdaptiveSteps(max_step_nm=0.02)))):
@@ -280,7 +280,7 @@ def test_the_edges_offset_the_relaxed_start_as_one_over_the_width():
                     fx.append(sim.evaluate_positions(x)[1][sim.ribbon_idx, 0].sum())
                 assert k_built == pytest.approx(-(fx[1] - fx[0]) / (2 * h) * EV_PER_A_IN_NN * 10.0, rel=2e-3)
                 assert k_built > 0
-            qs = QuasiStaticRun(sim, Loading("axial", 0.01, 0.01), Minimiser(ftol_eV_per_nm=0.001))
+            qs = QuasiStaticRun(sim, Loading("axial", 0.01, 0.01), Minimiser(style="cg", ftol_eV_per_nm=0.001))
             qs.relax()
             c = sim.ribbon_idx[s.symbols[sim.ribbon_idx] == "C"]
             offset_nm[b] = (qs.ref_A[c] - built[c]).mean(axis=0) / 10.0

@@ -34,7 +34,7 @@ def free_slide():
     rigid translation each), moved off its built lattice so that every coupling is active (no symmetry zeros)."""
     s = build_system(2.0, 0.8, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.1, 0.1, 0.1))
     with RibbonSimulation(s) as sim:
-        qs = QuasiStaticRun(sim, Loading("axial", 0.01, 0.005), Minimiser(), predictor="quadratic")
+        qs = QuasiStaticRun(sim, Loading("axial", 0.01, 0.005), Minimiser(style="cg"), predictor="quadratic")
         qs._set_phase("load")
         x = sim.positions_A()
         rng = np.random.default_rng(0)
@@ -131,8 +131,8 @@ def test_newton_reproduces_the_fixed_step_cg_curve():
     s = build_system(2.2, 1.0, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.2, 0.3, 0.5))
     step = 0.01
     loading = Loading("axial", 0.08, step, lateral="fixed", normal="fixed")
-    fixed, _ = _run(s, loading, Minimiser(net_ftol_nN=0.002), predictor="none", start_ftol_eV_per_nm=0.001)
-    new, model = _run(s, loading, Minimiser(style="newton", net_ftol_nN=0.002), predictor="quadratic",
+    fixed, _ = _run(s, loading, Minimiser(style="cg", net_ftol_nN=0.002), predictor="none", start_ftol_eV_per_nm=0.001)
+    new, model = _run(s, loading, Minimiser(style="newton", net_ftol_nN=0.002, slip_style="cg"), predictor="quadratic",
                       adaptive=AdaptiveSteps(max_step_nm=0.04), start_ftol_eV_per_nm=0.001)
     by_grid = {round(r.end_displacement_nm / step): r for r in fixed}
     assert len(by_grid) == 9 and len(new) < len(fixed)
@@ -159,8 +159,8 @@ def test_newton_slips_where_fixed_step_cg_slips():
     s = build_system(1.2, 0.8, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.1, 0.1, 0.5))
     step = 0.05
     loading = Loading("normal", 0.4, step, prescribed=("axial", "lateral", "normal"))
-    fixed, _ = _run(s, loading, Minimiser(net_ftol_nN=0.002), predictor="none", start_ftol_eV_per_nm=0.001)
-    new, model = _run(s, loading, Minimiser(style="newton", net_ftol_nN=0.002), predictor="quadratic",
+    fixed, _ = _run(s, loading, Minimiser(style="cg", net_ftol_nN=0.002), predictor="none", start_ftol_eV_per_nm=0.001)
+    new, model = _run(s, loading, Minimiser(style="newton", net_ftol_nN=0.002, slip_style="cg"), predictor="quadratic",
                       adaptive=AdaptiveSteps(max_step_nm=0.2), start_ftol_eV_per_nm=0.001)
     slips = [[r.end_displacement_nm for r in rs if r.slip] for rs in (fixed, new)]
     assert slips[0] == pytest.approx([0.35]) and slips[1] == pytest.approx(slips[0])
@@ -183,7 +183,7 @@ def test_saddle_exit_leaves_the_symmetric_path_where_its_lowest_mode_turns_negat
     for exit_ in (False, True):
         s = build_system(2.5, 0.8, 90.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.1, 0.2, 0.1))
         with RibbonSimulation(s) as sim:
-            qs = QuasiStaticRun(sim, Loading("axial", 0.045, 0.0025), Minimiser(style="newton"),
+            qs = QuasiStaticRun(sim, Loading("axial", 0.045, 0.0025), Minimiser(style="newton", slip_style="cg"),
                                 predictor="quadratic", saddle_exit=exit_)
             res = [qs.relax()] + [qs.step(k) for k in range(1, 19)]
             out[exit_] = (np.array([r.force_nN[0] for r in res]), np.array([r.end_nm[1] for r in res]),

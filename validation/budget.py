@@ -17,6 +17,7 @@ import math
 import os
 from dataclasses import dataclass, field
 
+from gnrvdw.atomistic.quasistatic.options import Minimiser
 from gnrvdw.continuum.plate import plan as plate_plan
 from gnrvdw.continuum.ribbon import plan as rod_plan
 
@@ -171,7 +172,7 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
            (r.length_nm + 2 * (cutoff + margin + travel)) * (r.width_nm + 2 * (cutoff + margin + lat)) / _A0_MD_NM2)
     atoms = carbons + hydrogens + sub
     steps = ld.end_displacement_nm / ld.step_nm + (ld.lift_nm or 0.0) / ld.step_nm
-    newton = opts.get("min_style", "newton") == "newton"
+    newton = opts.get("min_style", Minimiser.style) == "newton"
     calls = steps * (NEWTON_FORCE_CALLS_PER_STEP if newton else FORCE_CALLS_PER_STEP)
     dense_gb = NEWTON_DENSE_COPIES * 8.0 * (3.0 * (carbons + hydrogens)) ** 2 / 1e9 if newton else 0.0
     mem = ranks * (LAMMPS_BASE_GB + dense_gb) + atoms * LAMMPS_BYTES_PER_ATOM / 1e9

@@ -25,14 +25,16 @@ PREDICTORS = ("none", "secant", "quadratic")     # polynomial order 0, 1, 2 thro
 
 @dataclass(frozen=True)
 class Minimiser:
-    """Energy minimisation per load step: LAMMPS ``minimize 0 ftol maxiter maxeval`` with
+    """Energy minimisation per load step.  style "newton" (the default, also the scene's): see :data:`STYLES` and
+    :mod:`atomistic.newton`; the LAMMPS styles ("cg", ...) run LAMMPS ``minimize 0 ftol maxiter maxeval`` with
     ``min_modify norm max`` (ftol bounds the largest per-atom force) and ``min_modify line``
     ``line_search``, etol = 0 so that only the force criterion stops it; if a line search stalls
-    above ftol, ``fallback`` (FIRE) continues.  style "newton": see :data:`STYLES` and :mod:`atomistic.newton`
-    (the same stopping rules).  A step is accepted when the largest force on a
-    free ribbon atom is <= accept_factor * ftol; otherwise the run stops with LammpsRunError."""
+    above ftol, ``fallback`` (FIRE) continues; the Newton minimiser keeps the same stopping rules.
+    A step is accepted when the largest force on a free ribbon atom is <= accept_factor * ftol; otherwise the run
+    stops with LammpsRunError.  The scene's defaults (validation.engines.lammps_engine) and the budget
+    (validation.budget) read style and slip_style from here."""
 
-    style: str = "cg"
+    style: str = "newton"
     ftol_eV_per_nm: float = 0.01            # 1e-3 eV/Angstrom
     max_iterations: int = 20000
     max_evaluations: int = 200000
@@ -47,7 +49,7 @@ class Minimiser:
     #: "cg", LAMMPS CG from the plain start, as a fixed-step CG run takes them (the reference branch); "newton",
     #: the Newton minimiser from the same plain start (CG only where it fails) -- on a long unconstrained ribbon
     #: CG needs thousands of iterations to carry the slid ribbon into its new basin
-    slip_style: str = "cg"
+    slip_style: str = "newton"
 
     def __post_init__(self):
         if self.slip_style not in SLIP_STYLES:
