@@ -34,6 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 from ase.build import nanotube
 
+from gnrvdw.units import ANGSTROM_PER_NM
+
 from . import lattice
 from .lammps_loader import potential_file
 from .session import INTRALAYER_POTENTIALS, LammpsSession
@@ -202,7 +204,8 @@ def relax_flat_sheet(intralayer_name: str = "rebo", reps: tuple[int, int] = (3, 
         e = s.energy_eV()
         sig = _stress_N_per_m(s.pressure_bar(), s.box_lengths_A()[2])
         n = s.n_atoms
-    return FlatSheet(pot.name, bond / 10.0, e / n, 3.0 * math.sqrt(3.0) / 4.0 * (bond / 10.0) ** 2,
+    bond_nm = bond / ANGSTROM_PER_NM
+    return FlatSheet(pot.name, bond_nm, e / n, 3.0 * math.sqrt(3.0) / 4.0 * bond_nm ** 2,
                      (sig[0], sig[1]), tuple(int(r) for r in reps), n)
 
 
@@ -294,7 +297,7 @@ def strain_energy_grid(intralayer_name: str = "rebo", direction: str = "zigzag",
     ea = _check_strains("strain_axial", strain_axial)
     et = _check_strains("strain_transverse", strain_transverse)
     sheet = sheet or relax_flat_sheet(pot.name, reps)
-    bond_A = sheet.bond_nm * 10.0
+    bond_A = sheet.bond_nm * ANGSTROM_PER_NM
     pos0, (lx0, ly0) = graphene_cell_A(bond_A, reps)
     area0 = lx0 * ly0
     iax, itr = _axes(direction)
@@ -346,7 +349,7 @@ def uniaxial_stretch(intralayer_name: str = "rebo", direction: str = "zigzag",
     direction = _check_direction(direction)
     ea = _check_strains("strains", strains)
     sheet = sheet or relax_flat_sheet(pot.name, reps)
-    bond_A = sheet.bond_nm * 10.0
+    bond_A = sheet.bond_nm * ANGSTROM_PER_NM
     pos0, (lx0, ly0) = graphene_cell_A(bond_A, reps)
     l0 = (lx0, ly0)
     area0 = lx0 * ly0
@@ -442,7 +445,7 @@ def relax_nanotube(intralayer_name: str, kind: str, n: int, sheet: FlatSheet,
     n = int(n)
     if n < 3:
         raise ElasticRunError(f"tube index n = {n}: must be >= 3")
-    bond_A = sheet.bond_nm * 10.0
+    bond_A = sheet.bond_nm * ANGSTROM_PER_NM
     nm = (n, n) if kind == "armchair" else (n, 0)
     tube = nanotube(*nm, length=int(periods), bond=bond_A, symbol="C")
     x = tube.positions.copy()
@@ -463,7 +466,7 @@ def relax_nanotube(intralayer_name: str, kind: str, n: int, sheet: FlatSheet,
         natoms = s.n_atoms
     centre = xr[:, :2].mean(axis=0)
     radius = float(np.hypot(*(xr[:, :2] - centre).T).mean())
-    return radius / 10.0, float(e), lz / lz0 - 1.0, natoms
+    return radius / ANGSTROM_PER_NM, float(e), lz / lz0 - 1.0, natoms
 
 
 def nanotube_series(intralayer_name: str = "rebo", kind: str = "armchair", indices=(6, 8, 10, 12, 14),

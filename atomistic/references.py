@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gnrvdw.constants import BOND_NM
+from gnrvdw.units import ANGSTROM_PER_NM
 
 from . import lattice
 from .lammps_loader import lammps_module, potential_file
@@ -83,7 +84,8 @@ class _Job(LammpsSession):
             kc = potential_file(setup.kc_file)
             self.create_atoms([[0.0, lx], [0.0, ly], [-5.0, zmax_A + 5.0]], x, boundary="p p f",
                               atom_style="full", extra=["newton on"])
-            self.commands([f"pair_style hybrid/overlay zero 4.0 {kc_pair_style(setup.rcut_nm * 10.0, setup.taper, '')}",
+            kc_style = kc_pair_style(setup.rcut_nm * ANGSTROM_PER_NM, setup.taper, "")
+            self.commands([f"pair_style hybrid/overlay zero 4.0 {kc_style}",
                            "pair_coeff * * zero", f"pair_coeff * * kolmogorov/crespi/full {kc} C",
                            "neighbor 1.0 bin", "neigh_modify every 1 delay 0 check no one 10000 page 200000",
                            f"group upper id {self.n_lower + 1}:{n}", "set atom * mol 1", "set group upper mol 2",
@@ -154,10 +156,10 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
     """
     x, y, z = np.broadcast_arrays(np.asarray(x_nm, float), np.asarray(y_nm, float), np.asarray(z_nm, float))
     shape = x.shape
-    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1) * 10.0
+    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1) * ANGSTROM_PER_NM
     if pts.size and not np.all(pts[:, 2] > 0.5):
         raise ValueError("z_nm must be > 0.05 nm (the probe above the sheet)")
-    a = setup.bond_nm * 10.0
+    a = setup.bond_nm * ANGSTROM_PER_NM
     pts[:, 0], pts[:, 1] = lattice.fold_in_plane_A(pts[:, 0], pts[:, 1], a)
     nx, ny = cells
     lower, box = lattice.rect_sheet_A(nx, ny, a)
@@ -170,12 +172,12 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
     job = None
     try:
         while pending.size:
-            got, upper = _assign_probes(pts[pending], trans, box, 10.0 * min_separation_nm)
+            got, upper = _assign_probes(pts[pending], trans, box, ANGSTROM_PER_NM * min_separation_nm)
             # unused slots are parked one cutoff above the highest probe (no energy), so every
             # run has the same atom count and one LAMMPS instance serves all
             full = _park(upper, trans, zmax, setup)
             if job is None:
-                job = _Job(setup, lower, full, box, zmax + 10.0 * setup.rcut_nm + 2.0)
+                job = _Job(setup, lower, full, box, zmax + ANGSTROM_PER_NM * setup.rcut_nm + 2.0)
             else:
                 job.set_upper(full)
             job.run0()
@@ -193,18 +195,19 @@ def _park(upper, trans, zmax, setup):
     n = len(upper)
     full[:n] = upper
     full[n:, :2] = trans[n:] + 0.3
-    full[n:, 2] = zmax + 10.0 * setup.rcut_nm + 1.0
+    full[n:, 2] = zmax + ANGSTROM_PER_NM * setup.rcut_nm + 1.0
     return full
 
 
 def single_atom_energy_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (7, 4)) -> float:
     """The same as :func:`atom_monolayer_energies_eV` for one point, from the *total* energy of a
     one-probe run (an independent check of the per-atom bookkeeping)."""
-    a = setup.bond_nm * 10.0
+    a = setup.bond_nm * ANGSTROM_PER_NM
     lower, box = lattice.rect_sheet_A(*cells, a)
-    job = _Job(setup, lower, [[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]], box, z_nm * 10.0)
+    job = _Job(setup, lower, [[x_nm * ANGSTROM_PER_NM, y_nm * ANGSTROM_PER_NM, z_nm * ANGSTROM_PER_NM]], box,
+               z_nm * ANGSTROM_PER_NM)
     try:
-        job.set_upper([[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]])
+        job.set_upper([[x_nm * ANGSTROM_PER_NM, y_nm * ANGSTROM_PER_NM, z_nm * ANGSTROM_PER_NM]])
         job.run0()
         return job.energy_eV()
     finally:
@@ -224,10 +227,10 @@ def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), ce
     z_nm      : (K,) interlayer spacings
     Returns (M, K).
     """
-    a = setup.bond_nm * 10.0
+    a = setup.bond_nm * ANGSTROM_PER_NM
     sh = [stacking_shift_nm(s, setup.bond_nm) if isinstance(s, str) else s for s in shifts_nm]
-    sh = np.asarray(sh, dtype=float).reshape(-1, 2) * 10.0
-    zs = np.atleast_1d(np.asarray(z_nm, dtype=float)) * 10.0
+    sh = np.asarray(sh, dtype=float).reshape(-1, 2) * ANGSTROM_PER_NM
+    zs = np.atleast_1d(np.asarray(z_nm, dtype=float)) * ANGSTROM_PER_NM
     if zs.size and not np.all(zs > 0.5):
         raise ValueError("z_nm must be > 0.05 nm")
     lower, box = lattice.rect_sheet_A(*cells, a)
@@ -261,14 +264,15 @@ class RigidBilayer:
     """
 
     def __init__(self, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (3, 2), zmax_nm: float = 0.5):
-        a = setup.bond_nm * 10.0
+        a = setup.bond_nm * ANGSTROM_PER_NM
         self.lower, self.box = lattice.rect_sheet_A(*cells, a)
         self.n = len(self.lower)
-        self._job = _Job(setup, self.lower, self._upper((0.0, -setup.bond_nm), 0.34), self.box, zmax_nm * 10.0)
+        self._job = _Job(setup, self.lower, self._upper((0.0, -setup.bond_nm), 0.34), self.box,
+                         zmax_nm * ANGSTROM_PER_NM)
 
     def _upper(self, shift_nm, z_nm):
-        sx, sy = (10.0 * float(v) for v in shift_nm)
-        up = np.column_stack([self.lower[:, 0] + sx, self.lower[:, 1] + sy, np.full(self.n, 10.0 * z_nm)])
+        sx, sy = (ANGSTROM_PER_NM * float(v) for v in shift_nm)
+        up = np.column_stack([self.lower[:, 0] + sx, self.lower[:, 1] + sy, np.full(self.n, ANGSTROM_PER_NM * z_nm)])
         return up
 
     def energy_force(self, shift_nm, z_nm):
@@ -280,7 +284,7 @@ class RigidBilayer:
         ids = np.array(lmp.numpy.extract_atom("id"), dtype=int)
         nloc = lmp.extract_global("nlocal")
         upper = ids[:nloc] > self._job.n_lower
-        F = f[:nloc][upper].sum(axis=0) * 10.0 / self.n  # eV/A -> eV/nm
+        F = f[:nloc][upper].sum(axis=0) * ANGSTROM_PER_NM / self.n  # eV/A -> eV/nm
         return self._job.energy_eV() / self.n, F
 
     def close(self):
