@@ -199,6 +199,33 @@ class System:
                 "registry": self.registry, "periodic_nm": self.periodic_nm, **self.info}
 
 
+def _substrate_sites(rib_all: np.ndarray, R: np.ndarray, a: float, grow_s: float, grow_t: float, angle_deg: float,
+                     periodic: bool) -> tuple[np.ndarray, tuple[float, float] | None]:
+    """(substrate sites (n, 2) Angstrom, paper frame; the periodic box nm or None) for the ribbon's atoms rib_all:
+    the lattice under the ribbon's footprint grown by grow_s / grow_t (Angstrom) along s / t, or with periodic a
+    whole, even number of cells in each direction that leaves that much room between ribbon images."""
+    es, et = R[0], R[1]
+    rs, rt = rib_all @ es, rib_all @ et
+    if periodic:
+        if angle_deg % 90.0 != 0.0:
+            raise AtomisticSetupError(f"a periodic substrate needs a zigzag or armchair ribbon, not angle {angle_deg}")
+        cx, cy = math.sqrt(3.0) * a, 3.0 * a
+        # paper-frame extents of the ribbon + room for the cutoff on each side; whole, even cell counts
+        span_x = np.ptp(rib_all[:, 0]) + 2 * max(grow_s, grow_t)
+        span_y = np.ptp(rib_all[:, 1]) + 2 * max(grow_s, grow_t)
+        nx, ny = 2 * math.ceil(span_x / cx / 2), 2 * math.ceil(span_y / cy / 2)
+        Lx, Ly = nx * cx, ny * cy
+        sub = honeycomb(-Lx / 2, Lx / 2, -Ly / 2, Ly / 2, a, 0.0)
+        if np.abs(rib_all[:, 0]).max() >= Lx / 2 or np.abs(rib_all[:, 1]).max() >= Ly / 2:
+            raise AtomisticSetupError("the ribbon does not fit the periodic box")  # cannot happen
+        return sub, (Lx / ANGSTROM_PER_NM, Ly / ANGSTROM_PER_NM)
+    lo_s, hi_s, lo_t, hi_t = rs.min() - grow_s, rs.max() + grow_s, rt.min() - grow_t, rt.max() + grow_t
+    box = np.array([[s, t] for s in (lo_s, hi_s) for t in (lo_t, hi_t)]) @ R
+    sub = honeycomb(box[:, 0].min() - a, box[:, 0].max() + a, box[:, 1].min() - a, box[:, 1].max() + a, a, 0.0)
+    ss, st = sub @ es, sub @ et
+    return sub[(ss >= lo_s) & (ss <= hi_s) & (st >= lo_t) & (st <= hi_t)], None
+
+
 def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, edges: str = "bare",
                  spacing_nm: float = KC_AB_SPACING_NM, bond_nm: float = BOND_NM, grip_nm: float = 0.5,
                  cutoff_nm: float = 1.6, travel_nm: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -251,31 +278,9 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
     hyd, h_parent = (_edge_hydrogens(rib, a, CH_BOND_NM * ANGSTROM_PER_NM) if edges == "hydrogen"
                      else (np.zeros((0, 2)), np.zeros(0, dtype=int)))
 
-    # --- substrate
-    rib_all = np.vstack([rib, hyd])
-    rs, rt = rib_all @ es, rib_all @ et
     grow_s = (cutoff_nm + margin_nm + travel_nm[0]) * ANGSTROM_PER_NM
     grow_t = (cutoff_nm + margin_nm + travel_nm[1]) * ANGSTROM_PER_NM
-    if periodic:
-        if angle_deg % 90.0 != 0.0:
-            raise AtomisticSetupError(f"a periodic substrate needs a zigzag or armchair ribbon, not angle {angle_deg}")
-        cx, cy = math.sqrt(3.0) * a, 3.0 * a
-        # paper-frame extents of the ribbon + room for the cutoff on each side; whole, even cell counts
-        span_x = np.ptp(rib_all[:, 0]) + 2 * max(grow_s, grow_t)
-        span_y = np.ptp(rib_all[:, 1]) + 2 * max(grow_s, grow_t)
-        nx, ny = 2 * math.ceil(span_x / cx / 2), 2 * math.ceil(span_y / cy / 2)
-        Lx, Ly = nx * cx, ny * cy
-        sub = honeycomb(-Lx / 2, Lx / 2, -Ly / 2, Ly / 2, a, 0.0)
-        if np.abs(rib_all[:, 0]).max() >= Lx / 2 or np.abs(rib_all[:, 1]).max() >= Ly / 2:
-            raise AtomisticSetupError("the ribbon does not fit the periodic box")  # cannot happen
-        periodic_nm = (Lx / ANGSTROM_PER_NM, Ly / ANGSTROM_PER_NM)
-    else:
-        lo_s, hi_s, lo_t, hi_t = rs.min() - grow_s, rs.max() + grow_s, rt.min() - grow_t, rt.max() + grow_t
-        box = np.array([[s, t] for s in (lo_s, hi_s) for t in (lo_t, hi_t)]) @ R
-        sub = honeycomb(box[:, 0].min() - a, box[:, 0].max() + a, box[:, 1].min() - a, box[:, 1].max() + a, a, 0.0)
-        ss, st = sub @ es, sub @ et
-        sub = sub[(ss >= lo_s) & (ss <= hi_s) & (st >= lo_t) & (st <= hi_t)]
-        periodic_nm = None
+    sub, periodic_nm = _substrate_sites(np.vstack([rib, hyd]), R, a, grow_s, grow_t, angle_deg, periodic)
 
     z = spacing_nm * ANGSTROM_PER_NM
     pos = np.vstack([np.column_stack([rib, np.full(len(rib), z)]),
