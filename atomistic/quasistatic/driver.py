@@ -22,14 +22,17 @@ from __future__ import annotations
 import time
 from contextlib import contextmanager
 from dataclasses import asdict, replace
+from pathlib import Path
 
 import numpy as np
 
+from gnrvdw.files import atomic_write_text
 from gnrvdw.units import ANGSTROM_PER_NM, EV_PER_ANGSTROM_IN_NN
 
 from ..errors import AtomisticSetupError, LammpsRunError
 from ..newton import Dofs, NewtonMinimiser, NewtonOptions
 from .checkpoint import restore_run, run_state
+from .deck import input_deck
 from .options import PREDICTORS, AdaptiveSteps, Loading, Minimiser, StepResult
 from .phases import phase_dofs, phase_fixes
 from .saddle import SaddleExit
@@ -81,7 +84,8 @@ class QuasiStaticRun:
         self._hist: list[tuple[float, np.ndarray, np.ndarray]] = []
         self._at_accepted = True                   # LAMMPS holds the last accepted state (no trial since)
         self._calls_mark = 0
-        self.grid_index = 0                        # the last accepted displacement is loading.displacement_nm(grid_index)
+        #: the last accepted displacement is loading.displacement_nm(grid_index)
+        self.grid_index = 0
         self.m_try = 1                             # adaptive: the next trial step in grid steps
         self._good_at_m = 0                        # adaptive: accepted steps in a row at m_try
         self.n_accepted = 0
@@ -90,6 +94,7 @@ class QuasiStaticRun:
         # (not for a periodic box: its gathered coordinates are wrapped, LAMMPS CG runs there)
         self._use_newton = minimiser.style == "newton" and sim.system.periodic_nm is None
         self._newton_fallbacks = 0                 # minimisations LAMMPS CG finished after the Newton one failed
+        self._log_first_step = False               # start_files: LAMMPS logs until the first load step
         #: saddle exits (min_style "newton" only): every accepted state's lowest stiffness mode is checked, and a
         #: state where it is negative is left along it (SaddleExit) -- the continuum's exits along negative
         #: curvature.  A start exactly mirror-symmetric (an unconstrained armchair or zigzag slide) has no force
@@ -252,7 +257,21 @@ class QuasiStaticRun:
         self._calls_mark = self.sim.force_calls
         self.prev = res
         self.n_accepted = res.step
+        if self._log_first_step and res.step >= 1:
+            self.sim.stop_log()
+            self._log_first_step = False
         return res
+
+    def start_files(self, folder: str | Path) -> None:
+        """Before relax(), on every rank: folder/in.lammps, the start and the first load step as plain LAMMPS input
+        (:mod:`atomistic.quasistatic.deck`; none with a substrate field), and LAMMPS's log in folder/log.lammps
+        from the relaxation until the first load step is accepted -- the part the deck repeats (the whole run's
+        log would hold every force call of the Newton minimiser)."""
+        folder = Path(folder)
+        if self.sim.writer and self.sim.setup_commands is not None:
+            atomic_write_text(folder / "in.lammps", input_deck(self))
+        self.sim.start_log(folder / "log.lammps")
+        self._log_first_step = True
 
     def relax(self) -> StepResult:
         """Step 0: relax the flat start (AB or BA) with the grip and the ribbon free, then minimise again under

@@ -77,11 +77,15 @@ class RibbonSimulation(LammpsSession):
         self.tail_idx = np.flatnonzero(system.tail)
         self.free_idx = np.flatnonzero(system.ribbon & ~system.grip)
         self.force_calls = 0          # energy + force evaluations so far (see minimize)
-        self.read_data(data, header=("units metal", "dimension 3", f"boundary {boundary}", "atom_style full",
-                                     "atom_modify map array sort 0 0.0", "newton on"))
+        #: the LAMMPS log file open (start_log), which minimize() keeps open across its scratch log
+        self.log_path: Path | None = None
+        header = ("units metal", "dimension 3", f"boundary {boundary}", "atom_style full",
+                  "atom_modify map array sort 0 0.0", "newton on")
+        self.read_data(data, header=header)
         cmds = [*pair,
                 f"group ribbon id {_ranges(groups['ribbon'])}",
-                (f"group substrate id {_ranges(groups['substrate'])}" if groups["substrate"] else "group substrate empty"),
+                (f"group substrate id {_ranges(groups['substrate'])}" if groups["substrate"]
+                 else "group substrate empty"),
                 f"group grip id {_ranges(groups['grip'])}",
                 f"group tail id {_ranges(groups['tail'])}",
                 *([f"group midline id {_ranges(groups['midline'])}"] if groups.get("midline") else []),
@@ -92,6 +96,9 @@ class RibbonSimulation(LammpsSession):
         cmds += ["fix freeze substrate setforce 0.0 0.0 0.0",
                  "thermo_style custom step pe fnorm fmax", "thermo_modify norm no lost error"]
         self.commands(cmds)
+        #: the commands above as plain LAMMPS input, run in workdir (the data file by its name); None with a
+        #: substrate field, a Python callback that plain LAMMPS cannot run
+        self.setup_commands = [*header, f"read_data {data.name}", *cmds] if substrate_field is None else None
         self.field = None
         if substrate_field is not None:
             # defined before the run's fixes, so the grip's setforce reads the field's force too
@@ -111,6 +118,17 @@ class RibbonSimulation(LammpsSession):
         """Wait until every MPI rank gets here (a collective gather): rank 0 may still be writing files."""
         if self.lmp is not None and self.nprocs > 1:
             self.lmp.gather_atoms("type", 0, 1)
+
+    def start_log(self, path: str | Path) -> None:
+        """LAMMPS logs to path (rank 0 writes it) until stop_log."""
+        self.command(f"log {path}")
+        self.log_path = Path(path)
+
+    def stop_log(self) -> None:
+        current = self._setup_current
+        self.command("log none")
+        self._setup_current = current     # the log command leaves LAMMPS's setup as it stands
+        self.log_path = None
 
     def close(self) -> None:
         super().close()
@@ -136,7 +154,8 @@ class RibbonSimulation(LammpsSession):
         LAMMPS keeps its evaluation count (``Min::neval``) to itself; it prints it in the log
         ("Iterations, force evaluations = I E"), so the minimisation is logged to a scratch file
         and that line is read back.  The setup's evaluation is counted too (+1).  Only rank 0
-        writes the log: other ranks count 1 evaluation per iteration (their count is not used).
+        writes the log: other ranks count 1 evaluation per iteration (their count is not used).  With a log
+        open (start_log) the scratch file's text is appended to it and the log continues.
         """
         n0 = int(self.lmp.extract_global("ntimestep"))
         log = self.workdir / "minimize.log"
@@ -148,9 +167,15 @@ class RibbonSimulation(LammpsSession):
         iters = int(self.lmp.extract_global("ntimestep")) - n0
         neval = iters
         if self.writer:
-            m = re.search(r"Iterations, force evaluations\s*=\s*(\d+)\s+(\d+)", log.read_text())
+            text = log.read_text()
+            m = re.search(r"Iterations, force evaluations\s*=\s*(\d+)\s+(\d+)", text)
             if m:
                 neval = int(m.group(2))
+            if self.log_path is not None:
+                with open(self.log_path, "a") as fh:
+                    fh.write(text)
+        if self.log_path is not None:
+            self.command(f"log {self.log_path} append")
         self.force_calls += neval + 1
         return iters, neval + 1
 

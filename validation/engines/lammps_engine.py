@@ -326,6 +326,7 @@ class Session:
         if self.writer:
             self.dump.unlink(missing_ok=True)
         self.started = True
+        self.qs.start_files(self.sim.workdir)      # in.lammps and log.lammps (collective: the log is LAMMPS's)
         return self._step(self.qs.relax(), 0, wants, 1)
 
     def advance(self, wants):
@@ -404,6 +405,7 @@ class Session:
                                                    "callbacks": sim.field.calls}} if dc else {})},
             "minimiser": {**qs.describe(), "max_net_residual_force_nN": self.max_net},
             "start": {"steps": loading.start_steps, "step_nm": loading.displacement_nm(1),
+                      "energy_eV": qs.energy_ref_eV,       # the relaxed start's potential energy (in.lammps)
                       "ftol_eV_per_nm": opts["start_ftol_eV_per_nm"] or opts["ftol_eV_per_nm"],
                       "why": "the initial stiffness is the tangent of a convex curve at zero displacement",
                       **self._start_registry()},
