@@ -21,7 +21,7 @@ Two reference calculations, each a few tiny ``run 0`` jobs:
 Set-up (as pair kolmogorov/crespi/full requires): units metal, atom_style full,
 one molecule ID per layer, newton on, ``pair_style hybrid/overlay zero 4.0
 kolmogorov/crespi/full RCUT TAPER`` (1.6 nm and 0 by default,
-as our MD runs in :mod:`atomistic.lammps_run`).  Geometry as in the paper's Fig A1a: x
+as our MD runs in :mod:`atomistic.quasistatic`).  Geometry as in the paper's Fig A1a: x
 along zigzag, y along armchair, origin at a hexagon centre of the lower sheet.
 
 Lengths at this package's edge are in nm; energies in eV.  Imports no sibling.
@@ -34,11 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import lattice
-from .lammps_loader import potential_file
-from .session import LammpsSession, kc_pair_style
+from gnrvdw.constants import BOND_NM
+from gnrvdw.units import ANGSTROM_PER_NM
 
-BOND_NM = 0.142
+from . import lattice
+from .lammps_loader import lammps_module, potential_file
+from .session import LammpsSession, kc_pair_style
 
 
 @dataclass(frozen=True)
@@ -46,9 +47,9 @@ class KCSetup:
     """How LAMMPS is asked to compute KC-full.
 
     kc_file : path or potentials-dir name (e.g. 'CC.KC-full', 'CH_taper.KC'); its C-C row is used
-    rcut_nm : pair_style cutoff (LAMMPS's global cutoff; 1.6 nm as in atomistic.lammps_run)
+    rcut_nm : pair_style cutoff (LAMMPS's global cutoff; 1.6 nm as in atomistic.quasistatic.interactions)
     taper   : the pair style's taper flag (1: Tap(r/rcut) on all terms; 0, the default as in
-              atomistic.lammps_run: plain cut, plus LAMMPS's energy offset on the repulsive part)
+              atomistic.quasistatic.interactions: plain cut, plus LAMMPS's energy offset on the repulsive part)
     bond_nm : C-C bond length of the rigid sheets
     """
 
@@ -83,7 +84,8 @@ class _Job(LammpsSession):
             kc = potential_file(setup.kc_file)
             self.create_atoms([[0.0, lx], [0.0, ly], [-5.0, zmax_A + 5.0]], x, boundary="p p f",
                               atom_style="full", extra=["newton on"])
-            self.commands([f"pair_style hybrid/overlay zero 4.0 {kc_pair_style(setup.rcut_nm * 10.0, setup.taper, '')}",
+            kc_style = kc_pair_style(setup.rcut_nm * ANGSTROM_PER_NM, setup.taper, "")
+            self.commands([f"pair_style hybrid/overlay zero 4.0 {kc_style}",
                            "pair_coeff * * zero", f"pair_coeff * * kolmogorov/crespi/full {kc} C",
                            "neighbor 1.0 bin", "neigh_modify every 1 delay 0 check no one 10000 page 200000",
                            f"group upper id {self.n_lower + 1}:{n}", "set atom * mol 1", "set group upper mol 2",
@@ -103,8 +105,9 @@ class _Job(LammpsSession):
         self.set_positions_A(x)
 
     def upper_pe_atom_eV(self) -> np.ndarray:
-        from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR  # noqa: PLC0415 - after the loader's preload
-        pe = np.array(self.lmp.numpy.extract_compute("pea", LMP_STYLE_ATOM, LMP_TYPE_VECTOR), dtype=float)
+        lmp_mod = lammps_module()
+        pe = np.array(self.lmp.numpy.extract_compute("pea", lmp_mod.LMP_STYLE_ATOM, lmp_mod.LMP_TYPE_VECTOR),
+                      dtype=float)
         ids = np.array(self.lmp.numpy.extract_atom("id"), dtype=int)
         nloc = self.lmp.extract_global("nlocal")
         out = np.empty(self.n_lower + self.n_upper)
@@ -153,10 +156,10 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
     """
     x, y, z = np.broadcast_arrays(np.asarray(x_nm, float), np.asarray(y_nm, float), np.asarray(z_nm, float))
     shape = x.shape
-    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1) * 10.0
+    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1) * ANGSTROM_PER_NM
     if pts.size and not np.all(pts[:, 2] > 0.5):
         raise ValueError("z_nm must be > 0.05 nm (the probe above the sheet)")
-    a = setup.bond_nm * 10.0
+    a = setup.bond_nm * ANGSTROM_PER_NM
     pts[:, 0], pts[:, 1] = lattice.fold_in_plane_A(pts[:, 0], pts[:, 1], a)
     nx, ny = cells
     lower, box = lattice.rect_sheet_A(nx, ny, a)
@@ -169,12 +172,12 @@ def atom_monolayer_energies_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cel
     job = None
     try:
         while pending.size:
-            got, upper = _assign_probes(pts[pending], trans, box, 10.0 * min_separation_nm)
+            got, upper = _assign_probes(pts[pending], trans, box, ANGSTROM_PER_NM * min_separation_nm)
             # unused slots are parked one cutoff above the highest probe (no energy), so every
             # run has the same atom count and one LAMMPS instance serves all
             full = _park(upper, trans, zmax, setup)
             if job is None:
-                job = _Job(setup, lower, full, box, zmax + 10.0 * setup.rcut_nm + 2.0)
+                job = _Job(setup, lower, full, box, zmax + ANGSTROM_PER_NM * setup.rcut_nm + 2.0)
             else:
                 job.set_upper(full)
             job.run0()
@@ -192,18 +195,19 @@ def _park(upper, trans, zmax, setup):
     n = len(upper)
     full[:n] = upper
     full[n:, :2] = trans[n:] + 0.3
-    full[n:, 2] = zmax + 10.0 * setup.rcut_nm + 1.0
+    full[n:, 2] = zmax + ANGSTROM_PER_NM * setup.rcut_nm + 1.0
     return full
 
 
 def single_atom_energy_eV(x_nm, y_nm, z_nm, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (7, 4)) -> float:
     """The same as :func:`atom_monolayer_energies_eV` for one point, from the *total* energy of a
     one-probe run (an independent check of the per-atom bookkeeping)."""
-    a = setup.bond_nm * 10.0
+    a = setup.bond_nm * ANGSTROM_PER_NM
     lower, box = lattice.rect_sheet_A(*cells, a)
-    job = _Job(setup, lower, [[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]], box, z_nm * 10.0)
+    job = _Job(setup, lower, [[x_nm * ANGSTROM_PER_NM, y_nm * ANGSTROM_PER_NM, z_nm * ANGSTROM_PER_NM]], box,
+               z_nm * ANGSTROM_PER_NM)
     try:
-        job.set_upper([[x_nm * 10.0, y_nm * 10.0, z_nm * 10.0]])
+        job.set_upper([[x_nm * ANGSTROM_PER_NM, y_nm * ANGSTROM_PER_NM, z_nm * ANGSTROM_PER_NM]])
         job.run0()
         return job.energy_eV()
     finally:
@@ -223,10 +227,10 @@ def bilayer_energies_eV_per_atom(shifts_nm, z_nm, setup: KCSetup = KCSetup(), ce
     z_nm      : (K,) interlayer spacings
     Returns (M, K).
     """
-    a = setup.bond_nm * 10.0
+    a = setup.bond_nm * ANGSTROM_PER_NM
     sh = [stacking_shift_nm(s, setup.bond_nm) if isinstance(s, str) else s for s in shifts_nm]
-    sh = np.asarray(sh, dtype=float).reshape(-1, 2) * 10.0
-    zs = np.atleast_1d(np.asarray(z_nm, dtype=float)) * 10.0
+    sh = np.asarray(sh, dtype=float).reshape(-1, 2) * ANGSTROM_PER_NM
+    zs = np.atleast_1d(np.asarray(z_nm, dtype=float)) * ANGSTROM_PER_NM
     if zs.size and not np.all(zs > 0.5):
         raise ValueError("z_nm must be > 0.05 nm")
     lower, box = lattice.rect_sheet_A(*cells, a)
@@ -260,14 +264,15 @@ class RigidBilayer:
     """
 
     def __init__(self, setup: KCSetup = KCSetup(), cells: tuple[int, int] = (3, 2), zmax_nm: float = 0.5):
-        a = setup.bond_nm * 10.0
+        a = setup.bond_nm * ANGSTROM_PER_NM
         self.lower, self.box = lattice.rect_sheet_A(*cells, a)
         self.n = len(self.lower)
-        self._job = _Job(setup, self.lower, self._upper((0.0, -setup.bond_nm), 0.34), self.box, zmax_nm * 10.0)
+        self._job = _Job(setup, self.lower, self._upper((0.0, -setup.bond_nm), 0.34), self.box,
+                         zmax_nm * ANGSTROM_PER_NM)
 
     def _upper(self, shift_nm, z_nm):
-        sx, sy = (10.0 * float(v) for v in shift_nm)
-        up = np.column_stack([self.lower[:, 0] + sx, self.lower[:, 1] + sy, np.full(self.n, 10.0 * z_nm)])
+        sx, sy = (ANGSTROM_PER_NM * float(v) for v in shift_nm)
+        up = np.column_stack([self.lower[:, 0] + sx, self.lower[:, 1] + sy, np.full(self.n, ANGSTROM_PER_NM * z_nm)])
         return up
 
     def energy_force(self, shift_nm, z_nm):
@@ -279,7 +284,7 @@ class RigidBilayer:
         ids = np.array(lmp.numpy.extract_atom("id"), dtype=int)
         nloc = lmp.extract_global("nlocal")
         upper = ids[:nloc] > self._job.n_lower
-        F = f[:nloc][upper].sum(axis=0) * 10.0 / self.n  # eV/A -> eV/nm
+        F = f[:nloc][upper].sum(axis=0) * ANGSTROM_PER_NM / self.n  # eV/A -> eV/nm
         return self._job.energy_eV() / self.n, F
 
     def close(self):

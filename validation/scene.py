@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from gnrvdw.atomistic.lammps_run import LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES
+from gnrvdw.atomistic.quasistatic.options import LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, Minimiser
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
 from gnrvdw.continuum.loading import MODES as LOADING_MODES
 from gnrvdw.continuum.case import FIDELITIES, GRIP_ROTATIONS, PLATE_EDGES
@@ -323,7 +323,7 @@ ATOMISTIC_DEFAULTS = {
     "intralayer": "rebo", "intralayer_file": "", "interlayer_file": "CC.KC-full", "hydrogen_interlayer": False,
     "cutoff_nm": 1.6, "substrate": "atoms", "dc_normals": True,
     "taper": True, "edges": "hydrogen", "grip_nm": 0.5, "spacing_nm": 0.0,
-    "min_style": "newton", "min_fallback": "fire", "slip_min_style": "newton", "ftol_eV_per_nm": 0.01,
+    "min_style": Minimiser.style, "min_fallback": "fire", "slip_min_style": Minimiser.slip_style, "ftol_eV_per_nm": 0.01,
     "max_iterations": 20000, "max_evaluations": 200000, "dump_every": 1, "restart_every": 10,
     "slip_threshold_eV": 0.01, "substrate_margin_nm": 0.2, "bin_nm": 0.0, "max_step_nm": 0.05,
     "line_search": "quadratic", "net_ftol_nN": 0.002, "predictor": "quadratic", "adaptive_steps": False,
