@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from gnrvdw.atomistic.references import KCSetup, atom_monolayer_energies_eV
 from gnrvdw.fitting.dc import AtomMonolayer, make_variant
 from gnrvdw.fitting.kc import read_kc_file
 
@@ -56,11 +57,6 @@ def main():
         row = ", ".join(f"N={n}: {t * 1e3:.1f} ms" for n, t in zip(sizes, times))
         print(f"W_DC {name:6s} (r_cut {W.variant.rcut_A:g} A, {len(W.atoms)} sheet atoms): {row}; "
               f"time ~ N^{slope:.2f}")
-    try:
-        from gnrvdw.atomistic.references import KCSetup, atom_monolayer_energies_eV
-    except ImportError as exc:  # pragma: no cover
-        print(f"LAMMPS unavailable: {exc}")
-        return
     n = args.lammps_points
     x, y, z = _points(n, seed=1)
     W = AtomMonolayer(kc, make_variant("lammps"))

@@ -44,9 +44,12 @@ from pathlib import Path
 
 import numpy as np
 
+from gnrvdw.atomistic.build import build_system
+from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
+from gnrvdw.examples import EXAMPLES_DIR
+
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path.insert(0, str(ROOT))
 
 SCENES = {
     "zz_c": "slide_zigzag_constrained_L5.toml",
@@ -69,7 +72,7 @@ WAYS = {
 
 
 def scene_text(name: str, end_nm: float | None, way: dict) -> str:
-    text = (ROOT / "examples" / SCENES[name]).read_text()
+    text = (EXAMPLES_DIR / SCENES[name]).read_text()
     if end_nm is not None and end_nm > 0:
         text = re.sub(r"end_displacement_nm = [0-9.]+", f"end_displacement_nm = {end_nm}", text)
     extra = "".join(f"{k} = {json.dumps(v)}\n" for k, v in way.items())
@@ -95,8 +98,7 @@ def run_scene(name: str, way_name: str, out: Path, nprocs: int, end_nm: float | 
         cmd = [str(Path(sys.executable).parent / "mpirun"), "-np", str(nprocs)] + cmd
     load0 = os.getloadavg()[0]
     t = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT,
-                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t
     row = {"scene": name, "way": way_name, "wall_s": wall, "load_before": load0, "load_after": os.getloadavg()[0]}
     if p.returncode != 0:
@@ -148,9 +150,6 @@ def comparison_line(scene: str, label: str, c: dict) -> str:
 
 
 def force_call_costs(lengths=(2.5, 5.0, 10.0, 20.0), repeats=5) -> list[dict]:
-    from gnrvdw.atomistic.build import build_system
-    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
-
     rows = []
     for L in lengths:
         row = {"length_nm": L}

@@ -33,16 +33,19 @@ import os
 import platform
 import re
 import statistics
-import sys
 from pathlib import Path
 
+# the scene runner and the curve comparison of the sibling benchmark (the script's folder is on sys.path)
+import bench_lammps
+from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
+from gnrvdw.atomistic.substrate_field import SubstrateField, without_substrate
+from gnrvdw.examples import EXAMPLES_DIR
+from gnrvdw.validation.engines import lammps_engine
+from gnrvdw.validation.scene import load_scene
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(HERE))
 
-import bench_lammps  # noqa: E402  (the scene runner and the curve comparison)
 
 #: full KC; the field with the first-order normal term (the default of substrate = "dc"); the field alone
 WAYS = {"full": {"substrate": "atoms"}, "dc": {"substrate": "dc"}, "dcflat": {"substrate": "dc", "dc_normals": False}}
@@ -50,12 +53,7 @@ WAYS = {"full": {"substrate": "atoms"}, "dc": {"substrate": "dc"}, "dcflat": {"s
 
 def force_call_costs(name: str, repeat: int) -> dict:
     """Median wall of one force call of the scene's system, full KC and dc (np = 1)."""
-    from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
-    from gnrvdw.atomistic.substrate_field import SubstrateField, without_substrate
-    from gnrvdw.validation.engines import lammps_engine
-    from gnrvdw.validation.scene import load_scene
-
-    scene = load_scene(ROOT / "examples" / bench_lammps.SCENES[name])
+    scene = load_scene(EXAMPLES_DIR / bench_lammps.SCENES[name])
     opts = lammps_engine._resolved(scene)
     system = lammps_engine.system_for(scene, opts)
     inter = lammps_engine._interactions(opts)
