@@ -41,11 +41,22 @@ def fit_shells(W: AtomMonolayer, n_shells: int, half_window_A: float = SHELL_HAL
     mid = n_z // 2
     z[mid] = z0
     e_ab, U, levels = bilayer_shells_meV(W, z, n_shells)
-    eps0 = -e_ab[mid]
     h = 0.002
     eh = [float(W.stacking_meV_per_atom("AB", z0 + d)) for d in (-h, h)]
     kzz = (eh[0] + eh[1] - 2.0 * e_ab[mid]) / h**2           # meV/A^2
-    curvature0 = (kzz * z0**2 - 40.0 * eps0) / 72.0           # k = (40 eps0 + 72 c) / z0^2
+    return shells_from_samples(z, e_ab, U, levels, kzz, W.bond_A)
+
+
+def shells_from_samples(z, e_ab, U, levels, kzz_meV_per_A2: float, bond_A: float) -> dict:
+    """The z-forms of :func:`fit_shells` from sampled landscapes: spacings z (Angstrom, odd count, the AB minimum
+    z0 in the middle), E_AB(z) and the shell amplitudes U (nz, n) (meV per atom), |G|^2 / G1^2 of the shells, and
+    the AB curvature at z0 (meV/A^2).  Any landscape so sampled (the DC sum, a LAMMPS grid) fits the same way."""
+    z = np.asarray(z, float)
+    n_z, n_shells = z.size, U.shape[1]
+    mid = n_z // 2
+    z0 = float(z[mid])
+    eps0 = -e_ab[mid]
+    curvature0 = (kzz_meV_per_A2 * z0**2 - 40.0 * eps0) / 72.0           # k = (40 eps0 + 72 c) / z0^2
     s = z0 / z
     u0_model = eps0 * (-5.0 / 3.0 * s**4 + 2.0 / 3.0 * s**10) + curvature0 * s**4 * (1 - s**6) ** 2
     g3 = s**4 * (1 - s**6) ** 3  # zero value, slope and curvature at z0: least squares over the window
@@ -65,7 +76,7 @@ def fit_shells(W: AtomMonolayer, n_shells: int, half_window_A: float = SHELL_HAL
     return {"z0_A": z0, "epsilon0_meV": eps0, "curvature0_meV": curvature0, "anharmonicity0_meV": anharmonicity0,
             "coefficients_meV": coef,
             "window_A": [float(z[0]), float(z[-1])], "n_z": n_z, "U0_max_abs_meV": float(np.abs(u0_model - e_ab).max()),
-            "shell_residuals": resid, "shells_G2_over_G1sq": levels.tolist(), "bond_A": W.bond_A}
+            "shell_residuals": resid, "shells_G2_over_G1sq": np.asarray(levels).tolist(), "bond_A": bond_A}
 
 
 def params_from_shells(sh: dict, n: int) -> InterfaceParams:
