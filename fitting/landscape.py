@@ -18,7 +18,6 @@ For any pair style LAMMPS can evaluate between two rigid flat sheets (:class:`gn
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
@@ -35,7 +34,7 @@ from .errors import FitError
 from .interface.checks import CHECK_DEFINITIONS, compare_checks, landscape_checks
 from .interface.output import json_safe
 from .interface.shells import CHECK_TOLERANCE, MAX_AUTO_HARMONICS, choose_harmonics, shells_from_samples
-from .shellfit import registry_functions
+from .shellfit import registry_functions, registry_grid_A
 
 LANDSCAPE_HALF_WINDOW_A = 0.3
 
@@ -62,16 +61,6 @@ class _Landscape:
 
     def gradient(self, ux, uy, z) -> np.ndarray:
         return -EV_PER_NM_IN_MEV_PER_ANGSTROM * self.rb.energy_force(*self._at(ux, uy, z))[1][:2]
-
-
-def registry_grid_A(n_registry: int, bond_A: float) -> np.ndarray:
-    """(N^2, 2) shifts u from AB on an N x N grid of the primitive cell (a1 = (sqrt3 a, 0), a2 = (sqrt3 a/2, 3a/2))."""
-    if isinstance(n_registry, bool) or not isinstance(n_registry, int) or n_registry < 3:
-        raise FitError(f"n_registry = {n_registry!r}: must be an integer >= 3")
-    a1 = np.array([math.sqrt(3.0) * bond_A, 0.0])
-    a2 = np.array([0.5 * math.sqrt(3.0) * bond_A, 1.5 * bond_A])
-    i, j = np.meshgrid(np.arange(n_registry), np.arange(n_registry), indexing="ij")
-    return (i.reshape(-1, 1) * a1 + j.reshape(-1, 1) * a2) / n_registry
 
 
 def symmetry_classes(n_registry: int) -> tuple[np.ndarray, np.ndarray]:

@@ -140,6 +140,16 @@ def registry_functions(ux_A, uy_A, harmonics: int, bond_A: float) -> np.ndarray:
     return cpot.shell_registry(NM_PER_ANGSTROM * np.asarray(ux_A), NM_PER_ANGSTROM * np.asarray(uy_A), harmonics, ip)
 
 
+def registry_grid_A(n_registry: int, bond_A: float) -> np.ndarray:
+    """(N^2, 2) shifts u from AB on an N x N grid of the primitive cell (a1 = (sqrt3 a, 0), a2 = (sqrt3 a/2, 3a/2))."""
+    if isinstance(n_registry, bool) or not isinstance(n_registry, int) or n_registry < 3:
+        raise FitError(f"n_registry = {n_registry!r}: must be an integer >= 3")
+    a1 = np.array([math.sqrt(3.0) * bond_A, 0.0])
+    a2 = np.array([0.5 * math.sqrt(3.0) * bond_A, 1.5 * bond_A])
+    i, j = np.meshgrid(np.arange(n_registry), np.arange(n_registry), indexing="ij")
+    return (i.reshape(-1, 1) * a1 + j.reshape(-1, 1) * a2) / n_registry
+
+
 def design_matrix(z_A, F: np.ndarray, z0_A: float, offset: bool) -> np.ndarray:
     """Columns of the linear coefficients (theta without z0) at fixed z0; F from :func:`registry_functions`."""
     s = z0_A / np.asarray(z_A, float)

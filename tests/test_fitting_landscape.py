@@ -10,8 +10,8 @@ from gnrvdw.atomistic.bilayer_grid import GridBilayer, PairSetup
 from gnrvdw.continuum import load_parameter_file
 from gnrvdw.fitting.errors import FitError
 from gnrvdw.fitting.interface.driver import fit_interface
-from gnrvdw.fitting.landscape import PAIR_PRESETS, fit_lammps_landscape, registry_grid_A, symmetry_classes
-from gnrvdw.fitting.shellfit import registry_functions
+from gnrvdw.fitting.landscape import PAIR_PRESETS, fit_lammps_landscape, symmetry_classes
+from gnrvdw.fitting.shellfit import registry_functions, registry_grid_A
 
 CROSS_CHECKS = ("AA_minus_AB_meV_per_atom", "SP_minus_AB_meV_per_atom", "adhesion_meV_per_atom", "z0_nm")
 
