@@ -26,14 +26,16 @@ from pathlib import Path
 
 import numpy as np
 
-from gnrvdw.continuum import InterfaceParams, MaterialParams
+from gnrvdw.continuum import InterfaceParams, MaterialParams, write_parameter_file
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum import potential as cpot
 
+from gnrvdw.files import atomic_write_json
 from gnrvdw.units import EV_IN_MEV, NM_PER_ANGSTROM
 
 from .errors import FitError
 from .interface.checks import model_checks
+from .interface.output import json_safe
 from .shellfit import LandscapeData, ShellFit, fit_landscape, propagate, registry_functions
 
 #: disregistry (fraction of the AB -> AB armchair period 3 a) of the named stackings
@@ -234,3 +236,23 @@ def gsfe_report(table: GsfeTable, fit: ShellFit, width_nm: float = 2.0) -> dict:
             "predictions": {"width_nm": width_nm, **predictions_with_sigma(fit, width_nm)},
             "theta": dict(zip(fit.names, fit.theta.tolist())), "theta_sigma": dict(zip(fit.names, fit.sigma.tolist())),
             "max_abs_residual_over_error": float(np.max(np.abs(fit.residuals_meV) / table.error_meV_per_atom))}
+
+
+def fit_gsfe_table(path: str | Path, out_dir: str | Path, harmonics=None, width_nm: float = 2.0, **units) -> dict:
+    """Read a table (``units``: the keywords of :func:`read_gsfe_table`), fit it, write interface.toml and fit.json
+    into ``out_dir``; returns the report with a one-line 'summary'.  harmonics None or 'auto': 3 shells."""
+    n = DEFAULT_GSFE_HARMONICS if harmonics in (None, "auto") else harmonics
+    table = read_gsfe_table(path, **units)
+    fit = fit_gsfe(table, n)
+    report = json_safe(gsfe_report(table, fit, width_nm))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_parameter_file(out / "interface.toml", interface=fit.params,
+                         comment=f"gnrvdw fit interface --gsfe {path}\n{n} shells, weighted least squares over "
+                                 f"{table.spacing_A.size} rows, reduced chi^2 {fit.chi2_reduced:.3g}")
+    atomic_write_json(out / "fit.json", report)
+    c = report["checks"]
+    report["summary"] = (f"{n} shells; chi2/dof {fit.chi2_reduced:.3g}; " + "; ".join(
+        f"{k.split('_')[0]}-AB {v['model']:.3f} +- {v['model_sigma']:.3f} (table {v['reference']:.3f} +- "
+        f"{v['reference_sigma']:.3f}) meV/atom" for k, v in c.items()))
+    return report

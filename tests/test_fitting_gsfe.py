@@ -14,6 +14,7 @@ from gnrvdw.fitting.errors import FitError
 from gnrvdw.fitting.gsfe import (BUNDLED_DMC_TABLE, GSFE_STACKINGS, fit_gsfe, gsfe_checks, predictions_with_sigma,
                                  read_gsfe_table)
 from gnrvdw.fitting.shellfit import propagate
+from gnrvdw.validation.cli import main
 
 SPACINGS_A = (3.0, 3.15, 3.3, 3.4, 3.5, 3.6, 3.75, 4.0, 4.5, 5.0, 6.0, 7.0)
 HEADER = ["stacking", "disregistry", "d", "energy", "energy_err"]
@@ -132,3 +133,11 @@ def test_dmc_fit_reproduces_the_tables_stacking_differences_within_error():
     assert checks["AA_minus_AB_meV_per_atom"]["model"] > checks["SP_minus_AB_meV_per_atom"]["model"] > 0
     # the fit's own AB minimum lies between the tabulated spacings around the table's lowest AB row
     assert 0.335 < fit.params.z0_nm < 0.365
+
+
+def test_cli_fits_a_table_and_refuses_a_bad_one(tmp_path, capsys):
+    assert main(["fit", "interface", "--gsfe", str(BUNDLED_DMC_TABLE), "--out", str(tmp_path / "o")]) == 0
+    ip = load_parameter_file(tmp_path / "o" / "interface.toml")[0]
+    assert ip == fit_gsfe(read_gsfe_table(BUNDLED_DMC_TABLE)).params
+    assert main(["fit", "interface", "--gsfe", str(tmp_path / "none.csv"), "--out", str(tmp_path / "p")]) == 2
+    assert "none.csv" in capsys.readouterr().err

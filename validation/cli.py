@@ -180,7 +180,10 @@ def _harmonics(text: str):
 def cmd_fit(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    if args.what == "interface":
+    if args.what == "interface" and args.gsfe:
+        from gnrvdw.fitting.gsfe import fit_gsfe_table  # noqa: PLC0415
+        summary, toml_name = fit_gsfe_table(args.gsfe, out, harmonics=args.harmonics), "interface.toml"
+    elif args.what == "interface":
         from gnrvdw.fitting.interface.driver import fit_interface  # noqa: PLC0415
         summary = fit_interface(kc=args.kc, variant=args.variant, out_dir=out, progress=not args.no_progress,
                                 lammps_rcut_A=None if args.cutoff_nm is None else 10.0 * args.cutoff_nm,
@@ -270,6 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="reciprocal-lattice shells of the written potential: 'auto' (the fewest whose checks are "
                          "within 2 %%), or N (1-13), z-forms fitted near z0; default: the paper's one-shell "
                          "direct A9 fit over 3-5 A")
+    fi.add_argument("--gsfe", metavar="FILE.csv", default=None, help="fit a stacking-fault table instead (docs/gsfe.md: "
+                    "stacking/disregistry, d, energy in eV per atom of the bilayer, energy_err); --kc is then unused")
     fi.add_argument("--out", required=True, metavar="DIR")
     fi.add_argument("--no-progress", action="store_true")
     fi.set_defaults(func=cmd_fit)
