@@ -143,7 +143,11 @@ def fit_lammps_landscape(setup: PairSetup | str = "kc-full", harmonics="auto", o
     n_max = MAX_AUTO_HARMONICS if harmonics == "auto" else harmonics
     U, levels, misfit = grid_shells(sample, n_max)
     sh = shells_from_samples(sample["z_A"], sample["e_ab_meV"], U, levels, sample["kzz_meV_per_A2"], sample["bond_A"])
-    n, params, mc, worst = choose_harmonics(sh, reference, harmonics, tolerance)
+    try:
+        n, params, mc, worst = choose_harmonics(sh, reference, harmonics, tolerance)
+    except FitError as exc:  # e.g. ILP: a first shell with no attractive s^4 part (eps1 < 0) has no InterfaceParams
+        raise FitError(f"{setup.label or setup.pair_style}: {exc} (U_1 at z0 = "
+                       f"{sh['shell_residuals'][0]['U_z0_meV']:.4g} meV)") from None
     checks = compare_checks(reference, mc)
     z = sample["z_A"]
     report = {"route": "lammps landscape (rigid periodic bilayer, run 0)", "pair_style": setup.pair_style,
