@@ -116,15 +116,15 @@ def test_a_step_past_the_limit_is_refined_with_a_note(mode, limit):
 # --- the error estimate ------------------------------------------------------------------------------------
 
 SLIDE = dict(mode="slide", L=20.0, end=0.13, step=0.0025)   # unconstrained zigzag: order 2 in mesh and step
-PEEL = dict(mode="peel", L=5.0, end=0.3, step=0.005)        # the stiffness is set by the step (order ~2)
 
 
-@pytest.mark.parametrize("case,keys", [(SLIDE, ("peak_force_nN", "initial_stiffness_N_per_m")),
-                                       (PEEL, ("initial_stiffness_N_per_m",))])
+@pytest.mark.parametrize("case,keys", [(SLIDE, ("peak_force_nN", "initial_stiffness_N_per_m"))])
 def test_the_estimate_brackets_the_true_error_and_shrinks_at_its_order(case, keys):
     # true error: against the same scene with mesh and step / 4 (its own error is ~1/16 of the run's).
-    # Measured: slide peak 1.17, stiffness 0.99 x the true error; peel stiffness 0.92 (its peak changes by < 1e-4,
-    # the solver's tolerance, and is not tested).  Halving mesh and step shrinks the estimates 4.5x, 4.4x, 3.4x.
+    # Measured: peak 1.17, stiffness 0.74 x the true error; halving mesh and step shrinks the estimates 4.5x, 2.7x.
+    # The peel is not tested here: its peak, and its stiffness read as a tangent (validation.stiffness), change by
+    # < 1e-4 with mesh and step, the level of the solver's tolerance and of the reading's own uncertainty
+    # (tests/test_initial_stiffness.py reads the peel's tangent at three steps against Eq 14).
     scene = _scene(case["mode"], case["L"], case["end"], case["step"])
     _, ref, _ = _run(scene, 0.25)
     _, m1, c1 = _run(scene, 1.0)

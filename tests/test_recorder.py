@@ -40,7 +40,8 @@ def test_finish_writes_every_output(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     on_disk = json.loads((tmp_path / "result.json").read_text())
     assert on_disk["schema"] == "gnrvdw.result/1" and on_disk == json.loads(json.dumps(result))
-    assert set(on_disk["metrics"]) == {"peak_force_nN", "peak_nN", "initial_stiffness_N_per_m", "steady_force_nN",
+    assert set(on_disk["metrics"]) == {"peak_force_nN", "peak_nN", "initial_stiffness_N_per_m",
+                                       "initial_stiffness_uncertainty_N_per_m", "steady_force_nN",
                                        "period_nm", "max_strain", "soliton_fwhm_nm", "critical_angle_deg",
                                        "detached_line_angle_deg"}
     assert on_disk["metrics"]["peak_force_nN"] == pytest.approx(nN_from_eV_per_nm(cf.F_x_max(1.0)), rel=1e-3)

@@ -15,11 +15,12 @@ Measured orders (examples/*.toml, metrics at scales 2, 1, 1/2, 1/4 of the auto m
 * slides (unconstrained zigzag, L = 150 nm; mesh 1.94 / 0.97 / 0.48 nm, step 0.005 / 0.0025 / 0.00125 nm):
   peak 2.7329, 2.7247, 2.7224 nN, against 2.7215 at h = 0.25 nm: order 1.9; stiffness 71.79, 71.38, 71.29 N/m
   (71.26): order 2.2.  At the default the estimate is 0.10 % (peak) and 0.19 % (stiffness) for true 0.12 %, 0.16 %;
-* peels (L = 7 nm; mesh 0.13 / 0.064 / 0.032 / 0.016 nm, step 0.02 / 0.01 / 0.005 / 0.0025 nm): the stiffness
-  (14.34, 14.44, 14.47 N/m at scales 1, 1/2, 1/4) is set by the step (the mesh part is order 4 and 1e-4 at
-  the auto mesh): order 1.9.  At the default step 0.01 nm the coarse step 0.02 nm leaves too few points for the
-  quadratic of metrics.initial_stiffness (13.05 N/m), so the estimate there (3 %) is ~3x the error (0.9 %);
-  from step 0.005 nm on it is within the asymptotic range.  Peak and plateau change < 1e-4: p = 2 is assumed.
+* peels (L = 5 nm, step 0.01 / 0.005 / 0.0025 / 0.00125 / 0.000625 nm at scales 2 ... 1/8 of step 0.005): the
+  stiffness read by validation.stiffness (a tangent independent of the step) is 14.4815, 14.4828, 14.4834,
+  14.4835, 14.4834 N/m (Eq 14: 14.4836), its changes (< 1e-4) at the level of the reading's own uncertainty:
+  no order is seen and p = 2 is assumed, as for peak and plateau (changes < 1e-4).  The previous reading, one
+  quadratic through the points below 10 % of the peak's displacement, was set by the step (order 1.9, 3 % low
+  at step 0.02 nm).
 
 Cost (benchmarks/bench_accuracy.py, median of 5): the rerun's Newton iterations barely drop with the mesh (a
 ribbon of 50-500 unknowns costs per iteration, not per unknown) nor with the step (fewer, longer steps), so it

@@ -4,9 +4,17 @@ All functions take plain arrays (nm, nN) so that the continuum solver and the
 LAMMPS runs are measured by one piece of code.  Definitions (docs/result.md):
 
 * ``peak_force_nN``: the largest force along the controlled direction;
-* ``initial_stiffness_N_per_m``: slope of the controlled force at the start,
-  a least-squares line through the points with displacement below 15 % of that
-  of the first peak (at least two loaded points);
+* ``initial_stiffness_N_per_m``: the tangent of the controlled force at the start
+  of the curve (zero load, or the lifted start of a slide-lifted curve), read by
+  ``validation.stiffness``: local polynomial fits of degree 1-4 through the first
+  points (before the first peak, within half its displacement), the one whose
+  truncation error (the change with a higher degree) and noise (the fit's
+  standard error from the curve's own noise) balance; where the curve records
+  ``energy_eV``, its curvature E'' (F = dE/dd) read the same way is combined
+  with it by inverse variance;
+* ``initial_stiffness_uncertainty_N_per_m``: that reading's 1-sigma uncertainty
+  (absolute, N/m): the chosen fit's error, the spread of the fits nearly as good
+  (within 3x its error) and, with the energy, the two readings' disagreement;
 * ``steady_force_nN``: plateau of a peel - the median of the longest stretch
   after the peak (spanning at least 20 % of the post-peak travel) whose fitted
   line stays within +-3 % of its mean and whose rms scatter about that line is
@@ -30,6 +38,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from gnrvdw.continuum.loading import mode as loading_mode
+from gnrvdw.validation.stiffness import WINDOW_OF_PEAK, Reading, StiffnessReading, read_initial_stiffness
 
 
 def prominent_peaks(x: np.ndarray, min_prominence: float) -> np.ndarray:
@@ -71,28 +82,20 @@ def first_peak_index(d: np.ndarray, f: np.ndarray) -> int:
     return int(peaks[0]) if len(peaks) else int(np.argmax(f))
 
 
-def initial_stiffness(d: np.ndarray, f: np.ndarray, window: float = 0.1, max_points: int = 6) -> float:
-    """Slope (nN/nm = N/m) of the force at the start of the curve.
-
-    A quadratic through the first points (at most ``max_points``) within
-    ``window`` of the first peak's displacement, its linear coefficient taken:
-    the tangent at the start.  A
-    straight line over such a window under-reads a peel by ~20 %, because the
-    normal traction stiffens quickly with the opening (Eq 8); the quadratic
-    removes that bias.  The intercept is free, so a curve that starts loaded
-    (slide-lifted, whose step 0 is the lifted state) is measured correctly too.
-    """
+def initial_stiffness_reading(d: np.ndarray, f: np.ndarray, energy_eV=None,
+                              window: float = WINDOW_OF_PEAK) -> StiffnessReading:
+    """The tangent (nN/nm = N/m) of the force at the start of the curve with its 1-sigma uncertainty
+    (``validation.stiffness``); ``energy_eV`` along the same points, where given, is a second reading;
+    ``window``: the fraction of the first peak's displacement the fits may use."""
     d, f = np.asarray(d, float), np.asarray(f, float)
     if len(d) < 2:
-        return float("nan")
-    i_peak = first_peak_index(d, f)
-    sel = np.flatnonzero(d - d[0] <= window * (d[i_peak] - d[0]))[:max_points]
-    if len(sel) < 3:
-        sel = np.arange(min(3, len(d)))
-    x = d[sel] - d[0]
-    deg = 2 if len(sel) >= 4 else 1
-    coef = np.polyfit(x, f[sel], deg)
-    return float(coef[-2])
+        return StiffnessReading(float("nan"), float("nan"), Reading(float("nan"), float("nan")))
+    return read_initial_stiffness(d, f, first_peak_index(d, f), energy_eV, window)
+
+
+def initial_stiffness(d: np.ndarray, f: np.ndarray, energy_eV=None) -> float:
+    """Slope (nN/nm = N/m) of the force at the start of the curve: the value of :func:`initial_stiffness_reading`."""
+    return initial_stiffness_reading(d, f, energy_eV).value
 
 
 def steady_force(d: np.ndarray, f: np.ndarray, tol: float = 0.03, min_fraction: float = 0.2,
@@ -228,15 +231,17 @@ def force_angle_deg(f_axial: float, f_normal: float) -> float | None:
 
 def curve_metrics(curve: dict, controlled: str, mode: str, slip_fields=None) -> dict:
     """All metrics of result.json from the curve dict and the fields at the first slip (or None)."""
-    from gnrvdw.continuum.loading import mode as loading_mode  # noqa: PLC0415
     m = loading_mode(mode)
     d = np.asarray(curve["end_displacement_nm"], float)
     forces = {k: np.asarray(v, float) for k, v in curve["force_nN"].items()}
     f = forces[controlled]
+    energy = curve.get("energy_eV")
+    stiff = initial_stiffness_reading(d, f, energy if energy is not None and len(energy) == len(d) else None)
     out = {
         "peak_force_nN": float(np.max(f)) if len(f) else None,
         "peak_nN": {k: (float(v[np.argmax(np.abs(v))]) if len(v) else None) for k, v in forces.items()},
-        "initial_stiffness_N_per_m": initial_stiffness(d, f),
+        "initial_stiffness_N_per_m": stiff.value,
+        "initial_stiffness_uncertainty_N_per_m": stiff.uncertainty,
         "steady_force_nN": steady_force(d, f) if m.steady_force else None,
         "period_nm": period(d, f),
         "max_strain": None, "soliton_fwhm_nm": None, "critical_angle_deg": None, "detached_line_angle_deg": None,

@@ -16,9 +16,10 @@ REPO = Path(__file__).resolve().parents[1]
 #: the code each kind of run depends on (repository-relative files or folders; a change there is new code)
 SOURCES = {
     "continuum": ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py", "validation/runner.py",
-                  "validation/metrics.py", "validation/scene.py"],
+                  "validation/metrics.py", "validation/stiffness.py", "validation/scene.py"],
     "lammps": ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py", "validation/runner.py",
-               "validation/metrics.py", "validation/scene.py", "fitting/dc.py", "validation/compare.py"],
+               "validation/metrics.py", "validation/stiffness.py", "validation/scene.py", "fitting/dc.py",
+               "validation/compare.py"],
 }
 SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
 
