@@ -366,6 +366,14 @@ def compare_metrics(cont: dict, md: dict, step_nm: float) -> dict:
         r = _ratio(a, b)
         out[key] = {"continuum": a, "lammps": b, "ratio": r, "tolerance": tol,
                     "pass": None if r is None else bool(abs(r - 1.0) <= tol)}
+    # each engine's 1-sigma reading uncertainty of the tangent, and the ratio's by first-order propagation
+    # (independent readings: relative uncertainties add in quadrature)
+    ua = cont["metrics"].get("initial_stiffness_uncertainty_N_per_m")
+    ub = md["metrics"].get("initial_stiffness_uncertainty_N_per_m")
+    k, r = out["initial_stiffness_N_per_m"], out["initial_stiffness_N_per_m"]["ratio"]
+    rel = [_ratio(u, v) for u, v in ((ua, k["continuum"]), (ub, k["lammps"]))]
+    k.update(continuum_uncertainty=ua, lammps_uncertainty=ub,
+             ratio_uncertainty=None if r is None or None in rel else abs(r) * math.hypot(*rel))
     sa, sb = cont["slips"]["end_displacement_nm"], md["slips"]["end_displacement_nm"]
     a, b = (sa[0] if sa else None), (sb[0] if sb else None)
     out["first_slip_nm"] = {"continuum": a, "lammps": b,
