@@ -4,13 +4,14 @@ The initial stiffness is the tangent of the controlled force at the start of the
 read from the curve alone, so that the continuum's curve and the MD's are measured by the same code:
 
 * candidates: least-squares polynomials f(d0 + x) ~ c0 + c1 x + ... + cp x^p of degree p = 1 ... MAX_DEGREE
-  through the first n points (n = p + 2 ... N: the points before the first peak within ``window`` (half) of its
-  displacement, at most MAX_POINTS), each giving a slope c1.  The intercept c0 is free: a slide-lifted curve
-  starts loaded.  Degree 2 and up matter for a peel, whose normal traction stiffens quickly with the opening
-  (Eq 8): a line through the first 10 % of the rise under-reads it by ~20 %;
-* the curve's noise sigma (nN): the rms projection of five consecutive forces on the one direction every cubic on
-  their abscissae is orthogonal to (white noise of deviation sigma gives sigma; a smooth curve only its
-  fifth-derivative-sized remainder); a fit's standard error is se = sigma * sqrt((A^T A)^-1)_11;
+  through the first n points (n = p + 2 ... N: the points before the first peak within ``window``, by default
+  half, of its displacement, at most MAX_POINTS), each giving a slope c1.  The intercept c0 is free: a
+  slide-lifted curve starts loaded.  Degree 2 and up matter for a peel, whose normal traction (Eq 8) is far from
+  linear over the first picometres of opening: a line through the first 10 % of the rise under-reads it ~20 %;
+* the curve's noise sigma (nN), from every point up to the first peak: the rms projection of five consecutive
+  forces on the one direction every cubic on their abscissae is orthogonal to (white noise of deviation sigma
+  gives sigma; a smooth curve only its fourth-derivative-sized remainder); a fit's standard error is
+  se = sigma * sqrt((A^T A)^-1)_11;
 * a fit's truncation error: the largest change of its slope when its degree is raised by one or two on the same
   points, b = max |c1(p, n) - c1(q, n)|, q = p + 1, p + 2 (two: an odd curve such as a sine has no even terms,
   and degree p + 1 alone can agree with p where both miss the same odd term);
@@ -20,12 +21,12 @@ read from the curve alone, so that the continuum's curve and the MD's are measur
 * its uncertainty (1 sigma, absolute) adds in quadrature to e the rms deviation from the reading of the admissible
   candidates, those whose own error is within ADMISSIBLE_FACTOR of the least: a reading that hinges on one lucky
   window does not get that window's small error.  On synthetic curves with white noise the truth lies within it
-  in ~70 % of the draws (tests/test_initial_stiffness.py);
+  in 65-76 % of the draws, within three times it in 96-99.5 % (tests/test_initial_stiffness.py);
 * where the curve records its energy E (eV), the energy's curvature E''(d0) is a second reading of the same
   stiffness (F = dE/dd along the controlled path: the grip's other components are fixed or force-free), read the
   same way with degrees 2 ... MAX_DEGREE + 1.  The two are combined by their inverse variances, the uncertainty
   scaled up by sqrt(chi^2) where they disagree by more than their uncertainties (chi^2 > 1).  The energy matters
-  most for the MD, whose minimiser leaves an error of first order in its forces on the grip (1-6e-4 nN at the
+  most for the MD, whose minimiser leaves an error of first order in its forces on the grip (~2e-4 nN at the
   start of a 2.2 nm slide) but of second order in its energy.
 """
 
@@ -46,7 +47,7 @@ WINDOW_OF_PEAK = 0.5
 #: at most this many points (a finely sampled curve needs no more for a tangent)
 MAX_POINTS = 64
 #: candidates whose error is within this factor of the least are admissible (their spread enters the uncertainty);
-#: 3 makes the stated uncertainty cover the truth in ~70 % of noisy synthetic curves (2: ~60 %)
+#: 3 makes the stated uncertainty cover the truth in 65-76 % of noisy synthetic curves (2: 60-65 %)
 ADMISSIBLE_FACTOR = 3.0
 
 
@@ -118,11 +119,18 @@ def derivative_at_start(d: np.ndarray, y: np.ndarray, i_peak: int, order: int = 
     """The derivative of ``order`` (1: slope, 2: curvature) of y(d) at d[0], from the points before the first
     peak (index i_peak) within ``window`` of its displacement (at least the first four points)."""
     x_all = d - d[0]
-    sel = np.flatnonzero((x_all <= window * x_all[i_peak]) & (np.arange(len(d)) <= i_peak))[:MAX_POINTS]
+    # a repeated displacement (a step recorded twice) would make the fits singular: each point must advance
+    advancing = x_all > np.maximum.accumulate(np.concatenate([[-np.inf], x_all[:-1]]))
+    before_peak = np.arange(len(d)) <= i_peak
+    sel = np.flatnonzero(advancing & before_peak & (x_all <= window * x_all[i_peak]))[:MAX_POINTS]
     if len(sel) < 4:
-        sel = np.arange(min(4, len(d)))
+        sel = np.flatnonzero(advancing)[:4]
     x, ys = x_all[sel], y[sel]
-    sigma = noise_level(x, ys)
+    # the noise from every point up to the first peak: more groups than the window alone (a few give a noisy
+    # sigma, whose low draws would understate the uncertainty)
+    rise = np.flatnonzero(advancing & before_peak)[:MAX_POINTS]
+    rise = rise if len(rise) > len(sel) else sel
+    sigma = noise_level(x_all[rise], y[rise])
     cands = _candidates(x, ys, sigma, order)
     if not cands:  # too few points for a fit and its check: the secant, of unknown error
         ok = order == 1 and len(x) >= 2 and x[-1] > x[0]
