@@ -96,6 +96,12 @@ class Result:
         value = self.metrics.get("initial_stiffness_N_per_m")
         return None if value is None else float(value)
 
+    @property
+    def initial_stiffness_uncertainty_N_per_m(self) -> float | None:
+        """Its 1-sigma reading uncertainty (N/m), ``metrics["initial_stiffness_uncertainty_N_per_m"]``."""
+        value = self.metrics.get("initial_stiffness_uncertainty_N_per_m")
+        return None if value is None else float(value)
+
 
 @dataclass(frozen=True)
 class Comparison:

@@ -98,8 +98,10 @@ def cmd_run(args) -> int:
     if writer:
         m, model = result["metrics"], result["model"]
         n = len(result["curve"]["end_displacement_nm"])
+        k, u = m.get("initial_stiffness_N_per_m"), m.get("initial_stiffness_uncertainty_N_per_m")
+        stiffness = "none" if k is None else f"{k:.6g}" + ("" if u is None else f" +- {u:.2g}")
         print(f"{scene.name}: {args.engine} ({model.get('fidelity', '')}), {n} steps in {result['wall_s']:.2f} s; "
-              f"peak {m['peak_force_nN']:.4g} nN, initial stiffness {m['initial_stiffness_N_per_m']} N/m "
+              f"peak {m['peak_force_nN']:.4g} nN, initial stiffness {stiffness} N/m "
               f"-> {Path(args.out) / 'result.json'}", flush=True)
     return 0
 
