@@ -158,9 +158,10 @@ def test_a_short_constrained_zigzag_slide_reads_eq_27(L):
 
 
 def test_a_peel_reads_eq_14_at_every_step():
-    """The peel's tangent no longer depends on the load step (the previous fixed quadratic read 13.1, 14.3, 14.4
-    N/m at steps 0.02, 0.01, 0.005 nm): at 0.02, 0.01 and 0.005 nm it reads Eq 14's K_z(L) within its
-    uncertainty plus 1e-3 (the continuum's own discretisation at the auto mesh)."""
+    """The peel's tangent does not depend on the load step: at 0.02, 0.01 and 0.005 nm it reads Eq 14's K_z(L)
+    within its uncertainty plus 1e-3 (the continuum's own discretisation at the auto mesh); measured 14.459 +- 0.043,
+    14.468 +- 0.028, 14.4829 +- 0.0038 for 14.4836 (one quadratic through the points below 10 % of the peak's
+    displacement: 14.36, 14.34, 14.44)."""
     closed = N_per_m_from_eV_per_nm2(cf.K_z(1.0, 5.0))
     for step in (0.02, 0.01, 0.005):
         k, u = _metrics(_continuum("peel", 5.0, step, 0.2))

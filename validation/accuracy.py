@@ -18,9 +18,9 @@ Measured orders (examples/*.toml, metrics at scales 2, 1, 1/2, 1/4 of the auto m
 * peels (L = 5 nm, step 0.01 / 0.005 / 0.0025 / 0.00125 / 0.000625 nm at scales 2 ... 1/8 of step 0.005): the
   stiffness read by validation.stiffness (a tangent independent of the step) is 14.4815, 14.4828, 14.4834,
   14.4835, 14.4834 N/m (Eq 14: 14.4836), its changes (< 1e-4) at the level of the reading's own uncertainty:
-  no order is seen and p = 2 is assumed, as for peak and plateau (changes < 1e-4).  The previous reading, one
-  quadratic through the points below 10 % of the peak's displacement, was set by the step (order 1.9, 3 % low
-  at step 0.02 nm).
+  no order is seen and p = 2 is assumed, as for peak and plateau (changes < 1e-4).  One quadratic through the
+  points below 10 % of the peak's displacement instead is set by the step: 13.05, 14.34, 14.44, 14.47 N/m at
+  steps 0.02, 0.01, 0.005, 0.0025 nm with the mesh scaled alike (L = 7 nm, order 1.9).
 
 Cost (benchmarks/bench_accuracy.py, median of 5): the rerun's Newton iterations barely drop with the mesh (a
 ribbon of 50-500 unknowns costs per iteration, not per unknown) nor with the step (fewer, longer steps), so it
