@@ -86,13 +86,13 @@ def test_the_package_has_a_version():
 
 @pytest.mark.slow
 def test_the_api_reference_builds_from_the_docstrings(tmp_path):
-    """docs/api.md's command: pdoc over the namespace, every package's page, the API's names documented."""
-    pdoc = Path(sys.executable).parent / "pdoc"
-    packages = ["gnrvdw", "gnrvdw.continuum", "gnrvdw.atomistic", "gnrvdw.fitting", "gnrvdw.validation"]
-    p = subprocess.run([str(pdoc), "-o", str(tmp_path), *packages], capture_output=True, text=True, timeout=600)
+    """docs/make_api.py: pdoc over every module of the namespace, the API's names documented."""
+    p = subprocess.run([sys.executable, str(ROOT / "docs" / "make_api.py"), str(tmp_path)], capture_output=True,
+                       text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-3000:]
     top = (tmp_path / "gnrvdw.html").read_text()
     for name in ("Scene", "from_keywords", "Result", "peak_force_nN", "compare", "report"):
         assert name in top
-    for page in ("continuum/ribbon.html", "continuum/potential.html", "atomistic.html", "validation/api.html"):
+    for page in ("continuum/ribbon.html", "continuum/potential.html", "continuum/closed_form.html",
+                 "atomistic/quasistatic/driver.html", "fitting/gsfe.html", "validation/api.html"):
         assert (tmp_path / "gnrvdw" / page).is_file(), page

@@ -25,11 +25,11 @@ REPO = Path(__file__).resolve().parents[1]
 _FOUNDATION = ["gnrvdw/constants.py", "gnrvdw/files.py", "gnrvdw/stacking.py", "gnrvdw/units.py"]
 SOURCES = {
     "continuum": _FOUNDATION + ["continuum", "validation/engines/continuum_engine.py", "validation/recorder.py",
-                                "validation/runner.py", "validation/metrics.py", "validation/scene.py",
-                                "validation/engines/protocol.py"],
+                                "validation/runner.py", "validation/metrics.py", "validation/stiffness.py",
+                                "validation/scene.py", "validation/engines/protocol.py"],
     "lammps": _FOUNDATION + ["atomistic", "validation/engines/lammps_engine.py", "validation/recorder.py",
-                             "validation/runner.py", "validation/metrics.py", "validation/scene.py", "fitting/dc.py",
-                             "validation/fit_cache.py", "validation/engines/protocol.py"],
+                             "validation/runner.py", "validation/metrics.py", "validation/stiffness.py", "validation/scene.py",
+                             "fitting/dc.py", "validation/fit_cache.py", "validation/engines/protocol.py"],
 }
 SOURCES["compare"] = sorted(set(SOURCES["continuum"] + SOURCES["lammps"] + ["fitting", "validation/compare.py"]))
 
