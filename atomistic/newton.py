@@ -20,6 +20,11 @@ atom within R of it.  The rigid grip translations couple to every atom near the 
 its row follows from K's symmetry.  :func:`fd_stiffness` with ``distance_A = inf`` is the dense finite-difference
 matrix the colouring is checked against (tests/test_newton.py).
 
+K is kept sparse (the colouring's pattern: 35-46 non-zeros a row) and factorised sparse (:class:`SparseFactor`,
+SuperLU with a symmetric ordering), so the minimiser's memory grows as the number of coordinates n, not n^2 (a
+dense K of the L = 150 nm ribbon alone is 3.7 GB); where K is not positive definite the factor of K + sigma I
+(:func:`shifted_factor`).  benchmarks/bench_newton_sparse.py measures both against n.
+
 This module imports numpy and scipy only; the LAMMPS side is a callable ``evaluate(x_A) -> (energy_eV, f_eV_per_A)``.
 """
 
@@ -30,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import sparse
+from scipy.sparse.linalg import splu
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 from scipy.spatial import cKDTree
 from threadpoolctl import threadpool_limits
@@ -95,64 +101,143 @@ def colour_atoms(positions_A: np.ndarray, distance_A: float) -> np.ndarray:
 
 
 def fd_stiffness(evaluate, x0_A: np.ndarray, f0: np.ndarray, dofs: Dofs, distance_A: float,
-                 h_A: float = 1e-3) -> tuple[np.ndarray, int]:
-    """The stiffness K = -dg/dq at x0 (dense (n, n), symmetrised) by forward differences of the forces, the atoms
-    coloured so that atoms closer than ``distance_A`` (twice the coupling range) are displaced in different calls.
+                 h_A: float = 1e-3) -> tuple[sparse.csr_matrix, int]:
+    """The stiffness K = -dg/dq at x0 (sparse CSR (n, n), symmetrised) by forward differences of the forces, the
+    atoms coloured so that atoms closer than ``distance_A`` (twice the coupling range) are displaced in different
+    calls.  K holds only the colouring's pattern -- each row atom's couplings to the atoms within distance_A / 2,
+    and the grip translations' full rows and columns -- so its memory grows as n, not n^2 (distance_A = inf: every
+    entry, the dense finite-difference matrix as a CSR).
 
     f0: the forces at x0.  Returns (K eV/A^2, force calls)."""
     n_ind = len(dofs.atom)
     g0 = dofs.force(f0)
-    K = np.zeros((dofs.n, dofs.n))
     atoms = np.unique(dofs.atom)
     pos = x0_A[atoms]
     colour = colour_atoms(pos, distance_A)
     n_col = int(colour.max()) + 1 if len(atoms) else 0
+    dense = not math.isfinite(distance_A)
     # owner[c, b]: the atom (index into atoms) of colour c within distance/2 of atom b, -1 if none (unique: two
-    # atoms of one colour are >= distance apart)
+    # atoms of one colour are >= distance apart); dense: every atom its own colour, every row kept
     owner = np.full((n_col, len(atoms)), -1)
-    if math.isfinite(distance_A):
+    if not dense:
         tree = cKDTree(pos)
         for b, near in enumerate(tree.query_ball_point(pos, 0.5 * distance_A)):
-            for a in near:
-                owner[colour[a], b] = a
-    else:
-        owner[:, :] = -2                    # dense: every atom its own colour, every row kept
+            owner[colour[near], b] = near
     slot = np.searchsorted(atoms, dofs.atom)   # each individual coordinate's atom as an index into atoms
-    col_of = {(int(s), int(c)): i for i, (s, c) in enumerate(zip(slot, dofs.comp))}
+    col_map = np.full((len(atoms), 3), -1)     # the individual coordinate of (atom slot, component), -1: none
+    col_map[slot, dofs.comp] = np.arange(n_ind)
+    rows_all, cols_all, vals_all = [], [], []
     calls = 0
     for c in range(n_col):
         members = np.flatnonzero(colour == c)
         for comp in range(3):
-            cols = [col_of[(int(a), comp)] for a in members if (int(a), comp) in col_of]
-            if not cols:
+            cols = col_map[members, comp]
+            cols = cols[cols >= 0]
+            if not len(cols):
                 continue
             dq = np.zeros(dofs.n)
             dq[cols] = h_A
             _, f = evaluate(dofs.apply(x0_A, dq))
             calls += 1
             dg = dofs.force(f)[:n_ind] - g0[:n_ind]
-            if owner[0, 0] == -2:           # dense
-                K[:n_ind, cols[0]] = -dg / h_A
-                continue
-            a_of_row = owner[c, slot]        # the displaced atom each row belongs to
-            rows = np.flatnonzero(a_of_row >= 0)
-            keys = [(int(a_of_row[r]), comp) for r in rows]
-            keep = [i for i, k in enumerate(keys) if k in col_of]
-            rows = rows[keep]
-            K[rows, [col_of[keys[i]] for i in keep]] = -dg[rows] / h_A
+            if dense:
+                rows, row_cols = np.arange(n_ind), np.full(n_ind, cols[0])
+            else:
+                a_of_row = owner[c, slot]        # the displaced atom each row belongs to
+                rows = np.flatnonzero(a_of_row >= 0)
+                row_cols = col_map[a_of_row[rows], comp]
+                rows, row_cols = rows[row_cols >= 0], row_cols[row_cols >= 0]
+            rows_all.append(rows)
+            cols_all.append(row_cols)
+            vals_all.append(-dg[rows] / h_A)
     for j in range(len(dofs.groups)):
         dq = np.zeros(dofs.n)
         dq[n_ind + j] = h_A
         _, f = evaluate(dofs.apply(x0_A, dq))
         calls += 1
-        K[:, n_ind + j] = -(dofs.force(f) - g0) / h_A
-        K[n_ind + j, :n_ind] = K[:n_ind, n_ind + j]          # its row: K is symmetric
-    return 0.5 * (K + K.T), calls
+        col = -(dofs.force(f) - g0) / h_A
+        # its column (every coordinate), and its row from K's symmetry (the individual coordinates')
+        rows_all += [np.arange(dofs.n), np.full(n_ind, n_ind + j)]
+        cols_all += [np.full(dofs.n, n_ind + j), np.arange(n_ind)]
+        vals_all += [col, col[:n_ind]]
+    cat = (lambda parts, dtype: np.concatenate(parts).astype(dtype) if parts else np.zeros(0, dtype))  # noqa: E731
+    K = sparse.coo_matrix((cat(vals_all, float), (cat(rows_all, np.int64), cat(cols_all, np.int64))),
+                          shape=(dofs.n, dofs.n)).tocsr()       # each entry is set once: no duplicates summed
+    K = (0.5 * (K + K.T)).tocsr()
+    K.sort_indices()
+    return K, calls
 
 
-def _factorise(K: np.ndarray, sigma: float):
-    """The Cholesky factor of K + sigma I (K dense); LinAlgError where that is not positive definite."""
-    return cho_factor(K + sigma * np.eye(len(K)) if sigma else K, lower=True, check_finite=False)
+class NotPositiveDefinite(Exception):
+    """A factorisation found its matrix not positive definite."""
+
+
+class SparseFactor:
+    """The factor of a sparse symmetric A by SuperLU with a symmetric ordering and diagonal pivots only
+    (``permc_spec="MMD_AT_PLUS_A"``, ``diag_pivot_thresh=0``, ``SymmetricMode``): P A P^T = L U with U = D L^T,
+    so the diagonal of U is the D of an LDL^T, and A is positive definite iff every entry of it is positive
+    (Sylvester's law of inertia).  NotPositiveDefinite otherwise, or where the pivots were not kept on the
+    diagonal (perm_r != perm_c: a zero pivot) or A is exactly singular."""
+
+    def __init__(self, A: sparse.spmatrix):
+        try:
+            lu = splu(sparse.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                      options={"SymmetricMode": True})
+        except RuntimeError as exc:           # "Factor is exactly singular"
+            raise NotPositiveDefinite(str(exc)) from None
+        if not np.array_equal(lu.perm_r, lu.perm_c) or not (lu.U.diagonal() > 0).all():
+            raise NotPositiveDefinite("a pivot of the symmetric LU is not positive")
+        self._lu = lu
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the factor's values and indices (L and U)."""
+        return sum(m.data.nbytes + m.indices.nbytes + m.indptr.nbytes for m in (self._lu.L, self._lu.U))
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        return self._lu.solve(np.asarray(r, float))
+
+
+class DenseFactor:
+    """The dense Cholesky factor of A (any matrix .toarray() makes dense): the reference the sparse factor is
+    checked against (tests/test_newton.py); NotPositiveDefinite where Cholesky fails."""
+
+    def __init__(self, A):
+        A = A.toarray() if sparse.issparse(A) else np.asarray(A, float)
+        try:
+            self._c = cho_factor(A, lower=True, check_finite=False)
+        except LinAlgError as exc:
+            raise NotPositiveDefinite(str(exc)) from None
+
+    @property
+    def nbytes(self) -> int:
+        return self._c[0].nbytes
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        return cho_solve(self._c, r, check_finite=False)
+
+
+LINEAR_ALGEBRA = {"sparse": SparseFactor, "dense": DenseFactor}
+
+
+def _shift(K: sparse.spmatrix, sigma: float) -> sparse.spmatrix:
+    """K + sigma I (K itself for sigma 0): one expression, so that a restored K gives the very same matrix."""
+    return K + sigma * sparse.identity(K.shape[0], format="csr") if sigma else K
+
+
+def shifted_factor(K: sparse.spmatrix, linear_algebra: str = "sparse"):
+    """(factor, sigma) of K + sigma I with the smallest sigma of 0, 1e-4, 1e-3, ..., 1 x max |diag K| that is
+    positive definite (the factor's own test: a failed Cholesky, or a non-positive pivot of the symmetric LU);
+    (None, 0.0) if none is."""
+    make = LINEAR_ALGEBRA[linear_algebra]
+    n = K.shape[0]
+    scale = float(np.abs(K.diagonal()).max()) if n else 1.0
+    for sigma in (0.0, *(scale * 10.0 ** k for k in range(-4, 1))):
+        try:
+            return make(_shift(K, sigma)), sigma
+        except NotPositiveDefinite:
+            continue
+    return None, 0.0
 
 
 @dataclass
@@ -162,7 +247,9 @@ class NewtonOptions:
     K; max_iterations: per load step before the caller's fallback; refresh_iterations: a step that needed more
     iterations marks K stale, the next step recomputes it at its start; max_move_A: the largest atom displacement
     of one iteration (a trust cap; a grip step moves the atoms by at most a few hundredths of an Angstrom
-    beyond the predictor)."""
+    beyond the predictor); linear_algebra: how K + sigma I is factorised, "sparse" (:class:`SparseFactor`:
+    memory O(n), benchmarks/bench_newton_sparse.py) or "dense" (:class:`DenseFactor`: O(n^2) memory and
+    O(n^3) time; the reference the sparse one is tested against)."""
 
     colour_distance_A: float = 9.0
     h_A: float = 1e-3
@@ -170,6 +257,12 @@ class NewtonOptions:
     max_iterations: int = 60
     refresh_iterations: int = 15
     max_move_A: float = 0.5
+    linear_algebra: str = "sparse"
+
+    def __post_init__(self):
+        if self.linear_algebra not in LINEAR_ALGEBRA:
+            raise ValueError(f"linear_algebra = {self.linear_algebra!r}: allowed "
+                             f"{', '.join(map(repr, LINEAR_ALGEBRA))}")
 
 
 class NewtonMinimiser:
@@ -178,11 +271,12 @@ class NewtonMinimiser:
     ``evaluate(x_A) -> (energy eV, forces eV/A (n_atoms, 3) after the fixes)``; ``dofs``: the generalised
     coordinates (fixed for the minimiser's life: the fixes of the load phase)."""
 
-    def __init__(self, evaluate, dofs: Dofs, options: NewtonOptions = NewtonOptions()):
+    def __init__(self, evaluate, dofs: Dofs, options: NewtonOptions | None = None):
         self.evaluate = evaluate
         self.dofs = dofs
-        self.options = options
-        self._factor = None            # Cholesky factor of K + sigma I
+        # None: this module's NewtonOptions() at construction (not at import: a test may set the defaults)
+        self.options = NewtonOptions() if options is None else options
+        self._factor = None            # SparseFactor / DenseFactor of K + sigma I
         self._K = None                 # K (sparse: the colouring's pattern) and its shift: what the factor is of
         self._sigma = 0.0
         self._pairs: list = []         # L-BFGS pairs (s, y, 1 / s.y), kept across solves until K is recomputed
@@ -197,7 +291,7 @@ class NewtonMinimiser:
 
     def solve_stiffness(self, r: np.ndarray) -> np.ndarray:
         """K^-1 r with the kept factor (r: (n,) or (n, m); see has_stiffness)."""
-        return cho_solve(self._factor, r, check_finite=False)
+        return self._factor.solve(r)
 
     def mark_stale(self) -> None:
         self.stale = True
@@ -220,18 +314,14 @@ class NewtonMinimiser:
         self.hessian_calls += calls
         self.stale = False
         self._pairs = []
-        self._K = sparse.csr_matrix(K)
-        scale = float(np.abs(np.diag(K)).max()) if len(K) else 1.0
-        for sigma in (0.0, *(scale * 10.0 ** k for k in range(-4, 1))):
-            try:
-                self._factor = _factorise(K, sigma)
-                self._sigma = sigma
-                self.shifts += sigma > 0
-                return True
-            except LinAlgError:
-                continue
-        self._factor, self._K = None, None
-        return False
+        self._factor = None                 # the old factor goes before the new one is made (peak memory)
+        self._factor, self._sigma = shifted_factor(K, o.linear_algebra)
+        if self._factor is None:
+            self._K = None
+            return False
+        self._K = K
+        self.shifts += self._sigma > 0
+        return True
 
     # --- the state a checkpoint carries: with it a resumed run takes the very iterations of the uninterrupted one
     def state(self) -> dict:
@@ -263,7 +353,7 @@ class NewtonMinimiser:
             self._K = sparse.csr_matrix((np.asarray(state["K_data"], float), np.asarray(state["K_indices"]),
                                          np.asarray(state["K_indptr"])), shape=(n, n))
             with threadpool_limits(1, user_api="blas"):
-                self._factor = _factorise(self._K.toarray(), self._sigma)
+                self._factor = LINEAR_ALGEBRA[self.options.linear_algebra](_shift(self._K, self._sigma))
         self._pairs = [(np.array(s, float), np.array(y, float), float(rho))
                        for s, y, rho in zip(state["pairs_s"], state["pairs_y"], state["pairs_rho"])]
         self.hessians = int(state["hessians"])
@@ -273,8 +363,9 @@ class NewtonMinimiser:
     def solve(self, x_A: np.ndarray, converged, max_iterations: int | None = None):
         """Minimise from x_A until ``converged(forces)``; returns (converged, iterations, energy, forces, x).
 
-        One BLAS thread: the matrices are small (a 900 x 900 Cholesky takes 20 ms on one core), and a threaded
-        BLAS beside LAMMPS and other jobs on a loaded machine took 100x longer (2.8 s)."""
+        One BLAS thread: the factorisations are small (a 900 x 900 dense Cholesky takes 20 ms on one core, the
+        sparse one less), and a threaded BLAS beside LAMMPS and other jobs on a loaded machine took 100x longer
+        (2.8 s)."""
         with threadpool_limits(1, user_api="blas"):
             return self._solve(x_A, converged, max_iterations)
 
@@ -298,7 +389,7 @@ class NewtonMinimiser:
             gp = float(g @ p)
             if not gp > 0:                       # not a descent direction: drop the pairs, use K alone
                 pairs = []
-                p = cho_solve(self._factor, g, check_finite=False)
+                p = self._factor.solve(g)
                 gp = float(g @ p)
             move = dofs.largest_move_A(p)
             alpha = min(1.0, o.max_move_A / move) if move > 0 else 1.0
@@ -339,7 +430,7 @@ class NewtonMinimiser:
             ai = rho * float(s @ q)
             q -= ai * y
             a.append(ai)
-        r = cho_solve(self._factor, q, check_finite=False)
+        r = self._factor.solve(q)
         for (s, y, rho), ai in zip(pairs, reversed(a)):
             b = rho * float(y @ r)
             r += (ai - b) * s

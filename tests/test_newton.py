@@ -87,9 +87,12 @@ def test_coloured_stiffness_is_the_dense_fd_stiffness_and_the_forces_derivative(
     sim, dofs, x = free_slide
     e, f = sim.evaluate_positions(x)
     K_dense, calls_dense = fd_stiffness(sim.evaluate_positions, x, f, dofs, np.inf)
-    K, calls = fd_stiffness(sim.evaluate_positions, x, f, dofs, NewtonOptions().colour_distance_A)
+    K_sparse, calls = fd_stiffness(sim.evaluate_positions, x, f, dofs, NewtonOptions().colour_distance_A)
     assert calls_dense == dofs.n
     assert calls < 0.6 * calls_dense
+    # the coloured K holds only its pattern, symmetric (the grip translations' rows and columns full)
+    assert K_sparse.nnz < 0.6 * dofs.n ** 2 and (K_sparse != K_sparse.T).nnz == 0
+    K, K_dense = K_sparse.toarray(), K_dense.toarray()
     print(f"\ndofs {dofs.n}: dense {calls_dense} calls, coloured {calls}; max |K - K_dense| "
           f"{np.abs(K - K_dense).max():.2e} eV/A^2 of max |K| {np.abs(K_dense).max():.1f}")
     assert np.abs(K - K_dense).max() <= 1e-6 * np.abs(K_dense).max()
@@ -208,3 +211,31 @@ def test_saddle_exit_without_the_newton_minimiser_is_refused_before_any_work(tmp
     line = one_line(p.stderr)
     assert p.returncode == 2 and "saddle_exit" in line and "newton" in line, line
     assert not (tmp_path / "out").exists()
+
+
+def test_sparse_and_dense_linear_algebra_give_the_same_curve(monkeypatch):
+    """The same Newton run with K + sigma I factorised sparse (the default, SuperLU) and dense (Cholesky): the
+    factors solve the same matrix to rounding, so the minimiser takes the same steps and the curves agree to the
+    minimiser's tolerance (the grip-force rule's 0.002 nN) -- the tiny 2 nm free slide, over the start of its
+    first sliding ramp."""
+    from functools import partial
+
+    from gnrvdw.atomistic import newton as newton_module
+    out = {}
+    for algebra in ("sparse", "dense"):
+        monkeypatch.setattr(newton_module, "NewtonOptions", partial(NewtonOptions, linear_algebra=algebra))
+        s = build_system(2.0, 0.8, 0.0, edges="hydrogen", grip_nm=0.3, travel_nm=(0.1, 0.1, 0.1))
+        with RibbonSimulation(s) as sim:
+            qs = QuasiStaticRun(sim, Loading("axial", 0.03, 0.005), Minimiser(style="newton", net_ftol_nN=0.002),
+                                predictor="quadratic")
+            res = [qs.relax()] + [qs.step(k) for k in range(1, 7)]
+            assert qs.newton.options.linear_algebra == algebra and qs.newton.hessians >= 1
+            out[algebra] = (np.array([r.force_nN for r in res]), np.array([r.energy_eV for r in res]),
+                            [r.converged for r in res], qs.describe()["newton"])
+    (fs, es, cs, ms), (fd, ed, cd, md) = out["sparse"], out["dense"]
+    print(f"\nmax |dF| {np.abs(fs - fd).max():.2e} nN, max |dE| {np.abs(es - ed).max():.2e} eV; sparse {ms}, "
+          f"dense {md}")
+    assert all(cs) and all(cd)
+    assert np.abs(fs - fd).max() <= 0.002
+    assert np.abs(es - ed).max() <= 1e-4
+    assert ms["fallbacks"] == md["fallbacks"] == 0
