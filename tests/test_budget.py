@@ -111,14 +111,19 @@ def test_a_short_ribbon_above_one_period_is_a_scene(tmp_path):
     assert check_budget(scene, "continuum").time_s < 60.0
 
 
-def test_the_newton_minimisers_dense_matrices_are_counted_and_cg_needs_none(tmp_path):
-    # n = 3 x ribbon atoms coordinates: the stiffness matrix and its factor are dense n x n (atomistic.newton)
-    newton = estimate(_scene(tmp_path, L=150.0), "lammps")
-    cg = estimate(_scene(tmp_path, L=150.0, extra='[atomistic]\nmin_style = "cg"\n'), "lammps")
-    n = 3 * (150.0 * 1.0 / budget._A0_MD_NM2 + 2 * 150.0 / 0.2)      # carbons and edge hydrogens
-    assert newton.size["newton_dense_gb"] == pytest.approx(budget.NEWTON_DENSE_COPIES * 8 * n ** 2 / 1e9, rel=0.01)
-    assert cg.size["newton_dense_gb"] == 0 and cg.memory_gb < 2 < newton.memory_gb
-    with pytest.raises(SceneError) as exc:
-        check_budget(_scene(tmp_path, L=150.0), "lammps", max_memory_gb=4.0)
-    assert "min_style = 'cg' needs none" in str(exc.value)
-    check_budget(_scene(tmp_path, L=150.0, extra='[atomistic]\nmin_style = "cg"\n'), "lammps", max_memory_gb=4.0)
+def test_the_newton_minimisers_sparse_matrices_grow_with_the_ribbon_and_cg_needs_none(tmp_path):
+    # n = 3 x ribbon atoms coordinates: the stiffness matrix and its factor are sparse, their bytes linear in n
+    # (atomistic.newton), so the paper's L = 150 nm scene fits beside LAMMPS where dense matrices (5 x 8 n^2
+    # bytes, 19 GB) did not
+    runs = {L: (estimate(_scene(tmp_path, L=L), "lammps"),
+                estimate(_scene(tmp_path, L=L, extra='[atomistic]\nmin_style = "cg"\n'), "lammps"))
+            for L in (75.0, 150.0)}
+    n = {L: 3 * (L * 1.0 / budget._A0_MD_NM2 + 2 * L / 0.2) for L in runs}      # carbons and edge hydrogens
+    for L, (newton, cg) in runs.items():
+        assert cg.size["newton_gb"] == 0
+        assert newton.size["newton_gb"] == pytest.approx(budget.NEWTON_BYTES_PER_COORDINATE * n[L] / 1e9, rel=0.01)
+        assert newton.memory_gb - cg.memory_gb == pytest.approx(newton.size["newton_gb"], rel=1e-9)
+        assert "min_style = 'cg' needs none" in newton.dominates
+    assert runs[150.0][0].size["newton_gb"] == pytest.approx(2 * runs[75.0][0].size["newton_gb"], rel=0.01)
+    assert 5 * 8 * n[150.0] ** 2 / 1e9 > 4.0 > runs[150.0][0].memory_gb
+    check_budget(_scene(tmp_path, L=150.0), "lammps", max_memory_gb=4.0)

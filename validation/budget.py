@@ -72,12 +72,14 @@ LAMMPS_BYTES_PER_ATOM = 10_000
 FORCE_CALLS_PER_STEP = 150
 #: the same under ``[atomistic] min_style = "newton"`` (the default): 3.4-8.8 per scene step on five L = 5 nm
 #: examples, its stiffness matrices' finite differences included (docs/scene.md, "The defaults"); rounded up.  Its
-#: Cholesky factorisations (n^3 / 3 flops, n = 3 x ribbon atoms) are not counted: ~1 s at n = 3000
+#: sparse factorisations (n = 3 x ribbon atoms) are not counted: 0.9 s at n = 22 000 (L = 150 nm), against the
+#: 113 force calls of the finite differences (benchmarks/bench_newton_sparse.py)
 NEWTON_FORCE_CALLS_PER_STEP = 10
-#: dense n x n float64 matrices the Newton minimiser holds at its peak, per rank (atomistic.newton: the
-#: finite-difference K and its symmetrised copy, K + sigma I, the factor being made and the one it replaces):
-#: what makes a long or wide ribbon refuse "newton" where LAMMPS CG fits
-NEWTON_DENSE_COPIES = 5
+#: bytes per coordinate (n = 3 x ribbon atoms) the Newton minimiser holds at its peak, per rank (atomistic.newton:
+#: the sparse finite-difference K, ~33 non-zeros a row, its triplets while it is assembled, and SuperLU's factor
+#: of K + sigma I): the peak RSS of one stiffness refresh is 4.2 kB a coordinate at L = 150 nm (92 MB, n = 21 956;
+#: benchmarks/bench_newton_sparse.py), linear in n; rounded up
+NEWTON_BYTES_PER_COORDINATE = 5_000
 #: wall seconds per force call and atom, one rank: 6-8 us on a quiet core, 15-90 us on this shared machine
 #: (the same 28 runs: wall_s / force_calls / n_atoms); rounded to the loaded median
 LAMMPS_S_PER_ATOM_CALL = 2.5e-5
@@ -173,15 +175,15 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
     steps = ld.end_displacement_nm / ld.step_nm + (ld.lift_nm or 0.0) / ld.step_nm
     newton = opts.get("min_style", "newton") == "newton"
     calls = steps * (NEWTON_FORCE_CALLS_PER_STEP if newton else FORCE_CALLS_PER_STEP)
-    dense_gb = NEWTON_DENSE_COPIES * 8.0 * (3.0 * (carbons + hydrogens)) ** 2 / 1e9 if newton else 0.0
-    mem = ranks * (LAMMPS_BASE_GB + dense_gb) + atoms * LAMMPS_BYTES_PER_ATOM / 1e9
+    newton_gb = NEWTON_BYTES_PER_COORDINATE * 3.0 * (carbons + hydrogens) / 1e9 if newton else 0.0
+    mem = ranks * (LAMMPS_BASE_GB + newton_gb) + atoms * LAMMPS_BYTES_PER_ATOM / 1e9
     t = calls * atoms * LAMMPS_S_PER_ATOM_CALL / max(ranks, 1)
     what = (f"lammps: {atoms:.3g} atoms ({carbons + hydrogens:.3g} ribbon, {sub:.3g} substrate; length_nm = "
             f"{r.length_nm:g}, width_nm = {r.width_nm:g}) x ~{calls:.3g} force calls ({steps:.3g} steps)"
-            + (f"; min_style = 'newton' holds ~{dense_gb:.3g} GB of dense stiffness matrices a rank "
+            + (f"; min_style = 'newton' holds ~{newton_gb:.3g} GB of sparse stiffness matrices a rank "
                "([atomistic] min_style = 'cg' needs none)" if newton else ""))
     return Estimate("lammps", mem, t, what, {"atoms": atoms, "force_calls": calls, "steps": steps,
-                                             "newton_dense_gb": dense_gb})
+                                             "newton_gb": newton_gb})
 
 
 def estimate(scene: Scene, engine: str = "continuum", *, ranks: int = 1) -> Estimate:
