@@ -15,9 +15,11 @@ corrugation).  K's pattern, and so the fill of its factor, is the one the minimi
 its values are not.
 
 Measured per size: the peak RSS increment of one stiffness refresh (the finite differences and the factorisation,
-as the minimiser makes them: sparse, and dense with the dense option), the bytes of K (CSR, or n^2 dense) and of the factor (L + U of SuperLU; CHOLMOD's L; the
+as the minimiser makes them: sparse, and with NewtonOptions(linear_algebra="dense") -- K assembled sparse, then
+one dense copy and its Cholesky factor, 2 x 8 n^2 bytes), the bytes of K (CSR, or n^2 dense) and of the factor (L + U of SuperLU; CHOLMOD's L; the
 dense triangle's n^2 array), the wall time of one factorisation and of one solve (median of --repeats), and the
-growth exponent of each with n (a least-squares fit of log y on log n over the sizes).  The dense factorisation
+growth exponent of each with n (a least-squares fit of log y on log n over the sizes).  The timings are wall
+clock on whatever else the machine runs (its load average is printed); the bytes do not depend on it.  The dense factorisation
 is run up to --dense-max-nm (default 50: at 150 nm it holds 2 x 3.7 GB and takes minutes on one core); beyond,
 the fit is extrapolated and printed as such.
 """
