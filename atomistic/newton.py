@@ -164,6 +164,7 @@ def fd_stiffness(evaluate, x0_A: np.ndarray, f0: np.ndarray, dofs: Dofs, distanc
     K = sparse.coo_matrix((cat(vals_all, float), (cat(rows_all, np.int64), cat(cols_all, np.int64))),
                           shape=(dofs.n, dofs.n)).tocsr()       # each entry is set once: no duplicates summed
     K = (0.5 * (K + K.T)).tocsr()
+    K.eliminate_zeros()                 # pairs of the pattern whose forces did not change (exactly symmetric)
     K.sort_indices()
     return K, calls
 
