@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import sparse
 
-from gnrvdw.atomistic.newton import DenseFactor, NotPositiveDefinite, SparseFactor, shifted_factor
+from gnrvdw.atomistic.newton import DenseFactor, NewtonOptions, NotPositiveDefinite, SparseFactor, shifted_factor
 
 
 def _banded(n: int, rng, soft: float) -> sparse.csr_matrix:
@@ -73,3 +73,8 @@ def test_a_matrix_no_shift_of_the_ladder_makes_definite_gives_no_factor():
     assert shifted_factor(K, "sparse") == (None, 0.0)
     assert shifted_factor(K, "dense") == (None, 0.0)
 
+
+
+def test_an_unknown_linear_algebra_is_refused_with_the_allowed_ones():
+    with pytest.raises(ValueError, match="'sparse', 'dense'"):
+        NewtonOptions(linear_algebra="cholmod")
