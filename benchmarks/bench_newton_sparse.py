@@ -10,9 +10,11 @@ The matrices need no LAMMPS: the ribbon (zigzag, b = 1 nm, hydrogen edges, a 0.3
 of an unconstrained slide: every free atom's three components and the grip's lateral and normal translations)
 comes from atomistic.build, and K is :func:`atomistic.newton.fd_stiffness` -- the colouring, the pattern and the
 finite differences of the minimiser -- of a stand-in energy: harmonic springs between ribbon atoms closer than
-3 A (bonds, second and third neighbours) and a weak on-site spring per component (the substrate's adhesion and
-corrugation).  K's pattern, and so the fill of its factor, is the one the minimiser makes from LAMMPS's forces;
-its values are not.
+4 A (bonds and farther neighbours, weaker with distance) and a weak on-site spring per component (the substrate's
+adhesion and corrugation).  The colouring and the finite differences are the minimiser's; the 4 A reach is chosen
+so that K has as many non-zeros a row as LAMMPS's (REBO + KC) on the L = 5 nm zigzag ribbon moved off its lattice
+(46.2 here against 46.3 there; 34 on the unmoved lattice, whose symmetry zeros some couplings), so the fill of the
+factor is the minimiser's; K's values are not.
 
 Measured per size: the peak RSS increment of one stiffness refresh (the finite differences and the factorisation,
 as the minimiser makes them: sparse, and with NewtonOptions(linear_algebra="dense") -- K assembled sparse, then
@@ -59,7 +61,7 @@ def ribbon_problem(length_nm: float, width_nm: float = 1.0):
     x0 = s.positions_nm * 10.0
     grip = np.intersect1d(s.grip, rib)
     free = np.setdiff1d(rib, grip)
-    pairs = cKDTree(x0[rib]).query_pairs(3.0, output_type="ndarray")
+    pairs = cKDTree(x0[rib]).query_pairs(4.0, output_type="ndarray")
     i, j = rib[pairs[:, 0]], rib[pairs[:, 1]]
     r0 = np.linalg.norm(x0[j] - x0[i], axis=1)
     k = 30.0 * np.exp(-(r0 - 1.4) / 0.5)            # eV/A^2: bonds ~30, farther neighbours weaker

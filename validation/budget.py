@@ -72,12 +72,12 @@ LAMMPS_BYTES_PER_ATOM = 10_000
 FORCE_CALLS_PER_STEP = 150
 #: the same under ``[atomistic] min_style = "newton"`` (the default): 3.4-8.8 per scene step on five L = 5 nm
 #: examples, its stiffness matrices' finite differences included (docs/scene.md, "The defaults"); rounded up.  Its
-#: sparse factorisations (n = 3 x ribbon atoms) are not counted: 0.9 s at n = 22 000 (L = 150 nm), against the
-#: 113 force calls of the finite differences (benchmarks/bench_newton_sparse.py)
+#: sparse factorisations (n = 3 x ribbon atoms) are not counted: 0.15 s at n = 22 000 (L = 150 nm, SuperLU, one
+#: core), against the 113 force calls of the finite differences (benchmarks/bench_newton_sparse.py)
 NEWTON_FORCE_CALLS_PER_STEP = 10
 #: bytes per coordinate (n = 3 x ribbon atoms) the Newton minimiser holds at its peak, per rank (atomistic.newton:
-#: the sparse finite-difference K, ~33 non-zeros a row, its triplets while it is assembled, and SuperLU's factor
-#: of K + sigma I): the peak RSS of one stiffness refresh is 4.2 kB a coordinate at L = 150 nm (92 MB, n = 21 956;
+#: the sparse finite-difference K, ~47 non-zeros a row, its triplets while it is assembled, and SuperLU's factor
+#: of K + sigma I): the peak RSS of one stiffness refresh is 3.8 kB a coordinate at L = 150 nm (84 MB, n = 21 956;
 #: benchmarks/bench_newton_sparse.py), linear in n; rounded up
 NEWTON_BYTES_PER_COORDINATE = 5_000
 #: wall seconds per force call and atom, one rank: 6-8 us on a quiet core, 15-90 us on this shared machine
