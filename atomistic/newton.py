@@ -22,7 +22,7 @@ matrix the colouring is checked against (tests/test_newton.py).
 
 K is kept sparse (the colouring's pattern: 35-46 non-zeros a row) and factorised sparse (:class:`SparseFactor`,
 SuperLU with a symmetric ordering), so the minimiser's memory grows as the number of coordinates n, not n^2 (a
-dense K of the L = 150 nm ribbon alone is 3.7 GB); where K is not positive definite the factor of K + sigma I
+dense K of the L = 150 nm ribbon alone is 3.9 GB); where K is not positive definite the factor of K + sigma I
 (:func:`shifted_factor`).  benchmarks/bench_newton_sparse.py measures both against n.
 
 This module imports numpy and scipy only; the LAMMPS side is a callable ``evaluate(x_A) -> (energy_eV, f_eV_per_A)``.

@@ -18,12 +18,12 @@ factor is the minimiser's; K's values are not.
 
 Measured per size: the peak RSS increment of one stiffness refresh (the finite differences and the factorisation,
 as the minimiser makes them: sparse, and with NewtonOptions(linear_algebra="dense") -- K assembled sparse, then
-one dense copy and its Cholesky factor, 2 x 8 n^2 bytes), the bytes of K (CSR, or n^2 dense) and of the factor (L + U of SuperLU; CHOLMOD's L; the
-dense triangle's n^2 array), the wall time of one factorisation and of one solve (median of --repeats), and the
-growth exponent of each with n (a least-squares fit of log y on log n over the sizes).  The timings are wall
-clock on whatever else the machine runs (its load average is printed); the bytes do not depend on it.  The dense factorisation
-is run up to --dense-max-nm (default 50: at 150 nm it holds 2 x 3.7 GB and takes minutes on one core); beyond,
-the fit is extrapolated and printed as such.
+one dense copy and its Cholesky factor, 2 x 8 n^2 bytes), the bytes of K (CSR, or n^2 dense) and of the factor
+(L + U of SuperLU; CHOLMOD's L; the dense triangle's n^2 array), the wall time of one factorisation and of one
+solve (median of --repeats), and the growth exponent of each with n (a least-squares fit of log y on log n over
+the sizes).  The timings are wall clock on whatever else the machine runs (its load average is printed); the
+bytes do not depend on it.  The dense factorisation is run up to --dense-max-nm (default 50: at 150 nm it holds
+2 x 3.9 GB and takes a minute or more on one core); beyond, the fit is extrapolated and printed as such.
 """
 
 from __future__ import annotations
@@ -179,8 +179,8 @@ def main(argv=None) -> None:
         return
     n = np.array([r["n"] for r in rows], float)
     print("growth exponents with n (y ~ n^p):")
-    for key in ("refresh_peak_sparse_MB", "refresh_peak_dense_MB", "K_sparse_MB", "superlu_MB", "superlu_fact_s", "superlu_solve_s", "cholmod_MB", "cholmod_fact_s",
-                "cholmod_solve_s", "dense_fact_s", "dense_solve_s"):
+    for key in ("refresh_peak_sparse_MB", "refresh_peak_dense_MB", "K_sparse_MB", "superlu_MB", "superlu_fact_s",
+                "superlu_solve_s", "cholmod_MB", "cholmod_fact_s", "cholmod_solve_s", "dense_fact_s", "dense_solve_s"):
         have = [i for i, r in enumerate(rows) if key in r]
         if len(have) >= 2:
             p = exponent(n[have], [rows[i][key] for i in have])
