@@ -18,7 +18,7 @@ class SaddleExit:
 
     The mode: LOBPCG on the reduced Hessian over the load phase's generalised coordinates, its products by one-sided
     finite differences of LAMMPS's forces (h_A along the normalised vector: one force call each; central
-    differences give the same eigenvalues to 1e-5), preconditioned by the Newton minimiser's Cholesky factor of K
+    differences give the same eigenvalues to 1e-5), preconditioned by the Newton minimiser's (sparse) factor of K
     (an earlier state's stiffness: ~14 products a check), warm-started with the last mode plus a random vector
     (so a mode of another symmetry is not missed).  The soft mode is tiny: on the L = 5 nm unconstrained armchair
     slide (CC.KC-full) the lowest eigenvalue goes +0.0010, +0.0004, -0.0002, -0.0008, -0.0014, -0.0020 eV/A^2 at
