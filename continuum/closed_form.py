@@ -113,23 +113,23 @@ def _non_negative(name, value):
 
 # --- 3.1 peeling ---------------------------------------------------------------
 
-def k_z(ip: InterfaceParams = _I) -> float:
+def k_z_eV_per_nm4(ip: InterfaceParams = _I) -> float:
     """Eq (12): initial normal interface stiffness k_z = 40 Gamma0 / z0^2 (eV/nm^4); n shells: d2U/duz2 at AB."""
     if not ip.is_paper_form:
         return float(_landscape_hessian0(ip)[2, 2])
     return 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2
 
 
-def lambda_z(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+def lambda_z_nm(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
     """Eq (13): lambda_z = (4 D / k_z)^(1/4) (nm); the paper quotes ~0.32 nm."""
-    return (4.0 * mp.bending_eV / k_z(ip)) ** 0.25
+    return (4.0 * mp.bending_eV / k_z_eV_per_nm4(ip)) ** 0.25
 
 
-def K_z(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
-    """Eq (14): linear peeling stiffness K_z(L) (eV/nm^2); L = None gives K_z^inf = k_z lambda_z b / 2."""
+def K_z_eV_per_nm2(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+    """Eq (14): linear peeling stiffness K_z_eV_per_nm2(L) (eV/nm^2); L = None gives K_z^inf = k_z lambda_z b / 2."""
     b = _positive("width_nm", b)
-    lz = lambda_z(ip, mp)
-    kinf = 0.5 * k_z(ip) * lz * b
+    lz = lambda_z_nm(ip, mp)
+    kinf = 0.5 * k_z_eV_per_nm4(ip) * lz * b
     if L is None:
         return kinf
     x = 2.0 * _positive("length_nm", L) / lz
@@ -138,23 +138,23 @@ def K_z(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: Material
     return kinf * (math.cosh(x) + math.cos(x) - 2.0) / (math.sinh(x) - math.sin(x))
 
 
-def F_z_steady(b: float, ip: InterfaceParams = _I) -> float:
+def F_z_steady_eV_per_nm(b: float, ip: InterfaceParams = _I) -> float:
     """Eq (15): steady-state (Rivlin) peeling force Gamma0 b (eV/nm)."""
     return ip.gamma0_eV_per_nm2 * _positive("width_nm", b)
 
 
-def gamma0_from_steady_force(F_ss: float, b: float) -> float:
+def gamma0_eV_per_nm2_from_steady_force(F_ss: float, b: float) -> float:
     """Inversion of Eq (15): Gamma0 = F_z^SS / b (eV/nm^2 for F in eV/nm)."""
     return _positive("steady force", F_ss) / _positive("width_nm", b)
 
 
-def k_z_from_peel_stiffness(K_z_inf: float, b: float, mp: MaterialParams = _M) -> float:
+def k_z_eV_per_nm4_from_peel_stiffness(K_z_inf: float, b: float, mp: MaterialParams = _M) -> float:
     """Inversion of K_z^inf (Sec. 5.1): k_z = (4 K_z^4 / (D b^4))^(1/3) (eV/nm^4)."""
     K = _positive("peel stiffness", K_z_inf)
     return (4.0 * K**4 / (mp.bending_eV * _positive("width_nm", b) ** 4)) ** (1.0 / 3.0)
 
 
-def z0_from_stiffness(gamma0: float, kz: float) -> float:
+def z0_nm_from_stiffness(gamma0: float, kz: float) -> float:
     """Inversion of Eq (12): z0 = sqrt(40 Gamma0 / k_z) (nm).
 
     The paper (Sec. 5.1) prints z0 = sqrt(4 Gamma0 / k_z); that drops the factor 10
@@ -166,7 +166,7 @@ def z0_from_stiffness(gamma0: float, kz: float) -> float:
 
 # --- 3.2 one-dimensional sliding -------------------------------------------------
 
-def tau_xm(ip: InterfaceParams = _I) -> float:
+def tau_xm_eV_per_nm3(ip: InterfaceParams = _I) -> float:
     """Eq (16): interface shear strength along zigzag, sqrt(3)/2 U1e G1 (eV/nm^3).
 
     n shells: the largest tau_x on the zigzag line u = (t, 0, 0)."""
@@ -175,34 +175,34 @@ def tau_xm(ip: InterfaceParams = _I) -> float:
     return 0.5 * SQRT3 * ip.u1e_eV_per_nm2 * ip.G1_per_nm
 
 
-def k_x(ip: InterfaceParams = _I) -> float:
+def k_x_eV_per_nm4(ip: InterfaceParams = _I) -> float:
     """Eq (23): initial shear stiffness sqrt(3)/2 tau_xm G1 (eV/nm^4); Eq (33) k_y is identical.
 
     n shells: the Hessian of U at AB."""
     if not ip.is_paper_form:
         return float(_landscape_hessian0(ip)[0, 0])
-    return 0.5 * SQRT3 * tau_xm(ip) * ip.G1_per_nm
+    return 0.5 * SQRT3 * tau_xm_eV_per_nm3(ip) * ip.G1_per_nm
 
 
-def k_y(ip: InterfaceParams = _I) -> float:
+def k_y_eV_per_nm4(ip: InterfaceParams = _I) -> float:
     """Eq (33): k_y = 3/4 U1e G1^2 (eV/nm^4), equal to k_x by hexagonal symmetry; n shells: Hessian at AB."""
     if not ip.is_paper_form:
         return float(_landscape_hessian0(ip)[1, 1])
     return 0.75 * ip.u1e_eV_per_nm2 * ip.G1_per_nm**2
 
 
-def lambda_x(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+def lambda_x_nm(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
     """Eq (24): lambda_x = sqrt(Et / k_x) (nm); the paper quotes ~4.85 nm; inf without corrugation (eps1 = 0)."""
-    kx = k_x(ip)
+    kx = k_x_eV_per_nm4(ip)
     if kx == 0.0:
         return math.inf  # the superlubric limit: no length over which the interface takes up the strain
     return math.sqrt(mp.youngs_2d_eV_per_nm2 / kx)
 
 
-def K_x(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+def K_x_eV_per_nm2(b: float, L: float | None = None, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
     """Eq (27): linear sliding stiffness (Et b / lambda_x) tanh(L / lambda_x) (eV/nm^2)."""
     b = _positive("width_nm", b)
-    lx = lambda_x(ip, mp)
+    lx = lambda_x_nm(ip, mp)
     kinf = mp.youngs_2d_eV_per_nm2 * b / lx
     return kinf if L is None else kinf * math.tanh(_positive("length_nm", L) / lx)
 
@@ -211,19 +211,19 @@ def eps_xm(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
     """Eq (20): peak soliton strain sqrt(8 tau_xm / (sqrt(3) G1 Et)); paper: 0.0162; n shells: sqrt(2 dU_max / Et)."""
     if not ip.is_paper_form:
         return math.sqrt(2.0 * _dU_max_zigzag(ip) / mp.youngs_2d_eV_per_nm2)
-    return math.sqrt(8.0 * tau_xm(ip) / (SQRT3 * ip.G1_per_nm * mp.youngs_2d_eV_per_nm2))
+    return math.sqrt(8.0 * tau_xm_eV_per_nm3(ip) / (SQRT3 * ip.G1_per_nm * mp.youngs_2d_eV_per_nm2))
 
 
-def F_x(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+def F_x_eV_per_nm(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
     """Eq (21): pulling force of constrained zigzag sliding vs end displacement (eV/nm); n shells: b sqrt(2 Et dU)."""
     if not ip.is_paper_form:
         return b * np.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * np.maximum(_landscape_dU(ip, delta, 0.0), 0.0))
     G, Et = ip.G1_per_nm, mp.youngs_2d_eV_per_nm2
-    arg = 4.0 * tau_xm(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(0.5 * SQRT3 * G * np.asarray(delta, float)))
+    arg = 4.0 * tau_xm_eV_per_nm3(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(0.5 * SQRT3 * G * np.asarray(delta, float)))
     return b * np.sqrt(np.maximum(arg, 0.0))
 
 
-def F_x_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+def F_x_max_eV_per_nm(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
     """Eq (22): 4 b / (3^(3/4) a) sqrt((beta - 1) Et eps1) (eV/nm); paper: ~5.6 N/m x b.
 
     n shells: b sqrt(2 Et dU_max), dU_max the largest energy rise on the zigzag line."""
@@ -234,7 +234,7 @@ def F_x_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> floa
         (ip.beta - 1.0) * mp.youngs_2d_eV_per_nm2 * eps1)
 
 
-def tau_y_1d(uy, ip: InterfaceParams = _I):
+def tau_y_1d_eV_per_nm3(uy, ip: InterfaceParams = _I):
     """Eq (28): primary shear traction of 1D armchair sliding (eV/nm^3); n shells: dU/duy on u = (0, uy, 0)."""
     if not ip.is_paper_form:
         return _landscape_grad(ip, 0.0, uy)[..., 1]
@@ -243,7 +243,7 @@ def tau_y_1d(uy, ip: InterfaceParams = _I):
     return -ip.u1e_eV_per_nm2 * G * (np.sin(t) + np.sin(0.5 * t))
 
 
-def tau_ym(ip: InterfaceParams = _I) -> float:
+def tau_ym_eV_per_nm3(ip: InterfaceParams = _I) -> float:
     """Maximum of Eq (28), 1.76 U1e G1 in the paper (here in closed form).
 
     d/dt [sin t + sin(t/2)] = 0 gives 2c^2 + c/2 - 1 = 0 with c = cos(t/2), so
@@ -272,21 +272,21 @@ def eps_ym(ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
     return math.sqrt(9.0 * ip.u1e_eV_per_nm2 / mp.youngs_2d_eV_per_nm2)
 
 
-def F_y(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+def F_y_eV_per_nm(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
     """Eq (31): pulling force of constrained armchair sliding vs end displacement (eV/nm)."""
     return mp.youngs_2d_eV_per_nm2 * b * eps_y(delta, ip, mp)
 
 
-def F_y_max(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
+def F_y_max_eV_per_nm(b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M) -> float:
     """Eq (32): 6 b / (3^(3/4) a) sqrt((beta - 1) Et eps1), exactly 1.5 F_x_max; n shells: Et b eps_ym."""
     if not ip.is_paper_form:
         return mp.youngs_2d_eV_per_nm2 * _positive("width_nm", b) * eps_ym(ip, mp)
-    return 1.5 * F_x_max(b, ip, mp)
+    return 1.5 * F_x_max_eV_per_nm(b, ip, mp)
 
 
 # --- 5.2.2 unconstrained sliding of a narrow ribbon -------------------------------
 
-def lateral_for_zigzag_slide(ux, ip: InterfaceParams = _I):
+def lateral_nm_for_zigzag_slide(ux, ip: InterfaceParams = _I):
     """Eq (34): the lateral displacement u_y in [0, a/2] that makes tau_y = 0 for a given u_x."""
     _needs_one_shell(ip, "Eq (34)")
     G = ip.G1_per_nm
@@ -295,24 +295,24 @@ def lateral_for_zigzag_slide(ux, ip: InterfaceParams = _I):
     return ip.bond_nm - 2.0 / G * np.arccos(c)
 
 
-def tau_x_unconstrained(ux, ip: InterfaceParams = _I):
+def tau_x_unconstrained_eV_per_nm3(ux, ip: InterfaceParams = _I):
     """Eq (35): tau_x = tau_xm / 2 sin(sqrt(3) G1 u_x) on the zigzag path."""
     _needs_one_shell(ip, "Eq (35)")
-    return 0.5 * tau_xm(ip) * np.sin(SQRT3 * ip.G1_per_nm * np.asarray(ux, float))
+    return 0.5 * tau_xm_eV_per_nm3(ip) * np.sin(SQRT3 * ip.G1_per_nm * np.asarray(ux, float))
 
 
-def F_x_unconstrained(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+def F_x_unconstrained_eV_per_nm(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
     """Eq (36): unconstrained zigzag pulling force; its maximum is F_x_max / 2, period sqrt(3) a / 2.
 
     n shells: b sqrt(2 Et dU_min(delta)), dU minimised over the lateral displacement."""
     if not ip.is_paper_form:
         return b * np.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * _dU_min_lateral(ip, delta, True))
     G, Et = ip.G1_per_nm, mp.youngs_2d_eV_per_nm2
-    arg = tau_xm(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(SQRT3 * G * np.asarray(delta, float)))
+    arg = tau_xm_eV_per_nm3(ip) * Et / (SQRT3 * G) * (1.0 - np.cos(SQRT3 * G * np.asarray(delta, float)))
     return b * np.sqrt(np.maximum(arg, 0.0))
 
 
-def tau_y_unconstrained(uy, ip: InterfaceParams = _I):
+def tau_y_unconstrained_eV_per_nm3(uy, ip: InterfaceParams = _I):
     """Eq (38): the lower-energy of the two branches (+/-) of the armchair shear traction.
 
     The branch is the one the stair-like path of Fig. 9b takes: the lateral
@@ -329,7 +329,7 @@ def tau_y_unconstrained(uy, ip: InterfaceParams = _I):
     return np.where(lower_plus, plus, minus)
 
 
-def F_y_unconstrained(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
+def F_y_unconstrained_eV_per_nm(delta, b: float, ip: InterfaceParams = _I, mp: MaterialParams = _M):
     """Eq (41): the lower of the two branches; primary peak b sqrt(Et U1e) = F_y_max / 3, period 1.5 a.
 
     n shells: b sqrt(2 Et dU_min(delta)), dU minimised over the lateral displacement (the lower branch)."""
@@ -342,19 +342,19 @@ def F_y_unconstrained(delta, b: float, ip: InterfaceParams = _I, mp: MaterialPar
     return b * np.sqrt(2.0 * mp.youngs_2d_eV_per_nm2 * ip.u1e_eV_per_nm2 * np.maximum(branch, 0.0))
 
 
-def rigid_flake_peak(b: float, L: float, mode: str = "constrained-zigzag", ip: InterfaceParams = _I) -> float:
+def rigid_flake_peak_eV_per_nm(b: float, L: float, mode: str = "constrained-zigzag", ip: InterfaceParams = _I) -> float:
     """Peak force of a rigid flake sliding uniformly (Sec. 5.2): tau * b * L (eV/nm).
 
     mode: "constrained-zigzag" (tau_xm), "constrained-armchair" (tau_ym),
     "unconstrained-zigzag" (tau_xm / 2, Eq 35), "unconstrained-armchair" (G1 U1e = 0.568 tau_ym, Eq 38).
     """
-    tau = {"constrained-zigzag": tau_xm(ip), "constrained-armchair": tau_ym(ip),
-           "unconstrained-zigzag": 0.5 * tau_xm(ip),
+    tau = {"constrained-zigzag": tau_xm_eV_per_nm3(ip), "constrained-armchair": tau_ym_eV_per_nm3(ip),
+           "unconstrained-zigzag": 0.5 * tau_xm_eV_per_nm3(ip),
            "unconstrained-armchair": ip.G1_per_nm * ip.u1e_eV_per_nm2}
     if mode not in tau:
         raise ParameterError(f"mode = {mode!r}: allowed {', '.join(tau)}")
     if mode.startswith("unconstrained"):
-        _needs_one_shell(ip, f"rigid_flake_peak({mode!r})")
+        _needs_one_shell(ip, f"rigid_flake_peak_eV_per_nm({mode!r})")
     return tau[mode] * _positive("width_nm", b) * _positive("length_nm", L)
 
 
@@ -410,7 +410,7 @@ def soliton_band_angle_deg(jump_angle_deg: float, mp: MaterialParams = _M) -> fl
 
 # --- 5.3.1 peeling with sliding -------------------------------------------------------
 
-def resultant_peel_force(theta_rad, b: float, ip: InterfaceParams = _I):
+def resultant_peel_force_eV_per_nm(theta_rad, b: float, ip: InterfaceParams = _I):
     """Eq (42): F = Gamma0 b / (1 - cos theta) along the detached ribbon (eV/nm)."""
     return ip.gamma0_eV_per_nm2 * b / (1.0 - np.cos(theta_rad))
 
@@ -426,7 +426,7 @@ def critical_angle_deg(F_x_peak: float, b: float, ip: InterfaceParams = _I) -> f
     return math.degrees(math.acos(1.0 / (1.0 + ip.gamma0_eV_per_nm2 * b / F)))
 
 
-def F_z_peak(F_x_peak: float, b: float, ip: InterfaceParams = _I) -> float:
+def F_z_peak_eV_per_nm(F_x_peak: float, b: float, ip: InterfaceParams = _I) -> float:
     """Eq (45): Gamma0 b sqrt(1 + 2 F_x^peak / (Gamma0 b)) (eV/nm); paper: 1.2 nN for b = 1 nm.
 
     F_x^peak = 0 (eps1 = 0) gives Gamma0 b, Eq (15)'s steady peel force."""

@@ -202,9 +202,9 @@ def predictions_with_sigma(fit: ShellFit, width_nm: float, material: MaterialPar
 
     tau_xm (Eq 16, eV/nm^3; n shells: the largest zigzag-line traction), lambda_x (Eq 24, nm), the steady peel force
     Gamma0 b (Eq 15, eV/nm) for a ribbon of width ``width_nm``, and Gamma0 itself (eV/nm^2)."""
-    preds = {"tau_xm_eV_per_nm3": cf.tau_xm,
-             "lambda_x_nm": lambda ip: cf.lambda_x(ip, material),
-             "steady_peel_force_eV_per_nm": lambda ip: cf.F_z_steady(width_nm, ip),
+    preds = {"tau_xm_eV_per_nm3": cf.tau_xm_eV_per_nm3,
+             "lambda_x_nm": lambda ip: cf.lambda_x_nm(ip, material),
+             "steady_peel_force_eV_per_nm": lambda ip: cf.F_z_steady_eV_per_nm(width_nm, ip),
              "gamma0_eV_per_nm2": lambda ip: ip.gamma0_eV_per_nm2}
     out = {}
     for key, f in preds.items():

@@ -15,8 +15,8 @@ from gnrvdw.validation.accuracy import error_estimate
 from gnrvdw.validation.runner import run_in_memory
 from gnrvdw.validation.scene import SceneError, scene_from_mapping
 
-LZ = cf.lambda_z(InterfaceParams(), MaterialParams())
-LX = cf.lambda_x(InterfaceParams(), MaterialParams())
+LZ = cf.lambda_z_nm(InterfaceParams(), MaterialParams())
+LX = cf.lambda_x_nm(InterfaceParams(), MaterialParams())
 
 
 def _scene(mode, L, end, step, orientation="zigzag", **continuum):

@@ -44,14 +44,14 @@ def test_continuum_run_through_the_console_script(tmp_path):
     assert result["schema"] == "gnrvdw.result/1" and result["engine"] == "continuum" and result["wall_s"] > 0
     m = result["metrics"]
     # Eq (22): a constrained zigzag ribbon of L = 20 nm slides at Fx^max (the peak is flat for L > ~20 nm, Fig. 5)
-    assert m["peak_force_nN"] == pytest.approx(cf.F_x_max(1.0) * NN, rel=0.01)
+    assert m["peak_force_nN"] == pytest.approx(cf.F_x_max_eV_per_nm(1.0) * NN, rel=0.01)
     # stick-slip with the lattice period along zigzag, sqrt(3) a (Sec. 5.2.1)
     assert m["period_nm"] == pytest.approx(3 ** 0.5 * 0.142, rel=0.03)
     # at the first slip the strain decays from eps_xm at the grip as exp(-s / lambda_x) (Eqs 20, 26); the
     # largest element strain is that at the first element's midpoint, h / 2 from the end (observed 2 % above the
     # linearised decay: near its maximum the sine traction is softer than its tangent, so the strain decays slower)
     h = result["model"]["mesh_nm"]
-    assert m["max_strain"] == pytest.approx(cf.eps_xm() * math.exp(-h / 2 / cf.lambda_x()), rel=0.04)
+    assert m["max_strain"] == pytest.approx(cf.eps_xm() * math.exp(-h / 2 / cf.lambda_x_nm()), rel=0.04)
     assert m["max_strain"] < cf.eps_xm()
     rows = list(csv.reader((out / "curve.csv").open()))
     assert len(rows) - 1 == len(result["curve"]["end_displacement_nm"])

@@ -93,7 +93,7 @@ def test_noiseless_table_of_a_known_landscape_is_recovered(tmp_path):
     assert got.z0_nm == pytest.approx(ip.z0_nm, rel=1e-7)
     assert got.epsilon0_meV == pytest.approx(ip.epsilon0_meV, rel=1e-7)
     assert fit.offset_meV_per_atom == pytest.approx(-1234.5, abs=1e-6)
-    for f in (cf.tau_xm, cf.k_y, lambda p: p.u1e_eV_per_nm2):
+    for f in (cf.tau_xm_eV_per_nm3, cf.k_y_eV_per_nm4, lambda p: p.u1e_eV_per_nm2):
         assert f(got) == pytest.approx(f(ip), rel=1e-6)
 
 
@@ -103,8 +103,8 @@ def test_sigma_halves_with_the_errors_and_covers_the_truth(tmp_path):
     full = fit_gsfe(_synthetic_table(tmp_path / "a.csv", ip, 0.05, 1.0), harmonics=3)
     half = fit_gsfe(_synthetic_table(tmp_path / "b.csv", ip, 0.025, 1.0), harmonics=3)
     p_full, p_half = predictions_with_sigma(full, 2.0), predictions_with_sigma(half, 2.0)
-    truth = {"tau_xm_eV_per_nm3": cf.tau_xm(ip), "steady_peel_force_eV_per_nm": cf.F_z_steady(2.0, ip),
-             "lambda_x_nm": cf.lambda_x(ip)}
+    truth = {"tau_xm_eV_per_nm3": cf.tau_xm_eV_per_nm3(ip), "steady_peel_force_eV_per_nm": cf.F_z_steady_eV_per_nm(2.0, ip),
+             "lambda_x_nm": cf.lambda_x_nm(ip)}
     for k, v in truth.items():
         assert p_half[k]["sigma"] / p_full[k]["sigma"] == pytest.approx(0.5, abs=0.05), k
         assert abs(p_full[k]["value"] - v) < 4.0 * p_full[k]["sigma"], k

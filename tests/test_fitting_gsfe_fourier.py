@@ -38,7 +38,7 @@ def test_stars_at_five_spacings_refit_the_landscape(tmp_path):
                   f"U = [{', '.join(repr(float(x)) for x in _amplitudes_meV(ip, z))}]"]
     (tmp_path / "s.toml").write_text("\n".join(lines) + "\n")
     fit = fit_landscape(landscape_from_coefficients(read_fourier_coefficients(tmp_path / "s.toml")), 3)
-    for f in (cf.tau_xm, cf.k_x, lambda p: p.epsilon0_meV, lambda p: p.z0_nm):
+    for f in (cf.tau_xm_eV_per_nm3, cf.k_x_eV_per_nm4, lambda p: p.epsilon0_meV, lambda p: p.z0_nm):
         assert f(fit.params) == pytest.approx(f(ip), rel=1e-6)
 
 

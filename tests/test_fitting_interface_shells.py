@@ -28,13 +28,13 @@ def test_checks_of_the_papers_model_are_its_closed_forms():
     A0, u1e = ip.cell_area_nm2, ip.u1e_eV_per_nm2
     assert c["AA_minus_AB_meV_per_atom"] == pytest.approx(1e3 * 4.5 * u1e * A0, rel=1e-6)
     assert c["SP_minus_AB_meV_per_atom"] == pytest.approx(1e3 * 0.5 * u1e * A0, rel=1e-6)
-    assert c["shear_stiffness_x_eV_per_nm2_per_atom"] == pytest.approx(cf.k_x(ip) * A0, rel=1e-5)
-    assert c["shear_stiffness_y_eV_per_nm2_per_atom"] == pytest.approx(cf.k_y(ip) * A0, rel=1e-5)
-    assert c["normal_curvature_eV_per_nm2_per_atom"] == pytest.approx(cf.k_z(ip) * A0, rel=1e-4)
+    assert c["shear_stiffness_x_eV_per_nm2_per_atom"] == pytest.approx(cf.k_x_eV_per_nm4(ip) * A0, rel=1e-5)
+    assert c["shear_stiffness_y_eV_per_nm2_per_atom"] == pytest.approx(cf.k_y_eV_per_nm4(ip) * A0, rel=1e-5)
+    assert c["normal_curvature_eV_per_nm2_per_atom"] == pytest.approx(cf.k_z_eV_per_nm4(ip) * A0, rel=1e-4)
     assert c["adhesion_meV_per_atom"] == pytest.approx(ip.epsilon0_meV, rel=1e-12)
     assert c["z0_nm"] == pytest.approx(ip.z0_nm, abs=1e-8)
-    assert c["max_force_zigzag_line_eV_per_nm_per_atom"] == pytest.approx(cf.tau_xm(ip) * A0, rel=1e-6)
-    assert c["max_force_over_AA_eV_per_nm_per_atom"] == pytest.approx(cf.tau_ym(ip) * A0, rel=1e-6)
+    assert c["max_force_zigzag_line_eV_per_nm_per_atom"] == pytest.approx(cf.tau_xm_eV_per_nm3(ip) * A0, rel=1e-6)
+    assert c["max_force_over_AA_eV_per_nm_per_atom"] == pytest.approx(cf.tau_ym_eV_per_nm3(ip) * A0, rel=1e-6)
     # the SP path AB -> SP -> BA: the secondary armchair peak, Eq (28) with the other sign of sin(t/2)
     t = 2.0 * math.acos((1.0 + math.sqrt(33.0)) / 8.0)
     sec = (math.sin(t) - math.sin(0.5 * t)) * u1e * ip.G1_per_nm * A0

@@ -32,9 +32,9 @@ from cli_helpers import write_scene as _scene
 
 ROOT = Path(__file__).resolve().parents[1]
 A = 0.142                    # bond length a (nm)
-FX = cf.F_x_max(1.0)         # Eq (22), b = 1 nm (eV/nm)
-FY = cf.F_y_max(1.0)         # Eq (32)
-G0B = cf.F_z_steady(1.0)     # Gamma0 b, Eq (15)
+FX = cf.F_x_max_eV_per_nm(1.0)         # Eq (22), b = 1 nm (eV/nm)
+FY = cf.F_y_max_eV_per_nm(1.0)         # Eq (32)
+G0B = cf.F_z_steady_eV_per_nm(1.0)     # Gamma0 b, Eq (15)
 
 
 def report(case: str, expected: str, measured: str) -> None:
@@ -76,7 +76,7 @@ def test_snap_instability_between_10_and_50_nm(L):
     # equilibrium before it is past the peak (the softening branch is followed down to its fold)
     assert F[k] < min(F[k - 1], 0.0)
     assert F[:k].max() == pytest.approx(F.max())               # ... from the peak of the stick phase
-    assert F.max() <= min(FX, cf.rigid_flake_peak(1.0, L)) * 1.001
+    assert F.max() <= min(FX, cf.rigid_flake_peak_eV_per_nm(1.0, L)) * 1.001
     if L >= 20:
         assert F.max() == pytest.approx(FX, rel=0.002)         # Eq (22): long-ribbon value
     else:
@@ -147,12 +147,12 @@ def test_peel_of_a_half_nanometre_ribbon():
     assert all(s.stable for s in states) and not any(s.slip for s in states)
     r = minimize(model, np.zeros(model.n_dofs), np.array([0.0, 0.0, 1e-6]), SolverOptions())
     K = r.reaction[2] / 1e-6
-    assert K == pytest.approx(cf.K_z(1.0, L), rel=1e-3)
+    assert K == pytest.approx(cf.K_z_eV_per_nm2(1.0, L), rel=1e-3)
     bar = _rigid_bar_peel_peak(L)
     assert F.max() == pytest.approx(bar, rel=0.02)
     assert F.max() < 0.6 * 2 * G0B
     report("peel L = 0.5 nm", "K = Eq 14 K_z(L) (0.1 %), peak -> rigid-bar limit (2 %)",
-           f"K {K:.3f} vs {cf.K_z(1.0, L):.3f} eV/nm^2, peak {F.max():.4f} vs rigid bar {bar:.4f} eV/nm "
+           f"K {K:.3f} vs {cf.K_z_eV_per_nm2(1.0, L):.3f} eV/nm^2, peak {F.max():.4f} vs rigid bar {bar:.4f} eV/nm "
            f"({F.max() / bar - 1:+.2%}), peak / 2 Gamma0 b = {F.max() / (2 * G0B):.3f}")
 
 
@@ -206,7 +206,7 @@ def test_short_ribbons_slide_as_rigid_flakes(L, angle, lateral, normal, mode, en
     at L = 5 nm the armchair ribbon already relaxes (its soliton is shorter), so there the bound is only an
     upper bound (measured 4 % and 10 % below it)."""
     model, path, states, d, R, U = run(Case(L, 1.0, angle, "slide", end, lateral=lateral, normal=normal), 0.0025)
-    bound = cf.rigid_flake_peak(1.0, L, mode)
+    bound = cf.rigid_flake_peak_eV_per_nm(1.0, L, mode)
     ratio = R[:, 0].max() / bound
     if L <= 2.0 or angle == 0.0:
         assert ratio == pytest.approx(1.0, abs=0.02)
@@ -252,7 +252,7 @@ def test_a_1000_nm_ribbon_slides_at_the_long_ribbon_force():
     assert F[i] == pytest.approx(FX, rel=1e-3)
     assert d[i] == pytest.approx(0.5 * math.sqrt(3) * A, abs=0.005)
     pre = d < 0.11
-    dev = np.abs(F[pre] - cf.F_x(d[pre], 1.0)).max() / FX
+    dev = np.abs(F[pre] - cf.F_x_eV_per_nm(d[pre], 1.0)).max() / FX
     assert dev < 1e-3
     report("slide L = 1000 nm (constrained zigzag)", "peak = Eq 22 F_x^max, curve = Eq 21",
            f"peak {F[i] / FX:.5f} Fx_max at {d[i]:.4f} nm, max |F - Eq21| {dev:.1e} Fx_max, {model.n_dofs} dofs, "

@@ -19,7 +19,7 @@ from gnrvdw.validation.scene import load_scene, scene_from_mapping
 STEP = 0.005                             # the engines' sampling: 0.005 nm steps over the first 0.1 nm
 D = np.arange(0.0, 0.1 + 1e-12, STEP)
 T = 0.3                                  # a period-like length: the first peak at T / 4
-K_SLIDE = N_per_m_from_eV_per_nm2(cf.K_x(1.0))   # Eq 27, the tangent of Eq 21 at zero
+K_SLIDE = N_per_m_from_eV_per_nm2(cf.K_x_eV_per_nm2(1.0))   # Eq 27, the tangent of Eq 21 at zero
 
 
 def _sine(d):
@@ -40,7 +40,7 @@ def _peel(d, k=14.4, a=0.04):
 
 CURVES = {  # name: (d, f, true tangent)
     "polynomial": (np.arange(0.0, 0.2 + 1e-12, STEP), lambda d: 0.3 + 20.0 * d - 100.0 * d * d, 20.0),
-    "Eq 21 slide": (np.arange(0.0, 0.25, STEP), lambda d: nN_from_eV_per_nm(cf.F_x(d, 1.0)), K_SLIDE),
+    "Eq 21 slide": (np.arange(0.0, 0.25, STEP), lambda d: nN_from_eV_per_nm(cf.F_x_eV_per_nm(d, 1.0)), K_SLIDE),
     "sine": (D, _sine, 2 * np.pi / T),
     "tanh": (D, _tanh, 2 * np.pi / T),
     "peel": (np.arange(0.0, 0.2, 0.0025), _peel, 14.4),
@@ -147,12 +147,12 @@ def test_a_short_constrained_zigzag_slide_reads_eq_27(L):
     scene = _continuum("slide", L, 0.005, 0.1, lateral="fixed", normal="fixed")
     k1, u1 = _metrics(scene)
     k2, u2 = _metrics(scene, 0.5)
-    closed = N_per_m_from_eV_per_nm2(cf.K_x(1.0, L))
+    closed = N_per_m_from_eV_per_nm2(cf.K_x_eV_per_nm2(1.0, L))
     assert u1 < 0.01 * k1
     assert abs(k1 - closed) <= 2 * u1 + abs(k1 - k2) / 3 * 4 + 1e-4 * closed, (k1, u1, k2, closed)
     if L == 1.0:  # the rigid-flake limit: tanh(x) / x = 1 - x^2 / 3 + ...
-        rigid = N_per_m_from_eV_per_nm2(cf.k_x() * 1.0 * L)
-        assert closed / rigid == pytest.approx(1 - (L / cf.lambda_x()) ** 2 / 3, abs=1e-3)
+        rigid = N_per_m_from_eV_per_nm2(cf.k_x_eV_per_nm4() * 1.0 * L)
+        assert closed / rigid == pytest.approx(1 - (L / cf.lambda_x_nm()) ** 2 / 3, abs=1e-3)
 
 
 def test_a_peel_reads_eq_14_at_every_step():
@@ -160,7 +160,7 @@ def test_a_peel_reads_eq_14_at_every_step():
     within its uncertainty plus 1e-3 (the continuum's own discretisation at the auto mesh); measured 14.459 +- 0.043,
     14.468 +- 0.028, 14.4829 +- 0.0038 for 14.4836 (one quadratic through the points below 10 % of the peak's
     displacement: 14.36, 14.34, 14.44)."""
-    closed = N_per_m_from_eV_per_nm2(cf.K_z(1.0, 5.0))
+    closed = N_per_m_from_eV_per_nm2(cf.K_z_eV_per_nm2(1.0, 5.0))
     for step in (0.02, 0.01, 0.005):
         k, u = _metrics(_continuum("peel", 5.0, step, 0.2))
         assert abs(k - closed) <= 2 * u + 1e-3 * closed, (step, k, u, closed)

@@ -16,28 +16,28 @@ A = IP.bond_nm
 
 def test_period_and_stiffness_of_eq21():
     d = np.arange(0, 1.0, 0.0025)
-    f = nN_from_eV_per_nm(cf.F_x(d, 1.0))
+    f = nN_from_eV_per_nm(cf.F_x_eV_per_nm(d, 1.0))
     assert metrics.period(d, f) == pytest.approx(math.sqrt(3) * A, rel=0.01)
     # the small-displacement slope of Eq (21) is K_x^inf = b sqrt(Et k_x) (Eq 27): the metric must find it
-    assert metrics.initial_stiffness(d, f) == pytest.approx(N_per_m_from_eV_per_nm2(cf.K_x(1.0)), rel=0.01)
+    assert metrics.initial_stiffness(d, f) == pytest.approx(N_per_m_from_eV_per_nm2(cf.K_x_eV_per_nm2(1.0)), rel=0.01)
     assert metrics.steady_force(d, f) is None
 
 
 def test_period_of_the_two_branch_armchair_curve():
     d = np.arange(0, 8 * A, 0.002)
-    assert metrics.period(d, nN_from_eV_per_nm(cf.F_y_unconstrained(d, 1.0))) == pytest.approx(1.5 * A, rel=0.01)
+    assert metrics.period(d, nN_from_eV_per_nm(cf.F_y_unconstrained_eV_per_nm(d, 1.0))) == pytest.approx(1.5 * A, rel=0.01)
     # constrained armchair (Eq 31): primary and secondary peaks, the period is 3a, not the peak spacing
-    assert metrics.period(d, nN_from_eV_per_nm(cf.F_y(d, 1.0))) == pytest.approx(3 * A, rel=0.01)
+    assert metrics.period(d, nN_from_eV_per_nm(cf.F_y_eV_per_nm(d, 1.0))) == pytest.approx(3 * A, rel=0.01)
 
 
 def test_period_needs_two_periods():
     d = np.arange(0, 1.5 * math.sqrt(3) * A, 0.002)
-    assert metrics.period(d, nN_from_eV_per_nm(cf.F_x(d, 1.0))) is None
+    assert metrics.period(d, nN_from_eV_per_nm(cf.F_x_eV_per_nm(d, 1.0))) is None
 
 
 def test_fwhm_of_the_sine_gordon_soliton():
     """Eq (17) on an infinite ribbon: eps = eps_xm sech(x / lambda_x), whose FWHM is 2 arccosh(2) lambda_x."""
-    lx = cf.lambda_x(IP, MP)
+    lx = cf.lambda_x_nm(IP, MP)
     x = np.linspace(0, 150, 3001)
     eps = cf.eps_xm() / np.cosh((x - 80.0) / lx)
     assert metrics.fwhm(x, eps) == pytest.approx(2 * math.acosh(2) * lx, rel=1e-3)
@@ -76,7 +76,7 @@ def test_prominent_peaks_is_scipys_find_peaks():
 def test_steady_peel_force_of_a_fluctuating_plateau():
     """Eq (15)'s plateau Gamma0 b, read through the oscillation of an atomistic peel (the front crossing the lattice's
     rows: +-5 % with the axial row spacing 3a/2 as period in the lift), and no plateau where the force still falls."""
-    g0b = nN_from_eV_per_nm(cf.F_z_steady(1.0))
+    g0b = nN_from_eV_per_nm(cf.F_z_steady_eV_per_nm(1.0))
     d = np.arange(0.0, 4.0, 0.05)
     rise = np.minimum(d / 0.06, 1.0) * 6 * g0b                    # a peak of 6 Gamma0 b at 0.06 nm ...
     fall = g0b + 5 * g0b * np.exp(-(d - 0.06) / 0.1)              # ... decaying onto the plateau

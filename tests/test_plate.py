@@ -227,7 +227,7 @@ def test_plate_scene_through_the_console_script(tmp_path):
     m = r["metrics"]
     # the initial stiffness is the rod's, (Et b / lambda_x) tanh(L / lambda_x) (Eq 27), raised at most by the
     # lateral restraint of the rigid grip edge (plane strain there: <= 1 / sqrt(1 - nu^2))
-    k27 = N_per_m_from_eV_per_nm2(cf.K_x(8.0, 10.0))
+    k27 = N_per_m_from_eV_per_nm2(cf.K_x_eV_per_nm2(8.0, 10.0))
     assert k27 * 0.995 < m["initial_stiffness_N_per_m"] < k27 / math.sqrt(1 - 0.16**2)
     assert r["slips"]["end_displacement_nm"], "a slip within the first period"
     assert m["soliton_type"] in ("tensile", "shear", "mixed") and -90 < m["soliton_angle_deg"] <= 90
@@ -395,14 +395,14 @@ def test_the_wide_sheet_limit_lies_between_the_closed_forms():
     # armchair peak between the unconstrained (Eq 41) and the locked one, the zigzag's near Eq 36's
     Et = MaterialParams().youngs_2d_eV_per_nm2
     locked = wide_sheet_peak(90.0, shear_factor=1e4, c11_eV_per_nm2=Et, normal=False).peak_per_width_N_per_m
-    assert locked == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_y_max(1.0)), rel=1e-4)
+    assert locked == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_y_max_eV_per_nm(1.0)), rel=1e-4)
     zz_locked = wide_sheet_peak(0.0, shear_factor=1e4, c11_eV_per_nm2=Et, normal=False, lateral=False)
-    assert zz_locked.peak_per_width_N_per_m == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max(1.0)), rel=1e-4)
+    assert zz_locked.peak_per_width_N_per_m == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max_eV_per_nm(1.0)), rel=1e-4)
     arm = wide_sheet_peak(90.0, h_nm=0.5, tol_nm=1e-5).peak_per_width_N_per_m
     arm_locked = wide_sheet_peak(90.0, shear_factor=1e4).peak_per_width_N_per_m
-    free = N_per_m_from_eV_per_nm2(cf.F_y_max(1.0) / 3.0)  # Eq 41's primary peak
+    free = N_per_m_from_eV_per_nm2(cf.F_y_max_eV_per_nm(1.0) / 3.0)  # Eq 41's primary peak
     assert 1.5 * free < arm < 0.85 * arm_locked
     zz = wide_sheet_peak(0.0).peak_per_width_N_per_m
-    assert zz == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max(1.0) / 2.0), rel=0.1)
+    assert zz == pytest.approx(N_per_m_from_eV_per_nm2(cf.F_x_max_eV_per_nm(1.0) / 2.0), rel=0.1)
     with pytest.raises(ParameterError, match="h_nm"):
         wide_sheet_peak(0.0, h_nm=-1.0)

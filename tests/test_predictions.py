@@ -32,7 +32,7 @@ def test_a_short_ribbon_is_drawn_against_the_rigid_flake(orientation, lateral, e
     label, f = force_curve(_scene(5.0, orientation, lateral=lateral), D)
     assert label.startswith("rigid flake") and eq in label
     mode = ("unconstrained-" if lateral == "free" else "constrained-") + orientation
-    assert f.max() == pytest.approx(nN_from_eV_per_nm(cf.rigid_flake_peak(1.0, 5.0, mode)), rel=2e-3)
+    assert f.max() == pytest.approx(nN_from_eV_per_nm(cf.rigid_flake_peak_eV_per_nm(1.0, 5.0, mode)), rel=2e-3)
 
 
 def test_the_rigid_flake_is_what_the_short_ribbon_does():
@@ -40,7 +40,7 @@ def test_the_rigid_flake_is_what_the_short_ribbon_does():
     scene = _scene(5.0)
     peak = _peak_of_run(scene)
     assert force_curve(scene, D)[1].max() == pytest.approx(peak, rel=0.05)
-    assert nN_from_eV_per_nm(cf.F_x_max(1.0)) > 1.9 * peak
+    assert nN_from_eV_per_nm(cf.F_x_max_eV_per_nm(1.0)) > 1.9 * peak
 
 
 @pytest.mark.parametrize("orientation,lateral,eq", [("zigzag", "fixed", "Eq (21)"), ("zigzag", "free", "Eq (36)"),
@@ -54,7 +54,7 @@ def test_the_short_unconstrained_armchair_keeps_eq_41():
     # its rigid-flake peak G1 U1e b L = 3.32 nN is above Eq 41's F_y^max / 3 = 2.79 nN, and the L = 5 nm run
     # peaks at 2.75 nN: the lower bound is the one that applies
     label, f = force_curve(_scene(5.0, "armchair", lateral="free", normal="free"), D)
-    assert "Eq (41)" in label and f.max() == pytest.approx(nN_from_eV_per_nm(cf.F_y_max(1.0)) / 3.0, rel=1e-3)
+    assert "Eq (41)" in label and f.max() == pytest.approx(nN_from_eV_per_nm(cf.F_y_max_eV_per_nm(1.0)) / 3.0, rel=1e-3)
 
 
 @pytest.mark.parametrize("lateral", ["fixed", "free"])
@@ -83,7 +83,7 @@ def test_the_reference_peak_is_that_of_the_closed_form_drawn():
     from gnrvdw.validation.predictions import reference_values
     short, long_ = _scene(5.0), _scene(100.0, "armchair", lateral="free", normal="free")
     assert reference_values(short)["peak_force_nN"] == pytest.approx(
-        nN_from_eV_per_nm(cf.rigid_flake_peak(1.0, 5.0, "constrained-zigzag")), rel=1e-4)
-    assert reference_values(long_)["peak_force_nN"] == pytest.approx(nN_from_eV_per_nm(cf.F_y_max(1.0)) / 3.0,
+        nN_from_eV_per_nm(cf.rigid_flake_peak_eV_per_nm(1.0, 5.0, "constrained-zigzag")), rel=1e-4)
+    assert reference_values(long_)["peak_force_nN"] == pytest.approx(nN_from_eV_per_nm(cf.F_y_max_eV_per_nm(1.0)) / 3.0,
                                                                      rel=1e-4)
     assert "peak_force_nN" not in reference_values(_scene(100.0, "chiral", 45.0, lateral="free"))

@@ -20,7 +20,7 @@ def slide_scene():
 def feed(rec, d_values):
     """Record the closed-form curve of Eq (21) (a stand-in *input*, not an engine result) step by step."""
     for d in d_values:
-        f = float(nN_from_eV_per_nm(cf.F_x(d, 1.0)))
+        f = float(nN_from_eV_per_nm(cf.F_x_eV_per_nm(d, 1.0)))
         step = rec.n_steps
         fields = None
         if rec.wants_fields(step):
@@ -44,7 +44,7 @@ def test_finish_writes_every_output(tmp_path):
                                        "initial_stiffness_uncertainty_N_per_m", "steady_force_nN",
                                        "period_nm", "max_strain", "soliton_fwhm_nm", "critical_angle_deg",
                                        "detached_line_angle_deg"}
-    assert on_disk["metrics"]["peak_force_nN"] == pytest.approx(nN_from_eV_per_nm(cf.F_x_max(1.0)), rel=1e-3)
+    assert on_disk["metrics"]["peak_force_nN"] == pytest.approx(nN_from_eV_per_nm(cf.F_x_max_eV_per_nm(1.0)), rel=1e-3)
     assert on_disk["scene"]["loading"]["step_nm"] == 0.01 and "lift_nm" not in on_disk["scene"]["loading"]
     rows = (tmp_path / "curve.csv").read_text().splitlines()
     assert len(rows) == len(d) + 1

@@ -88,7 +88,7 @@ def test_run_records_every_step_and_the_model(tmp_path):
     assert d[0] == 0.0 and d[-1] == pytest.approx(0.5) and np.all(np.diff(d) > 0)
     assert c["force_nN"]["normal"][0] == 0.0 and all(c["stable"])
     Fz = np.array(c["force_nN"]["normal"])
-    assert Fz.max() == pytest.approx(2 * cf.F_z_steady(1.0) * NN, rel=0.05)
+    assert Fz.max() == pytest.approx(2 * cf.F_z_steady_eV_per_nm(1.0) * NN, rel=0.05)
     assert np.allclose(c["end_nm"]["normal"], d)                      # the grip's displacement is the end's
     assert result["metrics"]["peak_force_nN"] == pytest.approx(Fz.max())
     files = {p.name for p in (tmp_path / "peel").iterdir()}

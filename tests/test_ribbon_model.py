@@ -181,7 +181,7 @@ def test_peel_with_a_rigid_flat_grip_has_the_guided_end_stiffness(grip_nm):
     assert info["grip_nm"] == grip_nm and info["grip_nodes"] >= 3
     r = minimize(model, np.zeros(model.n_dofs), np.array([0.0, 0.0, 1e-5]), SolverOptions())
     kz = 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2  # Eq 12
-    lz = cf.lambda_z(ip, mp)
+    lz = cf.lambda_z_nm(ip, mp)
     assert r.reaction[2] / 1e-5 == pytest.approx(kz * 1.0 * (grip_nm + lz), rel=0.01)
 
 
@@ -194,7 +194,7 @@ def test_rigid_grip_peel_stiffness_converges_with_the_mesh():
     from gnrvdw.continuum.plan import build
     from gnrvdw.continuum.solver import SolverOptions, minimize
     ip, mp = InterfaceParams(), MaterialParams()
-    exact = 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2 * (0.5 + cf.lambda_z(ip, mp))
+    exact = 40.0 * ip.gamma0_eV_per_nm2 / ip.z0_nm**2 * (0.5 + cf.lambda_z_nm(ip, mp))
     errors = []
     for h in (0.1, 0.05, 0.025):
         model, _, _ = build(Case(8.0, 1.0, 0.0, "peel", 1.0, grip_nm=0.5, mesh_nm=h))

@@ -13,8 +13,8 @@ from gnrvdw.units import EV_PER_NM_IN_NN as NN
 from gnrvdw.validation.report.claims import CLAIMS as CL
 
 Z0 = 0.334
-G0B = cf.F_z_steady(1.0)  # Gamma0 b, eV/nm
-FX = cf.F_x_max(1.0)
+G0B = cf.F_z_steady_eV_per_nm(1.0)  # Gamma0 b, eV/nm
+FX = cf.F_x_max_eV_per_nm(1.0)
 
 
 def run(case, step):
@@ -32,7 +32,7 @@ def test_peel_L7_fig3():
     # Eq (14) and the paper's 14.4 N/m (the traction stiffens by ~8.5 uz/z0, so only tiny steps see it)
     K0 = F[1] / d[1] * NN
     assert K0 == pytest.approx(CL["fig3:K0"].paper, **CL["fig3:K0"].tol)
-    assert K0 == pytest.approx(cf.K_z(1.0, 7.0) * NN, rel=0.03)
+    assert K0 == pytest.approx(cf.K_z_eV_per_nm2(1.0, 7.0) * NN, rel=0.03)
     i = int(np.argmax(F))
     assert F[i] == pytest.approx(CL["fig3:peak"].paper * G0B, **CL["fig3:peak"].tol)  # peak ~2 Gamma0 b
     assert d[i] == pytest.approx(CL["fig3:peak_at"].paper * Z0, **CL["fig3:peak_at"].tol)  # at delta_z ~0.41 z0
@@ -57,7 +57,7 @@ def test_peel_force_vanishes_after_complete_peel_off():
 def test_linear_peel_stiffness_follows_eq14(L):
     model, path, info = build(Case(L, 1.0, 0.0, "peel", 1.0))
     r = minimize(model, np.zeros(model.n_dofs), np.array([0.0, 0.0, 1e-5]), SolverOptions())
-    assert r.reaction[2] / 1e-5 == pytest.approx(cf.K_z(1.0, L), rel=0.01)
+    assert r.reaction[2] / 1e-5 == pytest.approx(cf.K_z_eV_per_nm2(1.0, L), rel=0.01)
 
 
 def test_peel_stiffness_and_peak_independent_of_length_above_5nm_smaller_below_1nm():

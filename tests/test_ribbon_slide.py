@@ -14,8 +14,8 @@ from gnrvdw.continuum.solver import LoadPath, SolverOptions, minimize, solve_pat
 from gnrvdw.validation.report.claims import CLAIMS as CL
 
 A = 0.142  # bond length (nm)
-FX = cf.F_x_max(1.0)
-FY = cf.F_y_max(1.0)
+FX = cf.F_x_max_eV_per_nm(1.0)
+FY = cf.F_y_max_eV_per_nm(1.0)
 
 
 def slide(L, angle=0.0, lateral="free", normal="free", end=0.3, step=0.0025):
@@ -56,7 +56,7 @@ def test_constrained_zigzag_normal_fixed_follows_eq21_22():
     assert d[i] == pytest.approx(CL["fig4:peak_at"].paper, **CL["fig4:peak_at"].tol)  # at sqrt(3) a / 2
     # before the peak the curve is Eq (21) of the infinitely long ribbon
     sel = d < 0.11
-    assert np.allclose(F[sel], cf.F_x(d[sel], 1.0), rtol=0.02, atol=0.01 * FX)
+    assert np.allclose(F[sel], cf.F_x_eV_per_nm(d[sel], 1.0), rtol=0.02, atol=0.01 * FX)
     dp, _ = peaks(d, F)
     # period sqrt(3) a
     assert len(dp) == 2 and dp[1] - dp[0] == pytest.approx(CL["fig4:period"].paper, **CL["fig4:period"].tol)
@@ -101,7 +101,7 @@ def test_constrained_armchair_normal_free_is_about_20_percent_lower():
 def test_unconstrained_zigzag_snake_sliding():
     model, path, states, d, F = slide(150.0, 0.0, end=0.3)
     assert F.max() / FX == pytest.approx(CL["fig8:peak"].paper, **CL["fig8:peak"].tol)  # Fig. 8a
-    assert F.max() < 1.03 * cf.F_x_unconstrained(np.linspace(0, 0.2, 400), 1.0).max()  # <= Eq (36)
+    assert F.max() < 1.03 * cf.F_x_unconstrained_eV_per_nm(np.linspace(0, 0.2, 400), 1.0).max()  # <= Eq (36)
     dp, _ = peaks(d, F)
     # period sqrt(3)a/2
     assert len(dp) >= 2 and dp[1] - dp[0] == pytest.approx(CL["fig8:period"].paper, **CL["fig8:period"].tol)
@@ -153,17 +153,17 @@ def test_chiral_45_peak_is_about_half_fx_max():
 def test_linear_sliding_stiffness_follows_eq27(L, lateral, normal):
     model, path, info = build(Case(L, 1.0, 0.0, "slide", 0.3, lateral=lateral, normal=normal))
     r = minimize(model, np.zeros(model.n_dofs), np.array([1e-5, 0.0, 0.0]), SolverOptions())
-    assert r.reaction[0] / 1e-5 == pytest.approx(cf.K_x(1.0, L), rel=0.03)
+    assert r.reaction[0] / 1e-5 == pytest.approx(cf.K_x_eV_per_nm2(1.0, L), rel=0.03)
     # and the displacement profile is Eq (26)
     Q = model.full(r.q, [1e-5, 0, 0])
     s = model.spec.nodes_nm
-    lx = cf.lambda_x()
+    lx = cf.lambda_x_nm()
     u26 = r.reaction[0] * lx / (model.EA) * np.cosh(s / lx) / np.sinh(L / lx)
     assert np.allclose(Q[:, 0], u26, rtol=0.03, atol=0.01 * 1e-5)
 
 
 def test_peak_force_flat_for_long_ribbons_and_rigid_flake_for_short():
-    tau = cf.tau_xm()
+    tau = cf.tau_xm_eV_per_nm3()
     pk = {}
     for L in (5.0, 20.0, 40.0):
         for lat in ("fixed", "free"):

@@ -39,17 +39,17 @@ def test_eps1_zero_is_accepted_and_negative_refused():
 
 def test_closed_forms_take_their_limits_at_eps1_zero():
     b, L = 1.0, 150.0
-    assert cf.tau_xm(IP0) == 0.0 and cf.F_x_max(b, IP0) == 0.0 and cf.eps_xm(IP0) == 0.0
-    assert cf.lambda_x(IP0) == math.inf and cf.K_x(b, L, IP0) == 0.0
+    assert cf.tau_xm_eV_per_nm3(IP0) == 0.0 and cf.F_x_max_eV_per_nm(b, IP0) == 0.0 and cf.eps_xm(IP0) == 0.0
+    assert cf.lambda_x_nm(IP0) == math.inf and cf.K_x_eV_per_nm2(b, L, IP0) == 0.0
     assert cf.critical_angle_deg(0.0, b, IP0) == 90.0                       # Eq 44: cos theta_c -> 0
-    assert cf.F_z_peak(0.0, b, IP0) == pytest.approx(cf.F_z_steady(b, IP0))  # Eq 45 -> Eq 15, Gamma0 b
+    assert cf.F_z_peak_eV_per_nm(0.0, b, IP0) == pytest.approx(cf.F_z_steady_eV_per_nm(b, IP0))  # Eq 45 -> Eq 15, Gamma0 b
     # the limit is continuous: a tiny corrugation gives nearly the same angle and force
-    fx = 0.485 * cf.F_x_max(b, InterfaceParams(epsilon1_meV=1e-9))
+    fx = 0.485 * cf.F_x_max_eV_per_nm(b, InterfaceParams(epsilon1_meV=1e-9))
     assert cf.critical_angle_deg(fx, b, IP0) == pytest.approx(90.0, abs=0.1)
     q = {x.key: x.value for x in analytic.quantities(b, L, IP0)}
     assert q["theta_c_deg"] == 90.0 and q["F_xmax_nN"] == 0.0
     assert q["tau_ym_over_tau_xm"] == pytest.approx(
-        cf.tau_ym() / cf.tau_xm(), rel=1e-12)  # a constant of Eq 3's shape, its limit at eps1 = 0
+        cf.tau_ym_eV_per_nm3() / cf.tau_xm_eV_per_nm3(), rel=1e-12)  # a constant of Eq 3's shape, its limit at eps1 = 0
     js = analytic.as_json(analytic.quantities(b, L, IP0), b, L)
     assert js["lambda_x_nm"] is None  # JSON has no inf
 

@@ -29,33 +29,33 @@ FX_PEAK_FRACTION = 0.485
 def quantities(width_nm: float = 1.0, length_nm: float = 150.0, ip: InterfaceParams = InterfaceParams(),
                mp: MaterialParams = MaterialParams()) -> list[Quantity]:
     b, L = width_nm, length_nm
-    fx_peak = FX_PEAK_FRACTION * cf.F_x_max(b, ip, mp)
+    fx_peak = FX_PEAK_FRACTION * cf.F_x_max_eV_per_nm(b, ip, mp)
     q = [
         Quantity("Gamma0_J_per_m2", "adhesion energy Gamma0 = eps0/A0 (Eq 2)", N_per_m_from_eV_per_nm2(ip.gamma0_eV_per_nm2), "J/m^2", 0.25),
         Quantity("U1e_J_per_m2", "corrugation U1e = (beta-1) eps1/A0 (Sec 3.2)", N_per_m_from_eV_per_nm2(ip.u1e_eV_per_nm2), "J/m^2"),
-        Quantity("k_z_N_per_m3", "normal interface stiffness k_z (Eq 12)", N_per_m3_from_eV_per_nm4(cf.k_z(ip)), "N/m^3"),
-        Quantity("lambda_z_nm", "peel length scale lambda_z (Eq 13)", cf.lambda_z(ip, mp), "nm", 0.32),
-        Quantity("K_z_inf_N_per_m", "peel stiffness K_z, L -> inf (Eq 14)", N_per_m_from_eV_per_nm2(cf.K_z(b, None, ip, mp)), "N/m", 14.4, True),
-        Quantity("K_z_N_per_m", f"peel stiffness K_z(L = {L:g} nm) (Eq 14)", N_per_m_from_eV_per_nm2(cf.K_z(b, L, ip, mp)), "N/m", 14.4, True),
-        Quantity("F_z_ss_nN", "steady peel force Gamma0 b (Eq 15)", nN_from_eV_per_nm(cf.F_z_steady(b, ip)), "nN", 0.25, True),
-        Quantity("F_z_peak_simple_nN", "simple-peel peak ~ 2 Gamma0 b (Sec 5.1, numerical)", 2 * nN_from_eV_per_nm(cf.F_z_steady(b, ip)), "nN", 0.5, True),
-        Quantity("tau_xm_GPa", "shear strength tau_xm (Eq 16)", GPa_from_eV_per_nm3(cf.tau_xm(ip)), "GPa"),
+        Quantity("k_z_N_per_m3", "normal interface stiffness k_z (Eq 12)", N_per_m3_from_eV_per_nm4(cf.k_z_eV_per_nm4(ip)), "N/m^3"),
+        Quantity("lambda_z_nm", "peel length scale lambda_z (Eq 13)", cf.lambda_z_nm(ip, mp), "nm", 0.32),
+        Quantity("K_z_inf_N_per_m", "peel stiffness K_z, L -> inf (Eq 14)", N_per_m_from_eV_per_nm2(cf.K_z_eV_per_nm2(b, None, ip, mp)), "N/m", 14.4, True),
+        Quantity("K_z_N_per_m", f"peel stiffness K_z(L = {L:g} nm) (Eq 14)", N_per_m_from_eV_per_nm2(cf.K_z_eV_per_nm2(b, L, ip, mp)), "N/m", 14.4, True),
+        Quantity("F_z_ss_nN", "steady peel force Gamma0 b (Eq 15)", nN_from_eV_per_nm(cf.F_z_steady_eV_per_nm(b, ip)), "nN", 0.25, True),
+        Quantity("F_z_peak_simple_nN", "simple-peel peak ~ 2 Gamma0 b (Sec 5.1, numerical)", 2 * nN_from_eV_per_nm(cf.F_z_steady_eV_per_nm(b, ip)), "nN", 0.5, True),
+        Quantity("tau_xm_GPa", "shear strength tau_xm (Eq 16)", GPa_from_eV_per_nm3(cf.tau_xm_eV_per_nm3(ip)), "GPa"),
         Quantity("eps_xm", "max soliton strain, zigzag (Eq 20)", cf.eps_xm(ip, mp), "", 0.0162),
-        Quantity("F_xmax_nN", "max pulling force, zigzag (Eq 22)", nN_from_eV_per_nm(cf.F_x_max(b, ip, mp)), "nN", 5.6, True),
-        Quantity("k_x_N_per_m3", "shear interface stiffness k_x = k_y (Eqs 23, 33)", N_per_m3_from_eV_per_nm4(cf.k_x(ip)), "N/m^3"),
-        Quantity("lambda_x_nm", "slide length scale lambda_x (Eq 24)", cf.lambda_x(ip, mp), "nm", 4.85),
-        Quantity("K_x_N_per_m", f"slide stiffness K_x(L = {L:g} nm) (Eq 27)", N_per_m_from_eV_per_nm2(cf.K_x(b, L, ip, mp)), "N/m"),
-        Quantity("tau_ym_GPa", "max armchair shear traction tau_ym = 1.76 U1e G1 (Eq 28)", GPa_from_eV_per_nm3(cf.tau_ym(ip)), "GPa"),
+        Quantity("F_xmax_nN", "max pulling force, zigzag (Eq 22)", nN_from_eV_per_nm(cf.F_x_max_eV_per_nm(b, ip, mp)), "nN", 5.6, True),
+        Quantity("k_x_N_per_m3", "shear interface stiffness k_x = k_y (Eqs 23, 33)", N_per_m3_from_eV_per_nm4(cf.k_x_eV_per_nm4(ip)), "N/m^3"),
+        Quantity("lambda_x_nm", "slide length scale lambda_x (Eq 24)", cf.lambda_x_nm(ip, mp), "nm", 4.85),
+        Quantity("K_x_N_per_m", f"slide stiffness K_x(L = {L:g} nm) (Eq 27)", N_per_m_from_eV_per_nm2(cf.K_x_eV_per_nm2(b, L, ip, mp)), "N/m"),
+        Quantity("tau_ym_GPa", "max armchair shear traction tau_ym = 1.76 U1e G1 (Eq 28)", GPa_from_eV_per_nm3(cf.tau_ym_eV_per_nm3(ip)), "GPa"),
         Quantity("tau_ym_over_tau_xm", "tau_ym / tau_xm (Sec 3.2: about 2)", _shear_ratio(ip), "", 2.0),
         Quantity("eps_ym", "max soliton strain, armchair (Eq 30)", cf.eps_ym(ip, mp), "", 0.024),
         Quantity("eps_ym_secondary", "secondary strain maximum eps_ym/3 (Eq 30)", cf.eps_ym(ip, mp) / 3, "", 0.008),
-        Quantity("F_ymax_nN", "max pulling force, armchair (Eq 32) = 1.5 F_xmax", nN_from_eV_per_nm(cf.F_y_max(b, ip, mp)), "nN", 1.5 * 5.6, True),
-        Quantity("F_x_unconstrained_max_nN", "unconstrained zigzag max F_xmax/2 (Eq 36)", nN_from_eV_per_nm(0.5 * cf.F_x_max(b, ip, mp)), "nN"),
-        Quantity("F_y_unconstrained_max_nN", "unconstrained armchair max F_ymax/3 (Eq 41)", nN_from_eV_per_nm(cf.F_y_max(b, ip, mp) / 3), "nN"),
+        Quantity("F_ymax_nN", "max pulling force, armchair (Eq 32) = 1.5 F_xmax", nN_from_eV_per_nm(cf.F_y_max_eV_per_nm(b, ip, mp)), "nN", 1.5 * 5.6, True),
+        Quantity("F_x_unconstrained_max_nN", "unconstrained zigzag max F_xmax/2 (Eq 36)", nN_from_eV_per_nm(0.5 * cf.F_x_max_eV_per_nm(b, ip, mp)), "nN"),
+        Quantity("F_y_unconstrained_max_nN", "unconstrained armchair max F_ymax/3 (Eq 41)", nN_from_eV_per_nm(cf.F_y_max_eV_per_nm(b, ip, mp) / 3), "nN"),
         Quantity("F_x_peak_nN", f"sliding peak {FX_PEAK_FRACTION} F_xmax used in Eqs 44-45 (Sec 5.3.1)", nN_from_eV_per_nm(fx_peak), "nN", 2.7, True),
         Quantity("theta_c_deg", "critical peel angle (Eq 44)", cf.critical_angle_deg(fx_peak, b, ip), "deg", 24.0,
                  paper_at_b1_only=True),
-        Quantity("F_z_peak_nN", "peak peel force with sliding (Eq 45)", nN_from_eV_per_nm(cf.F_z_peak(fx_peak, b, ip)), "nN", 1.2,
+        Quantity("F_z_peak_nN", "peak peel force with sliding (Eq 45)", nN_from_eV_per_nm(cf.F_z_peak_eV_per_nm(fx_peak, b, ip)), "nN", 1.2,
                  paper_at_b1_only=True),
     ]
     return q
@@ -63,11 +63,11 @@ def quantities(width_nm: float = 1.0, length_nm: float = 150.0, ip: InterfacePar
 
 def _shear_ratio(ip: InterfaceParams) -> float:
     """tau_ym / tau_xm; without corrugation (both 0) the one-shell limit 1.7602 / (sqrt(3)/2), else n/a (NaN)."""
-    tx = cf.tau_xm(ip)
+    tx = cf.tau_xm_eV_per_nm3(ip)
     if tx != 0.0:
-        return cf.tau_ym(ip) / tx
+        return cf.tau_ym_eV_per_nm3(ip) / tx
     if ip.is_paper_form:  # both are proportional to U1e (Eqs 16, 28): the ratio is a constant of Eq 3's shape
-        return cf.tau_ym(ip.replace(epsilon1_meV=1.0)) / cf.tau_xm(ip.replace(epsilon1_meV=1.0))
+        return cf.tau_ym_eV_per_nm3(ip.replace(epsilon1_meV=1.0)) / cf.tau_xm_eV_per_nm3(ip.replace(epsilon1_meV=1.0))
     return math.nan
 
 

@@ -66,22 +66,22 @@ def plot_curve(result: dict, path: Path) -> None:
 def plot_tractions(path: Path, ip: InterfaceParams = InterfaceParams()) -> None:
     """Fig. 2: normal traction vs separation; shear tractions vs sliding in x and y, with the linearised lines."""
     a, z0, g0 = ip.bond_nm, ip.z0_nm, ip.gamma0_eV_per_nm2
-    tx = cf.tau_xm(ip)
+    tx = cf.tau_xm_eV_per_nm3(ip)
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
     uz = np.linspace(-0.1 * z0, 2.0 * z0, 400)
     sig = potential.sigma0(uz, ip)
     axes[0].plot(uz / z0, sig / (g0 / z0), label="Eq (8)")
-    axes[0].plot(uz / z0, cf.k_z(ip) * uz / (g0 / z0), "--", label="Eq (12) linear")
+    axes[0].plot(uz / z0, cf.k_z_eV_per_nm4(ip) * uz / (g0 / z0), "--", label="Eq (12) linear")
     axes[0].set(xlabel=r"$u_z/z_0$", ylabel=r"$\sigma/(\Gamma_0/z_0)$", ylim=(-1, 2.5), title="(a) normal")
     ux = np.linspace(0, 2 * math.sqrt(3) * a, 400)
     u = np.stack([ux, 0 * ux, 0 * ux], -1)
     axes[1].plot(ux / a, potential.tractions(u, ip)[1] / tx, label="Eq (16)")
-    axes[1].plot(ux / a, cf.k_x(ip) * ux / tx, "--", label="Eq (23) linear")
+    axes[1].plot(ux / a, cf.k_x_eV_per_nm4(ip) * ux / tx, "--", label="Eq (23) linear")
     axes[1].set(xlabel=r"$u_x/a$", ylabel=r"$\tau_x/\tau_{xm}$", ylim=(-2.2, 2.2), title="(b) zigzag (x)")
     uy = np.linspace(0, 6 * a, 400)
     u = np.stack([0 * uy, uy, 0 * uy], -1)
     axes[2].plot(uy / a, potential.tractions(u, ip)[2] / tx, label="Eq (28)")
-    axes[2].plot(uy / a, cf.k_y(ip) * uy / tx, "--", label="Eq (33) linear")
+    axes[2].plot(uy / a, cf.k_y_eV_per_nm4(ip) * uy / tx, "--", label="Eq (33) linear")
     axes[2].set(xlabel=r"$u_y/a$", ylabel=r"$\tau_y/\tau_{xm}$", ylim=(-2.2, 2.2), title="(c) armchair (y)")
     for ax in axes:
         ax.axhline(0, color="0.7", lw=0.6)

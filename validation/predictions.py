@@ -42,11 +42,11 @@ def _long_ribbon(scene: Scene, dirn: str, d: np.ndarray):
     nf = "" if scene.constraints.normal == "fixed" else " (normal fixed in theory)"
     if dirn == "zigzag":
         if lateral_fixed:
-            return "long ribbon, Eq (21)" + nf, cf.F_x(d, b, ip, mp)
-        return "long ribbon, Eq (36)", cf.F_x_unconstrained(d, b, ip, mp)
+            return "long ribbon, Eq (21)" + nf, cf.F_x_eV_per_nm(d, b, ip, mp)
+        return "long ribbon, Eq (36)", cf.F_x_unconstrained_eV_per_nm(d, b, ip, mp)
     if lateral_fixed:
-        return "long ribbon, Eq (31)" + nf, cf.F_y(d, b, ip, mp)
-    return "long ribbon, Eq (41)", cf.F_y_unconstrained(d, b, ip, mp)
+        return "long ribbon, Eq (31)" + nf, cf.F_y_eV_per_nm(d, b, ip, mp)
+    return "long ribbon, Eq (41)", cf.F_y_unconstrained_eV_per_nm(d, b, ip, mp)
 
 
 def _rigid_flake(scene: Scene, dirn: str, d: np.ndarray):
@@ -59,8 +59,8 @@ def _rigid_flake(scene: Scene, dirn: str, d: np.ndarray):
         eq = ("Eq (16)" if dirn == "zigzag" else "Eq (28)") if ip.is_paper_form else "n-shell landscape"
         return f"rigid flake b L tau_{'x' if dirn == 'zigzag' else 'y'}, {eq}", bl * (tx if dirn == "zigzag" else ty)
     if dirn == "zigzag":
-        return "rigid flake b L tau_x, Eq (35)", bl * cf.tau_x_unconstrained(d, ip)
-    return "rigid flake b L tau_y, Eq (38)", bl * cf.tau_y_unconstrained(d, ip)
+        return "rigid flake b L tau_x, Eq (35)", bl * cf.tau_x_unconstrained_eV_per_nm3(d, ip)
+    return "rigid flake b L tau_y, Eq (38)", bl * cf.tau_y_unconstrained_eV_per_nm3(d, ip)
 
 
 def force_curve(scene: Scene, d_nm: np.ndarray):
@@ -74,7 +74,7 @@ def force_curve(scene: Scene, d_nm: np.ndarray):
     m = loading_mode(scene.loading.mode)
     d = np.asarray(d_nm, float)
     if m.steady_force:      # the 90-degree peel
-        return "Eq (14) linear", nN_from_eV_per_nm(cf.K_z(b, L, ip, mp) * d)
+        return "Eq (14) linear", nN_from_eV_per_nm(cf.K_z_eV_per_nm2(b, L, ip, mp) * d)
     if m.leaves_substrate:  # the lifted modes: no closed curve
         return None
     dirn = direction(scene.ribbon.angle_deg)
@@ -96,15 +96,15 @@ def reference_values(scene: Scene) -> dict:
     m, angle = loading_mode(scene.loading.mode), scene.ribbon.angle_deg
     out: dict = {}
     if m.controlled == "normal":
-        out["initial_stiffness_N_per_m"] = N_per_m_from_eV_per_nm2(cf.K_z(b, L, ip, mp))
-        out["steady_force_nN"] = nN_from_eV_per_nm(cf.F_z_steady(b, ip))
+        out["initial_stiffness_N_per_m"] = N_per_m_from_eV_per_nm2(cf.K_z_eV_per_nm2(b, L, ip, mp))
+        out["steady_force_nN"] = nN_from_eV_per_nm(cf.F_z_steady_eV_per_nm(b, ip))
         if m.critical_angle:   # peel-fixed
-            fx = 0.485 * (cf.F_x_max(b, ip, mp) if _is(angle, 0.0) else cf.F_y_max(b, ip, mp) * 0.458 / 0.485)
+            fx = 0.485 * (cf.F_x_max_eV_per_nm(b, ip, mp) if _is(angle, 0.0) else cf.F_y_max_eV_per_nm(b, ip, mp) * 0.458 / 0.485)
             out["F_x_peak_assumed_nN"] = nN_from_eV_per_nm(fx)
             out["critical_angle_deg"] = cf.critical_angle_deg(fx, b, ip)
-            out["peak_force_nN"] = nN_from_eV_per_nm(cf.F_z_peak(fx, b, ip))
+            out["peak_force_nN"] = nN_from_eV_per_nm(cf.F_z_peak_eV_per_nm(fx, b, ip))
         return out
-    out["initial_stiffness_N_per_m"] = N_per_m_from_eV_per_nm2(cf.K_x(b, L, ip, mp))
+    out["initial_stiffness_N_per_m"] = N_per_m_from_eV_per_nm2(cf.K_x_eV_per_nm2(b, L, ip, mp))
     dirn, period = direction(angle), np.linspace(0.0, 3.0 * ip.bond_nm, 4001)
     if not m.leaves_substrate and dirn is not None:  # the peak of the closed form that applies (force_curve)
         pred = force_curve(scene, period)

@@ -151,7 +151,7 @@ def mesh_limit_nm(case: Case) -> tuple[float, str]:
     """The coarsest uniform spacing a scene may pin for this case, and the length it resolves (see the constants).
 
     lambda_x may be infinite (no corrugation, eps1 = 0): then only lambda_z (peels) limits the mesh."""
-    lz = cf.lambda_z(case.interface, case.material)
+    lz = cf.lambda_z_nm(case.interface, case.material)
     lx = lambda_x_nm(case)
     peel = (PEEL_H_MAX_OVER_LAMBDA_Z * lz, f"{PEEL_H_MAX_OVER_LAMBDA_Z:g} lambda_z (lambda_z = {lz:.3g} nm)")
     if _bifurcates(case):
@@ -195,7 +195,7 @@ def step_limit_nm(case: Case) -> tuple[float, str]:
 def lambda_x_nm(case: Case) -> float:
     """lambda_x of the case (Eq 24), inf without corrugation (eps1 = 0)."""
     try:
-        return cf.lambda_x(case.interface, case.material)
+        return cf.lambda_x_nm(case.interface, case.material)
     except ZeroDivisionError:  # no corrugation: nothing varies along the axis on the substrate
         return math.inf
 
@@ -237,7 +237,7 @@ def mesh_plan(case: Case) -> MeshPlan:
     scale = mesh_scale()
     note = f" (x{scale:g}: the error estimate's coarse rerun)" if scale != 1.0 else ""
     L = case.length_nm
-    lz = cf.lambda_z(case.interface, case.material)
+    lz = cf.lambda_z_nm(case.interface, case.material)
     lx = lambda_x_nm(case)
     m = LOADING_MODES[case.mode]
     h_peel = PEEL_H_OVER_LAMBDA_Z * lz * scale

@@ -41,8 +41,8 @@ def main(argv=None):
     ap.add_argument("--L", type=float, default=100.0, help="sheet length (nm)")
     ap.add_argument("--checks", action="store_true", help="also the closed-form limits")
     a = ap.parse_args(argv)
-    refs = {"check_armchair_locked": cf.F_y_max(1.0), "check_zigzag_locked": cf.F_x_max(1.0),
-            "check_armchair_free": float(np.max(cf.F_y_unconstrained(np.linspace(0, 0.2, 200001), 1.0)))}
+    refs = {"check_armchair_locked": cf.F_y_max_eV_per_nm(1.0), "check_zigzag_locked": cf.F_x_max_eV_per_nm(1.0),
+            "check_armchair_free": float(np.max(cf.F_y_unconstrained_eV_per_nm(np.linspace(0, 0.2, 200001), 1.0)))}
     for name, (angle, kw) in CASES.items():
         if name.startswith("check") and not a.checks:
             continue

@@ -25,11 +25,11 @@ from ..analytic import quantities
 IP = InterfaceParams()
 A = IP.bond_nm
 Z0 = IP.z0_nm
-FX = nN_from_eV_per_nm(cf.F_x_max(1.0))      # nN, b = 1 nm
-FY = nN_from_eV_per_nm(cf.F_y_max(1.0))
-G0B = nN_from_eV_per_nm(cf.F_z_steady(1.0))   # Gamma0 b, nN
-TAU_X = nN_from_eV_per_nm(cf.tau_xm())        # nN/nm^2 = GPa
-TAU_Y = nN_from_eV_per_nm(cf.tau_ym())
+FX = nN_from_eV_per_nm(cf.F_x_max_eV_per_nm(1.0))      # nN, b = 1 nm
+FY = nN_from_eV_per_nm(cf.F_y_max_eV_per_nm(1.0))
+G0B = nN_from_eV_per_nm(cf.F_z_steady_eV_per_nm(1.0))   # Gamma0 b, nN
+TAU_X = nN_from_eV_per_nm(cf.tau_xm_eV_per_nm3())        # nN/nm^2 = GPa
+TAU_Y = nN_from_eV_per_nm(cf.tau_ym_eV_per_nm3())
 
 
 @dataclass(frozen=True)

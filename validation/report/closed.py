@@ -20,12 +20,12 @@ def closed_form_rows() -> list[dict]:
     q = {x.key: x for x in quantities()}
     rows = [check(f"closed:{key}", q[key].value, run=dict(_CLOSED)) for key in ANALYTIC_KEYS]
     rows.append(check("closed:Fy_over_Fx", FY / FX, run=dict(_CLOSED)))
-    g0, kz = IP.gamma0_eV_per_nm2, cf.k_z()
+    g0, kz = IP.gamma0_eV_per_nm2, cf.k_z_eV_per_nm4()
     printed = math.sqrt(4 * g0 / kz)
-    rows.append(check("closed:z0_inversion", cf.z0_from_stiffness(g0, kz), run=dict(_CLOSED),
+    rows.append(check("closed:z0_inversion", cf.z0_nm_from_stiffness(g0, kz), run=dict(_CLOSED),
                       note=f"the paper prints z0 = sqrt(4 Gamma0/k_z) = {printed:.4f} nm (3.2x too small); its own "
                            f"Eq 12 k_z = 40 Gamma0/z0^2 needs sqrt(40 Gamma0/k_z) = "
-                           f"{cf.z0_from_stiffness(g0, kz):.4f} nm, which is what we use"))
+                           f"{cf.z0_nm_from_stiffness(g0, kz):.4f} nm, which is what we use"))
     return rows
 
 

@@ -123,7 +123,7 @@ def _fig15(R: Results) -> list[dict]:
                              note=f"our measured angle {r['metrics']['critical_angle_deg']:.3g} deg is within "
                                   f"{abs(th44 - r['metrics']['critical_angle_deg']):.2g} deg of Eq 44 with our own "
                                   "force (the test allows 2 deg)"))
-            out.append(check("eq45:self", nN_from_eV_per_nm(cf.F_z_peak(fx_ev, 1.0)), run=src))
+            out.append(check("eq45:self", nN_from_eV_per_nm(cf.F_z_peak_eV_per_nm(fx_ev, 1.0)), run=src))
         return out
     return rows_for(R, "peel_fixed_zigzag_L100", pf_zz)
 
@@ -170,7 +170,7 @@ def _curves(R: Results) -> list[dict]:
         comps = [comp] if comp else ["axial", "normal"]
         series = [line(f"F_{c} ours", d, f[c]) for c in comps]
         if comp == "axial" and "zigzag_constrained" in name:
-            series.append(line("Eq 21", d, nN_from_eV_per_nm(cf.F_x(np.minimum(d, math.sqrt(3) * A / 2), 1.0)),
+            series.append(line("Eq 21", d, nN_from_eV_per_nm(cf.F_x_eV_per_nm(np.minimum(d, math.sqrt(3) * A / 2), 1.0)),
                                dashed=True))
         figs.append(fig(f"curve_{name}", label, "end displacement (nm)", "force (nN)", series=series))
     return figs

@@ -146,7 +146,7 @@ def _continuum_family(R: Results, fname: str, fam: dict) -> dict | None:
         points.append(_point(R, n, fid, kind, r["metrics"]["peak_force_nN"], ref_v, auto=n.endswith("_auto"),
                              reference=n == ref_name))
     label, value = fam["closed"]
-    t = _closed_form_s(lambda: cf.F_x_max(1.0))
+    t = _closed_form_s(lambda: cf.F_x_max_eV_per_nm(1.0))
     points.append({"fidelity": f"closed form: {label}", "kind": "closed form", "run": "closed form",
                    "time_s": t, "wall_s": t, "value": value, "error": _err(value, ref_v), "reference": False,
                    "auto": False, "result_file": ""})
@@ -183,8 +183,8 @@ def _md_family(R: Results) -> dict | None:
     cont = tomllib.loads((folder / "continuum_scene.toml").read_text())
     ipm = InterfaceParams.from_mapping(cont["interface"])
     b, L = cont["ribbon"]["width_nm"], cont["ribbon"]["length_nm"]
-    rig = nN_from_eV_per_nm(cf.rigid_flake_peak(b, L, "constrained-zigzag", ipm))
-    t = _closed_form_s(lambda: cf.rigid_flake_peak(b, L, ip=ipm))
+    rig = nN_from_eV_per_nm(cf.rigid_flake_peak_eV_per_nm(b, L, "constrained-zigzag", ipm))
+    t = _closed_form_s(lambda: cf.rigid_flake_peak_eV_per_nm(b, L, ip=ipm))
     points.append({"fidelity": "closed form: rigid flake tau_xm b L (matched parameters)", "kind": "closed form",
                    "run": "closed form", "time_s": t, "wall_s": t, "value": rig, "error": _err(rig, ref_v),
                    "reference": False, "auto": False, "result_file": ""})

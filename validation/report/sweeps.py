@@ -26,7 +26,7 @@ def fig3b(R: Results, figs: list) -> list[dict]:
     figs.append(fig("fig3b", "Fig 3b: peel stiffness and peak force vs length (b = 1 nm)", "L (nm)",
                     "K_z (N/m) / peak (nN)", xscale="log", series=[
                         pts("K_z, ours", Ls, K),
-                        line("Eq 14 K_z(L)", Lc, [N_per_m_from_eV_per_nm2(cf.K_z(1.0, x)) for x in Lc]),
+                        line("Eq 14 K_z(L)", Lc, [N_per_m_from_eV_per_nm2(cf.K_z_eV_per_nm2(1.0, x)) for x in Lc]),
                         pts("peak, ours", Ls, P), line("2 Gamma0 b", Lc, [2 * G0B] * len(Lc), dashed=True)]))
     byL = dict(zip(Ls, zip(K, P)))
     src = R.src(*(peel[L] for L in Ls))
@@ -50,7 +50,7 @@ _SLIDE_SWEEPS = (
     ("fig12_zigzag_unconstrained_L", "fig12zz", "Fig 12: unconstrained zigzag slide vs length", FX,
      0.5 * TAU_X, "unconstrained", ("0.485 F_x^max (paper)", CLAIMS["fig8:peak"].paper * FX)),
     ("fig12_armchair_unconstrained_L", "fig12ac", "Fig 12: unconstrained armchair slide vs length", FY,
-     nN_from_eV_per_nm(cf.rigid_flake_peak(1.0, 1.0, "unconstrained-armchair")), "unconstrained",
+     nN_from_eV_per_nm(cf.rigid_flake_peak_eV_per_nm(1.0, 1.0, "unconstrained-armchair")), "unconstrained",
      ("0.458 F_y^max (paper)", CLAIMS["fig12ac:plateau"].paper * FY)))
 _RIGID_LABEL = {"fig5": "rigid flake tau_xm b L", "fig7": "rigid flake tau_ym b L",
                 "fig12zz": "rigid flake 0.5 tau_xm b L (Eq 35)", "fig12ac": "rigid flake 0.568 tau_ym b L (Eq 38)"}
@@ -71,7 +71,7 @@ def slide_sweeps(R: Results, figs: list) -> list[dict]:
                   line(plateau[0], Lc, [plateau[1]] * len(Lc), dashed=True)]
         if cmode == "constrained":
             series += [pts("K_x (N/m), ours", Ls, K),
-                       line("Eq 27 K_x(L) (N/m)", Lc, [N_per_m_from_eV_per_nm2(cf.K_x(1.0, x)) for x in Lc])]
+                       line("Eq 27 K_x(L) (N/m)", Lc, [N_per_m_from_eV_per_nm2(cf.K_x_eV_per_nm2(1.0, x)) for x in Lc])]
         figs.append(fig(figid, title + " (b = 1 nm)", "L (nm)",
                         "peak (nN) / K_x (N/m)" if cmode == "constrained" else "peak (nN)", xscale="log",
                         yscale="log", series=series))
