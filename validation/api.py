@@ -13,6 +13,7 @@ prints, before anything runs or is written.
 from __future__ import annotations
 
 import json
+import os
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,6 +122,22 @@ class Comparison:
         return _compare.summary_lines(self.data)
 
 
+def mpi_rank() -> int:
+    """This process's rank under mpirun (the MPI launchers set one of these variables), 0 otherwise."""
+    for var in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):
+        if var in os.environ:
+            return int(os.environ[var])
+    return 0
+
+
+def mpi_size() -> int:
+    """The number of ranks under mpirun, 1 otherwise."""
+    for var in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE"):
+        if var in os.environ:
+            return max(1, int(os.environ[var]))
+    return 1
+
+
 def _scene_file(scene: Scene | str | Path, folder: Path) -> Path:
     if isinstance(scene, Scene):
         path = folder / f"{scene.name or 'scene'}.toml"
@@ -145,17 +162,20 @@ def run(scene: Scene | str | Path, engine: str = "continuum", out: str | Path | 
     out: the run folder (result.json, curve.csv, curve.png, fields.npz; ``docs/result.md``); None runs in a
     temporary folder and keeps only the returned result.  resume: continue a killed run in ``out``.
     max_memory_gb, max_time_h: the limits the run's estimate is checked against before it starts.
+    Under mpirun (the LAMMPS engine's domain decomposition) every rank computes and rank 0 alone writes and shows
+    progress.
     """
     scene = _scene(scene)
-    limits = {"max_memory_gb": max_memory_gb, "max_time_h": max_time_h, "ranks": 1}
+    writer = mpi_rank() == 0
+    limits = {"max_memory_gb": max_memory_gb, "max_time_h": max_time_h, "ranks": mpi_size()}
     runner.check(scene, engine, **limits)  # the engine's limits, memory and time, before any folder is touched
     if out is None:
         with tempfile.TemporaryDirectory(prefix="gnrvdw-") as tmp:
-            data = runner.run(scene, engine, tmp, progress=progress, staging=False, plots=False, limits=limits,
-                              error_estimate=error_estimate)
+            data = runner.run(scene, engine, tmp, progress=progress and writer, writer=writer, staging=False,
+                              plots=False, limits=limits, error_estimate=error_estimate)
         return Result.from_dict(data)
-    data = runner.run(scene, engine, out, resume=resume, progress=progress, limits=limits,
-                      error_estimate=error_estimate)
+    data = runner.run(scene, engine, out, resume=resume, progress=progress and writer, writer=writer,
+                      limits=limits, error_estimate=error_estimate)
     return Result.from_dict(data, out_dir=out)
 
 

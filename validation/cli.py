@@ -18,13 +18,11 @@ from gnrvdw.fitting.elastic import fit_elastic
 from gnrvdw.fitting.gsfe import fit_gsfe_table
 from gnrvdw.fitting.interface.driver import fit_interface
 
-from . import plots
+from . import api, plots
+from .api import mpi_rank
 from .analytic import as_json, as_table, quantities
-from .compare import compare, summary_lines
 from .engines import adapter
-from .report import report
 from .report.runs import cpu_count
-from .runner import check, run
 from .scene import load_scene
 
 EXIT_USAGE = 2
@@ -101,18 +99,13 @@ def _check_out_dir(out: str) -> None:
 def cmd_run(args) -> int:
     scene = load_scene(args.scene)
     _check_out_dir(args.out)
-    limits = {"max_memory_gb": args.max_memory_gb, "max_time_h": args.max_time_h, "ranks": _mpi_size()}
-    check(scene, args.engine, **limits)   # engine limits, memory and time, before the output folder is touched
-    writer = _mpi_rank() == 0
-    result = run(scene, args.engine, args.out, resume=args.resume, progress=not args.no_progress and writer,
-                 writer=writer, limits=limits)
-    if writer:
-        m, model = result["metrics"], result["model"]
-        n = len(result["curve"]["end_displacement_nm"])
-        k, u = m.get("initial_stiffness_N_per_m"), m.get("initial_stiffness_uncertainty_N_per_m")
+    result = api.run(scene, args.engine, args.out, resume=args.resume, progress=not args.no_progress,
+                     max_memory_gb=args.max_memory_gb, max_time_h=args.max_time_h)
+    if mpi_rank() == 0:
+        k, u = result.initial_stiffness_N_per_m, result.initial_stiffness_uncertainty_N_per_m
         stiffness = "none" if k is None else f"{k:.6g}" + ("" if u is None else f" +- {u:.2g}")
-        print(f"{scene.name}: {args.engine} ({model.get('fidelity', '')}), {n} steps in {result['wall_s']:.2f} s; "
-              f"peak {m['peak_force_nN']:.4g} nN, initial stiffness {stiffness} N/m "
+        print(f"{scene.name}: {args.engine} ({result.model.get('fidelity', '')}), {len(result.end_displacement_nm)} "
+              f"steps in {result.wall_s:.2f} s; peak {result.peak_force_nN:.4g} nN, initial stiffness {stiffness} N/m "
               f"-> {Path(args.out) / 'result.json'}", flush=True)
     return 0
 
@@ -123,8 +116,8 @@ def cmd_report(args) -> int:
     if args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
     _check_out_dir(args.out)
-    doc = report(args.out, tier=args.tier, workers=args.workers, kc=args.kc, intralayer=args.intralayer,
-                 progress=not args.no_progress)
+    doc = api.report(args.out, tier=args.tier, workers=args.workers, kc=args.kc, intralayer=args.intralayer,
+                     progress=not args.no_progress)
     c = doc["counts"]
     rows = doc["sections"][0]["rows"]
     npass, nfail = sum(r["status"] == "pass" for r in rows), sum(r["status"] == "FAIL" for r in rows)
@@ -139,26 +132,11 @@ def cmd_compare(args) -> int:
     if args.np < 1:
         raise UsageError(f"--np = {args.np}: must be an integer >= 1")
     _check_out_dir(args.out)
-    out = compare(args.scene, args.out, engines=engines, np_=args.np, progress=not args.no_progress)
-    verdict = {True: "agree within the tolerances", False: "DISAGREE", None: "ran"}[out.get("passed")]
-    print(f"{out['scene']['name']}: continuum vs MD {verdict} -> {Path(args.out) / 'compare.json'}")
-    print("\n".join(summary_lines(out)))
+    comparison = api.compare(args.scene, args.out, engines=engines, np_=args.np, progress=not args.no_progress)
+    verdict = {True: "agree within the tolerances", False: "DISAGREE", None: "ran"}[comparison.passed]
+    print(f"{comparison.data['scene']['name']}: continuum vs MD {verdict} -> {Path(args.out) / 'compare.json'}")
+    print("\n".join(comparison.summary()))
     return 0
-
-
-def _mpi_rank() -> int:
-    """Rank under mpirun (the MPI launchers set one of these), 0 otherwise."""
-    for var in ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "MPI_LOCALRANKID"):
-        if var in os.environ:
-            return int(os.environ[var])
-    return 0
-
-
-def _mpi_size() -> int:
-    for var in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE"):
-        if var in os.environ:
-            return max(1, int(os.environ[var]))
-    return 1
 
 
 def cmd_build(args) -> int:
