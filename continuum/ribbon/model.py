@@ -26,6 +26,9 @@ Energy, all in eV (lengths nm), ``E(q) = E_stretch + E_bend + E_inplane + E_inte
   across the width when there is no lateral field (phi = 0).  U is evaluated
   at the material point's displacement relative to the substrate; in the
   detached part U -> 0, so how U is sampled there is immaterial.
+* **Edges** (only when ``RibbonSpec.edges`` is given): per unit length of each long edge, the strips of
+  :mod:`continuum.ribbon.edges` at the edge's registry (u -+ b/2 phi, v, w); without them the ribbon is the
+  paper's, edge-free (Sec. 2), and every number is as before.
 
 Unknowns.  Full nodal vector ``Q`` of shape (n, 3); a field that is not in
 ``fields`` is zero (a ``fixed`` constraint), and the pulled end's ``prescribed``
@@ -46,6 +49,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..parameters import InterfaceParams, MaterialParams
 from ..potential import InterfacePotential
+from .edges import EdgeParams, EdgeTerm
 
 FIELDS = ("axial", "lateral", "normal")
 _COMP = {"axial": 0, "lateral": 1, "normal": 2}
@@ -86,6 +90,7 @@ class RibbonSpec:
     gauss_width: int | None = None  # None: 3 with a lateral field, else 1
     grip_clamps_rotation: bool = True
     grip_nm: float = 0.0
+    edges: EdgeParams | None = None  # None: the paper's edge-free ribbon; else the edge strips of continuum.ribbon.edges
 
     def __post_init__(self):
         nodes = np.asarray(self.nodes_nm, dtype=float)
@@ -234,6 +239,10 @@ class RibbonModel:
         if self.use_inplane:
             terms.append(("inpl", self._inpl_idx))
         terms.append(("el", self._el_idx))
+        self.edge_term = None
+        if spec.edges is not None:
+            self.edge_term = EdgeTerm(spec.edges, self.h, b, self.N1, self.N2, self.wg, self.pot)
+            terms.append(("edge", self._el_idx))
         self._terms = terms
         bw = 0
         for _, idx in terms:
@@ -408,6 +417,8 @@ class RibbonModel:
             out["turn"] = self._turn(Q, order)
         if self.use_inplane:
             out["inpl"] = self._inpl(Q, order)
+        if self.edge_term is not None:
+            out["edge"] = self.edge_term.evaluate(Q, order)
         return out
 
     def _energy_full(self, Q):
