@@ -360,6 +360,76 @@ def hessian(u, p: InterfaceParams = _DEFAULT):
     return evaluate(u, p, order=2)[2]
 
 
+def shell_radials(uz, p: InterfaceParams = _DEFAULT, order: int = 2):
+    """(W, dW/duz, d2W/duz2), each (..., n): the radial functions of the n shells (W_1 = U1 of Eq 4), eV/nm^2."""
+    ck, uses = _radial_coefficients(p)
+    S = _powers(_s(uz, p), order, uses)
+    V = [_U1_parts(p, S, order)] + [_radial(c, S, order, p.z0_nm) for c in ck]
+    return tuple(None if V[0][j] is None else np.stack([v[j] for v in V], axis=-1) for j in range(3))
+
+
+def star_vectors(n: int, bond_nm: float = _DEFAULT.bond_nm):
+    """(G (M, 2) per nm, shell index (M,)): one of each +-G pair of the first n reciprocal-lattice shells."""
+    Gs, shell, _ = _stars(n, bond_nm)
+    return Gs, shell
+
+
+def sublattice_asymmetry(u, p: InterfaceParams = _DEFAULT, order: int = 2):
+    """Ũ (eV/nm^2), half the difference of the two sublattices' site energies per area, with its gradient and Hessian.
+
+    With flat rigid layers each KC-full pair sees the normals +-z, so a ribbon carbon's energy depends only on its
+    own position r over the substrate, e(r); the bilayer potential is the sublattice average, U(u) A0 = [e(r_A + u) +
+    e(r_B + u)] / 2 with r_B - r_A = delta, the bond (sqrt3 a / 2, -a / 2) between the AB ribbon's atom over a
+    hexagon centre (A) and its atom over a substrate atom (B).  Each Fourier term of e(r) enters U times the basis
+    factor (1 + exp(i G.delta)) / 2, which never vanishes on the honeycomb (G.delta is a multiple of 2 pi / 3), so
+    e is U's own series divided by it:
+
+        e_A(u) / A0 = U(u) + Ũ(u),   e_B(u) / A0 = U(u) - Ũ(u),
+        Ũ(u) = sum over half-stars of W_k(uz) tan(G.delta / 2) sin G.(u - u_AA)
+
+    with the same shells and radial functions W_k as U (W_1 = U1 of Eq 4).  A ribbon with as many carbons on each
+    sublattice (a periodic zigzag or armchair ribbon) never sees Ũ when rigid; a row of one sublattice that moves
+    relative to the rest does (continuum.ribbon.edges).  Substrate frame; shapes as :func:`evaluate`.
+    """
+    u = np.asarray(u, dtype=float)
+    ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
+    ck, uses = _radial_coefficients(p)
+    S = _powers(_s(uz, p), order, uses)
+    Gs, shell, _ = _stars(p.harmonics, p.bond_nm)
+    a = p.bond_nm
+    t = np.tan(0.5 * (Gs[:, 0] * (0.5 * SQRT3 * a) - Gs[:, 1] * (0.5 * a)))
+    V1 = _U1_parts(p, S, order)
+    Vk = [V1] + [_radial(c, S, order, p.z0_nm) for c in ck]
+    ph = ux[..., None] * Gs[:, 0] + (uy[..., None] - a) * Gs[:, 1]
+    sn = np.sin(ph)
+
+    def amp(j):
+        return np.stack([v[j] for v in Vk], axis=-1)[..., shell] * t
+
+    W = amp(0)
+    energy = np.einsum("...m,...m->...", W, sn)
+    if order < 1:
+        return energy, None, None
+    cs = np.cos(ph)
+    dW = amp(1)
+    grad = np.empty(u.shape)
+    grad[..., 0] = (W * cs) @ Gs[:, 0]
+    grad[..., 1] = (W * cs) @ Gs[:, 1]
+    grad[..., 2] = np.einsum("...m,...m->...", dW, sn)
+    if order < 2:
+        return energy, grad, None
+    gx, gy = Gs[:, 0], Gs[:, 1]
+    hess = np.empty(u.shape + (3,))
+    Wsn = W * sn
+    hess[..., 0, 0] = -Wsn @ (gx * gx)
+    hess[..., 1, 1] = -Wsn @ (gy * gy)
+    hess[..., 0, 1] = hess[..., 1, 0] = -Wsn @ (gx * gy)
+    hess[..., 0, 2] = hess[..., 2, 0] = (dW * cs) @ gx
+    hess[..., 1, 2] = hess[..., 2, 1] = (dW * cs) @ gy
+    hess[..., 2, 2] = np.einsum("...m,...m->...", amp(2), sn)
+    return energy, grad, hess
+
+
 def rotation(theta_deg: float) -> np.ndarray:
     """R with u_substrate = R @ u_ribbon, for a ribbon axis at theta from zigzag x."""
     t = math.radians(theta_deg)
@@ -425,6 +495,21 @@ class InterfacePotential:
         if R is not None:
             if grad is not None:
                 grad = grad @ R  # R^T g, row-vector form
+            if hess is not None:
+                hess = np.matmul(np.matmul(R.T, hess), R)
+        return energy, grad, hess
+
+    def evaluate_asymmetry(self, u_ribbon, order: int = 2):
+        """(Ũ, grad, hess) of :func:`sublattice_asymmetry` in the ribbon frame, measured from the start stacking.
+
+        A ribbon that starts in BA sees the landscape through the 180-degree turn (:func:`landscape_angle_deg`),
+        which also exchanges its two sublattices' sites, so its A (hollow at the start) is still ``U + Ũ``."""
+        R = self._R_or_none
+        u = np.asarray(u_ribbon, dtype=float)
+        energy, grad, hess = sublattice_asymmetry(u if R is None else u @ R.T, self.params, order)
+        if R is not None:
+            if grad is not None:
+                grad = grad @ R
             if hess is not None:
                 hess = np.matmul(np.matmul(R.T, hess), R)
         return energy, grad, hess

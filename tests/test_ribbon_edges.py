@@ -7,14 +7,19 @@ import pytest
 from gnrvdw.continuum import InterfaceParams
 from gnrvdw.continuum.errors import ParameterError
 from gnrvdw.continuum.ribbon import RibbonModel, RibbonSpec
-from gnrvdw.continuum.ribbon.edges import EdgeParams, EdgeStrip
+from gnrvdw.continuum.potential import evaluate, star_vectors, sublattice_asymmetry
+from gnrvdw.continuum.ribbon.edges import EdgeHarmonics, EdgeParams, EdgeStrip
 from gnrvdw.fitting.bundled import BUNDLED_FITS
 from gnrvdw.continuum.parameters import load_parameter_file
 
 from test_ribbon_model import CASES, _assert_exact_derivatives
 
-EDGES = EdgeParams((EdgeStrip(-1, 0.08, (0.003, 0.011, 0.006)), EdgeStrip(1, 0.05, (-0.002, 0.004, -0.007)),
+EDGES = EdgeParams((EdgeStrip(-1, 0.08, (0.003, 0.011, 0.006), 1), EdgeStrip(1, 0.05, (-0.002, 0.004, -0.007), -1),
                     EdgeStrip(1, 0.03, (0.0, -0.002, 0.001))), source="test")
+_M = len(star_vectors(3)[0])
+HARMONICS = EdgeHarmonics(3, tuple(np.linspace(-0.01, 0.008, _M)), tuple(np.linspace(0.006, -0.004, _M)), 0.02, -0.01)
+EDGES_H = EdgeParams(EDGES.strips, HARMONICS, source="test")
+FITTED = load_parameter_file(BUNDLED_FITS / "interface_CC.KC-full_md" / "interface.toml")[0]
 
 
 def _spec(angle, fields, pres, *, edges=None, L=3.0, b=1.0, interface=None, seed=0):
@@ -25,8 +30,10 @@ def _spec(angle, fields, pres, *, edges=None, L=3.0, b=1.0, interface=None, seed
 
 
 @pytest.mark.parametrize("angle,fields,pres", CASES)
-def test_edge_term_gradient_hessian_reaction_match_finite_differences(angle, fields, pres):
-    spec, rng = _spec(angle, fields, pres, edges=EDGES)
+@pytest.mark.parametrize("which", ["strips", "harmonics", "both"])
+def test_edge_term_gradient_hessian_reaction_match_finite_differences(angle, fields, pres, which):
+    edges = {"strips": EDGES, "harmonics": EdgeParams(harmonics=HARMONICS), "both": EDGES_H}[which]
+    spec, rng = _spec(angle, fields, pres, edges=edges, interface=None if which == "strips" else FITTED)
     m = RibbonModel(spec)
     q = rng.normal(size=m.n_dofs) * 0.05
     end = np.array([0.03, 0.02, 0.04])
@@ -38,7 +45,7 @@ def test_edge_term_gradient_hessian_reaction_match_finite_differences(angle, fie
 
 def test_edge_term_with_the_fitted_multi_shell_interface_has_exact_derivatives():
     interface, _ = load_parameter_file((BUNDLED_FITS / "interface_CC.KC-full_md") / "interface.toml")
-    spec, rng = _spec(0.0, ("axial", "lateral", "normal"), ("axial",), edges=EDGES, interface=interface)
+    spec, rng = _spec(0.0, ("axial", "lateral", "normal"), ("axial",), edges=EDGES_H, interface=interface)
     m = RibbonModel(spec)
     _assert_exact_derivatives(m, rng.normal(size=m.n_dofs) * 0.03, np.array([0.05, 0.0, 0.0]))
 
@@ -67,8 +74,12 @@ def test_edge_energy_is_the_strips_offset_bulk_energy_per_edge_length():
     u = np.array([0.05, 0.02, 0.01])
     Q = np.tile(u, (m.n_nodes, 1))
     pot = m.pot
-    want = sum(s.width_nm * (pot.energy(u + np.array(s.offset_nm)) - pot.energy(u)
-                             - pot.energy(np.array(s.offset_nm)) + pot.energy(np.zeros(3))) for s in EDGES.strips)
+
+    def e(s, x):
+        return pot.energy(x) + s.sublattice * pot.evaluate_asymmetry(x, 0)[0]
+
+    want = sum(s.width_nm * (e(s, u + np.array(s.offset_nm)) - e(s, u) - e(s, np.array(s.offset_nm)) + e(s, np.zeros(3)))
+               for s in EDGES.strips)
     got = m._energy_full(Q) - m0._energy_full(Q)
     assert got == pytest.approx(L * want, rel=1e-12)
 
@@ -102,3 +113,42 @@ def test_edge_parameters_are_checked():
         EdgeStrip(1, 0.1, (0.0, 0.0))
     with pytest.raises(ParameterError):
         EdgeParams(())
+    with pytest.raises(ParameterError):
+        EdgeHarmonics(2, (0.0,), (0.0,))
+    with pytest.raises(ParameterError):     # 3 shells on the one-shell paper interface
+        RibbonModel(_spec(0.0, ("axial",), ("axial",), edges=EdgeParams(harmonics=HARMONICS))[0])
+
+
+def test_harmonic_edge_energy_has_exact_derivatives_and_vanishes_off_the_substrate():
+    interface, _ = load_parameter_file(BUNDLED_FITS / "interface_CC.KC-full_md" / "interface.toml")
+    u = np.random.default_rng(5).normal(size=(7, 3)) * 0.05
+    E, g, H = HARMONICS.evaluate(u, interface)
+    eps = 1e-6
+    g_fd = np.stack([(HARMONICS.evaluate(u + eps * e, interface, 0)[0] - HARMONICS.evaluate(u - eps * e, interface, 0)[0])
+                     / (2 * eps) for e in np.eye(3)], axis=-1)
+    H_fd = np.stack([(HARMONICS.evaluate(u + eps * e, interface, 1)[1] - HARMONICS.evaluate(u - eps * e, interface, 1)[1])
+                     / (2 * eps) for e in np.eye(3)], axis=-1)
+    assert np.allclose(g, g_fd, rtol=1e-6, atol=1e-7 * np.abs(g).max())
+    assert np.allclose(H, H_fd, rtol=1e-5, atol=1e-6 * np.abs(H).max())
+    far = HARMONICS.evaluate(np.array([0.03, 0.01, 5.0]), interface, 0)[0]
+    assert abs(far) < 1e-3 * abs(HARMONICS.evaluate(np.zeros(3), interface, 0)[0])
+
+
+def test_sublattice_asymmetry_has_exact_derivatives_and_the_site_energies_of_the_stackings():
+    interface, _ = load_parameter_file(BUNDLED_FITS / "interface_CC.KC-full_md" / "interface.toml")
+    for p in (InterfaceParams(), interface):
+        u = np.random.default_rng(3).normal(size=(6, 3)) * 0.05
+        _, g, H = sublattice_asymmetry(u, p)
+        eps = 1e-6
+        g_fd = np.stack([(sublattice_asymmetry(u + eps * e, p, 0)[0] - sublattice_asymmetry(u - eps * e, p, 0)[0])
+                         / (2 * eps) for e in np.eye(3)], axis=-1)
+        H_fd = np.stack([(sublattice_asymmetry(u + eps * e, p, 1)[1] - sublattice_asymmetry(u - eps * e, p, 1)[1])
+                         / (2 * eps) for e in np.eye(3)], axis=-1)
+        assert np.allclose(g, g_fd, rtol=1e-6, atol=1e-7 * np.abs(g).max())
+        assert np.allclose(H, H_fd, rtol=1e-5, atol=1e-6 * np.abs(H).max())
+        a = p.bond_nm
+        AB, AA, SP = np.zeros(3), np.array([0.0, a, 0.0]), np.array([0.0, -0.5 * a, 0.0])
+        # AA and SP: both sublattices sit alike (over atoms; at bridge points), so Ũ = 0
+        assert abs(sublattice_asymmetry(AA, p, 0)[0]) < 1e-12 and abs(sublattice_asymmetry(SP, p, 0)[0]) < 1e-12
+        # AB: the carbon over a substrate atom has the site energy of an AA carbon
+        assert evaluate(AB, p, 0)[0] - sublattice_asymmetry(AB, p, 0)[0] == pytest.approx(evaluate(AA, p, 0)[0], rel=1e-12)
