@@ -15,6 +15,8 @@ table (reference, model, rel_error), as the interface fits do.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 from scipy.optimize import minimize
 
@@ -26,6 +28,8 @@ from gnrvdw.fitting.bundled import BUNDLED_FITS
 from gnrvdw.units import EV_IN_MEV, N_per_m_from_eV_per_nm2
 
 INTERFACE_FIT = BUNDLED_FITS / "interface_CC.KC-full_md" / "interface.toml"
+#: the fitted edge energies (docs/edges/measure.py writes them): {kind: {"harmonics": {...}, "checks": {...}}}
+EDGES_FIT = BUNDLED_FITS / "edges_CC.KC-full_md" / "edges.json"
 KINDS = {0: "zigzag", 90: "armchair"}
 
 
@@ -289,3 +293,14 @@ def rod_rigid_check(raw: dict, rec: dict, ip: InterfaceParams, params: EdgeParam
     out["md_stiffness_y_N_per_m"] = N_per_m_from_eV_per_nm2(_second_derivative(rec["relaxed"]["stencil_y"],
                                                                                  grid["stencil_nm"][1] - grid["stencil_nm"][0]))
     return out
+
+
+def bundled_edges(kind: str) -> EdgeParams:
+    """The fitted edge term of 'zigzag' or 'armchair' ribbons for CC.KC-full, 16 A, taper on (:data:`EDGES_FIT`)."""
+    data = json.loads(EDGES_FIT.read_text())
+    if kind not in data:
+        raise KeyError(f"edge kind {kind!r}: fitted {', '.join(data)}")
+    h = data[kind]["harmonics"]
+    return EdgeParams(harmonics=EdgeHarmonics(h["shells"], tuple(h["cos_eV_per_nm"]), tuple(h["sin_eV_per_nm"]),
+                                              h["s4_eV_per_nm"], h["s10_eV_per_nm"]),
+                      source=f"{EDGES_FIT.parent.name}/{EDGES_FIT.name} ({kind})")

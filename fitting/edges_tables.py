@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gnrvdw.fitting.edges import (KINDS, bulk_interface, excess, fit_edges, records, residuals, rod_rigid_check, row_strips,
+from gnrvdw.fitting.edges import (EDGES_FIT, KINDS, bulk_interface, excess, fit_edges, records, residuals, rod_rigid_check, row_strips,
                                   stiffnesses)
 from gnrvdw.units import EV_PER_ANGSTROM_IN_NN
 
@@ -164,4 +164,12 @@ def _markdown(kind, s) -> list[str]:
 
 
 def write_summary(summary: dict, path: Path) -> None:
+    """summary.json at ``path``, and the fitted edge energies with their checks as the bundled fit (EDGES_FIT)."""
     Path(path).write_text(json.dumps({k: v for k, v in summary.items() if k != "markdown"}, indent=1, default=float))
+    fit = {k: {"harmonics": v["edge_harmonics"], "checks": v["fit"]["checks"],
+               "reference": "docs/edges/measure.py: rigid axially periodic H-edged ribbons, b = 1, 2, 4 nm, relaxed "
+                            "(REBO, substrate held); LAMMPS kolmogorov/crespi/full CC.KC-full 16 A taper 1",
+               "bulk_interface": "interface_CC.KC-full_md"}
+           for k, v in summary.items() if k in KINDS.values()}
+    EDGES_FIT.parent.mkdir(parents=True, exist_ok=True)
+    EDGES_FIT.write_text(json.dumps(fit, indent=1, default=float))

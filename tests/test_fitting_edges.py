@@ -33,3 +33,11 @@ def test_built_ribbons_have_no_edge_excess(key):
     ribbon has as many carbons on each sublattice, so the built ribbon is the sheet, carbon for carbon."""
     ex = fe.excess(RAW, RAW[key], "built", IP)
     assert max(np.abs(v[1]).max() for v in ex.values()) < 1e-3      # meV per nm of edge
+
+
+@pytest.mark.parametrize("kind", ["zigzag", "armchair"])
+def test_bundled_edges_are_the_fit_of_the_committed_references(kind):
+    params = fe.bundled_edges(kind)
+    fitted, _ = fe.fit_edges(RAW, 0 if kind == "zigzag" else 90, IP)
+    assert params.harmonics.cos_eV_per_nm == pytest.approx(fitted.harmonics.cos_eV_per_nm, rel=1e-9, abs=1e-12)
+    assert params.harmonics.sin_eV_per_nm == pytest.approx(fitted.harmonics.sin_eV_per_nm, rel=1e-9, abs=1e-12)
