@@ -1,6 +1,8 @@
 """The rod's edge term (continuum.ribbon.edges): exact derivatives by finite differences, no change without it, and
 the 1/b scaling of its share of the rigid-translation stiffness."""
 
+import hashlib
+
 import numpy as np
 import pytest
 
@@ -152,3 +154,23 @@ def test_sublattice_asymmetry_has_exact_derivatives_and_the_site_energies_of_the
         assert abs(sublattice_asymmetry(AA, p, 0)[0]) < 1e-12 and abs(sublattice_asymmetry(SP, p, 0)[0]) < 1e-12
         # AB: the carbon over a substrate atom has the site energy of an AA carbon
         assert evaluate(AB, p, 0)[0] - sublattice_asymmetry(AB, p, 0)[0] == pytest.approx(evaluate(AA, p, 0)[0], rel=1e-12)
+
+
+#: E and a digest of (g, H band, reaction) computed by the code before the edge term existed (commit 516f747), for
+#: three models; without edges the model must give the same bits
+_BEFORE_EDGES = [(485.61354752598777, "01aeb676f32a2511"), (449.17189501546966, "8f401b50a1bdb57a"),
+                 (76.66965746430661, "43da526f1e060c18")]
+
+
+def test_without_edges_the_numbers_are_those_before_the_edge_term():
+    cases = ((0.0, ("axial", "lateral", "normal"), ("axial",), None),
+             (90.0, ("axial", "lateral", "normal"), ("axial", "lateral", "normal"), FITTED),
+             (37.0, ("axial", "normal"), ("normal",), FITTED))
+    for (angle, fields, pres, interface), (E_ref, digest) in zip(cases, _BEFORE_EDGES):
+        nodes = np.linspace(0.0, 3.0, 11) ** 1.1 / 3.0 ** 0.1
+        kw = {} if interface is None else {"interface": interface}
+        m = RibbonModel(RibbonSpec(3.0, 1.0, nodes, angle, fields, pres, **kw))
+        q = np.sin(np.arange(m.n_dofs) * 0.7) * 0.05
+        E, g, H, r = m.evaluate(q, np.array([0.03, 0.02, 0.04]))
+        assert float(E) == E_ref
+        assert hashlib.sha256(np.concatenate([g, H.ravel(), r]).tobytes()).hexdigest()[:16] == digest
