@@ -155,8 +155,10 @@ def fit_edges(raw: dict, angle: int, ip: InterfaceParams | None = None, shells: 
     length), the latter weighted by ``stiffness_weight_nm2``: 0.02 nm^2 makes a 5 % stiffness error at b = 1 nm
     (~1 eV/nm^3) weigh as a 20 meV/nm profile error (the profile rms is ~8 meV/nm), so the fit does not trade the
     initial stiffness, the number the sliding scenes start from, for the profile (docs/edges/README.md: 0.005 gives
-    the zigzag b = 1 nm axial stiffness +14 % and a 1.5 meV/nm profile residual, 0.02 +11 % and 2.0).  One shell:
-    the second shell's radial function changes sign near z0 (continuum.potential), so W_2(w) / W_2(0) is ill-posed."""
+    the zigzag b = 1 nm axial stiffness +14 % and a 1.5 meV/nm profile residual, 0.02 +11 % and 2.0 with one shell).
+    One shell: the references sample the registry plane along the x and y lines only, so higher-shell coefficients
+    are fixed on the lines and free off them (2 and 3 shells cancel in pairs of 1e2 eV/nm and move the rod's rest
+    registry to 2 pm instead of the measured 7.8; a ridge tames the coefficients but not the rest registry)."""
     ip = ip or bulk_interface()
     pot = InterfacePotential(ip, angle)
     kind = KINDS[angle]

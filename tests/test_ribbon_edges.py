@@ -35,7 +35,7 @@ def _spec(angle, fields, pres, *, edges=None, L=3.0, b=1.0, interface=None, seed
 @pytest.mark.parametrize("which", ["strips", "harmonics", "both"])
 def test_edge_term_gradient_hessian_reaction_match_finite_differences(angle, fields, pres, which):
     edges = {"strips": EDGES, "harmonics": EdgeParams(harmonics=HARMONICS), "both": EDGES_H}[which]
-    spec, rng = _spec(angle, fields, pres, edges=edges, interface=None if which == "strips" else FITTED)
+    spec, rng = _spec(angle, fields, pres, edges=edges, interface=FITTED if which == "both" else None)
     m = RibbonModel(spec)
     q = rng.normal(size=m.n_dofs) * 0.05
     end = np.array([0.03, 0.02, 0.04])
@@ -117,8 +117,7 @@ def test_edge_parameters_are_checked():
         EdgeParams(())
     with pytest.raises(ParameterError):
         EdgeHarmonics(2, (0.0,), (0.0,))
-    with pytest.raises(ParameterError):     # 3 shells on the one-shell paper interface
-        RibbonModel(_spec(0.0, ("axial",), ("axial",), edges=EdgeParams(harmonics=HARMONICS))[0])
+
 
 
 def test_harmonic_edge_energy_has_exact_derivatives_and_vanishes_off_the_substrate():

@@ -12,10 +12,12 @@ the two edges' registries in opposite directions, as it does the interface's wid
 * **Harmonic edge energy** (:class:`EdgeHarmonics`, the fitted form), on the lattice harmonics of the bulk potential,
   substrate frame, u_AA = (0, a)::
 
-      gamma(u, w) = c4 s^4 + c10 s^10 + sum_m [alpha_m cos G_m.(u - u_AA) + beta_m sin G_m.(u - u_AA)] W_k(w) / W_k(0)
+      gamma(u, w) = c4 s^4 + c10 s^10 + sum_m [alpha_m cos G_m.(u - u_AA) + beta_m sin G_m.(u - u_AA)] U1(w) / U1(0)
 
   s = z0 / (z0 + w) (the powers of Eq 2, so that gamma -> 0 as the edge lifts off), G_m one of each +-G pair of the
-  first shells, W_k the bulk's radial function of G_m's shell (W_1 = U1 of Eq 4).  The sine terms are what the
+  first shells, U1 the bulk's first-shell radial function (Eq 4) for every shell: the edge's corrugation decays with
+  height as the bulk's does, and the higher shells' own radial functions cannot serve as a shape (the second one
+  changes sign near z0, continuum.potential, so W_2(w) / W_2(0) is ill-posed).  The sine terms are what the
   bulk's C3v symmetry about AB forbids and an edge allows: a phase shift of the well, which moves the ribbon's rest
   registry off AB.  Each edge gets half of the fitted function (rigid translations measure only the sum).
 * **Offset strips** (:class:`EdgeStrip`): ``l [e(u + d) - e(u)]``, ``e = U + sigma Ũ``, a row of carbons (l its
@@ -99,8 +101,9 @@ class EdgeHarmonics:
         z0 = p.z0_nm
         s = z0 / (z0 + uz)
         W, dW, d2W = shell_radials(uz, p, order)
-        W0 = shell_radials(np.zeros(1), p, 0)[0][0]
-        r, dr = (W / W0)[..., shell], (None if dW is None else (dW / W0)[..., shell])
+        W0 = shell_radials(np.zeros(1), p, 0)[0][0, 0]
+        r = np.repeat((W[..., 0] / W0)[..., None], shell.size, axis=-1)       # U1(w) / U1(0) for every vector
+        dr = None if dW is None else np.repeat((dW[..., 0] / W0)[..., None], shell.size, axis=-1)
         ph = u[..., 0:1] * Gs[:, 0] + (u[..., 1:2] - p.bond_nm) * Gs[:, 1]
         al, be = np.asarray(self.cos_eV_per_nm), np.asarray(self.sin_eV_per_nm)
         c, sn = np.cos(ph), np.sin(ph)
@@ -116,7 +119,7 @@ class EdgeHarmonics:
         g[..., 2] = -(4.0 * c4 * s**5 + 10.0 * c10 * s**11) / z0 + np.einsum("...m,...m->...", A, dr)
         if order < 2:
             return E, g, None
-        d2r = (d2W / W0)[..., shell]
+        d2r = np.repeat((d2W[..., 0] / W0)[..., None], shell.size, axis=-1)
         gx, gy = Gs[:, 0], Gs[:, 1]
         Ar = A * r
         H = np.empty(u.shape + (3,))
@@ -154,9 +157,6 @@ class EdgeTerm:
     def __init__(self, params: EdgeParams, h: np.ndarray, width_nm: float, N1, N2, wg, pot: InterfacePotential):
         self.params = params
         self.pot = pot
-        if params.harmonics is not None and params.harmonics.shells > pot.params.harmonics:
-            raise ParameterError(f"[edges] harmonics.shells = {params.harmonics.shells}: the interface has only "
-                                 f"{pot.params.harmonics} shells (the edge energy uses their radial functions)")
         self.h = np.asarray(h, float)
         self.N1, self.N2 = np.asarray(N1, float), np.asarray(N2, float)
         self.W = self.h[:, None] * np.asarray(wg, float)[None, :]       # (e, g) nm of edge per point
