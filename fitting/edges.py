@@ -50,6 +50,8 @@ def _points(raw: dict, rec: dict, state: str, ip: InterfaceParams) -> dict:
     out = {}
     lines = {"x_line": [(t, 0.0, 0.0) for t in g["x_line_nm"]], "y_line": [(0.0, t, 0.0) for t in g["y_line_nm"]],
              "stencil_x": [(t, 0.0, 0.0) for t in g["stencil_nm"]], "stencil_y": [(0.0, t, 0.0) for t in g["stencil_nm"]]}
+    if "plane" in rec[state]:
+        lines["plane"] = [(x, y, 0.0) for x, y in g["plane_nm"]]
     for site, (x, y) in g["height_sites_nm"].items():
         lines[f"height_{site}"] = [(x, y, dz) for dz in g["dz_nm"]]
     for name, pts in lines.items():
@@ -146,19 +148,19 @@ def _harmonic_basis(u_rib, pot, shells):
 
 
 def fit_edges(raw: dict, angle: int, ip: InterfaceParams | None = None, shells: int = 1,
-              stiffness_weight_nm2: float = 0.02) -> tuple[EdgeParams, dict]:
+              stiffness_weight_nm2: float = 0.02, rest_weight_nm: float = 0.0) -> tuple[EdgeParams, dict]:
     """Fit the harmonic edge energy of one edge type to the relaxed records of every width at once; (EdgeParams, fit
     record with its checks table).
 
-    Linear least squares on the sheet-corrected excess (both lines, the heights) and on the rigid-translation
+    Linear least squares on the sheet-corrected excess (both lines, the plane grid, the heights) and on the rigid-translation
     stiffness along x and y at the MD rest registry (the sheet-corrected MD stiffness minus the bulk's, per unit
     length), the latter weighted by ``stiffness_weight_nm2``: 0.02 nm^2 makes a 5 % stiffness error at b = 1 nm
     (~1 eV/nm^3) weigh as a 20 meV/nm profile error (the profile rms is ~8 meV/nm), so the fit does not trade the
     initial stiffness, the number the sliding scenes start from, for the profile (docs/edges/README.md: 0.005 gives
-    the zigzag b = 1 nm axial stiffness +14 % and a 1.5 meV/nm profile residual, 0.02 +11 % and 2.0 with one shell).
-    One shell: the references sample the registry plane along the x and y lines only, so higher-shell coefficients
-    are fixed on the lines and free off them (2 and 3 shells cancel in pairs of 1e2 eV/nm and move the rod's rest
-    registry to 2 pm instead of the measured 7.8; a ridge tames the coefficients but not the rest registry)."""
+    the zigzag b = 1 nm axial stiffness +15.6 % and a 1.39 meV/nm profile residual, 0.02 +10.4 % and 1.73).
+    ``rest_weight_nm`` > 0 adds the MD ribbon's equilibrium at its rest registry (the edge gradient cancels the
+    bulk's there).  One shell by default: 2 and 3 shells move the rigid rod's rest registry off the measured one
+    (zigzag 5.2 and 2.9 pm against 7.8) unless the rest rows pin it, and pinned they are no better at b = 1."""
     ip = ip or bulk_interface()
     pot = InterfacePotential(ip, angle)
     kind = KINDS[angle]
@@ -166,8 +168,9 @@ def fit_edges(raw: dict, angle: int, ip: InterfaceParams | None = None, shells: 
     u, y = _fit_data(raw, recs, ip)
     X, M = _harmonic_basis(u, pot, shells)
     Xk, yk = _stiffness_rows(raw, recs, ip, pot, shells)
-    c = np.linalg.lstsq(np.vstack([X, stiffness_weight_nm2 * Xk]), np.concatenate([y, stiffness_weight_nm2 * yk]),
-                        rcond=None)[0]
+    Xg, yg = _rest_rows(raw, recs, ip, pot, shells)
+    c = np.linalg.lstsq(np.vstack([X, stiffness_weight_nm2 * Xk, rest_weight_nm * Xg]),
+                        np.concatenate([y, stiffness_weight_nm2 * yk, rest_weight_nm * yg]), rcond=None)[0]
     harm = EdgeHarmonics(shells, tuple(c[:M]), tuple(c[M:2 * M]), float(c[2 * M]), float(c[2 * M + 1]))
     params = EdgeParams(harmonics=harm, source=f"fitting.edges.fit_edges, {kind}, {shells} shell(s), docs/edges")
     return params, {"coefficients": c.tolist(), "residual": residuals(raw, recs, params, ip),
@@ -193,6 +196,27 @@ def _stiffness_rows(raw, recs, ip, pot, shells):
                     u[2] @ pot.R.T, pot.params, 2)[2]
                 cols.append(H[c, c])
             rows.append(cols)
+    return np.array(rows), np.array(rhs)
+
+
+def _rest_rows(raw, recs, ip, pot, shells):
+    """Rows of the rest condition: the MD ribbon is in equilibrium at its relaxed registry, so there the edge energy's
+    gradient (ribbon frame, per unit length) must cancel the bulk's, -N_C A0 / L grad U (eV/nm^2)."""
+    M = len(star_vectors(shells, pot.params.bond_nm)[0])
+    R = pot.R
+    rows, rhs = [], []
+    for rec in recs:
+        u = excess(raw, rec, "relaxed", ip)["stencil_x"][0][2]            # the rest registry
+        area = rec["n_carbon"] * _a0_nm2(raw["grid"]["bond_nm"])
+        rhs.extend(-area / rec["axial_length_nm"] * pot.evaluate(u, 1)[1])
+        cols = []
+        for k in range(2 * M + 2):
+            x = np.zeros(2 * M + 2)
+            x[k] = 1.0
+            g = EdgeHarmonics(shells, tuple(x[:M]), tuple(x[M:2 * M]), x[2 * M], x[2 * M + 1]).evaluate(
+                u @ R.T, pot.params, 1)[1]
+            cols.append(g @ R)
+        rows.extend(np.array(cols).T)
     return np.array(rows), np.array(rhs)
 
 

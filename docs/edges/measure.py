@@ -11,7 +11,8 @@ the default scenes' interface) it records, for the built ribbon and for the ribb
   periodic box holds on the ribbon (an edge stress);
 * the KC energy of the rigidly translated ribbon along two lines of registries in the paper frame, x (zigzag
   direction, one period sqrt3 a) and y (armchair, one period 3a: AB 0, AA +a, BA -a, SP -a/2), and against height at
-  AB, AA, SP, and a 5-point stencil about the shape for the rigid-translation stiffness.
+  AB, AA, SP, a 5-point stencil about the shape for the rigid-translation stiffness, and a 6 x 9 grid of registries
+  over one rectangular cell (the plane: what fixes the edge energy off the two lines).
 
 Then :mod:`fitting.edges` subtracts the bulk continuum (the bundled fit interface_CC.KC-full_md, evaluated at the
 ribbon's mean registry and height, times the carbons' area N_C A0) and writes the tables into
@@ -40,6 +41,8 @@ Y_LINE = np.linspace(-0.5, 0.5, 19) * 3.0 * A_NM
 DZ_NM = np.array([-0.03, -0.02, -0.01, 0.0, 0.01, 0.02, 0.03])
 HEIGHT_SITES = {"AB": (0.0, 0.0), "AA": (0.0, A_NM), "SP": (0.0, -0.5 * A_NM)}
 STENCIL_NM = np.array([-0.004, -0.002, 0.0, 0.002, 0.004])
+#: a grid of registries over one rectangular cell (sqrt3 a x 3a), so that the fit sees the plane, not only two lines
+GRID_NM = [(x, y) for x in np.arange(6) / 6 * np.sqrt(3.0) * A_NM for y in (np.arange(9) / 9 - 0.5) * 3.0 * A_NM]
 
 
 def _scan(job: EdgeJob) -> dict:
@@ -47,7 +50,8 @@ def _scan(job: EdgeJob) -> dict:
            "y_line": [job.kc_energy_eV((0.0, t, 0.0)) for t in Y_LINE],
            "heights": {k: [job.kc_energy_eV((x, y, dz)) for dz in DZ_NM] for k, (x, y) in HEIGHT_SITES.items()},
            "stencil_x": [job.kc_energy_eV((t, 0.0, 0.0)) for t in STENCIL_NM],
-           "stencil_y": [job.kc_energy_eV((0.0, t, 0.0)) for t in STENCIL_NM]}
+           "stencil_y": [job.kc_energy_eV((0.0, t, 0.0)) for t in STENCIL_NM],
+           "plane": [job.kc_energy_eV((x, y, 0.0)) for x, y in GRID_NM]}
     job.kc_energy_eV()
     out["axial_force_eV_per_A"] = job.ribbon_axial_force_eV_per_A()
     out["shape"] = job.shape_summary()
@@ -74,6 +78,7 @@ def main(argv) -> None:
     if "--tables" not in argv:
         raw["grid"] = {"x_line_nm": X_LINE.tolist(), "y_line_nm": Y_LINE.tolist(), "dz_nm": DZ_NM.tolist(),
                        "height_sites_nm": HEIGHT_SITES, "stencil_nm": STENCIL_NM.tolist(), "bond_nm": A_NM,
+                       "plane_nm": [[float(x), float(y)] for x, y in GRID_NM],
                        "kc": "CC.KC-full, kolmogorov/crespi/full 16 A, taper 1; REBO CH.rebo; H in REBO only"}
         for angle in ANGLES:
             for w in (None, *WIDTHS_NM):
