@@ -8,7 +8,7 @@ substrate lattice shifted by (0, -a) from AA, :mod:`atomistic.build`'s conventio
 with the ribbon layer filling the whole lateral period (``width_nm=None``) is the edge-free sheet of the same atoms per
 length, the bulk reference.
 
-Potentials as the MD scenes run them (:mod:`atomistic.lammps_run` ``Interactions`` defaults): REBO (CH.rebo) inside
+Potentials as the MD scenes run them (:mod:`atomistic.quasistatic.interactions` ``Interactions`` defaults): REBO (CH.rebo) inside
 the ribbon, ``kolmogorov/crespi/full`` (CC.KC-full, 16 A, taper on) between ribbon carbons and substrate, edge H atoms
 in REBO only.  The substrate is rigid (no intralayer style, never moved).
 
@@ -25,7 +25,10 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .build import CH_BOND_NM, MASSES, MOL_RIBBON, MOL_SUBSTRATE, NM, TYPE_C, TYPE_H, TYPE_SUB, honeycomb
+from gnrvdw.constants import CH_BOND_NM
+from gnrvdw.units import ANGSTROM_PER_NM as NM
+
+from .build import MASSES, MOL_RIBBON, MOL_SUBSTRATE, TYPE_C, TYPE_H, TYPE_SUB, honeycomb
 from .lammps_loader import potential_file
 from .session import LammpsSession, kc_pair_style
 
