@@ -4,7 +4,7 @@ Frame (the paper's Fig. A1a and Sec. 2.1): x along a zigzag direction, y along a
 With bond length a the lattice is spanned by a1 = (sqrt3 a, 0) and a2 = (sqrt3 a / 2, 3 a / 2); the
 reference lattice has a hexagon centre at the origin and the two-atom basis (0, a), (sqrt3 a / 2, a / 2).
 Every other lattice in the project is this one translated: the ribbon/substrate builder
-(:mod:`atomistic.build`) puts an atom at the origin (the reference lattice shifted by the AB shift
+(:mod:`atomistic.builder`) puts an atom at the origin (the reference lattice shifted by the AB shift
 (0, -a)); the elastic cells shift it off the box faces.
 
 Stacking shifts (of an upper layer from AA, the (x, y) of Eq. A8): AA (0, 0), AB (0, -a), BA (0, +a),

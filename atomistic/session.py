@@ -84,7 +84,7 @@ class LammpsSession:
 
     # --- structure ----------------------------------------------------------------------
     def read_data(self, path, header=("units metal", "atom_style full")) -> None:
-        """Read a data file (e.g. :func:`atomistic.build.write_lammps_data`): its box and atoms."""
+        """Read a data file (e.g. :func:`atomistic.builder.write_lammps_data`): its box and atoms."""
         self.commands([*header, f"read_data {path}"])
         self.n_atoms = int(self.lmp.get_natoms())
 

@@ -41,7 +41,7 @@ from scipy.spatial import cKDTree
 
 from gnrvdw.units import ANGSTROM_PER_NM
 
-from .build import ribbon_rotation
+from .builder import ribbon_rotation
 from .errors import AtomisticSetupError
 
 FORMAT = "gnrvdw substrate field 1"
@@ -218,7 +218,7 @@ class SubstrateField:
 
 
 def for_system(fld: SubstrateField, angle_deg: float, bond_nm: float) -> SubstrateField:
-    """The field in the ribbon frame of a run built by :func:`atomistic.build.build_system` at angle_deg.
+    """The field in the ribbon frame of a run built by :func:`atomistic.builder.build_system` at angle_deg.
 
     The builder's substrate is the lattice with sites (0, 0) and (0, a) (paper frame), whose hexagon centre
     is (0, -a); the field's lattice must have the same bond.
@@ -341,7 +341,7 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def without_substrate(system):
-    """The :class:`~atomistic.build.System` with its substrate atoms left out (the field replaces them).
+    """The :class:`~atomistic.builder.System` with its substrate atoms left out (the field replaces them).
 
     The builder puts the substrate last, so the ribbon's atoms keep their indices and IDs."""
     keep = ~system.substrate

@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gnrvdw.atomistic.build import build_system
+from gnrvdw.atomistic.builder import build_system
 from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 from gnrvdw.examples import EXAMPLES_DIR
 

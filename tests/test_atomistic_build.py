@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from gnrvdw.atomistic.analysis import binned_fields, lattice_period_nm, soliton
-from gnrvdw.atomistic.build import (build_system, registry_distances_nm, ribbon_rotation, shift_ribbon, start_stacking,
+from gnrvdw.atomistic.builder import (build_system, registry_distances_nm, ribbon_rotation, shift_ribbon, start_stacking,
                                     to_ase, write_extxyz, write_lammps_data)
 from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.constants import BOND_NM, CH_BOND_NM

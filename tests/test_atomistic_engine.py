@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from gnrvdw.atomistic.analysis import analyse, read_dump
-from gnrvdw.atomistic.build import build_system
+from gnrvdw.atomistic.builder import build_system
 from gnrvdw.atomistic.errors import LammpsRunError
 from cli_helpers import TINY_LAMMPS_SLIDE, lammps_run_killed_after
 from gnrvdw.validation.cli import main

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gnrvdw.atomistic.build import KC_AB_SPACING_NM, KC_AB_SPACINGS_NM, build_system, shift_ribbon
+from gnrvdw.atomistic.builder import KC_AB_SPACING_NM, KC_AB_SPACINGS_NM, build_system, shift_ribbon
 from gnrvdw.atomistic.errors import AtomisticSetupError, LammpsRunError
 from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
 from gnrvdw.atomistic.quasistatic.interactions import Interactions

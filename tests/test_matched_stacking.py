@@ -23,7 +23,7 @@ A = 0.142
 
 
 def _md_profile(angle, u_nm):
-    from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, build_system, registry_distances_nm
+    from gnrvdw.atomistic.builder import KC_AB_SPACINGS_NM, build_system, registry_distances_nm
     from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
     spacing = KC_AB_SPACINGS_NM[("CC.KC-full", 1.6, True)]
     s = build_system(3.0, 0.8, angle, edges="hydrogen", spacing_nm=spacing, travel_nm=(3 * A, 0.0, 0.0))

@@ -7,7 +7,7 @@ coloured K is the dense finite-difference K; and the minimiser reproduces the fi
 import numpy as np
 import pytest
 
-from gnrvdw.atomistic.build import build_system
+from gnrvdw.atomistic.builder import build_system
 from gnrvdw.atomistic.newton import NewtonOptions, colour_atoms, fd_stiffness
 from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
 from gnrvdw.atomistic.quasistatic.options import AdaptiveSteps, Loading, Minimiser

@@ -12,7 +12,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from gnrvdw.atomistic.build import build_system, shift_ribbon
+from gnrvdw.atomistic.builder import build_system, shift_ribbon
 from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without_substrate
 from gnrvdw.fitting.dc import AtomMonolayer, make_variant, substrate_field_mapping

@@ -161,7 +161,7 @@ def _lammps(scene: Scene, ranks: int) -> Estimate:
     opts = scene.atomistic or {}
     cutoff = float(opts.get("cutoff_nm", 1.6))
     margin = float(opts.get("substrate_margin_nm", 0.2))
-    # the substrate covers the footprint grown by cutoff + margin + the planned travel (atomistic.build)
+    # the substrate covers the footprint grown by cutoff + margin + the planned travel (atomistic.builder)
     lat = 0.0 if scene.constraints.lateral == "fixed" else 0.3
     travel = 0.0 if scene.loading.controlled == "normal" else ld.end_displacement_nm + 0.1
     carbons = r.length_nm * r.width_nm / AREA_PER_ATOM_NM2

@@ -35,7 +35,7 @@ def phase_fixes(loading: Loading, phase: str) -> list[str]:
         # the continuum's lateral constraint holds the centreline: hold the lateral motion of one line of
         # carbons at the centre (System.midline) and of the rigid grip, not of every atom -- freezing every
         # atom's lateral coordinate blocks the Poisson contraction and REBO's internal relaxation and
-        # stiffens the ribbon from the uniaxial ~261 to ~348 N/m (zigzag; see atomistic.build)
+        # stiffens the ribbon from the uniaxial ~261 to ~348 N/m (zigzag; see atomistic.builder)
         cons += ["fix clat midline setforce NULL 0.0 NULL", "fix clatg grip setforce NULL 0.0 NULL"]
     if loading.normal == "fixed" and phase != "relax":
         # every atom's height: a flat sheet under in-plane load has no normal contraction to block

@@ -1,6 +1,6 @@
 """A LAMMPS session holding one built system in the ribbon frame: energy, forces and positions in and out.
 
-The run is in the ribbon frame (the data file of :mod:`atomistic.build`): x axial, y
+The run is in the ribbon frame (the data file of :mod:`atomistic.builder`): x axial, y
 lateral, z normal, so every loading direction is a Cartesian component.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 
 from gnrvdw.units import ANGSTROM_PER_NM, EV_PER_ANGSTROM2_IN_N_PER_M
 
-from ..build import System, write_lammps_data
+from ..builder import System, write_lammps_data
 from ..session import LammpsSession
 from ..substrate_field import LammpsField
 from .interactions import Interactions
@@ -39,7 +39,7 @@ def _ranges(ids) -> str:
 
 
 class RibbonSimulation(LammpsSession):
-    """A :class:`~atomistic.session.LammpsSession` holding one :class:`~atomistic.build.System` (ribbon frame).
+    """A :class:`~atomistic.session.LammpsSession` holding one :class:`~atomistic.builder.System` (ribbon frame).
 
     Low-level: energy/forces of the current state, positions in and out.  All MPI ranks
     must call the same methods in the same order (LAMMPS is SPMD); only rank 0 writes

@@ -11,7 +11,7 @@ from scipy.optimize import minimize_scalar
 from gnrvdw.constants import BOND_NM
 from gnrvdw.units import ANGSTROM_PER_NM
 
-from ..build import honeycomb
+from ..builder import honeycomb
 from ..lammps_loader import potential_file
 from ..session import LammpsSession, kc_pair_style
 

@@ -65,7 +65,7 @@ from pathlib import Path
 import numpy as np
 
 from gnrvdw.atomistic import analysis
-from gnrvdw.atomistic.build import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
+from gnrvdw.atomistic.builder import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
 from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.atomistic.lammps_loader import lammps_module
 from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun

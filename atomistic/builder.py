@@ -195,7 +195,7 @@ class System:
                 "registry": self.registry, "periodic_nm": self.periodic_nm, **self.info}
 
 
-def _substrate_sites(rib_all: np.ndarray, R: np.ndarray, a: float, grow_s: float, grow_t: float, angle_deg: float,
+def substrate_sites(rib_all: np.ndarray, R: np.ndarray, a: float, grow_s: float, grow_t: float, angle_deg: float,
                      periodic: bool) -> tuple[np.ndarray, tuple[float, float] | None]:
     """(substrate sites (n, 2) Angstrom, paper frame; the periodic box nm or None) for the ribbon's atoms rib_all:
     the lattice under the ribbon's footprint grown by grow_s / grow_t (Angstrom) along s / t, or with periodic a
@@ -276,11 +276,26 @@ def build_system(length_nm: float, width_nm: float, angle_deg: float = 0.0, *, e
 
     grow_s = (cutoff_nm + margin_nm + travel_nm[0]) * ANGSTROM_PER_NM
     grow_t = (cutoff_nm + margin_nm + travel_nm[1]) * ANGSTROM_PER_NM
-    sub, periodic_nm = _substrate_sites(np.vstack([rib, hyd]), R, a, grow_s, grow_t, angle_deg, periodic)
+    sub, periodic_nm = substrate_sites(np.vstack([rib, hyd]), R, a, grow_s, grow_t, angle_deg, periodic)
+    return assemble_system(rib, hyd, h_parent, sub, angle_deg=angle_deg, spacing_nm=spacing_nm, bond_nm=bond_nm,
+                           length_nm=length_nm, width_nm=width_nm, edges=edges, registry=registry,
+                           travel_nm=travel_nm, grip_nm=grip_nm, periodic_nm=periodic_nm)
 
+
+def assemble_system(rib: np.ndarray, hyd: np.ndarray, h_parent: np.ndarray, sub: np.ndarray, *, angle_deg: float,
+                    spacing_nm: float, bond_nm: float, length_nm: float, width_nm: float, edges: str, registry: str,
+                    travel_nm, grip_nm: float, periodic_nm=None, dz_A: np.ndarray | None = None) -> System:
+    """The System of ribbon carbons rib (n_c, 2), hydrogens hyd (n_h, 2) with their carbons' indices h_parent,
+    and substrate sites sub (paper frame, Angstrom): the ribbon at spacing_nm above the substrate (plus dz_A, one
+    value a ribbon atom, where a supplied ribbon is not exactly flat), its grip, tail, midline and the lengths
+    its carbons represent."""
+    a = bond_nm * ANGSTROM_PER_NM
+    R = ribbon_rotation(angle_deg)[:2, :2]
+    es, et = R[0], R[1]
+    A_atom = 3.0 * math.sqrt(3.0) / 4.0 * a * a
     z = spacing_nm * ANGSTROM_PER_NM
-    pos = np.vstack([np.column_stack([rib, np.full(len(rib), z)]),
-                     np.column_stack([hyd, np.full(len(hyd), z)]),
+    z_rib = np.full(len(rib) + len(hyd), z) if dz_A is None else z + np.asarray(dz_A, float)
+    pos = np.vstack([np.column_stack([np.vstack([rib, hyd]), z_rib]),
                      np.column_stack([sub, np.zeros(len(sub))])]) / ANGSTROM_PER_NM
     symbols = np.array(["C"] * len(rib) + ["H"] * len(hyd) + ["C"] * len(sub))
     mol = np.array([MOL_RIBBON] * (len(rib) + len(hyd)) + [MOL_SUBSTRATE] * len(sub))
