@@ -4,12 +4,14 @@ import math
 
 import numpy as np
 import pytest
+from ase.io import read, write
 from scipy.spatial import cKDTree
 
 from gnrvdw.atomistic.analysis import binned_fields, lattice_period_nm, soliton
 from gnrvdw.atomistic.builder import (build_system, registry_distances_nm, ribbon_rotation, shift_ribbon, start_stacking,
-                                    to_ase, write_extxyz, write_lammps_data)
+                                    write_lammps_data)
 from gnrvdw.atomistic.errors import AtomisticSetupError
+from gnrvdw.atomistic.structure import to_atoms
 from gnrvdw.constants import BOND_NM, CH_BOND_NM
 
 A = BOND_NM
@@ -150,19 +152,18 @@ def test_grip_and_tail_groups():
 
 
 def test_writers_roundtrip(tmp_path):
-    from ase.io import read
-
     s = build_system(2.5, 0.8, 90.0, edges="hydrogen")
-    atoms = read(write_extxyz(s, tmp_path / "s.extxyz"))
+    write(tmp_path / "s.extxyz", to_atoms(s), format="extxyz")
+    atoms = read(tmp_path / "s.extxyz")
     assert np.allclose(atoms.positions, s.positions_nm * 10.0)
-    assert np.array_equal(atoms.arrays["mol_id"], s.mol_id)
+    assert np.array_equal(atoms.arrays["layer"], s.ribbon.astype(int))
     assert np.array_equal(atoms.arrays["grip"].astype(bool), s.grip)
     text = write_lammps_data(s, tmp_path / "s.data").read_text().splitlines()
     i = text.index("Atoms # full") + 2
     rows = np.array([r.split() for r in text[i:i + len(s.symbols)]], float)
     assert np.array_equal(rows[:, 1], s.mol_id) and np.array_equal(rows[:, 2], s.types)
     assert np.allclose(rows[:, 4:7], s.ribbon_frame_nm() * 10.0, atol=1e-8)   # ribbon frame in the data file
-    assert to_ase(s).info["frame"].startswith("paper")
+    assert to_atoms(s).info["frame"].startswith("paper")
 
 
 def test_bad_geometry_is_one_line_error():

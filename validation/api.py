@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from ase import Atoms
 
 from gnrvdw.constants import COMPONENTS
 from gnrvdw.files import atomic_write_json
@@ -26,6 +27,7 @@ from gnrvdw.files import atomic_write_json
 from . import compare as _compare
 from . import report as _report
 from . import runner
+from .engines import lammps_engine
 from .scene import Scene, SceneError, dumps_scene
 
 RESULT_FILE = "result.json"
@@ -129,6 +131,13 @@ def _scene(scene: Scene | str | Path) -> Scene:
     if isinstance(scene, (str, Path)):
         return Scene.from_toml(scene)
     raise SceneError(f"scene = {scene!r}: must be a gnrvdw.Scene or the path of a scene file")
+
+
+def build(scene: Scene | str | Path) -> Atoms:
+    """The scene's ribbon on its substrate as an ase.Atoms (``gnrvdw build``'s structure.extxyz): paper frame,
+    Angstrom, the per-atom arrays layer, ribbon, grip, tail, midline, s_nm and info stacking, n_carbon and the
+    geometry (``gnrvdw.atomistic.structure``)."""
+    return lammps_engine.atoms_for(_scene(scene))
 
 
 def run(scene: Scene | str | Path, engine: str = "continuum", out: str | Path | None = None, *,

@@ -12,17 +12,24 @@ here (``ENGINE_TABLES``); each engine adapter's ``parse_options`` is its table's
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any, Mapping
 
+from ase import Atoms
+from ase.io import read as read_structure
+
+from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.atomistic.quasistatic.options import LINE_SEARCHES, PREDICTORS, SLIP_STYLES, STYLES, Minimiser
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
 from gnrvdw.continuum.loading import MODES as LOADING_MODES
 from gnrvdw.continuum.case import FIDELITIES, GRIP_ROTATIONS, PLATE_EDGES
+from gnrvdw.atomistic.structure import place_ribbon
+from gnrvdw.constants import BOND_NM
 
 ORIENTATIONS = ("zigzag", "armchair", "chiral")
 MODES = tuple(LOADING_MODES)
@@ -66,6 +73,10 @@ class Ribbon:
     width_nm: float
     orientation: str
     chiral_angle_deg: float | None = None
+    #: a user's own ribbon: the structure file's absolute path, or a description of the ase.Atoms given
+    structure: str | None = None
+    #: the ase.Atoms of that ribbon (the atomistic engine builds on it)
+    atoms: Any = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         object.__setattr__(self, "length_nm", _number("ribbon", "length_nm", self.length_nm))
@@ -169,6 +180,58 @@ def _check_sense(scene: "Scene") -> None:
                          f"({period:.3g} nm for {r.orientation}): no ribbon; must be >= {period:.3g}")
 
 
+def _structure_atoms(ref: Any, base: Path) -> tuple[Atoms, str]:
+    """([ribbon] structure's ase.Atoms, what to_dict records of it: the file's absolute path, or a description)."""
+    if isinstance(ref, Atoms):
+        digest = hashlib.sha256(ref.positions.tobytes() + "".join(ref.get_chemical_symbols()).encode()).hexdigest()
+        return ref.copy(), f"ase.Atoms {ref.get_chemical_formula()} sha256:{digest[:16]}"
+    if not isinstance(ref, (str, Path)):
+        raise SceneError(f"[ribbon] structure = {ref!r}: must be the path of a structure file (extxyz or any "
+                         "format ase.io.read reads) or an ase.Atoms")
+    path = Path(ref) if Path(ref).is_absolute() else base / ref
+    if not path.is_file():
+        raise SceneError(f"[ribbon] structure = {str(ref)!r}: no such file ({path}; a relative path is from the "
+                         "scene file's folder)")
+    try:
+        atoms = read_structure(path)
+    except Exception as exc:    # ase.io.read raises many types (format guess, parse errors, I/O): all are refusals
+        raise SceneError(f"[ribbon] structure = {str(ref)!r}: ase.io.read cannot read it "
+                         f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+    if not isinstance(atoms, Atoms):
+        raise SceneError(f"[ribbon] structure = {str(ref)!r}: must hold one structure (ase.io.read gave "
+                         f"{type(atoms).__name__})")
+    return atoms, str(path.resolve())
+
+
+def _structure_ribbon(ribbon: dict, base: Path) -> dict:
+    """The [ribbon] table of a user's own ribbon with length_nm, width_nm and orientation filled in from its
+    structure (atomistic.structure.place_ribbon): given ones must agree, the lengths within a bond length."""
+    ref = ribbon.pop("structure")
+    atoms, record = _structure_atoms(ref, base)
+    angle = None
+    if "orientation" in ribbon:
+        angle = Ribbon(1.0, 1.0, ribbon["orientation"], ribbon.get("chiral_angle_deg")).angle_deg
+    shown = record if not isinstance(ref, Atoms) else record.split(" sha256")[0]
+    try:
+        placed = place_ribbon(atoms, angle)
+    except AtomisticSetupError as exc:
+        raise SceneError(f"[ribbon] structure = {shown!r}: {exc}") from None
+    for key, value in (("length_nm", placed.length_nm), ("width_nm", placed.width_nm)):
+        if key in ribbon:
+            given = _number("ribbon", key, ribbon[key])
+            if abs(given - value) > BOND_NM:
+                raise SceneError(f"[ribbon] {key} = {given!r}: the structure's is {value:.4g} nm; must agree "
+                                 f"within a bond length ({BOND_NM} nm) or be left out")
+        else:
+            ribbon[key] = value
+    if "orientation" not in ribbon:
+        a = placed.angle_deg
+        ribbon["orientation"] = {0.0: "zigzag", 90.0: "armchair"}.get(a, "chiral")
+        if ribbon["orientation"] == "chiral":
+            ribbon["chiral_angle_deg"] = a
+    return {**ribbon, "structure": record, "atoms": atoms}
+
+
 @dataclass(frozen=True)
 class Scene:
     ribbon: Ribbon
@@ -192,9 +255,10 @@ class Scene:
 
     def to_dict(self) -> dict:
         """The scene with every default filled in (what result.json stores under "scene")."""
-        ribbon = asdict(self.ribbon)
-        if ribbon["chiral_angle_deg"] is None:
-            del ribbon["chiral_angle_deg"]
+        ribbon = {f.name: getattr(self.ribbon, f.name) for f in fields(Ribbon) if f.name != "atoms"}
+        for key in ("chiral_angle_deg", "structure"):
+            if ribbon[key] is None:
+                del ribbon[key]
         loading = asdict(self.loading)
         if not LOADING_MODES[self.loading.mode].lift_phase:
             del loading["lift_nm"]
@@ -245,7 +309,7 @@ class Scene:
 _TOP_KEYS = ("version", "name", "ribbon", "loading", "constraints", "material", "interface",
              "continuum", "atomistic", "output")
 #: the keys of the tables the scene itself checks (the engines check theirs); no two tables share a key
-_TABLE_KEYS = {"ribbon": ("length_nm", "width_nm", "orientation", "chiral_angle_deg"),
+_TABLE_KEYS = {"ribbon": ("length_nm", "width_nm", "orientation", "chiral_angle_deg", "structure"),
                "loading": ("mode", "end_displacement_nm", "step_nm", "lift_nm"),
                "constraints": ("lateral", "normal"), "output": ("fields_every",)}
 _TABLE_OF_KEY = {key: table for table, keys in _TABLE_KEYS.items() for key in keys}
@@ -387,7 +451,9 @@ def scene_from_mapping(data: Mapping[str, Any], source_path: Path | None = None)
 
     ribbon = _table(data, "ribbon")
     _keys("ribbon", ribbon, _TABLE_KEYS["ribbon"],
-          required=("length_nm", "width_nm", "orientation"))
+          required=() if "structure" in ribbon else ("length_nm", "width_nm", "orientation"))
+    if "structure" in ribbon:
+        ribbon = _structure_ribbon(ribbon, base)
     loading = _table(data, "loading")
     _keys("loading", loading, _TABLE_KEYS["loading"], required=("mode",))
     constraints = _table(data, "constraints")

@@ -82,6 +82,9 @@ def check(scene) -> None:
     """The continuum's own limits (SceneError), before anything runs: what the model cannot build (``check_case``:
     the fields the mode needs, a pinned mesh too coarse for the scene's length scales, the plate's limits),
     constraints the mode cannot have, a lift longer than half the ribbon."""
+    if scene.ribbon.structure is not None:
+        raise SceneError("[ribbon] structure: the continuum engine has no atoms to take from a supplied ribbon; "
+                         "run it with engine 'lammps', or give length_nm, width_nm and orientation instead")
     try:
         check_case(case_of(scene))
     except ParameterError as exc:

@@ -63,9 +63,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from ase import Atoms
+from ase.io import write as write_structure
 
 from gnrvdw.atomistic import analysis
-from gnrvdw.atomistic.builder import KC_AB_SPACINGS_NM, build_system, write_extxyz, write_groups, write_lammps_data
+from gnrvdw.atomistic.builder import KC_AB_SPACINGS_NM, write_groups, write_lammps_data
 from gnrvdw.atomistic.errors import AtomisticSetupError
 from gnrvdw.atomistic.lammps_loader import lammps_module
 from gnrvdw.atomistic.quasistatic.driver import QuasiStaticRun
@@ -73,6 +75,7 @@ from gnrvdw.atomistic.quasistatic.interactions import Interactions
 from gnrvdw.atomistic.quasistatic.options import AdaptiveSteps, Loading, Minimiser
 from gnrvdw.atomistic.quasistatic.simulation import RibbonSimulation
 from gnrvdw.atomistic.quasistatic.spacing import kc_equilibrium_spacing_nm
+from gnrvdw.atomistic.structure import build as build_atoms, system_from_atoms
 from gnrvdw.atomistic.substrate_field import SubstrateField, for_system, without_substrate
 from gnrvdw.continuum.loading import mode
 from gnrvdw.units import ANGSTROM_PER_NM as NM, EV_PER_ANGSTROM_IN_NN as EV_PER_A_IN_NN
@@ -170,18 +173,38 @@ def _resolved(scene) -> dict:
     return opts
 
 
-def system_for(scene, opts: dict | None = None):
-    """The ribbon-on-substrate System of a scene (paper frame); opts: its resolved [atomistic] table, if at hand."""
-    opts = _resolved(scene) if opts is None else opts
+def builder_spec(scene, opts: dict) -> dict:
+    """The scene as the keywords of ``atomistic.structure.build`` (opts: its resolved [atomistic] table)."""
     r = scene.ribbon
+    spec = {"angle_deg": r.angle_deg, "spacing_nm": _spacing_nm(opts), "grip_nm": opts["grip_nm"],
+            "cutoff_nm": opts["cutoff_nm"], "travel_nm": _travel_nm(scene), "margin_nm": opts["substrate_margin_nm"]}
+    if r.atoms is not None:
+        return {**spec, "structure": r.atoms}       # length, width and edges are the structure's
+    return {**spec, "length_nm": r.length_nm, "width_nm": r.width_nm, "edges": opts["edges"]}
+
+
+def _edges(scene, opts: dict) -> str:
+    atoms = scene.ribbon.atoms
+    if atoms is None:
+        return opts["edges"]
+    return "hydrogen" if "H" in atoms.get_chemical_symbols() else "bare"
+
+
+def atoms_for(scene, opts: dict | None = None) -> Atoms:
+    """The ribbon on its substrate of a scene as an ase.Atoms (paper frame, Angstrom; the arrays and info of
+    ``atomistic.structure``); opts: its resolved [atomistic] table, if at hand."""
+    opts = _resolved(scene) if opts is None else opts
     try:
         inter = _interactions(opts)
-        inter.pair_commands(opts["edges"] == "hydrogen")     # file and element checks before building
-        return build_system(r.length_nm, r.width_nm, r.angle_deg, edges=opts["edges"],
-                            spacing_nm=_spacing_nm(opts), grip_nm=opts["grip_nm"], cutoff_nm=opts["cutoff_nm"],
-                            travel_nm=_travel_nm(scene), margin_nm=opts["substrate_margin_nm"])
+        inter.pair_commands(_edges(scene, opts) == "hydrogen")     # file and element checks before building
+        return build_atoms(builder_spec(scene, opts))
     except AtomisticSetupError as exc:
         raise SceneError(f"[atomistic] {exc}") from None
+
+
+def system_for(scene, opts: dict | None = None):
+    """The ribbon-on-substrate System of a scene (paper frame): :func:`atoms_for`'s Atoms, converted."""
+    return system_from_atoms(atoms_for(scene, opts))
 
 
 def ribbon_record(system) -> dict:
@@ -197,8 +220,9 @@ def build(scene, out_dir) -> dict:
     """``gnrvdw build``: out_dir/structure.extxyz (paper frame), structure.data (ribbon frame), groups.json."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    system = system_for(scene)
-    write_extxyz(system, out / "structure.extxyz")
+    atoms = atoms_for(scene)
+    write_structure(out / "structure.extxyz", atoms, format="extxyz")
+    system = system_from_atoms(atoms)
     write_lammps_data(system, out / "structure.data")
     write_groups(system, out / "groups.json")
     return system.summary()
@@ -348,7 +372,7 @@ class Session:
             "ribbon": ribbon_record(system),
             "potentials": {"intralayer": opts["intralayer"], "intralayer_file": str(sim.interactions.files()[0].name),
                            "interlayer_file": str(sim.interactions.files()[1].name), "cutoff_nm": opts["cutoff_nm"],
-                           "taper": opts["taper"], "edges": opts["edges"],
+                           "taper": opts["taper"], "edges": system.edges,
                            "hydrogen_interlayer": opts["hydrogen_interlayer"], "substrate": opts["substrate"],
                            **({"substrate_field": {"source": self.field_source, "shells": sim.field.field.n_shells,
                                                    "vectors": int(len(sim.field.field.g_per_A)),
