@@ -13,8 +13,9 @@ about the frame's origin, so that a ribbon already aligned keeps its place); its
 direction, or ``angle_deg`` where that agrees within :data:`AXIS_TOLERANCE_DEG`; the end at +x in the user's
 frame is the pulled one.  The substrate under it is the builder's, and the start registry is read from where the
 ribbon sits: AB, BA, AA or SP where every carbon is within :data:`REGISTRY_TOLERANCE_BONDS` bonds of that
-stacking's sites, else ``"other"`` (info ``registry_offset_nm``: the carbons' mean displacement from their nearest
-AB site).
+stacking's sites, else ``"other"``; info ``registry_offset_nm`` is the rigid in-plane offset of the ribbon's lattice
+from the AB ribbon layer (shift the ribbon by minus it for AB) and ``registry_spread_nm`` how far single carbons
+stray from that rigid offset (0 for a ribbon on the substrate's lattice, more for a strained or other lattice).
 """
 
 from __future__ import annotations
@@ -223,22 +224,43 @@ def place_ribbon(atoms, angle_deg: float | None = None) -> PlacedRibbon:
                         axis_mismatch_deg=float(mismatch))
 
 
+def _reduced(t: np.ndarray, a: float) -> np.ndarray:
+    """(n, 2) in-plane vectors t (Angstrom) reduced modulo the substrate's Bravais lattice to the shortest."""
+    cell = lattice.lattice_vectors_A(a)                 # rows a1, a2
+    f = np.linalg.solve(cell.T, np.atleast_2d(t).T).T
+    base = (f - np.round(f)) @ cell
+    shifts = np.array([[i, j] for i in (-1, 0, 1) for j in (-1, 0, 1)], float) @ cell
+    cand = base[:, None, :] + shifts[None, :, :]
+    return cand[np.arange(len(base)), np.argmin(np.linalg.norm(cand, axis=2), axis=1)]
+
+
 def find_registry(xy_c_A: np.ndarray, bond_nm: float = BOND_NM) -> tuple[str, list[float], float]:
-    """(the stacking the carbons xy_c_A (paper frame, Angstrom) sit in over the builder's substrate, or "other";
-    their mean displacement from their nearest AB sites, nm; the largest such distance, nm)."""
+    """(the stacking carbons xy_c_A (paper frame, Angstrom, lattice aligned) sit in over the builder's substrate, or
+    "other"; the rigid offset of their lattice from the AB ribbon layer, nm, shortest modulo the lattice -- shifting
+    the ribbon by minus it puts it in AB; the largest deviation of one carbon from that rigid offset, nm).
+
+    Each carbon's sublattice is read from one of its bonds: the aligned lattice has sites A with neighbours at
+    (0, a) and (+-sqrt(3) a / 2, -a / 2) and sites B = A + (0, a); the AB ribbon layer's A sites are at
+    (0, -a) + the Bravais lattice (atomistic.builder's docstring)."""
     a = bond_nm * ANGSTROM_PER_NM
-    lo, hi = xy_c_A.min(axis=0) - 3 * a, xy_c_A.max(axis=0) + 3 * a
-    found, ab = "other", None
+    tree = cKDTree(xy_c_A)
+    d, j = tree.query(xy_c_A, k=2)
+    vy = xy_c_A[j[:, 1], 1] - xy_c_A[:, 1]
+    is_a = (vy > 0.75 * a) | ((vy < -0.25 * a) & (vy > -0.75 * a))
+    q = xy_c_A - np.where(is_a, 0.0, a)[:, None] * np.array([0.0, 1.0])
+    t_each = _reduced(q - np.array([0.0, -a]), a)
+    cell = lattice.lattice_vectors_A(a)
+    f = np.linalg.solve(cell.T, t_each.T).T
+    t = _reduced(np.angle(np.exp(2j * np.pi * f).mean(axis=0)) / (2 * np.pi) @ cell, a)[0]
+    spread = float(np.linalg.norm(_reduced(t_each - t, a), axis=1).max())
+    found = "other"
+    ab = np.array(lattice.stacking_shift_A("AB", a))
     for name in ("AB", "BA", "AA", "SP"):
-        sx, sy = lattice.stacking_shift_A(name, a)
-        # the ribbon layer of a stacking is the substrate's lattice (atomistic.builder.honeycomb) shifted by it
-        sites = lattice.rect_points_A(lo[0], hi[0], lo[1], hi[1], a, (sx, sy - a))
-        d, idx = cKDTree(sites).query(xy_c_A)
-        if name == "AB":
-            ab = (xy_c_A - sites[idx]).mean(axis=0) / ANGSTROM_PER_NM, float(d.max()) / ANGSTROM_PER_NM
-        if d.max() <= REGISTRY_TOLERANCE_BONDS * a and found == "other":
+        gap = _reduced(t - (np.array(lattice.stacking_shift_A(name, a)) - ab), a)[0]
+        if np.linalg.norm(gap) + spread <= REGISTRY_TOLERANCE_BONDS * a:
             found = name
-    return found, [float(v) for v in ab[0]], ab[1]
+            break
+    return found, [float(v) for v in t / ANGSTROM_PER_NM], spread / ANGSTROM_PER_NM
 
 
 def _system_of_structure(spec: Mapping) -> System:
@@ -268,7 +290,7 @@ def _system_of_structure(spec: Mapping) -> System:
                              dz_A=placed.dz_A)
     info = {**system.info, "structure": "supplied", "structure_rotation_deg": placed.rotation_deg,
             "structure_bond_nm": placed.bond_nm, "structure_axis_mismatch_deg": placed.axis_mismatch_deg,
-            "registry_offset_nm": offset_nm, "registry_max_distance_nm": max_nm}
+            "registry_offset_nm": offset_nm, "registry_spread_nm": max_nm}
     return replace(system, info=info)
 
 
