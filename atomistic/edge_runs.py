@@ -28,7 +28,7 @@ from scipy.spatial import cKDTree
 from gnrvdw.constants import CH_BOND_NM
 from gnrvdw.units import ANGSTROM_PER_NM as NM
 
-from .build import MASSES, MOL_RIBBON, MOL_SUBSTRATE, TYPE_C, TYPE_H, TYPE_SUB, honeycomb
+from .builder import MASSES, MOL_RIBBON, MOL_SUBSTRATE, TYPE_C, TYPE_H, TYPE_SUB, honeycomb
 from .lammps_loader import potential_file
 from .session import LammpsSession, kc_pair_style
 

@@ -32,22 +32,20 @@ import argparse
 import os
 import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import numpy as np  # noqa: E402
-from scipy.linalg import cho_factor, cho_solve  # noqa: E402
-from scipy.spatial import cKDTree  # noqa: E402
-from threadpoolctl import threadpool_limits  # noqa: E402
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+from scipy.spatial import cKDTree
+from threadpoolctl import threadpool_limits
 
-from gnrvdw.atomistic.build import build_system  # noqa: E402
-from gnrvdw.atomistic.newton import Dofs, NewtonOptions, SparseFactor, fd_stiffness, shifted_factor  # noqa: E402
+from gnrvdw.atomistic.builder import build_system
+from gnrvdw.atomistic.newton import Dofs, NewtonOptions, SparseFactor, fd_stiffness, shifted_factor
 
 try:
-    from sksparse.cholmod import cholesky  # noqa: E402
+    from sksparse.cholmod import cholesky
 except ImportError:            # scikit-sparse is optional: the table then has no CHOLMOD column
     cholesky = None
 
