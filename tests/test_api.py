@@ -91,8 +91,10 @@ def test_the_api_reference_builds_from_the_docstrings(tmp_path):
                        text=True, timeout=600)
     assert p.returncode == 0, p.stderr[-3000:]
     top = (tmp_path / "gnrvdw.html").read_text()
-    for name in ("Scene", "from_keywords", "Result", "peak_force_nN", "compare", "report"):
+    for name in ("Scene", "Result", "run", "compare", "report", "build"):
         assert name in top
+    api = (tmp_path / "gnrvdw" / "validation" / "api.html").read_text()
+    assert "peak_force_nN" in api and "from_keywords" in (tmp_path / "gnrvdw" / "validation" / "scene.html").read_text()
     for page in ("continuum/ribbon.html", "continuum/potential.html", "continuum/closed_form.html",
                  "atomistic/quasistatic/driver.html", "fitting/gsfe.html", "validation/api.html"):
         assert (tmp_path / "gnrvdw" / page).is_file(), page
