@@ -50,7 +50,7 @@ class Case:
     angle_deg (from zigzag, any finite number); ``[loading]`` mode (MODES), end_displacement_nm (> 0), lift_nm
     (>= 0); ``[constraints]`` lateral, normal ('free', 'fixed'); ``[continuum]`` material, interface (parameter
     objects), fidelity (FIDELITIES), mesh_nm ('auto' or > 0), grip_rotation (GRIP_ROTATIONS), grip_nm (>= 0 and
-    < length_nm), plate_edge (PLATE_EDGES).
+    < length_nm), plate_edge (PLATE_EDGES), edges (an EdgeParams or None).
     """
 
     length_nm: float
@@ -68,6 +68,9 @@ class Case:
     grip_rotation: str = "auto"  # in-plane rotation of the pulled end: see ribbon.plan.grip_clamps_rotation_for
     grip_nm: float = 0.0  # rigid flat grip segment at the pulled end (RibbonSpec.grip_nm); 0 = a point grip
     plate_edge: str = "rigid"  # the plate's pulled edge (PlateSpec.edge); the rod ignores it
+    #: the rod's edge term (a continuum.ribbon.edges.EdgeParams) or None, the paper's edge-free ribbon; the rod
+    #: starts at the rest registry the edges give it (ribbon.plan.build_rod); the plate has none
+    edges: object | None = None
 
     def __post_init__(self):
         # the geometry first: grip_nm is checked against length_nm, which must then be valid itself

@@ -8,6 +8,7 @@ The choice sits above both models: ``fidelity = "plate"``, or "auto" for a wide 
 from __future__ import annotations
 
 from .case import Case
+from .errors import ParameterError
 from .plate import plan as plate_plan
 from .ribbon import plan as rod_plan
 from .solver import LoadPath
@@ -33,6 +34,8 @@ def build(case: Case) -> tuple[object, LoadPath, dict]:
     use_plate, why_auto = uses_plate(case)
     fields, why_f = rod_plan.fields_for(case)
     if use_plate:
+        if case.edges is not None:
+            raise ParameterError("[continuum] edges: the edge term is the rod's; the plate has none")
         model, path, info = plate_plan.build(case, fields)
         info["why"] = "; ".join(x for x in (why_auto, info["why"], why_f) if x)
         return model, path, info

@@ -23,7 +23,7 @@ from scipy.optimize import minimize
 from gnrvdw.continuum.parameters import InterfaceParams, load_parameter_file
 from gnrvdw.continuum.potential import InterfacePotential, rotation, star_vectors
 from gnrvdw.continuum.ribbon import RibbonModel, RibbonSpec
-from gnrvdw.continuum.ribbon.edges import EdgeHarmonics, EdgeParams, EdgeStrip
+from gnrvdw.continuum.ribbon.edges import EdgeHarmonics, EdgeParams, EdgeStrip, energy_per_length
 from gnrvdw.fitting.bundled import BUNDLED_FITS
 from gnrvdw.units import EV_IN_MEV, N_per_m_from_eV_per_nm2
 
@@ -91,14 +91,7 @@ def _second_derivative(E, h):
 def edge_energy_per_length(params: EdgeParams, pot: InterfacePotential, u: np.ndarray) -> np.ndarray:
     """The edge energy of both edges per unit ribbon length (eV/nm) at rigid registries u (n, 3), ribbon frame: the
     strips sum_m l_m [e_m(u + d_m) - e_m(u)], e_m = U + sigma_m Ũ, plus the harmonic energy (continuum.ribbon.edges)."""
-    out = np.zeros(np.shape(u)[:-1])
-    for s in params.strips:
-        def e(x, sig=s.sublattice):
-            return pot.energy(x) + (sig * pot.evaluate_asymmetry(x, 0)[0] if sig else 0.0)
-        out = out + s.width_nm * (e(u + np.asarray(s.offset_nm)) - e(u))
-    if params.harmonics is not None:
-        out = out + params.harmonics.evaluate(np.asarray(u) @ pot.R.T, pot.params, 0)[0]
-    return out
+    return energy_per_length(params, pot, u)
 
 
 def row_strips(rec: dict, n_rows: int, bond_nm: float = 0.142) -> tuple[EdgeParams, np.ndarray]:

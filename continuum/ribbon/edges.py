@@ -36,6 +36,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import minimize
 
 from ..errors import ParameterError
 from ..potential import InterfacePotential, shell_radials, star_vectors
@@ -232,3 +233,30 @@ class EdgeTerm:
         HF = self.W[:, :, None, None, None] * np.concatenate([p[2] for p in parts], axis=2)
         H = np.einsum("egmca,egmcd,egmdb->eab", self.J, HF, self.J)
         return E, g, H
+
+
+def energy_per_length(params: EdgeParams, pot: InterfacePotential, u: np.ndarray) -> np.ndarray:
+    """Both edges' energy per unit length (eV/nm) of a rigid ribbon at registries u (..., 3), ribbon frame."""
+    u = np.asarray(u, float)
+    out = np.zeros(u.shape[:-1])
+    for s in params.strips:
+        def e(x, sig=s.sublattice):
+            return pot.energy(x) + (sig * pot.evaluate_asymmetry(x, 0)[0] if sig else 0.0)
+        out = out + s.width_nm * (e(u + np.asarray(s.offset_nm)) - e(u))
+    if params.harmonics is not None:
+        out = out + params.harmonics.evaluate(u @ pot.R.T, pot.params, 0)[0]
+    return out
+
+
+def rest_registry(params: EdgeParams, pot: InterfacePotential, width_nm: float) -> np.ndarray:
+    """Where the edges move a rigid ribbon's rest (3,) nm, ribbon frame: the minimum near AB of b U(u) + gamma(u)
+    per unit length less that of b U(u) alone (the edge-free rest, AB in plane).  The MD ribbon relaxes to its edges'
+    rest before it is loaded (validation's LAMMPS start), so an edged rod starts there (``RibbonSpec.registry_nm``);
+    for the bundled zigzag fit at b = 1.065 nm it is (0, +7.5, -0.4) pm (docs/edges/README.md: MD 7.8 pm)."""
+    def rest(with_edges):
+        def f(q_pm):
+            u = 1e-3 * np.asarray(q_pm)
+            e = width_nm * float(pot.energy(u))
+            return 1e3 * (e + (float(energy_per_length(params, pot, u)) if with_edges else 0.0))
+        return minimize(f, np.zeros(3), method="BFGS", options={"gtol": 1e-9}).x * 1e-3
+    return rest(True) - rest(False)

@@ -91,6 +91,10 @@ class RibbonSpec:
     grip_clamps_rotation: bool = True
     grip_nm: float = 0.0
     edges: EdgeParams | None = None  # None: the paper's edge-free ribbon; else the edge strips of continuum.ribbon.edges
+    #: the substrate registry (axial, lateral, normal; nm) of the undisplaced ribbon (Q = 0): the interface and edge
+    #: terms see Q + registry_nm.  (0, 0, 0): the flat AB start.  An edged ribbon rests off AB
+    #: (continuum.ribbon.edges.rest_registry); starting it there is how a fixed field holds its rest value
+    registry_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
         nodes = np.asarray(self.nodes_nm, dtype=float)
@@ -117,6 +121,10 @@ class RibbonSpec:
         if gw not in (1, 2, 3, 4):
             raise ParameterError(f"gauss_width = {gw!r}: allowed 1..4")
         object.__setattr__(self, "gauss_width", gw)
+        reg = tuple(float(x) for x in self.registry_nm)
+        if len(reg) != 3 or not all(np.isfinite(reg)):
+            raise ParameterError(f"registry_nm = {self.registry_nm!r}: must be three finite numbers")
+        object.__setattr__(self, "registry_nm", reg)
 
     @property
     def n_nodes(self) -> int:
@@ -271,6 +279,7 @@ class RibbonModel:
             J = np.stack([1.0 / h1, -1.0 / h1 - 1.0 / h2, 1.0 / h2], axis=1)
             self._inpl_K = (self.EI_in / self.hbar)[:, None, None] * J[:, :, None] * J[:, None, :]
 
+        self._registry = np.array(spec.registry_nm) if any(spec.registry_nm) else None
         self.E_ref = 0.0
         self.E_ref = self._energy_full(np.zeros((n, 3)))
 
@@ -412,13 +421,16 @@ class RibbonModel:
         return E, g, H
 
     def _pieces(self, Q, order):
-        out = {"seg": self._seg(Q, order), "el": self._iface(Q, order)}
+        # the substrate sees the displacement from the registry of Q = 0 (added only when it is off AB, so that the
+        # AB start's numbers are those of a model without the offset, bit for bit)
+        Qs = Q + self._registry if self._registry is not None else Q
+        out = {"seg": self._seg(Q, order), "el": self._iface(Qs, order)}
         if self.use_bend:
             out["turn"] = self._turn(Q, order)
         if self.use_inplane:
             out["inpl"] = self._inpl(Q, order)
         if self.edge_term is not None:
-            out["edge"] = self.edge_term.evaluate(Q, order)
+            out["edge"] = self.edge_term.evaluate(Qs, order)
         return out
 
     def _energy_full(self, Q):

@@ -25,8 +25,10 @@ from .. import closed_form as cf
 from ..case import Case
 from ..errors import ParameterError
 from ..loading import MODES as LOADING_MODES
+from ..potential import InterfacePotential
 from ..solver import LoadPath
 from . import mesh as _mesh
+from .edges import rest_registry
 from .model import RibbonModel, RibbonSpec
 
 #: mesh spacing of mesh_nm = "auto" as a fraction of the characteristic lengths (mesh-convergence tests: the
@@ -336,13 +338,19 @@ def build_rod(case: Case, fields: tuple[str, ...], why_fields: str = "") -> tupl
     if case.grip_nm > 0:
         why_g = (f"rigid flat grip segment over the last {case.grip_nm:g} nm (translates with the end: no stretch, "
                  f"bending or rotation inside it, like the MD grip)")
+    registry, why_e = (0.0, 0.0, 0.0), ""
+    if case.edges is not None:      # the MD ribbon relaxes to its edges' rest before it is loaded: start there
+        registry = tuple(rest_registry(case.edges, InterfacePotential(case.interface, case.angle_deg), case.width_nm))
+        why_e = ("edge term at each long edge, started at its rest registry (" +
+                 ", ".join(f"{1e3 * x:+.2f}" for x in registry) + " pm axial, lateral, normal off AB)")
     spec = RibbonSpec(case.length_nm, case.width_nm, nodes, case.angle_deg, fields, pres,
-                      case.material, case.interface, grip_clamps_rotation=clamp, grip_nm=case.grip_nm)
+                      case.material, case.interface, grip_clamps_rotation=clamp, grip_nm=case.grip_nm,
+                      edges=case.edges, registry_nm=registry)
     model = RibbonModel(spec)
     fid = case.fidelity if case.fidelity != "auto" else "rod"
     why = "; ".join(x for x in (f"1D ribbon (b << L): elastica in the axial-normal plane, in-plane beam, "
                                 f"interface integrated with {spec.gauss_axis} Gauss points per element x "
-                                f"{spec.gauss_width} across the width", why_fields, why_m, why_g) if x)
+                                f"{spec.gauss_width} across the width", why_fields, why_m, why_g, why_e) if x)
     info = {"fidelity": fid, "fields": list(fields), "dofs": model.n_dofs, "mesh_nm": h, "why": why,
             "nodes": model.n_nodes, "h_min_nm": float(min(model.h)), "h_max_nm": float(max(model.h)),
             "prescribed": list(pres), "grip_rotation": ("clamped" if clamp else "free") if "lateral" in fields else None,
