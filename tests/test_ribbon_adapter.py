@@ -34,7 +34,7 @@ PEEL = dict(ribbon=dict(length_nm=3.0, width_nm=1.0, orientation="zigzag"),
 
 def test_parse_options_defaults_and_errors():
     assert ce.parse_options({}) == {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto",
-                                  "grip_nm": 0.0, "plate_edge": "rigid", "checkpoint_every": 20}
+                                  "grip_nm": 0.0, "plate_edge": "rigid", "edges": "none", "checkpoint_every": 20}
     assert ce.parse_options({"mesh_nm": 0.5})["mesh_nm"] == 0.5
     for table, words in [({"colour": 1}, ["colour", "allowed", "fidelity"]),
                          ({"fidelity": "shell"}, ["fidelity", "rod"]),
@@ -43,6 +43,7 @@ def test_parse_options_defaults_and_errors():
                          ({"grip_rotation": "welded"}, ["grip_rotation", "clamped"]),
                          ({"grip_nm": -0.5}, ["grip_nm", ">= 0"]),
                          ({"plate_edge": "welded"}, ["plate_edge", "rigid", "axial"]),
+                         ({"edges": "measured"}, ["edges", "auto", "none", "fitted"]),
                          ({"checkpoint_every": 0}, ["checkpoint_every", ">= 1"])]:
         with pytest.raises(SceneError) as exc:
             ce.parse_options(table)

@@ -349,8 +349,11 @@ def _param_table(table: dict, cls, name: str, base: Path):
 # Each engine owns a table of the scene ([continuum], [atomistic]); its keys, defaults and checks are declared here,
 # in the scene contract, so that a scene is validated without importing the engines (which import the scene).
 
+#: [continuum] edges: "none" keeps the paper's edge-free ribbon (Sec. 2), "fitted" adds the bundled edge fit of the
+#: scene's interface, "auto" adds it where its estimated effect on the metrics matters (docs/scene.md)
+EDGE_CHOICES = ("auto", "none", "fitted")
 CONTINUUM_DEFAULTS = {"fidelity": "auto", "mesh_nm": "auto", "grip_rotation": "auto", "grip_nm": 0.0, "plate_edge": "rigid",
-            "checkpoint_every": 20}
+                      "edges": "none", "checkpoint_every": 20}
 
 
 def continuum_options(table: dict) -> dict:
@@ -368,6 +371,8 @@ def continuum_options(table: dict) -> dict:
     if out["plate_edge"] not in PLATE_EDGES:
         raise SceneError(f"[continuum] plate_edge = {out['plate_edge']!r}: allowed "
                          f"{', '.join(map(repr, PLATE_EDGES))}")
+    if out["edges"] not in EDGE_CHOICES:
+        raise SceneError(f"[continuum] edges = {out['edges']!r}: allowed {', '.join(map(repr, EDGE_CHOICES))}")
     m = out["mesh_nm"]
     if m != "auto":
         if isinstance(m, bool) or not isinstance(m, (int, float)) or not math.isfinite(m) or m <= 0:

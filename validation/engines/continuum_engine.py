@@ -18,6 +18,8 @@
 * ``plate_edge`` : "rigid" (default: the plate's pulled edge displaced as a whole) | "axial" (only its axial
   displacement prescribed, its nodes' lateral and normal motion free): ``continuum.plate.model.PlateSpec.edge``;
   the paper is silent on it; the rod ignores it.
+* ``edges`` : "none" (default: the paper's edge-free ribbon) | "fitted" | "auto": the rod's fitted edge term
+  (``validation.engines.continuum_edges``); ``model.edges`` and ``model.edges_why`` say which and why.
 * ``checkpoint_every`` : steps between checkpoints (default 20).
 
 ``ENGINE`` is the engine of ``validation.runner``: a session drives the quasi-static solver step by step; every
@@ -28,6 +30,7 @@ lifted state for ``slide-lifted``, whose lift phase is not recorded); its checkp
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +46,7 @@ from gnrvdw.units import EV_PER_NM_IN_NN
 
 from ..recorder import StepFields
 from ..scene import CONTINUUM_DEFAULTS, SceneError, continuum_options
-from . import plate_fields
+from . import continuum_edges, plate_fields
 from .protocol import Step
 
 
@@ -67,6 +70,18 @@ def step_for(scene) -> tuple[float, str]:
 
 
 def case_of(scene) -> Case:
+    """The scene's Case, with the edge term ``[continuum] edges`` chooses (``edges_of``)."""
+    return edges_of(scene)[0]
+
+
+def edges_of(scene) -> tuple[Case, str, str]:
+    """(the Case with its edges, "fitted" | "none", why): ``continuum_edges.choose``."""
+    case = _edge_free_case(scene)
+    params, word, why = continuum_edges.choose(scene, case)
+    return (case if params is None else replace(case, edges=params)), word, why
+
+
+def _edge_free_case(scene) -> Case:
     opts = scene.continuum or continuum_options({})
     ld, r = scene.loading, scene.ribbon
     return Case(length_nm=r.length_nm, width_nm=r.width_nm, angle_deg=r.angle_deg, mode=ld.mode,
@@ -121,10 +136,12 @@ class Session:
 
     def __init__(self, scene, workdir: Path, writer: bool):
         self.scene, self.workdir, self.writer = scene, workdir, writer
+        case, edges, why_edges = edges_of(scene)
         try:
-            self.model, self.path, info = build(case_of(scene))
+            self.model, self.path, info = build(case)
         except ParameterError as exc:
             raise SceneError(str(exc)) from None
+        info = {**info, "edges": edges, "edges_why": why_edges}
         self.plate = info["fidelity"] == "plate"
         step_nm, refined = step_for(scene)
         info = {**info, "why": info["why"] + refined}
