@@ -12,6 +12,9 @@ Matched terms (what makes the two runs the same physical scene):
 * **grip**: the continuum's pulled end is a rigid flat segment (``[continuum] grip_nm``) from the ribbon's end to
   the MD grip's innermost row of carbons, where the rigid, non-rotating MD patch (the atoms within
   ``[atomistic] grip_nm`` of the end) hinges;
+* **edges**: the continuum runs with ``[continuum] edges = "auto"`` unless the scene sets the key (the rod's edge fit
+  is of the very interface matched to CC.KC-full; ``validation.engines.continuum_edges``); where that adds the
+  edges, the edge-free continuum runs as well (``DIR/continuum_no_edges``) and each metric shows both;
 * **load step**: the continuum runs at the MD's refined start step throughout, so both initial stiffnesses are read
   from the same points.
 
@@ -113,6 +116,9 @@ def matched_continuum(scene: Scene, *, progress: bool = False) -> tuple[dict, di
     d["interface"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ip.to_mapping().items()}
     d["material"] = mp.to_mapping()
     d["continuum"] = {**d["continuum"], "grip_nm": grip}
+    # the matched interface is the one the rod's edge fit belongs to: its edges where they matter, unless the scene says
+    if "edges" not in raw.get("continuum", {}):
+        d["continuum"]["edges"] = "auto"
     # every continuum step keeps its fields, so each MD snapshot finds its continuum profile at the same displacement
     d["output"] = {**d.get("output", {}), "fields_every": 1}
     # the MD refines its first load steps (start_steps x start_step_nm) to read the tangent at zero displacement; the
@@ -221,12 +227,12 @@ def _finished(folder: Path, scene_dict: dict, engine: str) -> dict | None:
 
 
 def run_engine(scene_path: Path, scene: Scene, engine: str, out_dir: Path, *, np_: int = 1,
-               progress: bool = True) -> tuple[dict, bool]:
+               progress: bool = True, folder: str | None = None) -> tuple[dict, bool]:
     """(result.json of the engine's run in out_dir/engine, whether it was reused).
 
     The run goes through ``gnrvdw run``, whose runner keeps the previous run until the new one has finished;
     an interrupted run (``out_dir/engine/.running``) is resumed, or started over when its scene changed."""
-    final = out_dir / engine
+    final = out_dir / (folder or engine)
     done = _finished(final, scene.to_dict(), engine)
     if done is not None:
         return done, True
@@ -279,6 +285,27 @@ def compare_metrics(cont: dict, md: dict, step_nm: float) -> dict:
                             "tolerance_nm": SLIP_STEPS * step_nm,
                             "pass": None if a is None or b is None else bool(abs(a - b) <= SLIP_STEPS * step_nm + 1e-12)}
     return out
+
+
+def _edge_free_run(results: dict, cont_map: dict, out_dir: Path, np_: int, progress: bool):
+    """(result, reused) of the matched continuum without edges, DIR/continuum_no_edges, where the continuum ran with
+    them (its ``model.edges``), else None: each metric is then shown without and with edges."""
+    if results.get("continuum", {}).get("model", {}).get("edges") != "fitted":
+        return None
+    m = {**cont_map, "name": cont_map["name"] + "_no_edges", "continuum": {**cont_map["continuum"], "edges": "none"}}
+    path = out_dir / "continuum_no_edges_scene.toml"
+    atomic_write_text(path, "# the matched continuum without its edge term, written by gnrvdw compare\n"
+                      + dumps_scene(m))
+    res, reused = run_engine(path, load_scene(path), "continuum", out_dir, np_=np_, progress=progress,
+                             folder="continuum_no_edges")
+    return res, reused
+
+
+def _add_edge_free(metrics: dict, free: dict, md: dict) -> None:
+    """Each matched metric's edge-free continuum value and its ratio to the MD beside the edged one."""
+    for key in TOLERANCES:
+        a, b = free["metrics"].get(key), md["metrics"].get(key)
+        metrics[key].update(continuum_without_edges=a, ratio_without_edges=_ratio(a, b))
 
 
 def start_registry(md_result: dict, cont_scene: Scene, n_carbon: int) -> dict | None:
@@ -402,16 +429,24 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
         else:
             path, sc = scene_path, scene
         results[eng], reused[eng] = run_engine(path, sc, eng, out_dir, np_=np_, progress=progress)
+    edge_free = _edge_free_run(results, cont_map, out_dir, np_, progress)
     if md_scene is not None:
         prov = {**prov, "md_scene": md_scene}
     out = {"schema": "gnrvdw.compare/1", "scene": scene.to_dict(), "scene_file": str(scene_path),
            "matched": prov, "parameters_s": t_params,
            "runs": {e: {"folder": str(out_dir / e), "wall_s": r["wall_s"], "reused": reused[e],
                         "model": {k: r["model"].get(k) for k in ("fidelity", "fields", "dofs", "mesh_nm", "n_ribbon",
-                                                                 "force_calls") if k in r["model"]}}
+                                                                 "force_calls", "edges", "edges_why")
+                                  if k in r["model"]}}
                     for e, r in results.items()}}
+    if edge_free is not None:
+        out["runs"]["continuum_no_edges"] = {"folder": str(out_dir / "continuum_no_edges"),
+                                             "wall_s": edge_free[0]["wall_s"], "reused": edge_free[1],
+                                             "model": {"edges": edge_free[0]["model"].get("edges")}}
     if set(results) == set(ENGINES):
         out["metrics"] = compare_metrics(results["continuum"], results["lammps"], scene.loading.step_nm)
+        if edge_free is not None:
+            _add_edge_free(out["metrics"], edge_free[0], results["lammps"])
         verdicts = [m["pass"] for m in out["metrics"].values() if m["pass"] is not None]
         out["passed"] = bool(verdicts) and all(verdicts)
         out["wall_ratio_lammps_over_continuum"] = _ratio(results["lammps"]["wall_s"], results["continuum"]["wall_s"])
