@@ -69,7 +69,7 @@ def test_fitted_softens_the_matched_zigzag_slide_by_the_fitted_amount(tmp_path):
 
 def test_auto_follows_the_estimated_effect_of_the_edges():
     """b = 1 nm: fitted.  b = 8 nm: still fitted, its zigzag stiffness effect is -6.2 % (b x effect grows from 0.23 at
-    1 nm to 0.49 at 8: the rest shift's own softening), above a quarter of the 5 % tolerance; none from b ~ 45 nm
+    1 nm to 0.49 at 8: the rest shift's own softening), above a quarter of the 5 % tolerance; none from b ~ 44 nm
     (-0.92 % at 60 nm).  The plate (fidelity = "plate", or "auto" for a slide wider than ~5.6 nm) has no edges."""
     case, word, why = ce.edges_of(_scene(edges="auto"))
     assert word == "fitted" and case.edges is not None and "exceeds" in why

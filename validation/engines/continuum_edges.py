@@ -14,7 +14,7 @@ armchair.  What each value does:
 The paper's own interface (``InterfaceParams()``, one harmonic, no atomistic potential behind it) has no edge to fit:
 a run on it stays edge-free whatever the key says.  Chiral ribbons are refused rather than interpolated: a chiral
 edge is a sequence of zigzag and armchair segments with kinks, and the two fits' harmonic coefficients (substrate
-frame) differ in sign and size (zigzag sin1 +7.3, armchair +2.2 meV/nm), so no mixing rule of theirs has been
+frame) differ in sign and size (cosines -2.2, +4.7 against +1.3, -2.8; sines +7.3 against +2.2 meV/nm), so no mixing rule of theirs has been
 measured.
 """
 
