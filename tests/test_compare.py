@@ -128,18 +128,23 @@ TINY_ARMCHAIR = (SLIDE.replace('"tiny_slide"', '"tiny_armchair_constrained"').re
 @pytest.mark.lammps
 @pytest.mark.slow
 def test_matched_tiny_armchair_slide_agrees_with_md(tmp_path, cache):
-    """A real LAMMPS run and the matched continuum of the same 3 nm constrained armchair slide (30 load steps):
-    the peak within the compare's own 3 % (measured 0.984) and the whole curve within 6 % of the peak (measured
-    4.8 %).  The initial stiffness is not asserted: the MD ribbon's edges relax its start off the ideal AB registry
-    (the continuum has no edges), which changes the MD's interface stiffness there (``md_start``)."""
+    """A real LAMMPS run and the matched continuum of the same 3 nm constrained armchair slide (30 load steps), with
+    the fitted edges (compare's edges = "auto") and without: peak ratio 1.001 with, 0.983 without; initial stiffness
+    1.033 with, 1.209 without (the MD ribbon's edges relax its start off the ideal AB registry, and the rod with
+    edges starts at its edges' rest).  The whole curve within 6 % of the peak without edges (measured 4.7 %), 7 %
+    with (6.2 %, the last point on the steep falling branch past the peak: the rod rests 3.45 pm back along the
+    axis, the periodic fit's, the 3 nm MD ribbon 1.66 pm, its ends held by the bulk; the MD curve lies between)."""
     out = compare(_scene(tmp_path, TINY_ARMCHAIR), tmp_path / "cmp", progress=False)
-    peak = out["metrics"]["peak_force_nN"]
+    peak, k = out["metrics"]["peak_force_nN"], out["metrics"]["initial_stiffness_N_per_m"]
     assert peak["pass"] is True and peak["tolerance"] == 0.03, peak
-    c = json.loads((tmp_path / "cmp" / "continuum" / "result.json").read_text())["curve"]
+    assert k["pass"] is True and abs(k["ratio_without_edges"] - 1.0) > 0.1, k
+    assert abs(peak["ratio_without_edges"] - 1.0) < 0.03, peak
     m = json.loads((tmp_path / "cmp" / "lammps" / "result.json").read_text())["curve"]
     fm = np.asarray(m["force_nN"]["axial"])
-    fc = np.interp(m["end_displacement_nm"], c["end_displacement_nm"], c["force_nN"]["axial"])
-    assert np.abs(fc - fm).max() < 0.06 * fm.max()
+    for run, tol in (("continuum", 0.07), ("continuum_no_edges", 0.06)):
+        c = json.loads((tmp_path / "cmp" / run / "result.json").read_text())["curve"]
+        fc = np.interp(m["end_displacement_nm"], c["end_displacement_nm"], c["force_nN"]["axial"])
+        assert np.abs(fc - fm).max() < tol * fm.max(), run
     assert out["matched"]["start_stacking"] == "AB" and out["runs"]["lammps"]["wall_s"] > 0
     # the MD start against the built lattice: the fitted interface reproduces the built ribbon's rigid-translation
     # stiffness (measured 12.90 MD vs 13.14 N/m continuum), and the relaxed start, off the registry by the

@@ -114,6 +114,6 @@ def test_compare_defaults_to_auto_and_runs_the_edge_free_continuum_beside(tmp_pa
                  'normal = "fixed"\n')
     out = compare(p, tmp_path / "cmp", engines=("continuum",), progress=False)
     assert out["runs"]["continuum"]["model"]["edges"] == "fitted"
-    assert out["runs"]["continuum_no_edges"]["reused"] is False
+    assert out["continuum_no_edges"]["reused"] is False and set(out["runs"]) == {"continuum"}
     free = json.loads((tmp_path / "cmp" / "continuum_no_edges" / "result.json").read_text())
     assert free["model"]["edges"] == "none" and free["scene"]["continuum"]["edges"] == "none"

@@ -439,10 +439,10 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
                                                                  "force_calls", "edges", "edges_why")
                                   if k in r["model"]}}
                     for e, r in results.items()}}
-    if edge_free is not None:
-        out["runs"]["continuum_no_edges"] = {"folder": str(out_dir / "continuum_no_edges"),
-                                             "wall_s": edge_free[0]["wall_s"], "reused": edge_free[1],
-                                             "model": {"edges": edge_free[0]["model"].get("edges")}}
+    if edge_free is not None:       # beside the engines' runs, not among them (runs.<engine> is one per engine)
+        out["continuum_no_edges"] = {"folder": str(out_dir / "continuum_no_edges"),
+                                     "wall_s": edge_free[0]["wall_s"], "reused": edge_free[1],
+                                     "model": {"edges": edge_free[0]["model"].get("edges")}}
     if set(results) == set(ENGINES):
         out["metrics"] = compare_metrics(results["continuum"], results["lammps"], scene.loading.step_nm)
         if edge_free is not None:
