@@ -60,6 +60,24 @@ ENGINES = ("continuum", "lammps")
 #: relative tolerances of the matched comparison (the goals of a validation: peak 3 %, stiffness 5 %, period 2 %, steady peel 3 %); the first slip: within two load steps
 TOLERANCES = {"peak_force_nN": 0.03, "initial_stiffness_N_per_m": 0.05, "period_nm": 0.02, "steady_force_nN": 0.03}
 SLIP_STEPS = 2
+#: the measured causes of verdicts that do not pass, by compare metric or report row id (docs/edges/README.md,
+#: docs/report.md); a failing verdict without an entry says "cause not measured"
+KNOWN_CAUSES = {
+    "initial_stiffness_N_per_m": (
+        "the continuum has no edges: the MD ribbon's H-passivated edges relax it sideways (7.8 pm at b = 1 nm, "
+        "zigzag, full KC) and its rigid-translation axial interface stiffness is 6.81 N/m against the edge-free "
+        "continuum's 9.56 (+40 %); with the fitted edge term 7.52 (+10 %); the gap falls as 1/b (+24 % at b = 2, "
+        "+11 % at b = 4 nm; docs/edges/README.md)"),
+    "peak_force_nN": (
+        "the continuum has no edges: on 1 nm wide H-edged ribbons with full KC the edge-free continuum's peak is "
+        "~12 % above MD's, a gap that falls as 1/b (the rigid-translation stiffness: +40 % at b = 1 nm, +10 % with "
+        "the fitted edge term; docs/edges/README.md)"),
+    "hard:rigid_unconstrained_L2": (
+        "no tolerance is claimed: the report's Fig 12 runs leave the normal direction free, while Eq 35 is the flat "
+        "flake (normal fixed); the same L = 2 nm slide with the normal fixed peaks 0.07 % below 0.5 tau_xm b L, "
+        "with it free 5.5 % below (tests/test_hard_cases.py: the flat flake within 2 %)"),
+}
+NO_CAUSE = "cause not measured"
 
 
 class CompareError(RuntimeError):
@@ -421,6 +439,36 @@ def compare(scene_path: str | Path, out_dir: str | Path, *, engines=ENGINES, np_
     plot_compare(out_dir, scene, results, cont_scene)
     atomic_write_text(out_dir / "compare.json", json.dumps(out, indent=1, default=str) + "\n")
     return out
+
+
+def failing(out: dict) -> dict[str, str]:
+    """metric -> why, for each metric of a compare that fails (its known cause, or "cause not measured"), the
+    compare's own rigid-start numbers added where the MD run reports them."""
+    reg = out.get("md_start")
+    own = ""
+    if reg is not None:
+        k = reg["rigid_axial_stiffness_N_per_m"]
+        own = (f"; this compare's MD start: rigid axial stiffness MD relaxed {k['md_relaxed']:.4g} N/m, continuum "
+               f"{k['continuum']:.4g} N/m, lateral offset {1e3 * reg['registry_offset_nm'][1]:+.2f} pm")
+    return {key: KNOWN_CAUSES.get(key, NO_CAUSE) + (own if key in KNOWN_CAUSES else "")
+            for key, m in out.get("metrics", {}).items() if m["pass"] is False}
+
+
+def verdict_lines(out: dict) -> list[str]:
+    """The verdict of a compare: agree, DISAGREE naming each failing metric with its ratio and cause, or ran."""
+    name = out["scene"]["name"]
+    if out.get("passed") is None:
+        return [f"{name}: continuum vs MD ran (no verdict: {', '.join(out['runs'])} only)"]
+    if out["passed"]:
+        return [f"{name}: continuum vs MD agree within the tolerances"]
+    bad = failing(out)
+    lines = [f"{name}: continuum vs MD DISAGREE on {', '.join(bad) or 'no metric with a verdict'}"]
+    for key, why in bad.items():
+        m = out["metrics"][key]
+        seen = (f"difference {m['difference_nm']:.3g} nm (tolerance {m['tolerance_nm']:.3g} nm)"
+                if key == "first_slip_nm" else f"ratio {m['ratio']:.4g} (tolerance {m['tolerance']:.0%})")
+        lines.append(f"  FAIL {key}: {seen}: {why}")
+    return lines
 
 
 def summary_lines(out: dict) -> list[str]:
