@@ -204,7 +204,9 @@ def compare(scene: Scene | str | Path, out: str | Path | None = None, *, engines
 
 
 def report(out: str | Path = "report", *, tier: str = "quick", workers: int = 1, kc: str | None = None,
-           intralayer: str | None = None, progress: bool = False) -> dict:
+           intralayer: str | None = None, progress: bool = False, only: tuple[str, ...] | None = None) -> dict:
     """Write the validation report (``gnrvdw report``): ``out/index.html`` and ``out/report.json``; returns the
-    report.json mapping.  tier: ``"quick"``, ``"standard"`` or ``"full"`` (``docs/report.md``)."""
-    return _report.report(out, tier=tier, workers=workers, kc=kc, intralayer=intralayer, progress=progress)
+    report.json mapping.  tier: ``"quick"``, ``"standard"`` or ``"full"`` (``docs/report.md``); only: keep just
+    the runs whose name starts with one of these (a reduced report)."""
+    return _report.report(out, tier=tier, workers=workers, kc=kc, intralayer=intralayer, progress=progress,
+                          only=only)

@@ -2,8 +2,9 @@
 
 ``report(out_dir, tier=...)`` plans the runs of a tier (:mod:`.tiers`), runs what the cache does not hold
 (:mod:`.runs`), turns the answers into sections of plain data (rows, tables, figure specifications: :mod:`.paper`,
-:mod:`.md`, :mod:`.speed`, :mod:`.hard`, :mod:`.machine`) and hands them to :mod:`.html`, which draws the
-figures and writes ``index.html``; ``report.json`` holds the same data.  The paper's values and tolerances the
+:mod:`.md`, :mod:`.speed`, :mod:`.hard`, :mod:`.machine`), counts their verdicts into the headline (every row that
+does not pass with its reason: :mod:`.verdicts`) and hands them to :mod:`.html`, which draws the figures and writes
+``index.html``; ``report.json`` holds the same data, its ``headline`` first.  The paper's values and tolerances the
 report checks are one table, :data:`.claims.CLAIMS`.
 """
 
@@ -25,6 +26,7 @@ from .paper import section_paper
 from .tiers import TIERS, plan
 from .results import Results, est, row, src_of
 from .speed import _family, pareto, section_speed
+from .verdicts import explain_paper, headline, verdicts
 
 __all__ = ["SCHEMA", "TIERS", "_family", "all_rows", "est", "pareto", "plan", "report", "row"]
 
@@ -60,14 +62,17 @@ def report(out_dir: str | Path = "report", *, tier: str = "quick", workers: int 
     outcomes = rr.run_all(jobs, cache, workers=workers, progress=progress)
     R = Results(outcomes, cache)
     secs = [section_paper(R), section_md(R), section_speed(R, tier), section_hard(R)]
+    explain_paper(secs[0]["rows"])
     runs = _runs(outcomes, cache)
     env = environment(load0)
-    doc = {"schema": SCHEMA, "tier": tier, "created_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
+    doc = {"headline": "", "schema": SCHEMA, "tier": tier, "created_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
            "options": {"workers": workers, "kc": kc, "intralayer": intralayer, "cache": str(cache),
                        "only": list(only) if only is not None else None},
            "counts": {"runs": len(runs), "ran": sum(not r["reused"] and not r["error"] for r in runs),
                       "reused": sum(r["reused"] for r in runs), "failed": sum(bool(r["error"]) for r in runs)},
            "sections": secs + [{"id": "env", "title": "5. Environment", "environment": env, "runs": runs}]}
+    doc["verdicts"] = verdicts(doc)
+    doc["headline"] = headline(doc["verdicts"])
     doc["wall_s"] = time.perf_counter() - t0
     render(doc, out)
     doc["wall_s"] = time.perf_counter() - t0

@@ -5,8 +5,29 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..compare import KNOWN_CAUSES, NO_CAUSE
 from .claims import CLAIMS, G0B, TAU_X
 from .results import Results, sweep
+
+
+def _snap_reason(consistent, ks, k, d, F, i) -> str:
+    """Why a constrained slide's slip does not match what its length expects: the quantity the row compares is the
+    force just before the largest drop at a slip, against 20 % of the peak."""
+    if consistent:
+        return ""
+    if consistent is None:
+        return ("no verdict: between 5 and 10 nm and beyond 50 nm the row reads no criterion from the curve (a "
+                "gliding soliton shows in the profiles, which it does not read)")
+    if not ks:
+        return f"no slip within the run's {d[-1]:.3g} nm, so no snap; {NO_CAUSE}"
+    share = F[k - 1] / F[i]
+    if share <= 0.2:
+        return (f"the largest slip comes at {d[k]:.3g} nm, where the force has fallen to {F[k - 1]:.3g} nN, "
+                f"{share:.1%} of the {F[i]:.3g} nN peak (a snap: > 20 %): the ribbon follows the softening branch "
+                f"almost to zero force before it slips; why this length already does: "
+                f"{NO_CAUSE}")
+    return (f"a slip at {d[k]:.3g} nm while the force is {share:.1%} of the peak (> 20 %: a snap) where a rigid flake "
+            f"slides smoothly; {NO_CAUSE}")
 
 
 def section_hard(R: Results) -> dict:
@@ -26,7 +47,8 @@ def section_hard(R: Results) -> dict:
         consistent = snap if 10 <= L < 50 else (not snap if L <= 5 else None)
         rows.append({"id": f"hard:snap_L{L:g}", "case": f"constrained zigzag slide, L = {L:g} nm",
                      "expected": expect, "seen": seen + f"; peak {F[i]:.3g} nN at {d[i]:.3g} nm",
-                     "status": {True: "consistent", False: "differs", None: "-"}[consistent], **R.src(name)})
+                     "status": {True: "consistent", False: "differs", None: "-"}[consistent],
+                     "reason": _snap_reason(consistent, ks, k_big, d, F, i), **R.src(name)})
     if R.get("peel_L7_complete") is not None:
         d, f, slip, r = R.curve("peel_L7_complete")
         late = f["normal"][d >= 7.9]
@@ -61,6 +83,9 @@ def section_hard(R: Results) -> dict:
                          "expected": f"peak = {lab} = {tau * L:.4g} nN" + (f" (±{t:.1%})" if t else ""),
                          "seen": f"peak {pk:.4g} nN ({pk / (tau * L) - 1:+.2%})",
                          "status": ("consistent" if abs(pk / (tau * L) - 1) <= t else "differs") if t else "-",
+                         "reason": "" if t and abs(pk / (tau * L) - 1) <= t else KNOWN_CAUSES.get(
+                             f"hard:rigid_{cons}_L{L:g}", f"the peak is {pk / (tau * L) - 1:+.2%} off, beyond "
+                             f"±{t:.1%}; {NO_CAUSE}" if t else f"no tolerance is claimed at L = {L:g} nm"),
                          **R.src(name)})
     failed = [n for n, o in R.o.items() if o.answer is None]
     unstable = [n for n, o in R.o.items() if o.answer is not None and o.job.kind == "run"
@@ -70,6 +95,9 @@ def section_hard(R: Results) -> dict:
                  "seen": f"{len(failed)} failed" + (f" ({', '.join(failed)})" if failed else "")
                  + f"; {len(unstable)} with unstable states" + (f" ({', '.join(unstable)})" if unstable else ""),
                  "status": "consistent" if not failed and not unstable else "differs"})
+    for r in rows:     # the rows whose reason is their own numbers: what was measured against what was expected
+        if r["status"] != "consistent" and not r.get("reason"):
+            r["reason"] = f"measured {r['seen']}, expected {r['expected']}; {NO_CAUSE}"
     return {"id": "hard", "title": "4. Hard cases", "rows": rows,
             "intro": "What the continuum runs show where the physics changes character, next to what each case "
                      "expects (Sec 5.1, 5.2)."}

@@ -36,6 +36,9 @@ figure{display:inline-block;margin:.5em;vertical-align:top}figcaption{font-size:
 figure img{width:560px}figure.wide img{width:auto;max-width:100%}
 img{max-width:100%;height:auto}.summary{background:#f7f7f7;border:1px solid #ddd;padding:.6em 1em}
 .front{font-weight:bold}
+.headline{font-weight:bold;padding:.5em 1em;margin:.6em 0;border-radius:3px}
+.headline.FAIL{background:#c62828;color:#fff}.headline.pass{background:#dff3df}
+ul.failing{background:#fdecec;border:1px solid #e6b3b3;padding:.5em 2em;font-size:.9em}
 """
 
 
@@ -154,9 +157,11 @@ def _paper(sec: dict) -> str:
     rows = sec["rows"]
     cells = [[_td(r["figure"]), _td(r["quantity"]), _td(r["paper"]), _pm(r["ours"], r.get("ours_err"), "ours"),
               _td(r["unit"]),
-              _td(r["tolerance"]), _td(r["status"], "status"), f'<td class="note">{_e(r["note"])}</td>', _src(r)]
+              _td(r["tolerance"]), _td(r["status"], "status"), f'<td class="note">{_e(r["note"])}</td>',
+              f'<td class="note why">{_e(r.get("reason", ""))}</td>', _src(r)]
              for r in rows]
-    out = _table(["figure / eq", "quantity", "paper", "ours", "unit", "tolerance", "verdict", "note", "from"], cells,
+    out = _table(["figure / eq", "quantity", "paper", "ours", "unit", "tolerance", "verdict", "note", "why not pass",
+                  "from"], cells,
                  [_status_cls(r["status"]) for r in rows], [r["id"] for r in rows])
     figs = "".join(_figure(f) for f in sec["figures"])
     return out + f"<h3>Sweeps and curves</h3><div>{figs}</div>"
@@ -169,7 +174,7 @@ def _md(sec: dict) -> str:
     for b in sec["compares"]:
         parts.append(f'<h3 id="md-{_e(b["name"])}">{_e(b["name"])}</h3>')
         if b.get("error"):
-            parts.append(f"<p><b>failed:</b> {_e(b['error'])}</p>")
+            parts.append(f'<p class="headline FAIL">failed: {_e(b["error"])}</p>')
             continue
         img = _file_png(b["image_file"])
         if img:
@@ -177,8 +182,13 @@ def _md(sec: dict) -> str:
                          f"MD (dots): force and profiles at matching displacements</figcaption></figure>")
         cells = [[_td(m["metric"]), _pm(m["continuum"], m.get("continuum_err")), _td(m["md"]), _td(m["ratio"]),
                   _td(m["difference_nm"]),
-                  _td(m["tolerance"]), _td(m["status"], m["status"])] for m in b["metrics"]]
-        parts.append(_table(["metric", "continuum", "MD", "ratio C/MD", "difference (nm)", "tolerance", "verdict"],
+                  _td(m["tolerance"]), _td(m["status"], m["status"]),
+                  f'<td class="note why">{_e(m.get("reason", ""))}</td>'] for m in b["metrics"]]
+        if b.get("passed") is False:
+            parts.append(f'<p class="headline FAIL">continuum vs MD DISAGREE on '
+                         f'{_e(", ".join(m["metric"] for m in b["metrics"] if m["status"] == "FAIL"))}</p>')
+        parts.append(_table(["metric", "continuum", "MD", "ratio C/MD", "difference (nm)", "tolerance", "verdict",
+                             "why not pass"],
                             cells, ids=[f"md:{b['name']}:{m['metric']}" for m in b["metrics"]]))
         w = b["wall_s"]
         parts.append("<p>wall time: " + ", ".join(f"{_e(k)} {fmt(v, '.3g')} s" for k, v in w.items())
@@ -216,8 +226,9 @@ def _speed(sec: dict) -> str:
 
 def _hard(sec: dict) -> str:
     rows = sec["rows"]
-    cells = [[_td(r["case"]), _td(r["expected"]), _td(r["seen"]), _td(r["status"], "status"), _src(r)] for r in rows]
-    return _table(["case", "the physics expects", "the continuum runs show", "", "from"], cells,
+    cells = [[_td(r["case"]), _td(r["expected"]), _td(r["seen"]), _td(r["status"], "status"),
+              f'<td class="note why">{_e(r.get("reason", ""))}</td>', _src(r)] for r in rows]
+    return _table(["case", "the physics expects", "the continuum runs show", "", "why not as expected", "from"], cells,
                   [_status_cls(r["status"]) for r in rows], [r["id"] for r in rows])
 
 
@@ -245,15 +256,18 @@ def _env(sec: dict, doc: dict) -> str:
 def render(doc: dict, out_dir: Path) -> Path:
     """Write out_dir/index.html from a report document."""
     secs = {s["id"]: s for s in doc["sections"]}
-    paper = secs["paper"]
-    npass = sum(r["status"] == "pass" for r in paper["rows"])
-    nfail = sum(r["status"] == "FAIL" for r in paper["rows"])
     env = secs["env"]["environment"]
     toc = "".join(f'<li><a href="#{_e(s["id"])}">{_e(s["title"])}</a></li>' for s in doc["sections"])
+    v = doc["verdicts"]
+    failing = [(sec, f) for sec in ("md", "paper", "hard") for f in v[sec]["failing"]]
     body = [f"<h1>gnrvdw validation report ({_e(doc['tier'])} tier)</h1>",
+            f'<p class="headline {"FAIL" if v["failed"] else "pass"}" id="headline">{_e(doc["headline"])}</p>',
+            ('<ul class="failing">' + "".join(f'<li><a href="#{_e(sec)}">{_e(f["id"])}</a>'
+                                              + (f" ({_e(', '.join(f['metrics']))})" if f.get("metrics") else "")
+                                              + f": {_e(f['reason'])}</li>" for sec, f in failing) + "</ul>")
+            if failing else "",
             f'<div class="summary">Continuum model of graphene nanoribbons peeling and sliding on graphene (Xue, Chen, '
-            f"Wang &amp; Huang, JMPS 2022) against the paper and against MD. Paper rows: <b>{npass} pass, {nfail} "
-            f"fail</b>, {len(paper['rows']) - npass - nfail} without a verdict (each says why). "
+            f"Wang &amp; Huang, JMPS 2022) against the paper and against MD; every row that does not pass says why. "
             f"{doc['counts']['runs']} runs ({doc['counts']['ran']} ran now, {doc['counts']['reused']} from the cache, "
             f"{doc['counts']['failed']} failed) in {fmt(doc['wall_s'], '.4g')} s on {_e(env['cpu'])}, "
             f"{env['usable_cores']} cores, {doc['options']['workers']} workers; commit {_e(env['git_commit'][:10])}."

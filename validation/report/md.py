@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..compare import TOLERANCES
+from ..compare import NO_CAUSE, TOLERANCES, failing
 from .results import Results, est, read_json
 
 
@@ -16,16 +16,22 @@ def section_md(R: Results) -> dict:
         src = R.src(name)
         ans = o.answer
         if ans is None:
-            blocks.append({"name": name, "error": o.error, **src})
+            blocks.append({"name": name, "error": o.error, "passed": False, "reason": f"the compare failed: {o.error}",
+                           **src})
             continue
         metrics = []
+        why = failing(ans)
         cont = read_json(Path(ans["runs"].get("continuum", {}).get("folder", "")) / "result.json")
         for key, m in (ans.get("metrics") or {}).items():
             metrics.append({"metric": key, "continuum": m.get("continuum"), "md": m.get("lammps"),
                             "continuum_err": est(cont, key) if cont else None,
                             "ratio": m.get("ratio"), "difference_nm": m.get("difference_nm"),
                             "tolerance": m.get("tolerance", m.get("tolerance_nm")),
-                            "status": {True: "pass", False: "FAIL", None: "n/a"}[m.get("pass")]})
+                            "status": {True: "pass", False: "FAIL", None: "n/a"}[m.get("pass")],
+                            "reason": why.get(key, "") if m.get("pass") is not False else why.get(key, NO_CAUSE)})
+            if m.get("pass") is None:
+                metrics[-1]["reason"] = (f"no verdict: a value is missing (continuum {m.get('continuum')}, MD "
+                                         f"{m.get('lammps')})")
         runs = ans["runs"]
         blocks.append({"name": name, **src, "image_file": str(Path(src["result_file"]).parent / "compare.png"),
                        "metrics": metrics, "passed": ans.get("passed"),
