@@ -118,13 +118,17 @@ def cmd_report(args) -> int:
         raise UsageError(f"--workers {args.workers}: must be an integer >= 1")
     _check_out_dir(args.out)
     doc = api.report(args.out, tier=args.tier, workers=args.workers, kc=args.kc, intralayer=args.intralayer,
-                     progress=not args.no_progress)
+                     progress=not args.no_progress, only=tuple(args.only) if args.only else None)
     c = doc["counts"]
-    rows = doc["sections"][0]["rows"]
-    npass, nfail = sum(r["status"] == "pass" for r in rows), sum(r["status"] == "FAIL" for r in rows)
     print(f"{args.tier} tier: {c['runs']} runs ({c['ran']} ran, {c['reused']} from the cache, {c['failed']} failed) "
-          f"in {doc['wall_s']:.0f} s; paper rows {npass} pass, {nfail} fail, {len(rows) - npass - nfail} without a verdict")
+          f"in {doc['wall_s']:.0f} s")
     print(f"report: {(Path(args.out) / 'index.html').resolve()}")
+    for sec in ("md", "paper", "hard"):      # each failing verdict with its reason, above the headline
+        for f in doc["verdicts"][sec]["failing"]:
+            print(f"  FAIL {f['id']}: {f['reason']}")
+    print(doc["headline"])
+    if args.strict and doc["verdicts"]["failed"]:
+        return EXIT_RUN
     return EXIT_RUN if c["failed"] else 0
 
 
@@ -134,11 +138,12 @@ def cmd_compare(args) -> int:
     if args.np < 1:
         raise UsageError(f"--np = {args.np}: must be an integer >= 1")
     _check_out_dir(args.out)
+    from .compare import verdict_lines  # noqa: PLC0415 - loaded by the subcommand that runs it
     comparison = api.compare(args.scene, args.out, engines=engines, np_=args.np, progress=not args.no_progress)
-    verdict = {True: "agree within the tolerances", False: "DISAGREE", None: "ran"}[comparison.passed]
-    print(f"{comparison.data['scene']['name']}: continuum vs MD {verdict} -> {Path(args.out) / 'compare.json'}")
     print("\n".join(comparison.summary()))
-    return 0
+    print(f"-> {Path(args.out) / 'compare.json'}")
+    print("\n".join(verdict_lines(comparison.data)))
+    return EXIT_RUN if args.strict and comparison.passed is False else 0
 
 
 def cmd_build(args) -> int:
@@ -207,6 +212,10 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--intralayer", choices=("rebo", "airebo", "tersoff"), default=None,
                     help="MD ribbon potential (default rebo)")
     rp.add_argument("--no-progress", action="store_true")
+    rp.add_argument("--only", action="append", metavar="PREFIX", default=None,
+                    help="keep just the runs whose name starts with PREFIX (repeatable: a reduced report)")
+    rp.add_argument("--strict", action="store_true", help="exit 1 when any verdict fails: a paper row, a matched "
+                    "compare, a hard case or a run (for CI)")
     rp.set_defaults(func=cmd_report)
 
     a = sub.add_parser("analytic", help="closed-form quantities of Secs 3 and 5, beside the paper's values")
@@ -241,6 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--engines", default="continuum,lammps", help="comma-separated (default continuum,lammps)")
     c.add_argument("--np", type=int, default=1, help="MPI ranks for the LAMMPS run (default 1)")
     c.add_argument("--no-progress", action="store_true")
+    c.add_argument("--strict", action="store_true", help="exit 1 when a metric fails (for CI)")
     c.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("build", help="build the atomistic structure of a scene (extxyz + LAMMPS data)")
