@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gnrvdw.validation.compare import compare, matched_continuum, md_start_steps
+from gnrvdw.validation.compare import KNOWN_CAUSES, NO_CAUSE, compare, matched_continuum, md_start_steps
 from gnrvdw.validation.scene import dumps_scene, load_scene, scene_from_mapping
 from cli_helpers import gnrvdw_cmd as _gnrvdw
 
@@ -198,3 +198,37 @@ def test_md_start_steps_put_four_points_where_the_initial_stiffness_is_read(firs
     k, c = 20.0, 2000.0
     f = np.where(d <= first_peak_nm, k * d + c * d * d, -1.0)
     assert initial_stiffness(d, f) == pytest.approx(k, rel=1e-6)
+
+
+def test_strict_compare_exits_0_on_a_continuum_only_run_without_a_verdict(tmp_path, cache):
+    """--strict fails only a compare that fails: a continuum-only run has no verdict, so it exits 0 and says so."""
+    out = tmp_path / "cmp"
+    p = subprocess.run(_gnrvdw() + ["compare", str(_scene(tmp_path)), "--out", str(out), "--engines", "continuum",
+                                    "--no-progress", "--strict"], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert json.loads((out / "compare.json").read_text()).get("passed") is None
+    assert "no verdict" in p.stdout.strip().splitlines()[-1]
+
+
+@pytest.mark.lammps
+def test_strict_compare_exits_1_on_the_failing_tiny_zigzag_compare_and_names_each_failing_metric(tmp_path, cache):
+    """The quick tier's tiny matched scene (2.5 nm constrained zigzag, 1 nm wide, H edges, full KC): the edge-free
+    continuum is stiffer than the MD ribbon (docs/edges/README.md), so the compare fails; --strict exits 1, without it
+    the exit status is 0, and the printed verdict names each failing metric with its known cause."""
+    scene = _scene(tmp_path, SLIDE + '[atomistic]\ninterlayer_file = "CC.KC-full"\n')
+    out = tmp_path / "cmp"
+    p = subprocess.run(_gnrvdw() + ["compare", str(scene), "--out", str(out), "--no-progress", "--strict"],
+                       capture_output=True, text=True, timeout=900)
+    res = json.loads((out / "compare.json").read_text())
+    failing = [k for k, m in res["metrics"].items() if m["pass"] is False]
+    assert res["passed"] is False and "initial_stiffness_N_per_m" in failing, res["metrics"]
+    assert p.returncode == 1, p.stderr
+    verdict = p.stdout[p.stdout.index("DISAGREE on"):]
+    for key in failing:
+        line = next(ln for ln in verdict.splitlines() if ln.strip().startswith(f"FAIL {key}:"))
+        assert (KNOWN_CAUSES[key] if key in KNOWN_CAUSES else NO_CAUSE) in line
+    assert "the continuum has no edges" in verdict
+    # the same compare, reused, without --strict: the exit status stays 0
+    p = subprocess.run(_gnrvdw() + ["compare", str(scene), "--out", str(out), "--no-progress"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and "DISAGREE on" in p.stdout, p.stderr

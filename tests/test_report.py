@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from gnrvdw.validation import report as rp
+from gnrvdw.validation.compare import KNOWN_CAUSES, NO_CAUSE
 from gnrvdw.validation.report.html import _paper, fmt
 
 REPO = Path(__file__).resolve().parents[1]
@@ -55,6 +56,26 @@ class _Rows(html.parser.HTMLParser):
         elif tag == "tr" and self._id is not None:
             self.rows[self._id] = self._cells
             self._id = None
+
+
+def _headline_of_page(page: Path) -> tuple[str, str]:
+    """(class, text) of the page's first element with the class "headline"."""
+    text = page.read_text(encoding="utf-8")
+    i = text.index('class="headline ')
+    cls = text[i + len('class="'):text.index('"', i + len('class="'))]
+    body = text[text.index(">", i) + 1:text.index("</p>", i)]
+    return cls, html.unescape(body)
+
+
+def _assert_every_verdict_that_does_not_pass_says_why(doc: dict) -> None:
+    secs = {s["id"]: s for s in doc["sections"]}
+    for r in secs["paper"]["rows"]:
+        assert r["status"] == "pass" or r.get("reason"), r["id"]
+    for r in secs["hard"]["rows"]:
+        assert r["status"] == "consistent" or r.get("reason"), r["id"]
+    for b in secs["md"]["compares"]:
+        for m in b.get("metrics", []):
+            assert m["status"] == "pass" or m.get("reason"), (b["name"], m["metric"])
 
 
 def _parse(page: Path) -> _Rows:
@@ -227,6 +248,20 @@ def test_md_compare_section_from_a_real_tiny_lammps_run(tmp_path):
     assert md["reference"] and md["value"] == peak["md"] and md["time_s"] > 0
     cont = next(p for p in fam["points"] if p["run"] == "mdfam_mesh0.25_step0.0125")
     assert cont["error"] == pytest.approx(abs(cont["value"] / peak["md"] - 1))
+    # the headline counts the compare first when it disagrees, and each failing metric says why
+    _assert_every_verdict_that_does_not_pass_says_why(doc)
+    failing = [m["metric"] for m in block["metrics"] if m["status"] == "FAIL"]
+    assert block["passed"] is (not failing)
+    if failing:
+        assert doc["headline"].startswith("FAIL - matched compares 0 agree, 1 DISAGREE: md_zigzag_constrained_L2.5")
+        assert all(m in doc["headline"] for m in failing)
+        for m in block["metrics"]:
+            if m["status"] == "FAIL":
+                assert m["reason"].startswith(KNOWN_CAUSES.get(m["metric"], NO_CAUSE))
+        cls, text = _headline_of_page(tmp_path / "index.html")
+        assert cls == "headline FAIL" and text == doc["headline"]
+    else:
+        assert "matched compares 1 agree, 0 DISAGREE" in doc["headline"]
     page = _parse(tmp_path / "index.html")
     assert any(f"md:md_zigzag_constrained_L2.5:{m['metric']}" in page.rows for m in block["metrics"])
     assert len(page.imgs) >= 2 and all(s.startswith("data:image/png;base64,") for s in page.imgs)
@@ -238,3 +273,61 @@ def test_two_worker_processes_give_the_same_numbers(test_report, tmp_path):
     parallel = rp.report(tmp_path, tier="test", workers=2, progress=False)
     assert parallel["counts"]["ran"] == serial["counts"]["ran"] and parallel["counts"]["failed"] == 0
     assert _values(parallel) == _values(serial)
+
+
+def test_the_headline_counts_each_section_and_every_row_that_does_not_pass_says_why(test_report):
+    out, doc = test_report
+    saved = json.loads((out / "report.json").read_text())
+    assert next(iter(saved)) == "headline" and saved["headline"] == doc["headline"]
+    secs = {s["id"]: s for s in saved["sections"]}
+    st = [r["status"] for r in secs["paper"]["rows"]]
+    v = saved["verdicts"]
+    assert (v["paper"]["pass"], v["paper"]["FAIL"]) == (st.count("pass"), st.count("FAIL") + st.count("error"))
+    assert f"paper rows {v['paper']['pass']} pass, {v['paper']['FAIL']} FAIL, {v['paper']['other']} other" \
+        in saved["headline"]
+    hard = [r["status"] for r in secs["hard"]["rows"]]
+    assert f"hard cases {hard.count('consistent')} as expected, {hard.count('differs')} not" in saved["headline"]
+    assert saved["headline"].startswith("FAIL - " if v["failed"] else "pass - ")
+    _assert_every_verdict_that_does_not_pass_says_why(saved)
+    assert any(r["status"] != "pass" for r in secs["paper"]["rows"])        # the paper's own inconsistencies
+    # the page opens with the same line, red when anything fails
+    cls, text = _headline_of_page(out / "index.html")
+    assert text == saved["headline"] and cls.split()[1] == ("FAIL" if v["failed"] else "pass")
+
+
+def test_a_hard_case_that_differs_heads_the_report_with_its_measured_reason(tmp_path):
+    """Real continuum runs of the quick tier: the constrained L = 40 nm slide, where the row compares the force
+    before the largest slip against 20 % of the peak, and the unconstrained L = 2 nm slide, whose rigid-flake row
+    has no tolerance and states the measured cause (the free normal)."""
+    doc = rp.report(tmp_path, tier="quick", only=("fig5_zigzag_constrained_L40", "fig12_zigzag_unconstrained_L2"),
+                    progress=False)
+    rows = {r["id"]: r for r in rp.all_rows(doc)}
+    _assert_every_verdict_that_does_not_pass_says_why(doc)
+    assert rows["hard:rigid_unconstrained_L2"]["status"] == "-"
+    assert rows["hard:rigid_unconstrained_L2"]["reason"] == KNOWN_CAUSES["hard:rigid_unconstrained_L2"]
+    snap = rows["hard:snap_L40"]
+    if snap["status"] == "differs":
+        assert doc["verdicts"]["failed"] and doc["headline"].startswith("FAIL - hard cases")
+        assert "hard:snap_L40" in doc["headline"].split(" | ")[0]
+        assert "% of the" in snap["reason"] and NO_CAUSE in snap["reason"]
+        assert {"id": "hard:snap_L40", "reason": snap["reason"]} in doc["verdicts"]["hard"]["failing"]
+    else:
+        assert snap["status"] == "consistent" and not snap.get("reason")
+
+
+@pytest.mark.parametrize("only,failing", [("fig5_zigzag_constrained_L40", True), ("fig5_zigzag_constrained_L5", False)])
+def test_report_strict_exits_1_when_a_verdict_fails_and_its_last_line_is_the_headline(tmp_path, only, failing):
+    """gnrvdw report --strict on a reduced quick report of one real run: exit 1 exactly when report.json's verdicts
+    fail; without --strict the exit status is 0 either way (no run failed)."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+    cmd = [sys.executable, "-m", "gnrvdw.validation.cli", "report", "--only", only, "--out", str(tmp_path),
+           "--workers", "1", "--no-progress"]
+    p = subprocess.run(cmd + ["--strict"], capture_output=True, text=True, env=env, timeout=600)
+    saved = json.loads((tmp_path / "report.json").read_text())
+    assert saved["verdicts"]["failed"] is failing
+    assert p.returncode == (1 if failing else 0), p.stderr
+    assert p.stdout.strip().splitlines()[-1] == saved["headline"]
+    for f in saved["verdicts"]["hard"]["failing"]:
+        assert f"FAIL {f['id']}: {f['reason']}" in p.stdout
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert p.returncode == 0, p.stderr
