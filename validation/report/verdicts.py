@@ -34,6 +34,13 @@ def explain_paper(rows: list[dict]) -> None:
             r["reason"] = note or _NO_VERDICT.get(st, NO_CAUSE)
 
 
+def _seen(m: dict) -> str:
+    """A compare metric's measured value against its tolerance, as the page shows them."""
+    if m.get("ratio") is not None:
+        return f"ratio {fmt(m['ratio'])} (tolerance {m['tolerance']:.0%})"
+    return f"difference {fmt(m.get('difference_nm'))} nm (tolerance {fmt(m['tolerance'])} nm)"
+
+
 def verdicts(doc: dict) -> dict:
     """Per section the counts and the failing items (id and reason), and whether anything failed."""
     secs = {s["id"]: s for s in doc["sections"]}
@@ -47,8 +54,8 @@ def verdicts(doc: dict) -> dict:
     md = {"agree": sum(b.get("passed") is True for b in blocks), "DISAGREE": len(bad_md),
           "no verdict": sum(b.get("passed") is None for b in blocks),
           "failing": [{"id": b["name"], "metrics": [m["metric"] for m in b.get("metrics", []) if m["status"] == "FAIL"],
-                       "reason": b.get("reason") or "; ".join(f"{m['metric']}: {m['reason']}" for m in b["metrics"]
-                                                           if m["status"] == "FAIL") or NO_CAUSE}
+                       "reason": b.get("reason") or "; ".join(f"{m['metric']} {_seen(m)}: {m['reason']}"
+                                                           for m in b["metrics"] if m["status"] == "FAIL") or NO_CAUSE}
                       for b in bad_md]}
     hrows = secs["hard"]["rows"]
     bad_hard = [r for r in hrows if r["status"] == "differs"]
