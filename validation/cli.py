@@ -134,11 +134,11 @@ def cmd_report(args) -> int:
 
 def cmd_compare(args) -> int:
     from . import api  # noqa: PLC0415 - loaded by the subcommand that runs it
+    from .compare import verdict_lines  # noqa: PLC0415 - loaded by the subcommand that runs it
     engines = tuple(e.strip() for e in args.engines.split(",") if e.strip())
     if args.np < 1:
         raise UsageError(f"--np = {args.np}: must be an integer >= 1")
     _check_out_dir(args.out)
-    from .compare import verdict_lines  # noqa: PLC0415 - loaded by the subcommand that runs it
     comparison = api.compare(args.scene, args.out, engines=engines, np_=args.np, progress=not args.no_progress)
     print("\n".join(comparison.summary()))
     print(f"-> {Path(args.out) / 'compare.json'}")
