@@ -59,18 +59,26 @@ def one_line(stderr: str) -> str:
 def lammps_run_killed_after(scene: Path, out_dir: Path, step: int = 3, **run_kwargs) -> subprocess.CompletedProcess:
     """``validation.runner.run`` of scene on the LAMMPS engine in a subprocess that SIGKILLs itself right after
     recording load step ``step`` (a real kill: no cleanup runs); run_kwargs go to ``runner.run``."""
+    return run_killed_after(scene, out_dir, "lammps", step, **run_kwargs)
+
+
+def run_killed_after(scene: Path, out_dir: Path, engine: str, step: int, **run_kwargs) -> subprocess.CompletedProcess:
+    """``validation.runner.run`` of scene on ``engine`` ("continuum" or "lammps") in a subprocess that SIGKILLs
+    itself right after recording load step ``step``, before the checkpoint that step may be due for (a real kill:
+    no cleanup runs); run_kwargs go to ``runner.run``."""
+    module = {"continuum": "continuum_engine", "lammps": "lammps_engine"}[engine]
     extra = "".join(f", {k}={v!r}" for k, v in run_kwargs.items())
     script = textwrap.dedent(f"""
         import os, signal
         from gnrvdw.validation import runner
-        from gnrvdw.validation.engines import lammps_engine
+        from gnrvdw.validation.engines import {module} as engine_module
         from gnrvdw.validation.scene import load_scene
-        orig = lammps_engine.Session.after_record
+        orig = engine_module.Session.after_record
         def after_record(self, out_dir, k, step):
             orig(self, out_dir, k, step)
             if k == {step}:
                 os.kill(os.getpid(), signal.SIGKILL)
-        lammps_engine.Session.after_record = after_record
-        runner.run(load_scene({str(scene)!r}), "lammps", {str(out_dir)!r}, progress=False{extra})
+        engine_module.Session.after_record = after_record
+        runner.run(load_scene({str(scene)!r}), {engine!r}, {str(out_dir)!r}, progress=False{extra})
     """)
     return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=repo_env(), timeout=300)

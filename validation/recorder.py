@@ -106,6 +106,8 @@ class RunRecorder:
         self._steps: list[dict] = []
         self._progress = None       # the open progress.jsonl while steps are recorded
         self.extra_metrics: dict = {}
+        #: what a resume dropped from progress.jsonl (a line cut by a kill mid-write), for the runner to say
+        self.dropped: str | None = None
         self.fields_dir = self.out_dir / "fields"
         if writer:
             self.out_dir.mkdir(parents=True, exist_ok=True)
@@ -119,17 +121,27 @@ class RunRecorder:
 
     # --- progress on disk ---------------------------------------------------------
     def _read_progress(self) -> list[dict]:
+        """The whole steps of progress.jsonl: its lines up to the first that is not the next step's record (a line
+        cut by a kill mid-write, garbage a power cut left); that line and the rest are dropped (``dropped``)."""
         path = self.out_dir / self.PROGRESS
         steps = []
-        if path.exists():
-            for line in path.read_text().splitlines():
-                try:
-                    rec = json.loads(line)
-                except json.JSONDecodeError:
-                    break  # a line cut by a kill: everything after it is unusable
-                if rec.get("step") != len(steps):
-                    break
-                steps.append(rec)
+        if not path.exists():
+            return steps
+        lines = path.read_text(errors="replace").splitlines()
+        for i, line in enumerate(lines):
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                rec = None
+            if not isinstance(rec, dict) or rec.get("step") != len(steps):
+                if i == len(lines) - 1:
+                    self.dropped = (f"dropped the torn last line of progress.jsonl (not a whole record of step "
+                                    f"{len(steps)}: a write cut short, as by a kill)")
+                else:
+                    self.dropped = (f"dropped lines {i + 1}-{len(lines)} of progress.jsonl (line {i + 1} is not a "
+                                    f"whole record of step {len(steps)})")
+                break
+            steps.append(rec)
         return steps
 
     @property

@@ -32,22 +32,30 @@ The runner owns everything else, the same for every engine:
   refused, failed or killed run never costs the previous results (``DIR/run.json`` lists what a run wrote, so
   nothing else in ``DIR`` is ever removed: only plain names inside ``DIR``, a symlink as a link; a run.json that
   is not a run's manifest is ignored with a warning, and a name in ``DIR`` it does not list stays);
-* checkpoints ``checkpoint.npz`` (temp file + rename) every ``checkpoint_every`` steps and at a failure;
+* checkpoints ``checkpoint.npz`` (temp file + rename) every ``checkpoint_every`` steps and at a failure, the one
+  before it kept as ``checkpoint.prev.npz`` until the run has finished;
   ``--resume`` continues ``DIR/.running`` from its checkpoint, refuses a changed scene naming what changed, and says
   when there is nothing to resume; ``wall_s`` counts every session of a resumed run;
+* damaged resume state: a torn or garbled tail of ``progress.jsonl`` is dropped with a note, a checkpoint that does
+  not load or that is past the whole steps falls back to the previous checkpoint, and with neither the run restarts
+  from step 0 saying so (``_resume_point``); never silently;
 * the progress bar, the recorder (``progress.jsonl``, fields, ``result.json``, ``curve.csv``, ``curve.png``);
 * the error estimate of the engines that have one (ERROR_ESTIMATES: the continuum's, ``validation.accuracy``).
 """
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
 import shutil
+import stat
 import sys
 import tempfile
 import time
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -66,6 +74,11 @@ from .scene import Scene, SceneError
 RUNNING = ".running"
 MANIFEST = "run.json"
 CHECKPOINT = "checkpoint.npz"
+#: the checkpoint before the last one: what --resume falls back to when the last one is damaged
+CHECKPOINT_PREVIOUS = "checkpoint.prev.npz"
+#: OSError numbers of a device that cannot take more (a full disk, a quota, a file too large, an I/O error): a run
+#: failure that keeps the finished steps, not refused input
+DEVICE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO})
 #: engine name -> the discretisation error of its headline metrics, ``(scene, metrics, curve) -> dict``: what
 #: ``result.json["error_estimate"]`` holds (docs/result.md); engines without one have none
 ERROR_ESTIMATES = {"continuum": accuracy.error_estimate}
@@ -73,6 +86,10 @@ ERROR_ESTIMATES = {"continuum": accuracy.error_estimate}
 
 class RunRefused(SceneError):
     """--resume with nothing to resume, or of a changed scene (exit status 2 in the CLI)."""
+
+
+class RunFailed(RuntimeError):
+    """A run that could not go on (a full disk): exit status 1 in the CLI, the finished steps kept."""
 
 
 def _say(text: str) -> None:
@@ -113,16 +130,60 @@ def save_checkpoint(path: Path, n_steps: int, wall_s: float, state: dict, record
         recorder.sync()
     buf = io.BytesIO()
     np.savez(buf, _n_steps=n_steps, _wall_s=wall_s, **{k: np.asarray(v) for k, v in state.items()})
+    path = Path(path)
+    if os.path.lexists(path):      # the last one becomes the fallback of a resume that finds the new one damaged
+        os.replace(path, _previous(path))
     atomic_write_bytes(path, buf.getvalue())
 
 
-def load_checkpoint(path: Path) -> tuple[int, float, dict] | None:
+def _previous(path: Path) -> Path:
+    return path.with_name(CHECKPOINT_PREVIOUS) if path.name == CHECKPOINT else path.with_suffix(".prev.npz")
+
+
+def read_checkpoint(path: Path) -> tuple[tuple[int, float, dict] | None, str | None]:
+    """(checkpoint, None), (None, None) when there is none, or (None, what is wrong with it) when it does not load
+    (truncated, not a zip, a member cut short, the step count missing)."""
+    if not os.path.lexists(path):
+        return None, None
     try:
         with np.load(path, allow_pickle=False) as z:
             data = {k: z[k] for k in z.files}
-        return int(data.pop("_n_steps")), float(data.pop("_wall_s")), data
-    except (OSError, KeyError, ValueError):
-        return None
+        return (int(data.pop("_n_steps")), float(data.pop("_wall_s")), data), None
+    except (OSError, EOFError, KeyError, ValueError, TypeError, zipfile.BadZipFile, zlib.error) as exc:
+        return None, f"{exc.__class__.__name__}: {' '.join(str(exc).split())}".rstrip(": ")
+
+
+def load_checkpoint(path: Path) -> tuple[int, float, dict] | None:
+    """The checkpoint at ``path``, or None when there is none or it does not load (``read_checkpoint`` says why)."""
+    return read_checkpoint(path)[0]
+
+
+def _resume_point(work: Path, n_whole: int, writer: bool) -> tuple[tuple[int, float, dict] | None, str]:
+    """The checkpoint a resume continues from and what to say about it: the last checkpoint, else the previous
+    one, the first that loads and that the ``n_whole`` whole steps of progress.jsonl reach (a checkpoint past them
+    would skip steps no file records).  None: restart from step 0.  A rejected checkpoint is removed (writer), so
+    that the next checkpoint's fallback is a whole one."""
+    problems, rejected = [], []
+    for path, which in ((work / CHECKPOINT, "its last checkpoint"), (work / CHECKPOINT_PREVIOUS,
+                                                                       "its previous checkpoint")):
+        ck, problem = read_checkpoint(path)
+        if ck is not None and 0 < ck[0] <= n_whole:
+            if writer and rejected:
+                os.replace(path, work / CHECKPOINT)
+            return ck, "; ".join([which] + problems)
+        if problem is not None:
+            problems.append(f"{path.name} is damaged ({problem})")
+        elif ck is not None:
+            problems.append(f"{path.name} is at step {ck[0]}, past the {n_whole} whole steps of progress.jsonl")
+        if ck is not None or problem is not None:
+            rejected.append(path)
+    if writer:
+        for path in rejected:
+            path.unlink(missing_ok=True)
+    if not problems:
+        return None, "no checkpoint yet, restarting from step 0"
+    return None, (f"{'; '.join(problems)}: no whole checkpoint to continue from, restarting from step 0 (what a "
+                  "run without --resume, which starts over, does too)")
 
 
 # --- the output folder -------------------------------------------------------------------------------------------
@@ -141,7 +202,23 @@ class RunFolder:
         if self.writer:
             _say(text)
 
+    def _check_staging(self) -> None:
+        """DIR/.running must be a run's staging folder (or absent): a file, a symlink or a device of that name is
+        someone's, and neither removed nor written through."""
+        try:
+            st = os.lstat(self.work)
+        except FileNotFoundError:
+            return
+        except OSError as exc:
+            raise RunRefused(f"--out {str(self.final)!r}: {exc.strerror}") from None
+        if stat.S_ISDIR(st.st_mode):
+            return
+        what = "a symlink" if stat.S_ISLNK(st.st_mode) else "a file" if stat.S_ISREG(st.st_mode) else "not a folder"
+        raise RunRefused(f"--out {str(self.final)!r}: {str(self.work)!r} is {what}, not a run's staging folder; "
+                         "move it away or choose another --out")
+
     def fresh(self, manifest: dict) -> Path:
+        self._check_staging()
         if self.writer:
             if (self.work / "progress.jsonl").exists():
                 n = sum(1 for _ in open(self.work / "progress.jsonl"))
@@ -152,7 +229,8 @@ class RunFolder:
         return self.work
 
     def resumable(self, manifest: dict):
-        """What --resume does: ("resume", work, checkpoint or None), ("finished", result) or ("fresh", None)."""
+        """What --resume does: ("resume", work), ("finished", result) or ("fresh", None)."""
+        self._check_staging()
         old = self._manifest(self.work)
         if old is None:
             done = self._manifest(self.final)
@@ -172,11 +250,10 @@ class RunFolder:
         if old.get("key") != manifest["key"]:
             raise RunRefused(f"--resume: the scene changed since the unfinished run in {self.work} "
                              f"({changes(old['key'], manifest['key'])}); run without --resume to start over")
-        ck = load_checkpoint(self.work / CHECKPOINT)
         if self.writer:     # settings that may change between sessions (output cadence) are the new ones
             keep = {k: old[k] for k in ("resumed_from_steps",) if k in old}
             atomic_write_text(self.work / MANIFEST, json.dumps({**manifest, **keep}, indent=1) + "\n")
-        return "resume", (self.work, ck)
+        return "resume", self.work
 
     @staticmethod
     def _manifest(folder: Path) -> dict | None:
@@ -275,11 +352,8 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     manifest = {"schema": "gnrvdw.run/1", "engine": engine_name, "key": eng.resume_key(scene),
                 "scene": scene.to_dict()}
     folder = RunFolder(out_dir, writer)
-    ck = None
     if not staging:
         work = Path(out_dir)
-        if resume:
-            ck = load_checkpoint(work / CHECKPOINT)
         if writer:
             work.mkdir(parents=True, exist_ok=True)
             atomic_write_text(work / MANIFEST, json.dumps(manifest, indent=1) + "\n")
@@ -288,7 +362,7 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
         if what == "finished":
             return found
         if what == "resume":
-            work, ck = found
+            work = found
         else:
             resume = False
             work = folder.fresh(manifest)
@@ -311,22 +385,7 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
     try:
         bar = None
         try:
-            if ck is not None and ck[0] <= recorder.n_steps and ck[0] > 0:
-                n, wall_before, state = ck
-                recorder.rewind(n)
-                session.restore(state, n)
-                resumed_from = n
-                if writer:
-                    _say(f"resuming {Path(out_dir)} from step {n} (its last checkpoint)")
-            else:
-                if resume and writer:
-                    _say(f"resuming {Path(out_dir)}: no checkpoint yet, restarting from step 0")
-                recorder.rewind(0)
-                st = session.start(wants)
-                recorder.record(st)
-                session.after_record(work, 0, st)
-                if writer:
-                    save_checkpoint(ckpt, recorder.n_steps, time.perf_counter() - t0, session.state(), recorder)
+            wall_before, resumed_from = _resume_or_start(session, recorder, work, Path(out_dir), resume, writer, t0)
             bar = _bar(scene.name, engine_name, session, progress and writer)
             last_ck, last_ck_t = recorder.n_steps, time.perf_counter()
             while not session.finished:
@@ -345,6 +404,13 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
                     bar.update(session.progress()[0] - done0)
                     bar.set_postfix(F=f"{_controlled_force(scene, st):.3g} nN", it=st.iterations, refresh=False)
             model, extra = session.finish(recorder)
+        except OSError as exc:
+            if exc.errno not in DEVICE_ERRNOS:
+                raise
+            # the disk is full (or failing): no checkpoint can be written now; --resume later continues from the
+            # last one, dropping a step line the failure cut short
+            raise RunFailed(f"{exc.strerror} writing {exc.filename or work!s} (the steps written before it are kept "
+                            f"in {work}; free some space and rerun with --resume)") from None
         except RuntimeError as exc:      # a run that failed part-way: keep what it finished, say how to continue
             if writer and recorder.n_steps > 0:
                 try:
@@ -368,12 +434,38 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
             return {"error_estimate": estimator(scene, res["metrics"], res["curve"])}
         result = recorder.finish(model=model, wall_s=wall_before + time.perf_counter() - t0, plots=plots,
                                  annotate=annotate if error_estimate and estimator is not None and writer else None)
+        if writer:      # a finished run resumes from nothing: the fallback checkpoint goes
+            (work / CHECKPOINT_PREVIOUS).unlink(missing_ok=True)
         if staging:
             folder.publish()
         return result
     finally:
         recorder.close()
         session.close()     # last, after the files are written: an MPI session's close waits for rank 0
+
+
+def _resume_or_start(session, recorder: RunRecorder, work: Path, out_dir: Path, resume: bool, writer: bool,
+                     t0: float) -> tuple[float, int | None]:
+    """Restore the session from the checkpoint a resume continues from, else record step 0 and checkpoint it;
+    says on stderr what a resume does.  Returns (wall time of the earlier sessions, the step resumed from)."""
+    ck, note = _resume_point(work, recorder.n_steps, writer) if resume else (None, "")
+    torn = f"; {recorder.dropped}" if resume and recorder.dropped else ""
+    if ck is not None:
+        n, wall_before, state = ck
+        recorder.rewind(n)
+        session.restore(state, n)
+        if writer:
+            _say(f"resuming {out_dir} from step {n} ({note}){torn}")
+        return wall_before, n
+    if resume and writer:
+        _say(f"resuming {out_dir}: {note}{torn}")
+    recorder.rewind(0)
+    st = session.start(recorder.wants_fields)
+    recorder.record(st)
+    session.after_record(work, 0, st)
+    if writer:
+        save_checkpoint(work / CHECKPOINT, recorder.n_steps, time.perf_counter() - t0, session.state(), recorder)
+    return 0.0, None
 
 
 def _resumes(work: Path, resumed_from, writer) -> list[int]:
