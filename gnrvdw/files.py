@@ -5,9 +5,14 @@ A reader never sees a half-written file, and a kill mid-write leaves the previou
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 from pathlib import Path
+
+#: OSError numbers of a device that takes no more (a full disk, a quota, a file too large, an I/O error): a run
+#: that meets one fails (the CLI's exit 1) and keeps its finished steps; other OSErrors name a path that is wrong
+DEVICE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO})
 
 
 def _temporary(path: Path) -> Path:

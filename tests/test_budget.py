@@ -50,8 +50,8 @@ def test_time_limit_and_the_explicit_overrides(tmp_path):
 
 
 def test_a_tiny_step_is_refused_on_time(tmp_path):
-    scene = _scene(tmp_path, extra="step_nm = 1e-7\n")  # 1e7 steps of the Fig 4 ribbon
-    with pytest.raises(SceneError, match=r"h \(limit 24 h; raise it with --max-time-h\).*step_nm = 1e-07"):
+    scene = _scene(tmp_path, extra="end_displacement_nm = 10.0\nstep_nm = 1e-6\n")  # 1e7 steps of the Fig 4 ribbon
+    with pytest.raises(SceneError, match=r"h \(limit 24 h; raise it with --max-time-h\).*step_nm = 1e-06"):
         check_budget(scene, "continuum", max_memory_gb=1e3)
 
 

@@ -10,10 +10,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import stat
 import sys
 from pathlib import Path
 
 from gnrvdw.continuum import InterfaceParams, MaterialParams, ParameterError, load_parameter_file
+from gnrvdw.files import DEVICE_ERRNOS
 
 from .analytic import as_json, as_table, quantities
 
@@ -71,6 +73,8 @@ def cmd_plot(args) -> int:
     from . import plots  # noqa: PLC0415 - loaded by the subcommand that runs it
     ip, _, _ = _params(args.params)
     out = Path(args.out)
+    if args.out.endswith(("/", os.sep)) or out.is_dir():
+        raise UsageError(f"--out {args.out!r} names a folder; give a .png file")
     if not out.parent.is_dir():
         raise UsageError(f"--out {args.out!r}: directory {str(out.parent)!r} does not exist")
     {"tractions": plots.plot_tractions, "landscape": plots.plot_landscape}[args.what](out, ip)
@@ -83,12 +87,22 @@ def _check_out_dir(out: str) -> None:
     current one)."""
     if out == "":
         raise UsageError("--out '': name the output folder")
-    path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise UsageError(f"--out {out!r} is a file, not a folder")
-    probe = path
-    while not probe.exists():
-        probe = probe.parent
+    path = probe = Path(out)
+    while True:     # the folder, or the nearest of its parents that exists
+        try:
+            st = os.stat(probe)
+            break
+        except FileNotFoundError:
+            if os.path.islink(probe):
+                raise UsageError(f"--out {out!r}: {str(probe)!r} is a symlink to {os.readlink(probe)!r}, which does "
+                                 "not exist") from None
+            probe = probe.parent
+        except OSError as exc:      # a name too long, a symlink loop, a file where a folder should be
+            raise UsageError(f"--out {out!r}: {exc.strerror}") from None
+    if not stat.S_ISDIR(st.st_mode):
+        what = "a file" if stat.S_ISREG(st.st_mode) else "a FIFO, a device or a socket"
+        where = "" if probe == path else f": {str(probe)!r}"
+        raise UsageError(f"--out {out!r}{where} is {what}, not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise UsageError(f"--out {out!r}: {str(probe)!r} is not writable")
 
@@ -145,6 +159,7 @@ def cmd_build(args) -> int:
     from .engines import adapter  # noqa: PLC0415 - loaded by the subcommand that runs it
     from .scene import load_scene  # noqa: PLC0415 - loaded by the subcommand that runs it
     scene = load_scene(args.scene)
+    _check_out_dir(args.out)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     info = adapter("lammps").build(scene, out)
@@ -169,6 +184,7 @@ def cmd_fit(args) -> int:
     from gnrvdw.fitting.elastic import fit_elastic  # noqa: PLC0415 - loaded by the subcommand that runs it
     from gnrvdw.fitting.gsfe import fit_gsfe_table  # noqa: PLC0415 - loaded by the subcommand that runs it
     from gnrvdw.fitting.interface.driver import fit_interface  # noqa: PLC0415 - loaded by the subcommand that runs it
+    _check_out_dir(args.out)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.what == "interface" and args.gsfe:
@@ -290,16 +306,30 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - every failure becomes one line (a traceback with --debug)
         if debug:
             raise
-        refused = isinstance(exc, (UsageError, ParameterError, FileNotFoundError, PermissionError, ValueError))
-        # ValueError: SceneError, AtomisticSetupError, FitError (set-up); RuntimeError: SolverError,
+        if isinstance(exc, OSError) and exc.errno in DEVICE_ERRNOS:    # a full disk: the run failed, not the input
+            print(f"gnrvdw: run failed: {_os_line(exc)}", file=sys.stderr)
+            return EXIT_RUN
+        path_error = isinstance(exc, OSError) and exc.filename is not None
+        refused = path_error or isinstance(exc, (UsageError, ParameterError, FileNotFoundError, PermissionError,
+                                                 ValueError))
+        # ValueError: SceneError, AtomisticSetupError, FitError (set-up); an OSError naming a path (too long, a
+        # symlink loop, a folder where a file should be): the path given is wrong; RuntimeError: SolverError,
         # LammpsRunError, FitConvergenceError (run failures); anything else is a bug: say so, exit 1
         if refused:
-            print(f"gnrvdw: error: {_one_line(exc)}", file=sys.stderr)
+            print(f"gnrvdw: error: {_os_line(exc) if path_error else _one_line(exc)}", file=sys.stderr)
             return EXIT_USAGE
         kind = "run failed" if isinstance(exc, RuntimeError) else f"internal error ({exc.__class__.__name__})"
         hint = "" if isinstance(exc, RuntimeError) else "; rerun with --debug for the traceback"
         print(f"gnrvdw: {kind}: {_one_line(exc)}{hint}", file=sys.stderr)
         return EXIT_RUN
+
+
+def _os_line(exc: OSError) -> str:
+    """'PATH: No space left on device' (the path, or both of a rename, and the system's words for the errno)."""
+    if exc.filename is None:
+        return _one_line(exc)
+    names = repr(str(exc.filename)) + ("" if exc.filename2 is None else f" -> {str(exc.filename2)!r}")
+    return f"{names}: {exc.strerror or exc.__class__.__name__}"
 
 
 def _one_line(exc: BaseException) -> str:

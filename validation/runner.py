@@ -45,7 +45,6 @@ The runner owns everything else, the same for every engine:
 
 from __future__ import annotations
 
-import errno
 import io
 import json
 import os
@@ -62,7 +61,7 @@ import numpy as np
 from tqdm import tqdm
 
 from gnrvdw.continuum.loading import mode
-from gnrvdw.files import atomic_write_bytes, atomic_write_text
+from gnrvdw.files import DEVICE_ERRNOS, atomic_write_bytes, atomic_write_text
 
 from . import accuracy
 from .budget import check_budget
@@ -76,9 +75,6 @@ MANIFEST = "run.json"
 CHECKPOINT = "checkpoint.npz"
 #: the checkpoint before the last one: what --resume falls back to when the last one is damaged
 CHECKPOINT_PREVIOUS = "checkpoint.prev.npz"
-#: OSError numbers of a device that cannot take more (a full disk, a quota, a file too large, an I/O error): a run
-#: failure that keeps the finished steps, not refused input
-DEVICE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO})
 #: engine name -> the discretisation error of its headline metrics, ``(scene, metrics, curve) -> dict``: what
 #: ``result.json["error_estimate"]`` holds (docs/result.md); engines without one have none
 ERROR_ESTIMATES = {"continuum": accuracy.error_estimate}
@@ -409,8 +405,9 @@ def run(scene: Scene, engine_name: str, out_dir: str | Path, *, resume: bool = F
                 raise
             # the disk is full (or failing): no checkpoint can be written now; --resume later continues from the
             # last one, dropping a step line the failure cut short
-            raise RunFailed(f"{exc.strerror} writing {exc.filename or work!s} (the steps written before it are kept "
-                            f"in {work}; free some space and rerun with --resume)") from None
+            where = f"writing {str(exc.filename)!r}" if exc.filename else f"writing in {str(work)!r}"
+            raise RunFailed(f"{exc.strerror} {where} (the steps written before it are kept in {work}; free some "
+                            "space and rerun with --resume)") from None
         except RuntimeError as exc:      # a run that failed part-way: keep what it finished, say how to continue
             if writer and recorder.n_steps > 0:
                 try:

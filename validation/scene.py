@@ -15,6 +15,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import stat
 import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -34,6 +36,9 @@ from gnrvdw.constants import BOND_NM
 ORIENTATIONS = ("zigzag", "armchair", "chiral")
 MODES = tuple(LOADING_MODES)
 CONSTRAINT_VALUES = ("free", "fixed")
+#: the smallest load step (nm), 1e-5 of the 0.142 nm C-C bond: the equilibria are converged to force tolerances
+#: that leave position errors of about this size, so a smaller step resolves nothing and only multiplies the steps
+MIN_STEP_NM = 1e-6
 
 
 class SceneError(ValueError):
@@ -110,9 +115,20 @@ class Loading:
         _choice("loading", "mode", self.mode, MODES)
         m = LOADING_MODES[self.mode]
         end = self.end_displacement_nm if self.end_displacement_nm is not None else m.default_end_nm
+        step_given = self.step_nm
         step = self.step_nm if self.step_nm is not None else m.default_step_nm
         object.__setattr__(self, "end_displacement_nm", _number("loading", "end_displacement_nm", end))
         object.__setattr__(self, "step_nm", _number("loading", "step_nm", step))
+        floor = f"{MIN_STEP_NM:g} nm, the size the equilibria are converged to (a smaller step resolves nothing)"
+        if self.end_displacement_nm < MIN_STEP_NM:
+            raise SceneError(f"[loading] end_displacement_nm = {self.end_displacement_nm!r}: must cover at least one "
+                             f"load step, so must be >= the smallest step_nm, {floor}")
+        if self.step_nm < MIN_STEP_NM:
+            raise SceneError(f"[loading] step_nm = {self.step_nm!r}: must be >= {floor}")
+        if self.step_nm > self.end_displacement_nm and step_given is None:
+            raise SceneError(f"[loading] end_displacement_nm = {self.end_displacement_nm!r}: must cover at least one "
+                             f"load step (step_nm, {self.step_nm!r} by default in mode {self.mode!r}; give a smaller "
+                             "step_nm)")
         if self.step_nm > self.end_displacement_nm:
             raise SceneError(f"[loading] step_nm = {self.step_nm!r}: must be <= end_displacement_nm "
                              f"({self.end_displacement_nm!r})")
@@ -495,8 +511,9 @@ def dumps_scene(mapping: Mapping[str, Any]) -> str:
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file (see docs/scene.md)."""
     path = Path(path)
-    if not path.is_file():
-        raise SceneError(f"scene file {str(path)!r} does not exist")
+    problem = _not_readable(path)
+    if problem is not None:
+        raise SceneError(f"scene file {str(path)!r}{problem}")
     try:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
@@ -504,3 +521,23 @@ def load_scene(path: str | Path) -> Scene:
     except OSError as exc:  # exists but cannot be read (permissions, an I/O error): refused input, not a crash
         raise SceneError(f"scene file {str(path)!r} cannot be read ({exc.strerror or exc})") from None
     return scene_from_mapping(data, source_path=path.resolve())
+
+
+def _not_readable(path: Path) -> str | None:
+    """Why ``path`` is not a scene file to read (the tail of a one-line message), or None when it is a regular file.
+    A directory, a FIFO (reading it would wait for a writer) or a device (/dev/zero never ends) is refused by name."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        if os.path.islink(path):
+            return f" is a symlink to {os.readlink(path)!r}, which does not exist"
+        return " does not exist"
+    except OSError as exc:      # a name too long, a symlink loop, a file where a folder should be, no permission
+        return f": {exc.strerror}"
+    if stat.S_ISDIR(st.st_mode):
+        return " is a directory, not a scene file"
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device" if stat.S_ISCHR(st.st_mode) or \
+            stat.S_ISBLK(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a file"
+        return f" is not a regular file ({kind}); give a .toml file"
+    return None
