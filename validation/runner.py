@@ -170,7 +170,8 @@ def _resume_point(work: Path, n_whole: int, writer: bool) -> tuple[tuple[int, fl
         if problem is not None:
             problems.append(f"{path.name} is damaged ({problem})")
         elif ck is not None:
-            problems.append(f"{path.name} is at step {ck[0]}, past the {n_whole} whole steps of progress.jsonl")
+            problems.append(f"{path.name} is at step {ck[0]}, " + (f"past the {n_whole} whole steps of progress.jsonl"
+                                                                   if ck[0] > 0 else "before the first step"))
         if ck is not None or problem is not None:
             rejected.append(path)
     if writer:
