@@ -9,7 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gnrvdw.validation.compare import KNOWN_CAUSES, NO_CAUSE, compare, matched_continuum, md_start_steps
+from gnrvdw.validation.compare import (KNOWN_CAUSES, KNOWN_CAUSES_WITH_EDGES, NO_CAUSE, compare, matched_continuum,
+                                       md_start_steps)
+from gnrvdw.validation.compare import failing as failing_causes
 from gnrvdw.validation.scene import dumps_scene, load_scene, scene_from_mapping
 from cli_helpers import gnrvdw_cmd as _gnrvdw
 
@@ -217,9 +219,10 @@ def test_strict_compare_exits_0_on_a_continuum_only_run_without_a_verdict(tmp_pa
 
 @pytest.mark.lammps
 def test_strict_compare_exits_1_on_the_failing_tiny_zigzag_compare_and_names_each_failing_metric(tmp_path, cache):
-    """The quick tier's tiny matched scene (2.5 nm constrained zigzag, 1 nm wide, H edges, full KC): the edge-free
-    continuum is stiffer than the MD ribbon (docs/edges/README.md), so the compare fails; --strict exits 1, without it
-    the exit status is 0, and the printed verdict names each failing metric with its known cause."""
+    """The quick tier's tiny matched scene (2.5 nm constrained zigzag, 1 nm wide, H edges, full KC): even with the
+    fitted edge term (compare's default here) the continuum is stiffer than the MD ribbon (docs/edges/README.md), so
+    the compare fails; --strict exits 1, without it the exit status is 0, and the printed verdict names each failing
+    metric with its known cause and the edge-free ratio beside it."""
     scene = _scene(tmp_path, SLIDE + '[atomistic]\ninterlayer_file = "CC.KC-full"\n')
     out = tmp_path / "cmp"
     p = subprocess.run(_gnrvdw() + ["compare", str(scene), "--out", str(out), "--no-progress", "--strict"],
@@ -231,8 +234,9 @@ def test_strict_compare_exits_1_on_the_failing_tiny_zigzag_compare_and_names_eac
     verdict = p.stdout[p.stdout.index("DISAGREE on"):]
     for key in failing:
         line = next(ln for ln in verdict.splitlines() if ln.strip().startswith(f"FAIL {key}:"))
-        assert (KNOWN_CAUSES[key] if key in KNOWN_CAUSES else NO_CAUSE) in line
-    assert "the continuum has no edges" in verdict
+        assert failing_causes(res)[key] in line
+        assert (KNOWN_CAUSES_WITH_EDGES.get(key) or KNOWN_CAUSES.get(key) or NO_CAUSE) in line
+    assert "continuum_no_edges" in res and "without edges the ratio is" in verdict
     # the same compare, reused, without --strict: the exit status stays 0
     p = subprocess.run(_gnrvdw() + ["compare", str(scene), "--out", str(out), "--no-progress"],
                        capture_output=True, text=True, timeout=300)

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from gnrvdw.validation import report as rp
-from gnrvdw.validation.compare import KNOWN_CAUSES, NO_CAUSE
+from gnrvdw.validation.compare import KNOWN_CAUSES, KNOWN_CAUSES_WITH_EDGES, NO_CAUSE
 from gnrvdw.validation.report.html import _paper, fmt
 
 REPO = Path(__file__).resolve().parents[1]
@@ -257,7 +257,8 @@ def test_md_compare_section_from_a_real_tiny_lammps_run(tmp_path):
         assert all(m in doc["headline"] for m in failing)
         for m in block["metrics"]:
             if m["status"] == "FAIL":
-                assert m["reason"].startswith(KNOWN_CAUSES.get(m["metric"], NO_CAUSE))
+                # the compare ran with the fitted edge term (its default on a 1 nm ribbon): what is left of the gap
+                assert m["reason"].startswith(KNOWN_CAUSES_WITH_EDGES.get(m["metric"], NO_CAUSE))
         cls, text = _headline_of_page(tmp_path / "index.html")
         assert cls == "headline FAIL" and text == doc["headline"]
     else:

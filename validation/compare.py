@@ -80,6 +80,15 @@ KNOWN_CAUSES = {
         "flake (normal fixed); the same L = 2 nm slide with the normal fixed peaks 0.07 % below 0.5 tau_xm b L, "
         "with it free 5.5 % below (tests/test_hard_cases.py: the flat flake within 2 %)"),
 }
+#: where the matched continuum ran with the fitted edge term (compare's default on narrow ribbons), what is left
+KNOWN_CAUSES_WITH_EDGES = {
+    "initial_stiffness_N_per_m": (
+        "the fitted edge term leaves a 1 nm ribbon's rigid-translation axial stiffness +10 % above MD's (7.52 "
+        "against 6.81 N/m, zigzag, full KC): the two edges of a 1 nm ribbon interact, which a term per edge does not "
+        "carry (docs/edges/README.md)"),
+    "peak_force_nN": (
+        "the edge term's error at b = 1 nm (its rigid-translation stiffness +10 % above MD's; docs/edges/README.md)"),
+}
 NO_CAUSE = "cause not measured"
 
 
@@ -485,8 +494,15 @@ def failing(out: dict) -> dict[str, str]:
         k = reg["rigid_axial_stiffness_N_per_m"]
         own = (f"; this compare's MD start: rigid axial stiffness MD relaxed {k['md_relaxed']:.4g} N/m, continuum "
                f"{k['continuum']:.4g} N/m, lateral offset {1e3 * reg['registry_offset_nm'][1]:+.2f} pm")
-    return {key: KNOWN_CAUSES.get(key, NO_CAUSE) + (own if key in KNOWN_CAUSES else "")
-            for key, m in out.get("metrics", {}).items() if m["pass"] is False}
+    causes = {**KNOWN_CAUSES, **KNOWN_CAUSES_WITH_EDGES} if "continuum_no_edges" in out else KNOWN_CAUSES
+    reasons = {}
+    for key, m in out.get("metrics", {}).items():
+        if m["pass"] is not False:
+            continue
+        without = m.get("ratio_without_edges")
+        edge_free = "" if without is None else f"; without edges the ratio is {without:.4g}"
+        reasons[key] = causes.get(key, NO_CAUSE) + (edge_free + own if key in causes else "")
+    return reasons
 
 
 def verdict_lines(out: dict) -> list[str]:
