@@ -30,12 +30,11 @@ from gnrvdw.continuum import InterfaceParams, MaterialParams, write_parameter_fi
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.continuum import potential as cpot
 
-from gnrvdw.files import atomic_write_json
+from gnrvdw.files import atomic_write_json, json_safe
 from gnrvdw.units import EV_IN_MEV, NM_PER_ANGSTROM
 
 from .errors import FitError
 from .interface.checks import model_checks
-from .interface.output import json_safe
 from .shellfit import LandscapeData, ShellFit, fit_landscape, propagate, registry_functions
 
 #: disregistry (fraction of the AB -> AB armchair period 3 a) of the named stackings

@@ -27,12 +27,11 @@ from scipy.optimize import minimize_scalar
 from gnrvdw.atomistic.bilayer_grid import GridBilayer, PairSetup
 from gnrvdw.continuum import write_parameter_file
 from gnrvdw.continuum.potential import shell_norms
-from gnrvdw.files import atomic_write_json
+from gnrvdw.files import atomic_write_json, json_safe
 from gnrvdw.units import ANGSTROM_PER_NM, EV_IN_MEV, EV_PER_NM_IN_MEV_PER_ANGSTROM, NM_PER_ANGSTROM
 
 from .errors import FitError
 from .interface.checks import CHECK_DEFINITIONS, compare_checks, landscape_checks
-from .interface.output import json_safe
 from .interface.shells import CHECK_TOLERANCE, MAX_AUTO_HARMONICS, choose_harmonics, shells_from_samples
 from .shellfit import registry_functions, registry_grid_A
 

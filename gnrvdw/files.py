@@ -1,4 +1,5 @@
-"""Files written whole or not at all: a temporary file beside the target, then one rename (imports nothing).
+"""Files written whole or not at all: a temporary file beside the target, then one rename; and values made fit
+for JSON.  Imports nothing of gnrvdw.
 
 A reader never sees a half-written file, and a kill mid-write leaves the previous version in place.
 """
@@ -7,8 +8,11 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import os
 from pathlib import Path
+
+import numpy as np
 
 #: OSError numbers of a device that takes no more (a full disk, a quota, a file too large, an I/O error): a run
 #: that meets one fails (the CLI's exit 1) and keeps its finished steps; other OSErrors name a path that is wrong
@@ -55,3 +59,22 @@ def atomic_savefig(fig, path: str | os.PathLike, **savefig_kwargs) -> None:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def json_safe(obj):
+    """``obj`` as JSON can hold it: numpy arrays and scalars as Python lists and numbers, NaN and inf as None, keys
+    as strings."""
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_safe(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj

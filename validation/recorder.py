@@ -17,7 +17,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import os
 import shutil
 from dataclasses import dataclass
@@ -26,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from gnrvdw.constants import COMPONENTS
-from gnrvdw.files import atomic_write_bytes, atomic_write_text
+from gnrvdw.files import atomic_write_bytes, atomic_write_text, json_safe
 
 from .metrics import curve_metrics
 from .plots import plot_curve
@@ -72,24 +71,6 @@ def _npz_bytes(compressed: bool = True, **arrays) -> bytes:
     buf = io.BytesIO()
     (np.savez_compressed if compressed else np.savez)(buf, **arrays)
     return buf.getvalue()
-
-
-def _clean(value):
-    """JSON-safe: numpy scalars to Python, NaN/inf to None."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
 
 
 class RunRecorder:
@@ -178,7 +159,7 @@ class RunRecorder:
                     slip=False, released_eV=0.0, iterations=0, force_calls=None,
                     fields: StepFields | None = None, pre_slip_fields: StepFields | None = None) -> None:
         step = len(self._steps)
-        rec = _clean({
+        rec = json_safe({
             "step": step, "end_displacement_nm": float(end_displacement_nm),
             "force_nN": dict(zip(COMPONENTS, map(float, force_nN))),
             "end_nm": dict(zip(COMPONENTS, map(float, end_nm))),
@@ -255,7 +236,7 @@ class RunRecorder:
         metrics = curve_metrics(curve, scene.loading.controlled, scene.loading.mode, self.slip_fields())
         metrics.update(self.extra_metrics)  # engine-specific (the plate's soliton geometry)
         slips = [s for s in self._steps if s["slip"]]
-        result = _clean({
+        result = json_safe({
             "schema": SCHEMA, "engine": self.engine, "code": code_of(self.engine), "scene": scene.to_dict(),
             "model": model,
             "wall_s": float(wall_s), "curve": curve, "metrics": metrics,
@@ -265,7 +246,7 @@ class RunRecorder:
                            "per_step_mean": (sum(s["iterations"] for s in self._steps) / max(1, len(self._steps)))},
         })
         if annotate is not None:
-            result.update(_clean(annotate(result)))
+            result.update(json_safe(annotate(result)))
         if not self.writer:
             return result
         atomic_write_text(self.out_dir / "result.json", json.dumps(result, indent=1) + "\n")

@@ -10,12 +10,13 @@ import time
 from pathlib import Path
 
 from gnrvdw.continuum import write_parameter_file
+from gnrvdw.files import json_safe
 
 from ..dc import AtomMonolayer, make_variant
 from ..errors import FitError
 from ..kc import KCParams, read_kc_file
 from .appendix import DEFAULT_WINDOW_A, Z_GRID_A, bilayer_dataset, fit_bilayer_direct, sensitivity, window_mask
-from .output import fit_report, json_safe, summary, write_fit_json
+from .output import fit_report, summary, write_fit_json
 from .plots import plot_fits
 from .references import Z_REF_A, lammps_references
 from .shells import MAX_AUTO_HARMONICS

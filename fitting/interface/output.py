@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
-import numpy as np
 
 from gnrvdw.files import atomic_write_text
 
@@ -15,24 +13,6 @@ from ..kc import KCParams
 from .checks import CHECK_DEFINITIONS
 from .references import Z_REF_A, paper_comparison
 from .stages import AppendixRoute, ChosenParameters, ReferenceChecks
-
-
-def json_safe(obj):
-    """JSON-safe: numpy scalars to Python, NaN/inf to None."""
-    if isinstance(obj, dict):
-        return {str(k): json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [json_safe(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return json_safe(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    return obj
 
 
 def write_fit_json(path: Path, report: dict) -> None:
