@@ -89,6 +89,7 @@ def test_system_atoms_system_round_trip_is_exact():
         assert getattr(s, name) == getattr(back, name), name
 
 
+@pytest.mark.slow
 def test_gnrvdw_build_reads_back_with_ase_and_mdanalysis(tmp_path):
     scene_path = write_scene(tmp_path, "zz", 'name = "zz"\n[ribbon]\nlength_nm = 2.0\nwidth_nm = 0.8\n'
                              'orientation = "zigzag"\n[loading]\nmode = "slide"\nend_displacement_nm = 0.1\n')
@@ -221,6 +222,7 @@ def test_refusals_of_a_supplied_structure(tmp_path):
         gnrvdw.run(ok)
 
 
+@pytest.mark.slow
 def test_cli_refuses_a_missing_structure_file_with_exit_2(tmp_path):
     scene_path = write_scene(tmp_path, "gone", '[ribbon]\nstructure = "gone.extxyz"\n[loading]\nmode = "slide"\n')
     proc = subprocess.run([*gnrvdw_cmd(), "build", str(scene_path), "--out", str(tmp_path / "o")],

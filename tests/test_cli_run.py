@@ -32,6 +32,7 @@ normal = "fixed"
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_continuum_run_through_the_console_script(tmp_path):
     scene = tmp_path / "slide.toml"
     scene.write_text(SCENE)
@@ -58,6 +59,7 @@ def test_continuum_run_through_the_console_script(tmp_path):
     assert (out / "curve.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_resume_of_a_finished_run_reproduces_it(tmp_path):
     scene = tmp_path / "slide.toml"
     scene.write_text(SCENE.replace("0.6", "0.3"))
@@ -78,6 +80,7 @@ def test_resume_of_a_finished_run_reproduces_it(tmp_path):
     (["run", "missing.toml", "--engine", "continuum", "--out", "o"], ["missing.toml"]),
     (["run", "{scene}", "--engine", "abaqus", "--out", "o"], ["abaqus", "continuum", "lammps"]),
 ])
+@pytest.mark.slow
 def test_cli_errors_are_one_line_with_exit_status_2(tmp_path, args, words):
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE)
@@ -88,6 +91,7 @@ def test_cli_errors_are_one_line_with_exit_status_2(tmp_path, args, words):
     assert len(err.splitlines()) == 1 and all(w in err for w in words), err
 
 
+@pytest.mark.slow
 def test_a_refused_run_keeps_the_previous_results(tmp_path):
     """The engine's own limits are checked before the output folder is touched; a run that fails or is killed
     writes beside the previous one (DIR/.running), so it costs nothing either."""
@@ -104,6 +108,7 @@ def test_a_refused_run_keeps_the_previous_results(tmp_path):
     assert {q.name: q.read_bytes() for q in out.iterdir() if q.is_file()} == before
 
 
+@pytest.mark.slow
 def test_out_naming_a_file_and_a_broken_pipe_are_not_tracebacks(tmp_path):
     f = tmp_path / "afile"
     f.write_text("x")

@@ -106,6 +106,7 @@ def test_continuum_only_compare_writes_the_folder_and_reuses_a_finished_run(tmp_
 
 @pytest.mark.parametrize("extra,words", [(["--engines", "continuum,abaqus"], ["--engines", "allowed"]),
                                          (["--np", "0"], ["--np", ">= 1"])])
+@pytest.mark.slow
 def test_bad_compare_input_is_one_line_and_exit_2(tmp_path, cache, extra, words):
     p = subprocess.run(_gnrvdw() + ["compare", str(_scene(tmp_path)), "--out", str(tmp_path / "o")] + extra,
                        capture_output=True, text=True, timeout=120, env={**__import__("os").environ})
@@ -115,6 +116,7 @@ def test_bad_compare_input_is_one_line_and_exit_2(tmp_path, cache, extra, words)
     assert not (tmp_path / "o").exists()                              # refused before any work
 
 
+@pytest.mark.slow
 def test_out_naming_a_file_is_refused(tmp_path, cache):
     f = tmp_path / "afile"
     f.write_text("keep me")
@@ -207,6 +209,7 @@ def test_md_start_steps_put_four_points_where_the_initial_stiffness_is_read(firs
     assert initial_stiffness(d, f) == pytest.approx(k, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_strict_compare_exits_0_on_a_continuum_only_run_without_a_verdict(tmp_path, cache):
     """--strict fails only a compare that fails: a continuum-only run has no verdict, so it exits 0 and says so."""
     out = tmp_path / "cmp"

@@ -18,6 +18,9 @@ from gnrvdw.validation.runner import CHECKPOINT, CHECKPOINT_PREVIOUS, RUNNING, l
 
 from cli_helpers import gnrvdw_cmd, one_line, repo_env, run_killed_after, write_scene
 
+# every case kills a real run and resumes it: the full run's, not the fast core's
+pytestmark = pytest.mark.slow
+
 #: 109 recorded steps in about 0.3 s; checkpoints every 7 steps (at 1, 8, 15, 22, 29, ... recorded steps)
 SCENE = """
 name = "damaged"

@@ -19,6 +19,9 @@ from gnrvdw.validation.runner import RUNNING
 
 from cli_helpers import gnrvdw_cmd, one_line, repo_env, write_scene
 
+# every case runs the command line in a subprocess: the full run's, not the fast core's
+pytestmark = pytest.mark.slow
+
 SCENE = """
 name = "small"
 [ribbon]

@@ -88,6 +88,7 @@ epsilon1_meV = {eps1}
 """
 
 
+@pytest.mark.slow
 def test_force_is_dE_ddelta_at_vanishing_corrugation(tmp_path):
     """epsilon1 = 1e-6 meV: the force must stay the derivative of the energy however weak the corrugation.
     Expected: |F - dE/ddelta| (midpoint of each step vs the energy difference) < 1 % of the force range.
@@ -103,6 +104,7 @@ def test_force_is_dE_ddelta_at_vanishing_corrugation(tmp_path):
     assert mismatch < 0.01 * (F.max() - F.min())
 
 
+@pytest.mark.slow
 def test_a_mesh_too_coarse_for_the_peel_front_is_refined_or_refused(tmp_path):
     """mesh_nm = 1.5 on a peel: lambda_z = 0.32 nm is not resolved (the front spans one element).  Expected:
     refused with one line naming mesh_nm (exit 2), or refined with a note in model.why and the auto mesh's
@@ -151,6 +153,7 @@ def _limit_memory():  # pragma: no cover - runs in the child
     resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
 
 
+@pytest.mark.slow
 def test_an_absurd_length_is_refused_quickly_with_an_estimate(tmp_path):
     """length_nm = 1e9 (a metre): the mesh alone would need ~1e9 nodes.  Expected: refused before any work,
     exit 2, one line naming length_nm (and the estimate), well within the timeout, in 3 GiB of address space.

@@ -154,6 +154,7 @@ def test_a_run_json_through_a_symlink_is_ignored(parent, capsys):
     assert _tree_hash(parent, skip=out) == outside
 
 
+@pytest.mark.slow
 def test_out_empty_is_refused_with_exit_2_and_one_line(parent):
     scene = parent / "s.toml"
     scene.write_text('name = "s"\n[ribbon]\nlength_nm = 5.0\nwidth_nm = 1.0\norientation = "zigzag"\n'

@@ -205,6 +205,7 @@ def test_a_killed_report_reruns_only_the_missing_runs_and_gives_the_same_numbers
     assert again["counts"]["ran"] == 0 and again["counts"]["reused"] == total
 
 
+@pytest.mark.slow
 def test_report_cli_bad_workers_is_a_one_line_usage_error(tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
     p = subprocess.run([sys.executable, "-m", "gnrvdw.validation.cli", "report", "--workers", "0", "--out", str(tmp_path)],
@@ -317,6 +318,7 @@ def test_a_hard_case_that_differs_heads_the_report_with_its_measured_reason(tmp_
 
 
 @pytest.mark.parametrize("only,failing", [("fig5_zigzag_constrained_L40", True), ("fig5_zigzag_constrained_L5", False)])
+@pytest.mark.slow
 def test_report_strict_exits_1_when_a_verdict_fails_and_its_last_line_is_the_headline(tmp_path, only, failing):
     """gnrvdw report --strict on a reduced quick report of one real run: exit 1 exactly when report.json's verdicts
     fail; without --strict the exit status is 0 either way (no run failed)."""

@@ -80,6 +80,7 @@ def test_bad_scenes_name_the_key(tmp_path, edit, words):
         assert w in message
 
 
+@pytest.mark.slow
 def test_cli_reports_a_bad_scene_in_one_line(tmp_path):
     path = write(tmp_path, MINIMAL.replace("width_nm = 1.0", "width_nm = -1.0"))
     exe = [sys.executable, "-c", "import sys; from validation.cli import main; sys.exit(main())"]
