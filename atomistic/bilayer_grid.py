@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import lattice
+import gnrvdw.atomistic.lattice as lattice
 from .errors import AtomisticSetupError
 from .lammps_loader import potential_file
 from .session import LammpsSession

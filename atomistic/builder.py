@@ -45,7 +45,7 @@ from gnrvdw.constants import BOND_NM, CH_BOND_NM
 from gnrvdw.units import ANGSTROM_PER_NM
 from gnrvdw.stacking import start_stacking
 
-from . import lattice
+import gnrvdw.atomistic.lattice as lattice
 from .errors import AtomisticSetupError
 
 #: Equilibrium spacing of an infinite AB bilayer with CC.KC-full, cutoff 1.6 nm, taper on (the defaults),

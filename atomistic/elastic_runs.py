@@ -36,7 +36,7 @@ from ase.build import nanotube
 
 from gnrvdw.units import ANGSTROM_PER_NM
 
-from . import lattice
+import gnrvdw.atomistic.lattice as lattice
 from .lammps_loader import potential_file
 from .session import INTRALAYER_POTENTIALS, LammpsSession
 

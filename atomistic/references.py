@@ -37,7 +37,7 @@ import numpy as np
 from gnrvdw.constants import BOND_NM
 from gnrvdw.units import ANGSTROM_PER_NM
 
-from . import lattice
+import gnrvdw.atomistic.lattice as lattice
 from .lammps_loader import lammps_module, potential_file
 from .session import LammpsSession, kc_pair_style
 

@@ -31,7 +31,7 @@ from scipy.spatial import cKDTree
 from gnrvdw.constants import BOND_NM
 from gnrvdw.units import ANGSTROM_PER_NM
 
-from . import lattice
+import gnrvdw.atomistic.lattice as lattice
 from .builder import (KC_AB_SPACING_NM, MOL_RIBBON, MOL_SUBSTRATE, System, assemble_system, build_system,
                       ribbon_rotation, substrate_sites)
 from .errors import AtomisticSetupError

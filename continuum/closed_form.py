@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from . import potential
+import gnrvdw.continuum.potential as potential
 from .errors import ParameterError
 from .parameters import InterfaceParams, MaterialParams
 

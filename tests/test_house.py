@@ -132,9 +132,7 @@ def test_no_module_imports_a_module_that_imports_it_back(installed_layout, monke
     for name in [m for m in sys.modules if m == "gnrvdw" or m.startswith("gnrvdw.")]:
         monkeypatch.delitem(sys.modules, name)
     graph = grimp.build_graph("gnrvdw", cache_dir=None)
-    # a package's __init__ re-exporting its children is the package itself, not a circle with them
-    edges = {m: {t for t in graph.find_modules_directly_imported_by(m) if not m.startswith(t + ".")}
-             for m in graph.modules}
+    edges = {m: set(graph.find_modules_directly_imported_by(m)) for m in graph.modules}
     assert _strongly_connected(edges) == []
 
 

@@ -25,9 +25,9 @@ from ase import Atoms
 from gnrvdw.constants import COMPONENTS
 from gnrvdw.files import atomic_write_json
 
-from . import compare as _compare
-from . import report as _report
-from . import runner
+import gnrvdw.validation.compare as _compare
+import gnrvdw.validation.report as _report
+import gnrvdw.validation.runner as runner
 from .engines import lammps_engine
 from .scene import Scene, SceneError, dumps_scene
 

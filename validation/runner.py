@@ -63,7 +63,7 @@ from tqdm import tqdm
 from gnrvdw.continuum.loading import mode
 from gnrvdw.files import DEVICE_ERRNOS, atomic_write_bytes, atomic_write_text
 
-from . import accuracy
+import gnrvdw.validation.accuracy as accuracy
 from .budget import check_budget
 from .engines import engine as get_engine
 from .engines.protocol import Step

@@ -21,13 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import closed_form as cf
+import gnrvdw.continuum.closed_form as cf
 from ..case import Case
 from ..errors import ParameterError
 from ..loading import MODES as LOADING_MODES
 from ..potential import InterfacePotential
 from ..solver import LoadPath
-from . import mesh as _mesh
+import gnrvdw.continuum.ribbon.mesh as _mesh
 from .edges import rest_registry
 from .model import RibbonModel, RibbonSpec
 

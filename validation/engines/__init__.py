@@ -11,8 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import ModuleType
 
-from . import continuum_engine, lammps_engine
+import gnrvdw.validation.engines.continuum_engine as continuum_engine
 
+import gnrvdw.validation.engines.lammps_engine as lammps_engine
 #: engine name (CLI ``--engine``) -> (adapter module, scene table it owns)
 ENGINES = {
     "continuum": (continuum_engine, "continuum"),

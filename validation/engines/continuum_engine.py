@@ -46,7 +46,8 @@ from gnrvdw.units import EV_PER_NM_IN_NN
 
 from ..recorder import StepFields
 from ..scene import CONTINUUM_DEFAULTS, SceneError, continuum_options
-from . import continuum_edges, plate_fields
+import gnrvdw.validation.engines.continuum_edges as continuum_edges
+import gnrvdw.validation.engines.plate_fields as plate_fields
 from .protocol import Step
 
 

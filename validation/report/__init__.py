@@ -17,7 +17,7 @@ from pathlib import Path
 
 from gnrvdw.files import atomic_write_text
 
-from . import runs as rr
+import gnrvdw.validation.report.runs as rr
 from .machine import environment
 from .hard import section_hard
 from .html import render

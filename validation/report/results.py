@@ -16,7 +16,7 @@ import numpy as np
 
 from gnrvdw.examples import EXAMPLES_DIR
 
-from . import runs as rr
+import gnrvdw.validation.report.runs as rr
 from .claims import CLAIMS
 
 

@@ -12,7 +12,7 @@ from gnrvdw.continuum import InterfaceParams
 from gnrvdw.continuum import closed_form as cf
 from gnrvdw.units import nN_from_eV_per_nm
 
-from . import runs as rr
+import gnrvdw.validation.report.runs as rr
 from .tiers import MD_DC, families, family_jobs
 from .results import Results, fig, finite_list, pts
 

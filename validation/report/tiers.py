@@ -12,7 +12,7 @@ import tempfile
 import tomllib
 from pathlib import Path
 
-from .. import matrix
+import gnrvdw.validation.matrix as matrix
 from ..compare import matched_continuum
 from ..scene import dumps_scene, load_scene
 from .claims import FX, G0B, TAU_X
