@@ -24,6 +24,15 @@ def _temporary(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.tmp")
 
 
+def remove_temporaries(folder: str | os.PathLike) -> list[Path]:
+    """Remove the temporary files that writers killed mid-write left in ``folder`` and below (the caller knows no
+    writer of that folder is alive, as a resumed run does of its staging folder); returns what was removed."""
+    stale = sorted(Path(folder).rglob(".*.*.tmp"))
+    for path in stale:
+        path.unlink(missing_ok=True)
+    return stale
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes, durable: bool = True) -> None:
     """Write ``data`` to ``path`` atomically; ``durable`` also fsyncs it, so it survives a power cut."""
     path = Path(path)

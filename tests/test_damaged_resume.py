@@ -155,3 +155,14 @@ def test_no_whole_checkpoint_restarts_saying_so(killed, tmp_path, previous):
     assert "no whole checkpoint to continue from, restarting from step 0" in line and "without --resume" in line
     assert result["model"]["resumed_from_steps"] == []
 
+
+
+def _leave_temporaries(work: Path) -> None:
+    """What a kill in the middle of a checkpoint or a fields write leaves: the writer's temporary files."""
+    (work / f".{CHECKPOINT}.4242.tmp").write_bytes(b"half a checkpoint")
+    (work / ".progress.jsonl.4242.tmp").write_text('{"step": 3')
+
+
+def test_a_killed_writers_temporary_files_do_not_outlive_the_resume(killed, tmp_path):
+    _, _ = _resume_damaged(killed, tmp_path, _leave_temporaries)
+    assert not list((tmp_path / "cut").rglob("*.tmp"))

@@ -61,7 +61,7 @@ import numpy as np
 from tqdm import tqdm
 
 from gnrvdw.continuum.loading import mode
-from gnrvdw.files import DEVICE_ERRNOS, atomic_write_bytes, atomic_write_text
+from gnrvdw.files import DEVICE_ERRNOS, atomic_write_bytes, atomic_write_text, remove_temporaries
 
 import gnrvdw.validation.accuracy as accuracy
 from .budget import check_budget
@@ -248,6 +248,7 @@ class RunFolder:
             raise RunRefused(f"--resume: the scene changed since the unfinished run in {self.work} "
                              f"({changes(old['key'], manifest['key'])}); run without --resume to start over")
         if self.writer:     # settings that may change between sessions (output cadence) are the new ones
+            remove_temporaries(self.work)     # a kill mid-write leaves its temporary file: the run it was for is dead
             keep = {k: old[k] for k in ("resumed_from_steps",) if k in old}
             atomic_write_text(self.work / MANIFEST, json.dumps({**manifest, **keep}, indent=1) + "\n")
         return "resume", self.work
