@@ -120,6 +120,7 @@ SLIDE = dict(mode="slide", L=20.0, end=0.13, step=0.0025)   # unconstrained zigz
 
 
 @pytest.mark.parametrize("case,keys", [(SLIDE, ("peak_force_nN", "initial_stiffness_N_per_m"))])
+@pytest.mark.slow
 def test_the_estimate_brackets_the_true_error_and_shrinks_at_its_order(case, keys):
     # true error: against the same scene with mesh and step / 4 (its own error is ~1/16 of the run's).
     # Measured: peak 1.17, stiffness 0.74 x the true error; halving mesh and step shrinks the estimates 4.5x, 2.7x.
@@ -148,6 +149,7 @@ def test_the_estimate_brackets_the_true_error_and_shrinks_at_its_order(case, key
     assert run["end_displacement_nm"] < scene.loading.end_displacement_nm
 
 
+@pytest.mark.slow
 def test_the_period_error_is_at_least_a_load_step():
     scene = _scene("slide", 150.0, 0.3, 0.005)
     _, m, c = _run(scene)

@@ -84,6 +84,7 @@ def test_bad_parameter_files(tmp_path, content, words):
         assert w in p.stderr
 
 
+@pytest.mark.slow
 def test_plots_are_written(tmp_path):
     for what in ("tractions", "landscape"):
         out = tmp_path / f"{what}.png"

@@ -52,6 +52,7 @@ def test_none_reproduces_the_continuum_without_the_key(tmp_path):
     assert "edge-free" in plain["model"]["edges_why"]
 
 
+@pytest.mark.slow
 def test_fitted_softens_the_matched_zigzag_slide_by_the_fitted_amount(tmp_path):
     """The rigid rod with the fit at b = 1 nm: axial stiffness 7.52 for 9.56 N/m edge-free (edges.json's checks),
     x 0.787.  The L = 2.5 nm slide is not rigid (its stretch and grip segment add compliance): measured x 0.790."""

@@ -92,6 +92,7 @@ def test_snap_instability_between_10_and_50_nm(L):
 
 # ------------------------------------------------------------------ the armchair bifurcation, both sides
 
+@pytest.mark.slow
 def test_armchair_bifurcation_taken_to_both_sides():
     """The unconstrained armchair slide meets a symmetric saddle: the straight path loses stability and the
     ribbon jumps sideways (Sec. 5.2.2, Figs 9-10).  A tiny lateral imperfection decides the side: a ribbon
@@ -136,6 +137,7 @@ def _rigid_bar_peel_peak(L: float, b: float = 1.0) -> float:
     return float(np.gradient(E, ds).max())
 
 
+@pytest.mark.slow
 def test_peel_of_a_half_nanometre_ribbon():
     """L = 0.5 nm < lambda_z-scale lengths (~1 nm): the ribbon cannot bend over its length, so it peels as a
     tilting rigid flake.  Expected: it runs (stable, no slip); its linear stiffness is Eq (14)'s K_z(L) (0.1 %);
@@ -158,6 +160,7 @@ def test_peel_of_a_half_nanometre_ribbon():
 
 # ------------------------------------------------------------------ complete peel-off
 
+@pytest.mark.slow
 def test_complete_peel_off_costs_the_full_adhesion():
     """Peel a 3 nm ribbon to delta = L + 1 nm: it leaves the substrate and hangs from the grip.  Expected: the
     energy stored is the full adhesion Gamma0 b L less the van der Waals attraction the hanging ribbon still
@@ -239,6 +242,7 @@ def test_theta_and_60_minus_theta_give_the_same_axial_curve(a1, a2, lateral, nor
 
 # ------------------------------------------------------------------ L = 1000 nm
 
+@pytest.mark.slow
 def test_a_1000_nm_ribbon_slides_at_the_long_ribbon_force():
     """L = 1000 nm >> lambda_x: the constrained zigzag slide is the infinitely long ribbon of Eqs (21)-(22).
     Expected: the curve follows Eq (21) up to the peak (0.1 % of F_x^max) and peaks at F_x^max (0.1 %) at
@@ -443,6 +447,7 @@ def test_kill_9_and_resume_lammps(tmp_path):
 @pytest.mark.parametrize("case,comp", [(Case(7.0, 1.0, 0.0, "peel", 1.0), 2),
                                        (Case(20.0, 1.0, 0.0, "slide", 0.3, lateral="fixed", normal="fixed"), 0)],
                          ids=["peel", "constrained-slide"])
+@pytest.mark.slow
 def test_the_coarsest_allowed_step_keeps_the_peak(case, comp):
     """The continuum engine accepts steps up to z0 / 10 (peels) and a / 8 (slides)
     (validation.engines.continuum_engine.max_step_nm).  At that limit the solver still finds the peak: it starts
@@ -492,6 +497,7 @@ def test_lammps_zigzag_at_0_and_60_degrees_slides_alike(tmp_path):
            f"lateral {la[-1]:+.3f} / {lb[-1]:+.3f} nN")
 
 
+@pytest.mark.slow
 def test_a_coarse_step_on_the_armchair_bifurcation_is_refined():
     """Unconstrained armchair slide (L = 30 nm): its peak is the bifurcation of the straight path and each lateral
     jump (Sec. 5.2.2) a fold the load grid has to land near.  At step a/8 the library's solve is 2.4 % low with 9

@@ -64,6 +64,7 @@ def _draws(d, f, sigma, n=120, seed=3):
 
 
 @pytest.mark.parametrize("name,sigma", [("sine", 1e-3), ("peel", 5e-4), ("sine", 2.5e-4)])
+@pytest.mark.slow
 def test_with_noise_the_uncertainty_covers_the_truth_as_a_standard_deviation(name, sigma):
     """White noise of known deviation: the truth lies within the stated 1-sigma in ~68 % of the draws and within
     3 sigma in nearly all (measured 65-73 %, 89-95 % within 2 sigma)."""
@@ -75,6 +76,7 @@ def test_with_noise_the_uncertainty_covers_the_truth_as_a_standard_deviation(nam
     assert 0.7 <= np.sqrt(np.mean(dev**2)) / np.sqrt(np.mean(unc**2)) <= 1.3
 
 
+@pytest.mark.slow
 def test_halving_the_noise_halves_the_uncertainty():
     """On a straight line only the noise limits the reading: its uncertainty is proportional to the noise (the same
     draws, scaled).  Where truncation competes (the peel-like start), the balanced error falls as sigma^(2p/(2p+3))

@@ -56,6 +56,7 @@ def test_detached_angle():
     assert metrics.detached_angle_deg(s, np.zeros_like(u)) is None
 
 
+@pytest.mark.slow
 def test_prominent_peaks_is_scipys_find_peaks():
     """The metrics' own peak finder (no scipy.signal import) against scipy's on noisy stick-slip-like curves,
     flat tops and the -inf end marker the metrics append."""

@@ -158,6 +158,7 @@ def test_a_shift_from_a_non_lowest_eigenvalue_is_corrected_by_the_exact_lowest()
     assert its.lowest()[0] == pytest.approx(low, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_holding_the_step_after_a_retry_keeps_slips_and_forces_for_fewer_factorisations():
     """The plate's step control (``SolverOptions.hold_step_after_retry``, on in ``solver_options``): after a step
     that had to be retried smaller, or a slip, the next step first tries the size that was accepted, not twice it

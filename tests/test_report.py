@@ -91,6 +91,7 @@ def test_report(tmp_path_factory):
     return out, doc
 
 
+@pytest.mark.slow
 def test_page_and_report_json_hold_the_same_rows(test_report):
     out, doc = test_report
     saved = json.loads((out / "report.json").read_text())
@@ -137,6 +138,7 @@ window.addEventListener('load', () => {
 
 
 @pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="needs chromium (.ci/run installs it)")
+@pytest.mark.slow
 def test_page_opens_in_headless_chromium_without_errors_and_every_image_decodes(test_report, tmp_path):
     out, _ = test_report
     page = (out / "index.html").read_text(encoding="utf-8")
@@ -297,6 +299,7 @@ def test_the_headline_counts_each_section_and_every_row_that_does_not_pass_says_
     assert text == saved["headline"] and cls.split()[1] == ("FAIL" if v["failed"] else "pass")
 
 
+@pytest.mark.slow
 def test_a_hard_case_that_differs_heads_the_report_with_its_measured_reason(tmp_path):
     """Real continuum runs of the quick tier: the constrained L = 40 nm slide, where the row compares the force
     before the largest slip against 20 % of the peak, and the unconstrained L = 2 nm slide, whose rigid-flake row

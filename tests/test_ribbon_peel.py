@@ -25,6 +25,7 @@ def run(case, step):
     return model, path, states, d, R
 
 
+@pytest.mark.slow
 def test_peel_L7_fig3():
     model, path, states, d, R = run(Case(7.0, 1.0, 0.0, "peel", 6.0), 0.01)
     F = R[:, 2]
